@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(vagus VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(VAGUS_WERROR "Treat warnings as errors" ON)
+option(VAGUS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VAGUS_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+# Where the daemon and tests look for assets when VAGUS_ASSETS is not set.
+get_filename_component(VAGUS_SHARED_ASSETS "${CMAKE_SOURCE_DIR}/../shared/assets" ABSOLUTE)
+
+include(cmake/VagusWarnings.cmake)
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(glm REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(glfw3 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(GTest REQUIRED)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+if(VAGUS_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+add_compile_definitions(VAGUS_VERSION="${PROJECT_VERSION}"
+                        VAGUS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                        VAGUS_DEFAULT_ASSETS="${VAGUS_SHARED_ASSETS}")
+
+enable_testing()
+add_subdirectory(realizer)
+add_subdirectory(renderer)
+add_subdirectory(server)
+add_subdirectory(clients)
+add_subdirectory(bml_schema)
+add_subdirectory(shaders)
+add_subdirectory(tests)
+if(VAGUS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# bml_schema: targets are added by the module.

@@ -1,0 +1,1 @@
+# clients: targets are added by the module.

@@ -1,0 +1,24 @@
+# Project-wide warning and sanitizer flags, applied per target with vagus_target_defaults().
+function(vagus_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
+                         -Wnon-virtual-dtor -Wno-missing-field-initializers)
+  if(VAGUS_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(VAGUS_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                           -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# A library built from every .cpp under the given folders: each module owns its folder,
+# so adding a source file never touches a shared list.
+function(vagus_glob_sources out)
+  set(result)
+  foreach(dir ${ARGN})
+    file(GLOB_RECURSE found CONFIGURE_DEPENDS "${dir}/*.cpp")
+    list(APPEND result ${found})
+  endforeach()
+  set(${out} ${result} PARENT_SCOPE)
+endfunction()

@@ -1,0 +1,70 @@
+// Realizer: BML in, feedback and FaceState out, on an explicit clock.
+//
+//   vagus::Realizer realizer({.characterId = "ict"});
+//   realizer.perform(xml, client, now);   // queue a block (parse + schedule)
+//   realizer.step(now);                   // advance the timeline, fire sync points
+//   for (auto& ev : realizer.take_feedback()) send(ev.client, vagus::to_xml(ev.feedback));
+//   renderer.draw(realizer.state());
+//
+// No wall clock, no sleeps, no sockets, no threads: the caller owns time. The same BML
+// performed at the same times with the same seed gives the same FaceState sequence.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vagus/face_state.h"
+#include "vagus/feedback.h"
+
+namespace vagus {
+
+struct RealizerOptions {
+  std::string characterId = "vagus";
+  // The character has only a head: gesture, pointing, posture and locomotion are timed with
+  // full feedback but answered with BEHAVIOR_TYPE_NOT_SUPPORTED.
+  bool headOnly = true;
+  std::uint64_t seed = 1;
+  std::size_t maxBehavioursPerBlock = 256;  // more: PARSING_FAILURE, block refused
+  std::size_t maxActiveBlocks = 1024;       // more: CANNOT_CREATE_BEHAVIOR, block refused
+  bool instantPhysiology = false;           // see PhysiologyOptions::instant
+};
+
+class Realizer {
+ public:
+  explicit Realizer(RealizerOptions options = {});
+  ~Realizer();
+  Realizer(Realizer&&) noexcept;
+  Realizer& operator=(Realizer&&) noexcept;
+
+  // Parses and schedules one BML document sent by `client` at global time `now`. Feedback
+  // (warnings, prediction, block start when it is due) is queued, never thrown.
+  void perform(std::string_view xml, ClientId client, double now);
+
+  // Advances the clock to t (non-decreasing): fires sync points, starts and ends blocks,
+  // evaluates every channel and steps physiology and the oculomotor system.
+  void step(double t);
+
+  // Ends every running and pending block at time t with its end feedback (shutdown).
+  void end_all(double t);
+
+  // Feedback queued since the last call, in the order it happened.
+  std::vector<FeedbackEvent> take_feedback();
+
+  // Global time of the next thing that will happen by itself (a sync point, a block start
+  // or end), or +infinity when nothing is scheduled. Lets the caller tick exactly then.
+  double next_event_time() const;
+
+  const FaceState& state() const;
+  std::size_t active_blocks() const;  // scheduled or running, not yet ended
+  double now() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vagus

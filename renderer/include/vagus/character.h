@@ -1,0 +1,102 @@
+// Character: a face mesh with its parts, materials, morph targets (expressions and identity
+// modes), eyes and joints, in character space (metres, +Y up, +Z toward the viewer, +X to the
+// character's left). Imported from ICT-FaceKit, glTF 2.0, or generated (the built-in head).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+namespace vagus {
+
+// What a part of the mesh is; selects the shading model.
+enum class MaterialKind : std::uint8_t {
+  Skin,           // face, head and neck
+  MouthSocket,
+  GumsTongue,
+  Teeth,
+  Sclera,
+  Iris,
+  LacrimalFluid,  // the tear line
+  EyeBlend,
+  EyeOcclusion,
+  Eyelashes,
+  Generic,        // anything a glTF file brings that is none of the above
+};
+
+struct Material {
+  std::string name;
+  MaterialKind kind = MaterialKind::Generic;
+  glm::vec4 baseColour{0.8f, 0.8f, 0.8f, 1.0f};  // linear RGBA
+  float roughness = 0.5f;
+  float metallic = 0.0f;
+  int baseColourTexture = -1;  // index into Character::textures, -1: none
+  bool alphaBlend = false;
+};
+
+struct Texture {
+  int width = 0, height = 0, channels = 4;
+  std::vector<std::uint8_t> pixels;  // row 0 first, 8 bits per channel, sRGB for colour
+};
+
+// A contiguous run of triangles drawn with one material.
+struct Submesh {
+  std::string name;          // "Face", "Eyeball left", ...
+  int material = 0;          // index into Character::materials
+  std::uint32_t firstIndex = 0, indexCount = 0;    // into Character::indices
+  std::uint32_t firstVertex = 0, vertexCount = 0;  // the vertices its triangles use
+};
+
+// A morph target stored sparse: only the vertices it moves.
+struct MorphTarget {
+  std::string name;
+  std::vector<std::uint32_t> vertices;  // ascending vertex indices
+  std::vector<glm::vec3> deltas;        // position delta per listed vertex
+};
+
+struct Joint {
+  std::string name;
+  int parent = -1;
+  glm::vec3 restTranslation{0.0f};
+  glm::quat restRotation{1.0f, 0.0f, 0.0f, 0.0f};
+  glm::vec3 restScale{1.0f};
+  glm::mat4 inverseBind{1.0f};
+};
+
+struct Eye {
+  glm::vec3 centre{0.0f};  // rotation centre fitted to the sclera
+  float radius = 0.012f;
+  std::uint32_t firstVertex = 0, vertexCount = 0;  // the eyeball (sclera + iris) vertices
+};
+
+struct Character {
+  std::string name;    // "ict-facekit", "builtin-head", or the glTF file's stem
+  std::string source;  // where it was loaded from
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;
+  std::vector<glm::vec2> uvs;
+  std::vector<std::uint32_t> indices;  // triangles
+  std::vector<Submesh> submeshes;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<MorphTarget> expressions;  // ARKit-style names (browInnerUp_L, jawOpen, ...)
+  std::vector<MorphTarget> identities;   // identity (PCA) modes, weights in FaceState::identity
+  std::vector<Joint> joints;             // empty for ICT-FaceKit and the built-in head
+  std::vector<glm::u16vec4> jointIndices;  // per vertex, when skinned
+  std::vector<glm::vec4> jointWeights;
+  Eye leftEye, rightEye;
+  std::uint32_t skinVertexCount = 0;  // vertices [0, skinVertexCount) are face/head/neck skin
+
+  int find_expression(const std::string& name) const {
+    for (std::size_t i = 0; i < expressions.size(); ++i)
+      if (expressions[i].name == name) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+}  // namespace vagus

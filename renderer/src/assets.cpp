@@ -1,0 +1,46 @@
+#include "vagus/assets.h"
+
+#include <cstdlib>
+#include <system_error>
+
+namespace vagus {
+namespace fs = std::filesystem;
+
+fs::path user_cache_dir() {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "vagus";
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return fs::path(home) / ".cache" / "vagus";
+  return fs::temp_directory_path() / "vagus-cache";
+}
+
+std::vector<fs::path> asset_search_path() {
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("VAGUS_ASSETS"); env && *env) {
+    std::string list = env;
+    std::size_t begin = 0;
+    while (begin <= list.size()) {
+      std::size_t end = list.find(':', begin);
+      if (end == std::string::npos) end = list.size();
+      if (end > begin) candidates.emplace_back(list.substr(begin, end - begin));
+      begin = end + 1;
+    }
+  }
+  candidates.emplace_back(VAGUS_DEFAULT_ASSETS);
+  candidates.emplace_back(user_cache_dir() / "assets");
+  std::vector<fs::path> existing;
+  std::error_code ec;
+  for (auto& c : candidates)
+    if (fs::is_directory(c, ec)) existing.push_back(c);
+  return existing;
+}
+
+std::optional<fs::path> find_asset(const fs::path& relative) {
+  std::error_code ec;
+  for (const auto& dir : asset_search_path()) {
+    fs::path p = dir / relative;
+    if (fs::exists(p, ec)) return p;
+  }
+  return std::nullopt;
+}
+
+}  // namespace vagus

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Sets up the machine, builds Vagus twice (optimised, and with ASan+UBSan) and runs every test.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+bash "$root/scripts/setup.sh"
+bash "$root/scripts/build.sh" "$root/build"
+(cd "$root/build" && ctest --output-on-failure --timeout 600 -j 2)
+if [ "${VAGUS_SKIP_SANITIZE:-0}" != "1" ]; then
+  # The sanitizer tree skips the renderer's GL tests (Mesa's JIT is not instrumented and is
+  # slow under ASan); everything above the renderer runs.
+  bash "$root/scripts/build.sh" "$root/build-asan" -DVAGUS_SANITIZE=ON -DVAGUS_BUILD_BENCH=OFF
+  (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+     ctest --output-on-failure --timeout 900 -j 2 -LE gl)
+fi

@@ -1,0 +1,1 @@
+# shaders: targets are added by the module.

@@ -1,0 +1,28 @@
+# One GoogleTest executable per folder (tests/<module>/*.cpp -> test_<module>), discovered by
+# ctest, labelled with the folder's name (scripts/test.sh skips label `gl` in the sanitizer
+# tree). A folder may add further ctest entries (schema validation, shader lint, integration
+# runs) in its own extra.cmake.
+include(GoogleTest)
+file(GLOB VAGUS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${VAGUS_TEST_DIRS})
+  if(NOT IS_DIRECTORY ${dir})
+    continue()
+  endif()
+  get_filename_component(module ${dir} NAME)
+  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(sources)
+    add_executable(test_${module} ${sources})
+    target_link_libraries(test_${module} PRIVATE vagus_realizer vagus_renderer
+                          GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
+    if(TARGET vagus_server)
+      target_link_libraries(test_${module} PRIVATE vagus_server)
+    endif()
+    target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    vagus_target_defaults(test_${module})
+    gtest_discover_tests(test_${module} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                         PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)
+  endif()
+  if(EXISTS ${dir}/extra.cmake)
+    include(${dir}/extra.cmake)
+  endif()
+endforeach()
