@@ -5,8 +5,11 @@ vagus_glob_sources(REALIZER_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/scheduler
   ${CMAKE_CURRENT_SOURCE_DIR}/physiology
   ${CMAKE_CURRENT_SOURCE_DIR}/oculomotor
+  ${CMAKE_CURRENT_SOURCE_DIR}/expressions
+  ${CMAKE_CURRENT_SOURCE_DIR}/speech
   ${CMAKE_CURRENT_SOURCE_DIR}/core)
 add_library(vagus_realizer STATIC ${REALIZER_SOURCES})
 target_include_directories(vagus_realizer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vagus_realizer PUBLIC pugixml::pugixml nlohmann_json::nlohmann_json glm::glm)
+target_link_libraries(vagus_realizer PUBLIC pugixml::pugixml nlohmann_json::nlohmann_json glm::glm
+  PRIVATE PkgConfig::ESPEAK)
 vagus_target_defaults(vagus_realizer)

@@ -14,6 +14,7 @@ PACKAGES=(
   ffmpeg
   libxml2-utils
   xvfb xauth
+  libespeak-ng-dev espeak-ng-data
   python3 curl
 )
 

@@ -1,1 +1,31 @@
-# server: targets are added by the module.
+# vagus_server: the daemon's pieces (stream framer, options, sessions, clock thread), linked by
+# vagusd, vagus-send, the tests and the benchmarks. vagusd itself is only main.cpp.
+vagus_glob_sources(SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src)
+add_library(vagus_server STATIC ${SERVER_SOURCES})
+target_include_directories(vagus_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vagus_server PUBLIC vagus_realizer Threads::Threads)
+# Standalone asio (libasio-dev), no Boost.
+target_compile_definitions(vagus_server PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+vagus_target_defaults(vagus_server)
+
+add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+target_link_libraries(vagusd PRIVATE vagus_server)
+vagus_target_defaults(vagusd)
+
+# vagus_server_render: the live renderer (RenderSink), kept apart so that vagus-send and the
+# library tests need no GL.
+file(GLOB_RECURSE SERVER_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)
+add_library(vagus_server_render STATIC ${SERVER_RENDER_SOURCES})
+target_link_libraries(vagus_server_render PUBLIC vagus_server vagus_renderer)
+vagus_target_defaults(vagus_server_render)
+target_link_libraries(vagusd PRIVATE vagus_server_render)
+
+# bench/server.cpp also measures feedback latency with the live renderer on; bench/ is added
+# after this folder, so the link is made once the whole tree has been read.
+function(vagus_server_link_render_bench)
+  if(TARGET bench_server)
+    target_link_libraries(bench_server PRIVATE vagus_server_render)
+    target_compile_definitions(bench_server PRIVATE VAGUS_BENCH_RENDER=1)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL vagus_server_link_render_bench)

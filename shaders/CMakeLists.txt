@@ -1,1 +1,26 @@
-# shaders: targets are added by the module.
+# GLSL 4.50 sources, loaded at run time from VAGUS_SHADER_DIR (renderer/CMakeLists.txt points
+# it here; the environment variable of the same name overrides it). Linted by
+# glslangValidator (OpenGL semantics) from ctest.
+find_program(GLSLANG_VALIDATOR glslangValidator)
+file(GLOB VAGUS_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.vert
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.frag)
+if(GLSLANG_VALIDATOR)
+  foreach(shader ${VAGUS_SHADERS})
+    get_filename_component(name ${shader} NAME)
+    add_test(NAME shader_lint.${name} COMMAND ${GLSLANG_VALIDATOR} ${shader})
+    set_tests_properties(shader_lint.${name} PROPERTIES LABELS shaders)
+  endforeach()
+else()
+  message(WARNING "glslangValidator not found: shader lint tests are not defined")
+endif()
+
+# face.frag is compiled in four variants (renderer/src/gl/gl_renderer.cpp); lint each.
+if(GLSLANG_VALIDATOR)
+  foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG)
+    add_test(NAME shader_lint.face.frag.${define}
+             COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                     -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${define}
+                     -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+    set_tests_properties(shader_lint.face.frag.${define} PROPERTIES LABELS shaders)
+  endforeach()
+endif()

@@ -25,8 +25,12 @@ std::vector<fs::path> asset_search_path() {
       begin = end + 1;
     }
   }
-  candidates.emplace_back(VAGUS_DEFAULT_ASSETS);
-  candidates.emplace_back(user_cache_dir() / "assets");
+  // VAGUS_ASSETS_EXCLUSIVE=1: only VAGUS_ASSETS is searched (tests of the built-in fallback).
+  const char* exclusive = std::getenv("VAGUS_ASSETS_EXCLUSIVE");
+  if (!(exclusive && exclusive[0] == '1')) {
+    candidates.emplace_back(VAGUS_DEFAULT_ASSETS);
+    candidates.emplace_back(user_cache_dir() / "assets");
+  }
   std::vector<fs::path> existing;
   std::error_code ec;
   for (auto& c : candidates)

@@ -51,6 +51,10 @@ struct ChannelTargets {
   std::optional<GazeRequest> gaze;      // the gaze behaviour in force, if any
   std::vector<HeadGesture> headGestures; // head behaviours running at t
   HeadPose headDirection;     // persistent head orientation (headDirectionShift)
+  // Oculomotor run-time settings; NaN: keep the Oculomotor's own (OculomotorOptions/setters).
+  float blinkRatePerMinute = kNoOverride;  // blinks per minute (17 rest, 26 conversation)
+  float fixationPercentage = kNoOverride;  // 0..1 share of time on the gaze target
+  float eyeSpeed = kNoOverride;            // saccade velocity factor, 0.25..4
 };
 
 }  // namespace vagus

@@ -102,6 +102,7 @@ struct FaceState {
   EyeState leftEye, rightEye;
   Vec3f gazeTarget{0.0f, 0.0f, 1.0f};  // character space, what the eyes converge on
   HeadPose head;
+  std::uint64_t blinkCount = 0;  // blinks begun so far (every one, however short the tick)
   std::vector<float> identity;  // weights of the character's identity (PCA) modes
   SweatTearTexture sweatTear;
   std::string character;        // name of the character this state was made for

@@ -17,10 +17,15 @@
 #include <string_view>
 #include <vector>
 
+#include "vagus/channel_targets.h"
 #include "vagus/face_state.h"
 #include "vagus/feedback.h"
 
 namespace vagus {
+
+namespace speech {
+struct SpeechUtterance;
+}
 
 struct RealizerOptions {
   std::string characterId = "vagus";
@@ -31,6 +36,22 @@ struct RealizerOptions {
   std::size_t maxBehavioursPerBlock = 256;  // more: PARSING_FAILURE, block refused
   std::size_t maxActiveBlocks = 1024;       // more: CANNOT_CREATE_BEHAVIOR, block refused
   bool instantPhysiology = false;           // see PhysiologyOptions::instant
+  // Directories of user expression bundles (vg:emotion) and key-frame clips (vg:animation),
+  // read after the built-in data/ ones in this order: a later directory wins a name.
+  std::vector<std::string> expressionDirectories;
+  std::vector<std::string> clipDirectories;
+  // Synthesise <speech> with espeak-ng when it is scheduled: its audio timing places the
+  // behaviour and its <sync> points, and its phonemes move the mouth. false: the text
+  // estimate of docs/TIMING.md times it and the mouth does not move.
+  bool synthesizeSpeech = true;
+};
+
+// A synthesised speech on the timeline, for audio output: its first sample plays at `start`.
+struct SpeechAudio {
+  ClientId client = 0;
+  std::string block, behaviour;
+  double start = 0.0;  // global time
+  std::shared_ptr<const speech::SpeechUtterance> utterance;
 };
 
 class Realizer {
@@ -59,8 +80,13 @@ class Realizer {
   double next_event_time() const;
 
   const FaceState& state() const;
+  // What the timeline asked of the body at the last step, before physiology and the eyes.
+  const ChannelTargets& channel_targets() const;
   std::size_t active_blocks() const;  // scheduled or running, not yet ended
   double now() const;
+  // Synthesised speech of every block scheduled or running (not yet ended or interrupted),
+  // by start time. The utterances are shared with the timeline: nothing is re-synthesised.
+  std::vector<SpeechAudio> speech_audio() const;
 
  private:
   struct Impl;

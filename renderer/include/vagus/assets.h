@@ -1,6 +1,7 @@
 // The asset search path: VAGUS_ASSETS (a ':'-separated list), then ../shared/assets beside the
 // source tree, then the user cache ($XDG_CACHE_HOME/vagus/assets or ~/.cache/vagus/assets).
-// Assets are read in place, never copied into the project.
+// Assets are read in place, never copied into the project. VAGUS_ASSETS_EXCLUSIVE=1 limits
+// the search to VAGUS_ASSETS (so tests can hide the default folders).
 #pragma once
 
 #include <filesystem>

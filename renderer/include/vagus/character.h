@@ -91,6 +91,15 @@ struct Character {
   std::vector<glm::vec4> jointWeights;
   Eye leftEye, rightEye;
   std::uint32_t skinVertexCount = 0;  // vertices [0, skinVertexCount) are face/head/neck skin
+  // UV seams: the last seamSources.size() vertices are copies, with their own UV, of vertex
+  // seamSources[k]; they share its position, normal and deformation. Morph targets list only
+  // the original vertices (for ICT-FaceKit, vertex i < 26,719 is ICT vertex i).
+  std::vector<std::uint32_t> seamSources;
+
+  // The first seam copy; every vertex below it is an original.
+  std::uint32_t seam_first() const {
+    return static_cast<std::uint32_t>(positions.size() - seamSources.size());
+  }
 
   int find_expression(const std::string& name) const {
     for (std::size_t i = 0; i < expressions.size(); ++i)

@@ -1,9 +1,11 @@
 // The parsed form of one BML block. Pure data: parse_block() builds it, the scheduler reads it.
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vagus/bml/warning.h"
@@ -91,6 +93,11 @@ struct ParseResult {
   std::optional<Block> block;     // absent when the document cannot be performed at all
   std::vector<Warning> warnings;  // everything skipped or doubtful, in document order
 };
+
+// Limits of parse_block(), listed with the accepted vocabulary in bml_schema/README.md.
+inline constexpr std::size_t kMaxDocumentBytes = 4u << 20;  // longer: PARSING_FAILURE, no block
+inline constexpr std::size_t kMaxParsedBehaviours = 4096;   // more: PARSING_FAILURE, no block
+inline constexpr std::size_t kMaxWarnings = 100;            // beyond: one summary warning
 
 // Parses one BML document. Never throws on bad input: problems become warnings.
 ParseResult parse_block(std::string_view xml);

@@ -1,0 +1,225 @@
+// Renderer speed: frame time (rig + upload + shadow + face pass + resolve + readback) with
+// the ICT-FaceKit head and every effect on, at 640x480 .. 3840x2160, and the time from
+// create() to the first frame with a cold and a warm Mesa shader cache.
+// Wall-clock time (llvmpipe rasterises on its own threads). Prints fps per size.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <ctime>
+#include <unistd.h>
+
+#include <benchmark/benchmark.h>
+
+#include "vagus/character_io.h"
+#include "vagus/renderer.h"
+
+namespace {
+
+// CPU time of the whole process (every llvmpipe rasteriser thread included), ms: on a shared
+// machine a steadier measure of the work per frame than wall-clock time.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+std::shared_ptr<const vagus::Character> character() {
+  static auto c = [] {
+    std::string log;
+    return std::make_shared<vagus::Character>(vagus::load_default_character(&log));
+  }();
+  return c;
+}
+
+// A state with every effect engaged: expression, flush, dilated pupils, red sclera, tear
+// line, a full sweat/tear texture and a head turn.
+vagus::FaceState busy_state(double t) {
+  vagus::FaceState s;
+  s.character = character()->name;
+  s.time = t;
+  s.actionUnits.set(6, vagus::Side::Both, 0.8f);
+  s.actionUnits.set(12, vagus::Side::Both, 0.9f);
+  s.actionUnits.set(26, vagus::Side::Both, 0.3f);
+  s.effectors.skinTone = 0.8f;
+  s.effectors.pupil = 0.7f;
+  s.effectors.scleraRedness = 0.8f;
+  s.effectors.sweat = 0.6f;
+  s.effectors.tearLine = 0.7f;
+  s.head.yaw = 0.15f * static_cast<float>(std::sin(t));
+  s.sweatTear.width = s.sweatTear.height = 256;
+  s.sweatTear.rg.assign(256 * 256 * 2, 0);
+  for (std::size_t i = 0; i < 256 * 256; ++i) {
+    s.sweatTear.rg[i * 2] = static_cast<std::uint8_t>((i * 7) % 97 < 5 ? 255 : 0);
+    s.sweatTear.rg[i * 2 + 1] = static_cast<std::uint8_t>((i * 13) % 89 < 9 ? 200 : 0);
+  }
+  s.sweatTear.revision = static_cast<std::uint64_t>(t * 30.0);  // re-uploaded every frame
+  return s;
+}
+
+void BM_Frame(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  double t = 0.0;
+  made.renderer->draw(busy_state(t));  // first frame outside the timing
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Frame f = made.renderer->draw(busy_state(t));
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] =
+      (process_cpu_ms() - cpu0) / static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  state.SetLabel(made.renderer->info().device + ", " +
+                 std::to_string(made.renderer->info().samples) + "x MSAA");
+}
+BENCHMARK(BM_Frame)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Args({1920, 1080})
+    ->Args({3840, 2160})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// The same at 1280x720 without MSAA (FXAA instead), for comparison.
+void BM_FrameFxaa(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = 1280;
+  desc.height = 720;
+  desc.samples = 1;
+  desc.fxaa = true;
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  double t = 0.0;
+  made.renderer->draw(busy_state(t));
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Frame f = made.renderer->draw(busy_state(t));
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FrameFxaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// Where a frame's time goes: RendererDesc::profile waits for the GPU after each stage, and
+// the mean stage times are reported as counters (ms). Arg 0: the shadow map is redrawn every
+// frame (shadowReuseTexels < 0); 1: the default reuse; 2: redrawn every frame, and the face
+// pass with the flat material-id shader (what the geometry alone costs).
+void BM_FrameStages(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = 1280;
+  desc.height = 720;
+  desc.profile = true;
+  if (state.range(0) != 1) desc.shadowReuseTexels = -1.0f;
+  if (state.range(0) == 2) desc.debugView = vagus::DebugView::MaterialId;
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  double t = 0.0;
+  made.renderer->draw(busy_state(t));
+  vagus::FrameTimings sum;
+  int reused = 0;
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Frame f = made.renderer->draw(busy_state(t));
+    benchmark::DoNotOptimize(f.rgba.data());
+    const vagus::FrameTimings ft = made.renderer->last_timings();
+    sum.rig += ft.rig;
+    sum.upload += ft.upload;
+    sum.shadow += ft.shadow;
+    sum.face += ft.face;
+    sum.post += ft.post;
+    sum.readback += ft.readback;
+    reused += ft.shadowReused ? 1 : 0;
+  }
+  const double n = static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  state.counters["rig_ms"] = sum.rig / n;
+  state.counters["upload_ms"] = sum.upload / n;
+  state.counters["shadow_ms"] = sum.shadow / n;
+  state.counters["face_ms"] = sum.face / n;
+  state.counters["post_ms"] = sum.post / n;
+  state.counters["readback_ms"] = sum.readback / n;
+  state.counters["shadow_reused"] = reused / n;
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / n;
+}
+BENCHMARK(BM_FrameStages)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// A still pose (a held expression, the camera and light at rest): the rig, the uploads and
+// the shadow map are all skipped, only the face pass and the readback remain.
+void BM_FrameStill(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  const vagus::FaceState still = busy_state(0.5);
+  made.renderer->draw(still);
+  for (auto _ : state) {
+    vagus::Frame f = made.renderer->draw(still);
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FrameStill)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// create() + first frame. Cold: a fresh, empty Mesa shader cache; warm: the same cache again.
+void startup(benchmark::State& state, bool warm) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("vagus-bench-shader-cache-" + std::to_string(getpid()));
+  for (auto _ : state) {
+    state.PauseTiming();
+    if (!warm) std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    setenv("MESA_SHADER_CACHE_DIR", dir.c_str(), 1);
+    character();
+    state.ResumeTiming();
+    vagus::RendererDesc desc;
+    desc.width = 640;
+    desc.height = 480;
+    auto made = vagus::create_renderer(desc, character());
+    if (!made.renderer) {
+      state.SkipWithError(made.error.c_str());
+      break;
+    }
+    vagus::Frame f = made.renderer->draw(busy_state(0.0));
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  if (!warm) std::filesystem::remove_all(dir);
+}
+void BM_StartupCold(benchmark::State& state) { startup(state, false); }
+void BM_StartupWarm(benchmark::State& state) {
+  // One untimed run fills the cache.
+  startup(state, true);
+}
+BENCHMARK(BM_StartupCold)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_StartupWarm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,368 @@
+// vagus-send: sends BML files (or stdin) to vagusd, prints the feedback, waits for every block
+// it sent to end.
+//
+//   vagus-send examples/demo.bml                 # 127.0.0.1:7500, real time
+//   vagus-send --port 7511 --strict a.bml b.bml  # exit 1 on any warningFeedback
+//   vagus-send --advance 0.1 test.bml            # a --virtual-time daemon: drive its clock
+//   cat x.bml | vagus-send -                     # stdin
+//   vagus-send --still-at demo:joy:attackPeak=peak.png --still end.png examples/demo.bml
+//
+// How it knows when it is done: it frames its own input with the daemon's BmlFramer and reads
+// each root's id. After every document it sends <?vagus time?>; the daemon answers that after
+// it has performed the document, so by the answer every block is known to be accepted
+// (predictionFeedback or blockProgress seen) or refused (a block-level warningFeedback and no
+// prediction). It then waits for `<id>:end` of every accepted block.
+//
+// Stills: --still-at SYNC=PATH sends <?vagus still PATH?> as soon as the feedback for SYNC
+// (a syncPointProgress or blockProgress id such as demo:joy:attackPeak) arrives, so the
+// daemon draws the face within a tick of that moment; --still PATH sends one after every
+// block has ended. Each still is answered with <?vagus still WRITTEN?> (printed) or a
+// warningFeedback, and vagus-send waits for every answer.
+//
+// Exit status: 0 done; 1 --strict and a warningFeedback arrived; 2 --timeout passed;
+// 3 usage, file or connection error.
+#include <poll.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <asio.hpp>
+#include <pugixml.hpp>
+
+#include "vagus/server/framer.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using asio::ip::tcp;
+
+constexpr int kExitOk = 0, kExitWarnings = 1, kExitTimeout = 2, kExitError = 3;
+
+struct Args {
+  std::string host = "127.0.0.1";
+  std::string port = "7500";
+  bool strict = false;
+  bool quiet = false;      // print nothing but warnings
+  bool verbose = false;    // also print the daemon's <?vagus ...?> answers
+  double timeout = 60.0;   // seconds, wall clock
+  double advance = 0.0;    // > 0: virtual-time step sent while waiting
+  std::vector<std::string> files;
+  std::vector<std::string> stillsAtEnd;                          // --still PATH
+  std::vector<std::pair<std::string, std::string>> stillsAt;     // --still-at SYNC=PATH
+};
+
+void usage(std::FILE* to) {
+  std::fputs(
+      "usage: vagus-send [options] [FILE.bml ... | -]\n"
+      "Sends BML documents to vagusd and prints its feedback, one element per line; waits\n"
+      "until every block sent has ended (blockProgress <id>:end).\n"
+      "  --host H        daemon address (127.0.0.1)\n"
+      "  --port P        BML port (7500)\n"
+      "  --strict        exit 1 if any warningFeedback arrives\n"
+      "  --timeout S     give up after S seconds, exit 2 (60)\n"
+      "  --advance S     for a --virtual-time daemon: advance its clock by S while waiting\n"
+      "  --quiet         print only warnings\n"
+      "  --verbose       also print the daemon's <?vagus ...?> answers\n"
+      "  --still PATH    after every block has ended, ask for a still (PNG + JSON sidecar;\n"
+      "                  relative paths go under the daemon's --output-dir); repeatable\n"
+      "  --still-at SYNC=PATH  ask for a still when the feedback for SYNC arrives\n"
+      "                  (e.g. demo:joy:attackPeak=peak.png); repeatable\n"
+      "  -               read BML from stdin (the default without files)\n",
+      to);
+}
+
+bool parse_args(int argc, char** argv, Args& a) {
+  for (int i = 1; i < argc; ++i) {
+    std::string s = argv[i];
+    auto value = [&](std::string& out) {
+      if (auto eq = s.find('='); s.starts_with("--") && eq != std::string::npos) {
+        out = s.substr(eq + 1);
+        return true;
+      }
+      if (i + 1 >= argc) return false;
+      out = argv[++i];
+      return true;
+    };
+    auto number = [&](double& out) {
+      std::string v;
+      if (!value(v)) return false;
+      char* end = nullptr;
+      out = std::strtod(v.c_str(), &end);
+      return !v.empty() && *end == '\0' && out >= 0;
+    };
+    std::string key = s.substr(0, s.find('='));
+    if (key == "--help" || key == "-h") {
+      usage(stdout);
+      std::exit(kExitOk);
+    } else if (key == "--host") {
+      if (!value(a.host)) return false;
+    } else if (key == "--port") {
+      if (!value(a.port)) return false;
+    } else if (key == "--strict") {
+      a.strict = true;
+    } else if (key == "--quiet") {
+      a.quiet = true;
+    } else if (key == "--verbose") {
+      a.verbose = true;
+    } else if (key == "--timeout") {
+      if (!number(a.timeout)) return false;
+    } else if (key == "--advance") {
+      if (!number(a.advance)) return false;
+    } else if (key == "--still") {
+      std::string v;
+      if (!value(v) || v.empty()) return false;
+      a.stillsAtEnd.push_back(v);
+    } else if (key == "--still-at") {
+      std::string v;
+      if (!value(v)) return false;
+      auto eq = v.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) {
+        std::fprintf(stderr, "vagus-send: --still-at wants SYNC=PATH, got '%s'\n", v.c_str());
+        return false;
+      }
+      a.stillsAt.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+    } else if (s == "-" || !s.starts_with("-")) {
+      a.files.push_back(s);
+    } else {
+      std::fprintf(stderr, "vagus-send: unknown option %s\n", s.c_str());
+      return false;
+    }
+  }
+  if (a.files.empty()) a.files.push_back("-");
+  return true;
+}
+
+bool read_input(const std::string& name, std::string& out) {
+  if (name == "-") {
+    out.assign(std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>());
+    return true;
+  }
+  std::ifstream in(name, std::ios::binary);
+  if (!in) return false;
+  out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return true;
+}
+
+// One feedback line, classified just enough to follow blocks.
+struct Line {
+  enum class Kind { BlockStart, BlockEnd, Warning, Prediction, Time, Still, Other } kind =
+      Kind::Other;
+  std::string block;  // block id the line is about ("" when unknown)
+  std::string id;     // the feedback id (syncPointProgress, blockProgress)
+  bool stillAnswer = false;  // a warning that answers a still request
+  bool blockLevel = false;  // a warning about the block itself (id without ':')
+};
+
+Line classify(const std::string& text) {
+  Line l;
+  if (text.starts_with("<?vagus time")) {
+    l.kind = Line::Kind::Time;
+    return l;
+  }
+  if (text.starts_with("<?vagus still")) {
+    l.kind = Line::Kind::Still;
+    return l;
+  }
+  pugi::xml_document doc;
+  if (!doc.load_buffer(text.data(), text.size())) return l;
+  pugi::xml_node root = doc.document_element();
+  std::string name = root.name();
+  if (auto c = name.find(':'); c != std::string::npos) name = name.substr(c + 1);
+  std::string id = root.attribute("id").value();
+  l.id = id;
+  if (name == "blockProgress") {
+    auto c = id.rfind(':');
+    if (c == std::string::npos) return l;
+    l.block = id.substr(0, c);
+    std::string what = id.substr(c + 1);
+    l.kind = what == "end" ? Line::Kind::BlockEnd : Line::Kind::BlockStart;
+  } else if (name == "warningFeedback") {
+    l.kind = Line::Kind::Warning;
+    // The daemon's still warnings carry no id and speak of the still.
+    l.stillAnswer = id.empty() && std::string(root.child_value()).find("still") != std::string::npos;
+    auto c = id.find(':');
+    l.block = id.substr(0, c);
+    l.blockLevel = c == std::string::npos;
+  } else if (name == "predictionFeedback") {
+    l.kind = Line::Kind::Prediction;
+    for (pugi::xml_node n : root.children()) {
+      std::string child = n.name();
+      if (child == "bml" || child.ends_with(":bml")) {
+        l.block = n.attribute("id").value();
+        break;
+      }
+    }
+  }
+  return l;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (!parse_args(argc, argv, args)) {
+    usage(stderr);
+    return kExitError;
+  }
+
+  // Frame the input here too: to know the block ids, and to send one document at a time
+  // followed by a barrier.
+  std::vector<std::string> documents;
+  std::vector<std::string> ids;
+  for (const auto& f : args.files) {
+    std::string text;
+    if (!read_input(f, text)) {
+      std::fprintf(stderr, "vagus-send: cannot read %s\n", f.c_str());
+      return kExitError;
+    }
+    vagus::server::BmlFramer framer({.maxDocumentBytes = std::size_t{1} << 30});
+    std::vector<vagus::server::Frame> frames;
+    framer.feed(text, frames);
+    if (framer.finish(frames) > 0)
+      std::fprintf(stderr, "vagus-send: %s ends inside a document; that part is not sent\n",
+                   f.c_str());
+    for (auto& fr : frames) {
+      if (fr.kind == vagus::server::Frame::Kind::Document) {
+        documents.push_back(std::move(fr.text));
+        ids.push_back(fr.blockId);
+      } else if (fr.kind == vagus::server::Frame::Kind::Instruction) {
+        documents.push_back("<?vagus " + fr.text + "?>");
+        ids.emplace_back();
+      } else if (fr.kind == vagus::server::Frame::Kind::StrayText) {
+        std::fprintf(stderr, "vagus-send: %s: text outside a document skipped: %s\n", f.c_str(),
+                     fr.text.c_str());
+      }
+    }
+  }
+
+  asio::io_context io;
+  tcp::socket socket(io);
+  try {
+    tcp::resolver resolver(io);
+    asio::connect(socket, resolver.resolve(args.host, args.port));
+    socket.set_option(tcp::no_delay(true));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vagus-send: cannot connect to %s:%s: %s\n", args.host.c_str(),
+                 args.port.c_str(), e.what());
+    return kExitError;
+  }
+
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(args.timeout));
+  std::set<std::string> sent, accepted, refusedCandidates, ended;
+  std::size_t barriersOwed = 0;  // <?vagus time?> answers still to come
+  bool warnings = false;
+
+  std::string request;
+  for (std::size_t i = 0; i < documents.size(); ++i) {
+    request += documents[i];
+    request += "\n<?vagus time?>\n";
+    ++barriersOwed;
+    if (!ids[i].empty()) sent.insert(ids[i]);
+  }
+  asio::error_code ec;
+  asio::write(socket, asio::buffer(request), ec);
+  if (ec) {
+    std::fprintf(stderr, "vagus-send: write failed: %s\n", ec.message().c_str());
+    return kExitError;
+  }
+
+  auto pending = [&] {
+    std::size_t n = 0;
+    for (const auto& id : sent)
+      if (!ended.contains(id) && !(refusedCandidates.contains(id) && !accepted.contains(id))) ++n;
+    return n;
+  };
+
+  std::size_t stillsOwed = 0;
+  bool endStillsSent = args.stillsAtEnd.empty();
+  auto ask_still = [&](const std::string& path) {
+    std::string ask = "<?vagus still " + path + "?>\n";
+    asio::write(socket, asio::buffer(ask), ec);
+    if (!ec) ++stillsOwed;
+  };
+
+  std::string buffer;
+  char chunk[65536];
+  bool advanceInFlight = false;
+  while (barriersOwed > 0 || pending() > 0 || stillsOwed > 0 || !endStillsSent) {
+    if (barriersOwed == 0 && pending() == 0 && !endStillsSent) {
+      for (const auto& path : args.stillsAtEnd) ask_still(path);
+      endStillsSent = true;
+      continue;
+    }
+    if (barriersOwed == 0 && pending() > 0 && args.advance > 0 && !advanceInFlight) {
+      std::string step = "<?vagus advance " + std::to_string(args.advance) + "?>\n";
+      asio::write(socket, asio::buffer(step), ec);
+      if (ec) break;
+      advanceInFlight = true;
+    }
+    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (left.count() <= 0) {
+      std::fprintf(stderr, "vagus-send: timeout: %zu block(s) not ended\n", pending());
+      return kExitTimeout;
+    }
+    pollfd p{socket.native_handle(), POLLIN, 0};
+    int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (r <= 0) continue;
+    std::size_t n = socket.read_some(asio::buffer(chunk), ec);
+    if (ec) {
+      std::fprintf(stderr, "vagus-send: connection closed by the daemon: %zu block(s) not ended\n",
+                   pending());
+      return warnings && args.strict ? kExitWarnings : kExitError;
+    }
+    buffer.append(chunk, n);
+    std::size_t nl;
+    while ((nl = buffer.find('\n')) != std::string::npos) {
+      std::string text = buffer.substr(0, nl);
+      buffer.erase(0, nl + 1);
+      if (text.empty()) continue;
+      Line l = classify(text);
+      switch (l.kind) {
+        case Line::Kind::Time:
+          if (advanceInFlight && barriersOwed == 0) {
+            advanceInFlight = false;
+          } else if (barriersOwed > 0) {
+            --barriersOwed;
+            // Every document so far has been performed: blocks with a block-level warning
+            // and no sign of acceptance were refused.
+          }
+          if (args.verbose) std::printf("%s\n", text.c_str());
+          continue;
+        case Line::Kind::Still:
+          if (stillsOwed > 0) --stillsOwed;
+          break;
+        case Line::Kind::BlockStart:
+        case Line::Kind::Prediction: accepted.insert(l.block); break;
+        case Line::Kind::BlockEnd:
+          accepted.insert(l.block);
+          ended.insert(l.block);
+          break;
+        case Line::Kind::Warning:
+          warnings = true;
+          if (l.stillAnswer && stillsOwed > 0) --stillsOwed;
+          if (l.blockLevel) refusedCandidates.insert(l.block);
+          break;
+        case Line::Kind::Other: break;
+      }
+      if (!l.id.empty())
+        for (const auto& [sync, path] : args.stillsAt)
+          if (sync == l.id) ask_still(path);
+      if (!args.quiet || l.kind == Line::Kind::Warning || l.kind == Line::Kind::Still)
+        std::printf("%s\n", text.c_str());
+    }
+    std::fflush(stdout);
+  }
+  std::fflush(stdout);
+  return warnings && args.strict ? kExitWarnings : kExitOk;
+}

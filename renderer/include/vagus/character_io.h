@@ -1,0 +1,82 @@
+// Loading, caching and writing characters.
+//
+//   std::string log;
+//   vagus::Character c = vagus::load_default_character(&log);  // never fails
+//
+// load_default_character() takes ICT-FaceKit Light when the asset search path (assets.h) has
+// it, through the binary cache in user_cache_dir()/characters, and the built-in head otherwise;
+// the log says which character was loaded and from where. Errors a user can cause (missing or
+// malformed files) are values: nullopt plus a message, never an abort.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "vagus/character.h"
+
+namespace vagus {
+
+// The relative path find_asset() is asked for.
+inline constexpr const char* kIctNeutralAsset = "ict-facekit/FaceXModel/generic_neutral_mesh.obj";
+
+struct IctImportOptions {
+  // Shape vertices that move less than this in every axis (in the OBJ's centimetres: 10 um)
+  // count as unmoved: the shapes carry numerical noise far below anything visible.
+  float deltaThreshold = 1e-3f;
+  int maxIdentityModes = 100;  // identity000 .. identity099, as many as exist
+  bool identities = true;
+};
+
+// Imports ICT-FaceKit Light from its FaceXModel folder (the neutral OBJ, every expression OBJ,
+// identityNNN.obj), converting centimetres to metres.
+std::optional<Character> import_ict_facekit(const std::filesystem::path& faceXModelDir,
+                                            std::string* error,
+                                            const IctImportOptions& options = {});
+
+// The small head generated in code (skin, eyeballs with sclera and iris, lids, jaw and a few
+// ARKit-named morph targets), used when no asset is found.
+Character make_builtin_head();
+
+// Binary cache of an imported character. The key covers the format version and the size and
+// modification time of every source file; a missing, stale, truncated or corrupt cache file
+// is reported through nullopt (and a reason), never a crash.
+// Bump whenever the importers or the file layout change: old cache files are then rebuilt.
+inline constexpr std::uint32_t kCharacterCacheVersion = 1;
+bool save_character_cache(const Character& character, const std::filesystem::path& file,
+                          std::uint64_t key, std::string* error);
+std::optional<Character> load_character_cache(const std::filesystem::path& file,
+                                              std::uint64_t key, std::string* error);
+// The key of a set of source files (sizes, mtimes, names, cache version).
+std::uint64_t source_key(const std::filesystem::path& folder);
+
+struct CachedLoadInfo {
+  bool fromCache = false;
+  bool rebuilt = false;          // a cache file existed but was unusable
+  std::filesystem::path cacheFile;
+  double seconds = 0.0;
+};
+// ICT-FaceKit through the cache: reads the cache when it matches the sources, else imports and
+// writes it. cacheDir empty: user_cache_dir()/characters.
+std::optional<Character> load_ict_facekit_cached(const std::filesystem::path& faceXModelDir,
+                                                 std::string* log, CachedLoadInfo* info = nullptr,
+                                                 std::filesystem::path cacheDir = {});
+
+// ICT-FaceKit if found along the asset search path, else the built-in head.
+Character load_default_character(std::string* log);
+
+// glTF 2.0 (.gltf with external or embedded buffers, or .glb): meshes (all primitives merged,
+// node transforms applied), materials, textures (decoded to RGBA8), morph targets (sparse
+// accessors included), skins and joints.
+std::optional<Character> load_gltf(const std::filesystem::path& file, std::string* error);
+// Writes a Character as glTF 2.0 (.gltf + embedded buffer, or .glb by extension) with its
+// expressions and identities as morph targets (sparse accessors), materials, textures
+// (PNG), skin and joints.
+bool save_gltf(const Character& character, const std::filesystem::path& file, std::string* error);
+
+// Geometry helpers used by the importers.
+// Least-squares sphere through points: centre and radius; false if degenerate.
+bool fit_sphere(const glm::vec3* points, std::size_t count, glm::vec3& centre, float& radius);
+
+}  // namespace vagus

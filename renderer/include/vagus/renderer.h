@@ -1,0 +1,213 @@
+// Renderer: draws a FaceState of a Character and hands the pixels back.
+//
+//   auto made = vagus::create_renderer({.width = 1280, .height = 720}, character);
+//   if (!made.renderer) { log(made.error); return; }
+//   vagus::Frame frame = made.renderer->draw(face_state);   // RGBA, top row first
+//   vagus::write_png("still.png", frame);                   // vagus/image_io.h
+//
+// Backends (RendererDesc::backend):
+//  - Offscreen: EGL (an enumerated EGL device, else the surfaceless platform; no display
+//    server), OpenGL 4.5 core, framebuffer objects (multisampled when asked, then resolved).
+//    The default.
+//  - Window: a GLFW window (X11) with the same GL draw path; draw() also presents.
+//  - Null: no GL at all. Runs the rig and returns frames of the requested size whose
+//    content is documented (see null_frame_content() below): code above the renderer can
+//    be tested anywhere.
+// Every desc field's zero value is a sensible default (sokol style). Errors a user can
+// cause (no EGL, no shader dir, bad size) come back as CreateResult::error, never an abort.
+// A Renderer is bound to the thread that created it (GL contexts are thread-bound).
+//
+// Link: vagus_renderer (brings EGL, OpenGL (glvnd), GLFW, libpng, turbojpeg).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "vagus/character.h"
+#include "vagus/face_state.h"
+
+namespace vagus {
+
+// The largest framebuffer any backend accepts (4K UHD).
+inline constexpr int kMaxFrameWidth = 3840;
+inline constexpr int kMaxFrameHeight = 2160;
+inline constexpr int kDefaultFrameWidth = 640;
+inline constexpr int kDefaultFrameHeight = 480;
+
+enum class Backend : std::uint8_t {
+  Default,    // Offscreen
+  Offscreen,  // EGL surfaceless
+  Window,     // GLFW (X11)
+  Null,       // no GL; rig only
+};
+
+enum class DevicePreference : std::uint8_t {
+  Default,   // the VAGUS_SOFTWARE_GL / LIBGL_ALWAYS_SOFTWARE environment decides, else GPU
+  Software,  // Mesa llvmpipe (EGL_MESA_device_software / LIBGL_ALWAYS_SOFTWARE)
+  Hardware,  // the first non-software EGL device; falls back to software when none
+};
+
+// Camera presets for "views" of the face.
+enum class CameraView : std::uint8_t { Front, ThreeQuarter, Profile };
+inline constexpr std::array<const char*, 3> kCameraViewNames = {"front", "three-quarter",
+                                                                "profile"};
+
+struct Camera {
+  glm::vec3 eye{0.0f, 0.0f, 0.6f};     // character space, metres
+  glm::vec3 target{0.0f, 0.0f, 0.0f};
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  float fovY = 0.0f;                   // radians; 0: 25 degrees (a portrait lens)
+  float nearPlane = 0.0f, farPlane = 0.0f;  // 0: 0.05 m and 5 m
+};
+
+// A camera framing the character's head for a view. aspect = width / height.
+Camera camera_preset(CameraView view, const Character& character, float aspect);
+
+// The projection * view matrix every backend uses (OpenGL clip space, y up).
+glm::mat4 view_projection(const Camera& camera, float aspect);
+// Where a character-space point lands in a frame: x right, y down from the top-left corner,
+// in pixels. false when the point is behind the camera.
+bool project_to_pixel(const Camera& camera, int width, int height, const glm::vec3& point,
+                      glm::vec2& pixel);
+
+// Three-point light plus an environment term. Intensities are linear radiance scales.
+struct LightRig {
+  glm::vec3 keyDirection{0.0f};   // toward the light; 0: upper left front (-0.45, 0.55, 0.70)
+  glm::vec3 keyColour{0.0f};      // 0: warm white (1.00, 0.96, 0.90)
+  float keyIntensity = 0.0f;      // 0: 2.4
+  glm::vec3 fillDirection{0.0f};  // 0: right, low (0.65, 0.05, 0.75)
+  float fillIntensity = 0.0f;     // 0: 0.7 (cool)
+  glm::vec3 rimDirection{0.0f};   // 0: behind above (0.2, 0.6, -0.8)
+  float rimIntensity = 0.0f;      // 0: 1.4
+  // Softness of the key light's shadow edge: the standard deviation (metres) of the blur of
+  // the variance shadow map, so the penumbra is about 4x this wide. 0: 3.5 mm; negative: hard.
+  float keyShadowSoftness = 0.0f;
+  float environment = 0.0f;       // 0: 0.35 (hemispheric sky/ground ambient)
+  float exposure = 0.0f;          // 0: 1.0; scales radiance before ACES tone mapping
+  bool useSceneLuminance = false; // scale exposure by FaceState::luminance / 100 cd/m2
+};
+
+// Skin appearance of the identity (not the moment: moments come through FaceState).
+struct SkinDesc {
+  // Melanin 0 (very light) .. 1 (very dark). Zero default is not "none": see below.
+  float melanin = 0.3f;
+  float perfusionGain = 1.0f;   // scales the blood perfusion map (cheeks, nose, lips, ears)
+  float poreStrength = 1.0f;    // fine normal detail (pores) strength, 0 off
+  float wrinkleStrength = 1.0f; // shading of compression from the tension attribute, 0 off
+  std::uint32_t mapSeed = 0;    // seed of the generated skin maps (albedo, pores); 0: 1
+};
+
+// What draw() shows. MaterialId paints each MaterialKind in one flat colour (material_id_colour)
+// without lighting or blending, so tests can count pixels of a part (iris, sclera, skin).
+enum class DebugView : std::uint8_t { Shaded, MaterialId, Normals };
+
+// The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0 or 255 per channel,
+// 128 for Eyelashes' grey); distinct for every kind.
+std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind);
+
+struct RendererDesc {
+  Backend backend = Backend::Default;
+  DevicePreference device = DevicePreference::Default;
+  int width = 0, height = 0;    // 0: kDefaultFrameWidth x kDefaultFrameHeight
+  int samples = 0;              // MSAA samples; 0: 1 on llvmpipe (MSAA is 5-7x slower), 4 on a GPU
+  bool fxaa = false;            // a post FXAA pass (about +70 % frame time on llvmpipe)
+  int shadowMapSize = 0;        // 0: 256; key-light shadow map edge in texels (64..8192)
+  // The shadow map is kept while the light is still and no vertex moved more than this
+  // many shadow-map texels since it was drawn; 0: 0.5. Negative: redraw on any change.
+  float shadowReuseTexels = 0.0f;
+  // Waits for the GPU (glFinish) after each stage so FrameTimings splits the frame by stage;
+  // costs some speed, for benchmarks and diagnosis only.
+  bool profile = false;
+  CameraView view = CameraView::Front;
+  LightRig light;
+  SkinDesc skin;
+  std::string shaderDir;        // empty: $VAGUS_SHADER_DIR, then the build's shaders/
+  bool warmUp = true;           // one hidden draw of every pipeline at create (llvmpipe JIT)
+  DebugView debugView = DebugView::Shaded;
+  // Window backend only.
+  std::string windowTitle;      // empty: "Vagus"
+  bool windowVisible = true;    // false: a hidden window (tests)
+  bool vsync = false;
+};
+
+// One rendered image. rgba: width * height * 4 bytes, sRGB-encoded, top row first.
+struct Frame {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;
+  std::uint64_t sequence = 0;   // 1 for the first draw of a renderer, then +1 per draw
+};
+
+struct RendererInfo {
+  std::string backend;   // "egl-offscreen", "glfw-window", "null"
+  std::string device;    // GL_RENDERER (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)") or "none"
+  std::string version;   // GL_VERSION or "none"
+  int samples = 1;       // the MSAA sample count in effect
+  bool software = false; // a CPU rasteriser
+  double startupSeconds = 0.0;  // create(), including warm-up
+};
+
+// Where the last draw() spent its time, milliseconds of wall-clock time. Without
+// RendererDesc::profile the GPU stages overlap and only rig, upload and total are exact.
+struct FrameTimings {
+  double rig = 0.0;       // CPU rig (skipped when the pose did not change)
+  double upload = 0.0;    // vertex buffers, TensionMap, crease field, sweat/tear texture
+  double shadow = 0.0;    // key-light shadow map (0 when reused)
+  double face = 0.0;      // opaque and blended parts
+  double post = 0.0;      // resolve and FXAA
+  double readback = 0.0;  // glReadPixels into the Frame
+  double total = 0.0;
+  bool rigSkipped = false, shadowReused = false;
+};
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+
+  // Renders the state and reads the frame back. Never throws for a bad state: values out
+  // of range are clamped, a state for another character draws this one.
+  virtual Frame draw(const FaceState& state) = 0;
+
+  // Resizes the framebuffer. false (and nothing changes) outside 1..kMax sizes.
+  virtual bool resize(int width, int height) = 0;
+
+  virtual void set_camera(const Camera& camera) = 0;
+  virtual void set_view(CameraView view) = 0;  // camera_preset for the current aspect
+  virtual Camera camera() const = 0;
+  virtual void set_light(const LightRig& light) = 0;
+  virtual void set_skin(const SkinDesc& skin) = 0;
+  virtual void set_debug_view(DebugView view) = 0;
+
+  virtual RendererInfo info() const = 0;
+  virtual const Character& character() const = 0;
+  virtual int width() const = 0;
+  virtual int height() const = 0;
+
+  // Window backend: processes window events; true once the user asked to close it.
+  // Other backends: always false.
+  virtual bool poll_close() { return false; }
+
+  // Stage times of the last draw() (all zero before the first and on the Null backend).
+  virtual FrameTimings last_timings() const { return {}; }
+};
+
+struct CreateResult {
+  std::unique_ptr<Renderer> renderer;  // null on failure
+  std::string error;                   // why, when renderer is null
+};
+
+CreateResult create_renderer(const RendererDesc& desc, std::shared_ptr<const Character> character);
+
+// What the Null backend draws: a vertical gradient whose colour follows the state so tests
+// above the renderer can see it change. Pixel (x, y), y = 0 top:
+//   R = 255 * skinTone, G = 255 * pupil, B = 255 * (y / (height - 1)), A = 255.
+void null_frame_content(const FaceState& state, Frame& frame);
+
+// Parses "front" | "three-quarter" | "profile"; false for anything else.
+bool parse_camera_view(const std::string& text, CameraView& view);
+
+}  // namespace vagus

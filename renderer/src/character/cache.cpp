@@ -1,0 +1,387 @@
+// The binary character cache and the default-character entry point.
+//
+// File layout (little-endian, as written by this machine; the magic detects a foreign order):
+//   magic "VAGUSCHR" | u32 version | u32 0 | u64 key | u64 payload bytes | u64 payload hash
+//   payload: the Character's fields in declaration order, each vector as u64 count + raw
+//   elements, each string as u64 length + bytes.
+// A file that is short, has another magic, version or key, or whose payload hash differs is
+// rejected; the caller then imports again and rewrites it.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+#include <type_traits>
+
+#include "vagus/assets.h"
+#include "vagus/character_io.h"
+
+namespace vagus {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr char kMagic[8] = {'V', 'A', 'G', 'U', 'S', 'C', 'H', 'R'};
+constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8 + 8;
+// Larger counts than this in a cache file mean corruption (ICT-FaceKit needs under 3e6).
+constexpr std::uint64_t kMaxElements = 1ull << 28;
+
+// A 64-bit hash over 8-byte words (FNV-style mixing per word): fast enough to check a 20 MB
+// payload in a few milliseconds and to catch truncation and bit rot.
+std::uint64_t hash_bytes(const std::uint8_t* data, std::size_t size, std::uint64_t h) {
+  constexpr std::uint64_t kPrime = 0x100000001B3ull;
+  std::size_t i = 0;
+  for (; i + 8 <= size; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, data + i, 8);
+    h = (h ^ w) * kPrime;
+    h ^= h >> 29;
+  }
+  for (; i < size; ++i) h = (h ^ data[i]) * kPrime;
+  return h;
+}
+constexpr std::uint64_t kHashSeed = 0xCBF29CE484222325ull;
+
+struct Writer {
+  std::vector<std::uint8_t> bytes;
+  void raw(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    bytes.insert(bytes.end(), b, b + n);
+  }
+  template <class T> void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    raw(&v, sizeof v);
+  }
+  template <class T> void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    if (!v.empty()) raw(v.data(), v.size() * sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod<std::uint64_t>(s.size());
+    raw(s.data(), s.size());
+  }
+};
+
+struct Reader {
+  const std::uint8_t* p;
+  const std::uint8_t* end;
+  bool ok = true;
+  bool raw(void* out, std::size_t n) {
+    if (!ok || static_cast<std::size_t>(end - p) < n) return ok = false;
+    std::memcpy(out, p, n);
+    p += n;
+    return true;
+  }
+  template <class T> bool pod(T& v) { return raw(&v, sizeof v); }
+  template <class T> bool vec(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    if (!pod(n) || n > kMaxElements || n * sizeof(T) > static_cast<std::uint64_t>(end - p))
+      return ok = false;
+    v.resize(static_cast<std::size_t>(n));
+    return n == 0 || raw(v.data(), static_cast<std::size_t>(n) * sizeof(T));
+  }
+  bool str(std::string& s) {
+    std::uint64_t n = 0;
+    if (!pod(n) || n > static_cast<std::uint64_t>(end - p)) return ok = false;
+    s.assign(reinterpret_cast<const char*>(p), static_cast<std::size_t>(n));
+    p += n;
+    return true;
+  }
+};
+
+void write_target(Writer& w, const MorphTarget& t) {
+  w.str(t.name);
+  w.vec(t.vertices);
+  w.vec(t.deltas);
+}
+bool read_target(Reader& r, MorphTarget& t) {
+  return r.str(t.name) && r.vec(t.vertices) && r.vec(t.deltas) &&
+         t.vertices.size() == t.deltas.size();
+}
+
+std::vector<std::uint8_t> serialise(const Character& c) {
+  Writer w;
+  w.str(c.name);
+  w.str(c.source);
+  w.vec(c.positions);
+  w.vec(c.normals);
+  w.vec(c.uvs);
+  w.vec(c.indices);
+  w.pod<std::uint64_t>(c.submeshes.size());
+  for (const auto& s : c.submeshes) {
+    w.str(s.name);
+    w.pod(s.material);
+    w.pod(s.firstIndex);
+    w.pod(s.indexCount);
+    w.pod(s.firstVertex);
+    w.pod(s.vertexCount);
+  }
+  w.pod<std::uint64_t>(c.materials.size());
+  for (const auto& m : c.materials) {
+    w.str(m.name);
+    w.pod(m.kind);
+    w.pod(m.baseColour);
+    w.pod(m.roughness);
+    w.pod(m.metallic);
+    w.pod(m.baseColourTexture);
+    w.pod<std::uint8_t>(m.alphaBlend ? 1 : 0);
+  }
+  w.pod<std::uint64_t>(c.textures.size());
+  for (const auto& t : c.textures) {
+    w.pod(t.width);
+    w.pod(t.height);
+    w.pod(t.channels);
+    w.vec(t.pixels);
+  }
+  w.pod<std::uint64_t>(c.expressions.size());
+  for (const auto& t : c.expressions) write_target(w, t);
+  w.pod<std::uint64_t>(c.identities.size());
+  for (const auto& t : c.identities) write_target(w, t);
+  w.pod<std::uint64_t>(c.joints.size());
+  for (const auto& j : c.joints) {
+    w.str(j.name);
+    w.pod(j.parent);
+    w.pod(j.restTranslation);
+    w.pod(j.restRotation);
+    w.pod(j.restScale);
+    w.pod(j.inverseBind);
+  }
+  w.vec(c.jointIndices);
+  w.vec(c.jointWeights);
+  for (const Eye* e : {&c.leftEye, &c.rightEye}) {
+    w.pod(e->centre);
+    w.pod(e->radius);
+    w.pod(e->firstVertex);
+    w.pod(e->vertexCount);
+  }
+  w.pod(c.skinVertexCount);
+  w.vec(c.seamSources);
+  return std::move(w.bytes);
+}
+
+bool deserialise(Reader& r, Character& c) {
+  std::uint64_t n = 0;
+  if (!(r.str(c.name) && r.str(c.source) && r.vec(c.positions) && r.vec(c.normals) &&
+        r.vec(c.uvs) && r.vec(c.indices)))
+    return false;
+  if (!r.pod(n) || n > kMaxElements) return false;
+  c.submeshes.resize(static_cast<std::size_t>(n));
+  for (auto& s : c.submeshes)
+    if (!(r.str(s.name) && r.pod(s.material) && r.pod(s.firstIndex) && r.pod(s.indexCount) &&
+          r.pod(s.firstVertex) && r.pod(s.vertexCount)))
+      return false;
+  if (!r.pod(n) || n > kMaxElements) return false;
+  c.materials.resize(static_cast<std::size_t>(n));
+  for (auto& m : c.materials) {
+    std::uint8_t blend = 0;
+    if (!(r.str(m.name) && r.pod(m.kind) && r.pod(m.baseColour) && r.pod(m.roughness) &&
+          r.pod(m.metallic) && r.pod(m.baseColourTexture) && r.pod(blend)))
+      return false;
+    m.alphaBlend = blend != 0;
+  }
+  if (!r.pod(n) || n > kMaxElements) return false;
+  c.textures.resize(static_cast<std::size_t>(n));
+  for (auto& t : c.textures)
+    if (!(r.pod(t.width) && r.pod(t.height) && r.pod(t.channels) && r.vec(t.pixels))) return false;
+  for (auto* list : {&c.expressions, &c.identities}) {
+    if (!r.pod(n) || n > kMaxElements) return false;
+    list->resize(static_cast<std::size_t>(n));
+    for (auto& t : *list)
+      if (!read_target(r, t)) return false;
+  }
+  if (!r.pod(n) || n > kMaxElements) return false;
+  c.joints.resize(static_cast<std::size_t>(n));
+  for (auto& j : c.joints)
+    if (!(r.str(j.name) && r.pod(j.parent) && r.pod(j.restTranslation) && r.pod(j.restRotation) &&
+          r.pod(j.restScale) && r.pod(j.inverseBind)))
+      return false;
+  if (!(r.vec(c.jointIndices) && r.vec(c.jointWeights))) return false;
+  for (Eye* e : {&c.leftEye, &c.rightEye})
+    if (!(r.pod(e->centre) && r.pod(e->radius) && r.pod(e->firstVertex) && r.pod(e->vertexCount)))
+      return false;
+  if (!(r.pod(c.skinVertexCount) && r.vec(c.seamSources))) return false;
+  return r.ok && r.p == r.end;
+}
+
+// Structural checks a payload that hashed right must still pass before anyone indexes with it.
+bool consistent(const Character& c) {
+  const std::size_t n = c.positions.size();
+  if (c.normals.size() != n || c.uvs.size() != n || c.seamSources.size() > n) return false;
+  if (c.indices.size() % 3 != 0) return false;
+  for (std::uint32_t i : c.indices)
+    if (i >= n) return false;
+  const std::size_t originals = n - c.seamSources.size();
+  for (std::uint32_t s : c.seamSources)
+    if (s >= originals) return false;
+  for (const auto* list : {&c.expressions, &c.identities})
+    for (const auto& t : *list)
+      for (std::uint32_t v : t.vertices)
+        if (v >= originals) return false;
+  for (const auto& s : c.submeshes)
+    if (s.firstIndex + static_cast<std::uint64_t>(s.indexCount) > c.indices.size() ||
+        s.material < 0 || static_cast<std::size_t>(s.material) >= c.materials.size())
+      return false;
+  for (const Eye* e : {&c.leftEye, &c.rightEye})
+    if (e->firstVertex + static_cast<std::uint64_t>(e->vertexCount) > originals) return false;
+  return true;
+}
+
+std::uint64_t mix(std::uint64_t h, std::uint64_t v) { return hash_bytes(reinterpret_cast<const std::uint8_t*>(&v), 8, h); }
+
+}  // namespace
+
+bool save_character_cache(const Character& character, const fs::path& file, std::uint64_t key,
+                          std::string* error) {
+  const std::vector<std::uint8_t> payload = serialise(character);
+  Writer header;
+  header.raw(kMagic, 8);
+  header.pod<std::uint32_t>(kCharacterCacheVersion);
+  header.pod<std::uint32_t>(0);
+  header.pod<std::uint64_t>(key);
+  header.pod<std::uint64_t>(payload.size());
+  header.pod<std::uint64_t>(hash_bytes(payload.data(), payload.size(), kHashSeed));
+  std::error_code ec;
+  fs::create_directories(file.parent_path(), ec);
+  // Write beside the target, then rename: a reader never sees half a file.
+  const fs::path tmp = file.string() + ".tmp" + std::to_string(
+      std::chrono::steady_clock::now().time_since_epoch().count());
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) {
+    if (error) *error = "cache: cannot write " + tmp.string();
+    return false;
+  }
+  bool ok = std::fwrite(header.bytes.data(), 1, header.bytes.size(), f) == header.bytes.size() &&
+            std::fwrite(payload.data(), 1, payload.size(), f) == payload.size();
+  ok = (std::fclose(f) == 0) && ok;
+  if (ok) fs::rename(tmp, file, ec);
+  if (!ok || ec) {
+    fs::remove(tmp, ec);
+    if (error) *error = "cache: cannot write " + file.string();
+    return false;
+  }
+  return true;
+}
+
+std::optional<Character> load_character_cache(const fs::path& file, std::uint64_t key,
+                                              std::string* error) {
+  auto fail = [&](const std::string& why) -> std::optional<Character> {
+    if (error) *error = "cache " + file.string() + ": " + why;
+    return std::nullopt;
+  };
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (!f) return fail("absent");
+  std::vector<std::uint8_t> bytes;
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  std::fseek(f, 0, SEEK_SET);
+  if (size > 0) {
+    bytes.resize(static_cast<std::size_t>(size));
+    if (std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) bytes.clear();
+  }
+  std::fclose(f);
+  if (bytes.size() < kHeaderBytes) return fail("truncated header");
+  Reader h{bytes.data(), bytes.data() + kHeaderBytes};
+  char magic[8];
+  std::uint32_t version = 0, reserved = 0;
+  std::uint64_t fileKey = 0, payloadSize = 0, payloadHash = 0;
+  h.raw(magic, 8);
+  h.pod(version);
+  h.pod(reserved);
+  h.pod(fileKey);
+  h.pod(payloadSize);
+  h.pod(payloadHash);
+  if (std::memcmp(magic, kMagic, 8) != 0) return fail("not a character cache");
+  if (version != kCharacterCacheVersion) return fail("format version " + std::to_string(version));
+  if (fileKey != key) return fail("stale (sources changed)");
+  if (payloadSize != bytes.size() - kHeaderBytes) return fail("truncated payload");
+  const std::uint8_t* payload = bytes.data() + kHeaderBytes;
+  if (hash_bytes(payload, payloadSize, kHashSeed) != payloadHash) return fail("corrupt payload");
+  Character c;
+  Reader r{payload, payload + payloadSize};
+  if (!deserialise(r, c) || !consistent(c)) return fail("malformed payload");
+  return c;
+}
+
+std::uint64_t source_key(const fs::path& folder) {
+  std::vector<std::pair<std::string, std::uint64_t>> entries;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(folder, ec)) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".obj" && ext != ".mtl" && ext != ".json") continue;
+    std::uint64_t h = mix(kHashSeed, e.file_size(ec));
+    const auto t = fs::last_write_time(e.path(), ec);
+    h = mix(h, static_cast<std::uint64_t>(t.time_since_epoch().count()));
+    entries.emplace_back(e.path().filename().string(), h);
+  }
+  std::sort(entries.begin(), entries.end());
+  std::uint64_t key = mix(kHashSeed, kCharacterCacheVersion);
+  for (const auto& [name, h] : entries) {
+    key = hash_bytes(reinterpret_cast<const std::uint8_t*>(name.data()), name.size(), key);
+    key = mix(key, h);
+  }
+  return key;
+}
+
+std::optional<Character> load_ict_facekit_cached(const fs::path& dir, std::string* log,
+                                                 CachedLoadInfo* info, fs::path cacheDir) {
+  const auto start = std::chrono::steady_clock::now();
+  CachedLoadInfo local;
+  CachedLoadInfo& out = info ? *info : local;
+  out = {};
+  if (cacheDir.empty()) cacheDir = user_cache_dir() / "characters";
+  out.cacheFile = cacheDir / "ict-facekit.vgc";
+  const IctImportOptions options;
+  std::uint64_t key = source_key(dir);
+  // The import options and the source folder are part of what the cache holds.
+  key = mix(key, static_cast<std::uint64_t>(options.deltaThreshold * 1e9f));
+  key = mix(key, static_cast<std::uint64_t>(options.maxIdentityModes));
+  std::error_code absEc;
+  const fs::path absolute = fs::absolute(dir, absEc);
+  const std::string dirName = (absEc ? dir : absolute).lexically_normal().string();
+  key = hash_bytes(reinterpret_cast<const std::uint8_t*>(dirName.data()), dirName.size(), key);
+
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::string why;
+  std::error_code ec;
+  const bool existed = fs::exists(out.cacheFile, ec);
+  if (auto c = load_character_cache(out.cacheFile, key, &why)) {
+    out.fromCache = true;
+    out.seconds = elapsed();
+    if (log) *log += "character: ict-facekit from cache " + out.cacheFile.string() + "\n";
+    return c;
+  }
+  out.rebuilt = existed;
+  if (log && existed) *log += "character: " + why + "; importing again\n";
+  std::string err;
+  auto c = import_ict_facekit(dir, &err, options);
+  if (!c) {
+    if (log) *log += "character: " + err + "\n";
+    return std::nullopt;
+  }
+  if (!save_character_cache(*c, out.cacheFile, key, &err) && log)
+    *log += "character: " + err + " (continuing without a cache)\n";
+  out.seconds = elapsed();
+  if (log) *log += "character: ict-facekit imported from " + dir.string() + "\n";
+  return c;
+}
+
+Character load_default_character(std::string* log) {
+  if (auto neutral = find_asset(kIctNeutralAsset)) {
+    std::string local;
+    if (auto c = load_ict_facekit_cached(neutral->parent_path(), &local)) {
+      if (log) *log += local;
+      return std::move(*c);
+    }
+    if (log) *log += local + "character: ICT-FaceKit unusable, falling back to the built-in head\n";
+  } else if (log) {
+    *log += "character: no ICT-FaceKit (" + std::string(kIctNeutralAsset) +
+            ") along the asset search path; using the built-in head\n";
+  }
+  Character c = make_builtin_head();
+  if (log) *log += "character: builtin-head (generated)\n";
+  return c;
+}
+
+}  // namespace vagus

@@ -1,0 +1,115 @@
+#include <algorithm>
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "vagus/renderer.h"
+
+namespace vagus {
+
+namespace {
+constexpr float kDefaultFovY = 25.0f * 3.14159265f / 180.0f;
+}
+
+Camera camera_preset(CameraView view, const Character& character, float aspect) {
+  // Frame the face from the eyes: the target sits between brows and chin, the distance fits
+  // about 4.6 interocular distances vertically (brow to chin with a margin).
+  glm::vec3 mid = 0.5f * (character.leftEye.centre + character.rightEye.centre);
+  float iod = glm::length(character.leftEye.centre - character.rightEye.centre);
+  if (iod < 1e-3f) {
+    glm::vec3 lo(1e9f), hi(-1e9f);
+    for (const auto& p : character.positions) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    if (character.positions.empty()) lo = hi = glm::vec3(0.0f);
+    iod = 0.063f;
+    mid = glm::vec3(0.5f * (lo.x + hi.x), lo.y + 0.62f * (hi.y - lo.y), hi.z - 0.03f);
+  }
+  const glm::vec3 target = mid + glm::vec3(0.0f, -0.85f * iod, -0.4f * iod);
+  const float halfHeight = 2.15f * iod;
+  const float halfFov = 0.5f * kDefaultFovY;
+  float distance = halfHeight / std::tan(halfFov);
+  if (aspect > 0.0f && aspect < 0.8f) distance *= 0.8f / aspect;  // portrait frames: fit width
+  float yaw = 0.0f;
+  switch (view) {
+    case CameraView::Front: yaw = 0.0f; break;
+    case CameraView::ThreeQuarter: yaw = 0.61f; break;  // 35 degrees, to the character's left
+    case CameraView::Profile: yaw = 1.5708f; break;
+  }
+  Camera camera;
+  camera.target = target;
+  camera.eye = target + distance * glm::vec3(std::sin(yaw), 0.04f, std::cos(yaw));
+  camera.fovY = kDefaultFovY;
+  camera.nearPlane = std::max(0.05f, distance * 0.3f);
+  camera.farPlane = distance * 4.0f;
+  return camera;
+}
+
+glm::mat4 view_projection(const Camera& camera, float aspect) {
+  const float fov = camera.fovY > 0.0f ? camera.fovY : kDefaultFovY;
+  const float zn = camera.nearPlane > 0.0f ? camera.nearPlane : 0.05f;
+  const float zf = camera.farPlane > zn ? camera.farPlane : 5.0f;
+  const glm::mat4 proj = glm::perspective(fov, aspect > 0.0f ? aspect : 1.0f, zn, zf);
+  return proj * glm::lookAt(camera.eye, camera.target, camera.up);
+}
+
+bool project_to_pixel(const Camera& camera, int width, int height, const glm::vec3& point,
+                      glm::vec2& pixel) {
+  const glm::vec4 clip =
+      view_projection(camera, static_cast<float>(width) / static_cast<float>(height)) *
+      glm::vec4(point, 1.0f);
+  if (clip.w <= 0.0f) return false;
+  const float x = clip.x / clip.w, y = clip.y / clip.w;
+  pixel = glm::vec2((x * 0.5f + 0.5f) * static_cast<float>(width),
+                    (0.5f - y * 0.5f) * static_cast<float>(height));
+  return true;
+}
+
+bool parse_camera_view(const std::string& text, CameraView& view) {
+  for (std::size_t i = 0; i < kCameraViewNames.size(); ++i)
+    if (text == kCameraViewNames[i]) {
+      view = static_cast<CameraView>(i);
+      return true;
+    }
+  return false;
+}
+
+std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind) {
+  // Must match material_id_colour() in shaders/face.frag.
+  static constexpr std::array<std::array<std::uint8_t, 3>, 11> kIds = {{{255, 0, 0},
+                                                                        {0, 255, 0},
+                                                                        {0, 0, 255},
+                                                                        {255, 255, 0},
+                                                                        {255, 0, 255},
+                                                                        {0, 255, 255},
+                                                                        {255, 128, 0},
+                                                                        {128, 0, 255},
+                                                                        {0, 128, 0},
+                                                                        {128, 128, 128},
+                                                                        {255, 255, 255}}};
+  const auto i = static_cast<std::size_t>(kind);
+  return i < kIds.size() ? kIds[i] : kIds.back();
+}
+
+void null_frame_content(const FaceState& state, Frame& frame) {
+  const auto w = static_cast<std::size_t>(std::max(frame.width, 0));
+  const auto h = static_cast<std::size_t>(std::max(frame.height, 0));
+  frame.rgba.resize(w * h * 4);
+  auto byte = [](float v) {
+    return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+  };
+  const std::uint8_t r = byte(state.effectors.skinTone), g = byte(state.effectors.pupil);
+  for (std::size_t y = 0; y < h; ++y) {
+    const std::uint8_t b = byte(h > 1 ? static_cast<float>(y) / static_cast<float>(h - 1) : 0.0f);
+    std::uint8_t* row = frame.rgba.data() + y * w * 4;
+    for (std::size_t x = 0; x < w; ++x) {
+      row[x * 4 + 0] = r;
+      row[x * 4 + 1] = g;
+      row[x * 4 + 2] = b;
+      row[x * 4 + 3] = 255;
+    }
+  }
+}
+
+}  // namespace vagus

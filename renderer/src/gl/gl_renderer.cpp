@@ -1,0 +1,1019 @@
+// The GL backend: one draw path for the EGL offscreen and the GLFW window contexts.
+//
+// Per frame: CPU rig -> upload positions/normals (and the TensionMap) -> key-light shadow
+// map -> face pass into a multisampled framebuffer (opaque parts front to back, then the
+// premultiplied-alpha parts: eye occlusion, eye blend, tear line, eyelashes) -> resolve ->
+// optional FXAA -> glReadPixels (and a blit to the window). The projection is flipped
+// vertically so the framebuffer's first row is the image's top row: no CPU row flip.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "gl/crease_field.h"
+#include "gl/gl_api.h"
+#include "gl/gl_context.h"
+#include "gl/null_renderer.h"
+#include "gl/shader_program.h"
+#include "gl/skin_maps.h"
+#include "vagus/renderer.h"
+#include "vagus/rig.h"
+#include "vagus/tension_map.h"
+
+namespace vagus {
+namespace gl {
+namespace {
+
+constexpr int kLutWidth = 128, kLutHeight = 64;
+constexpr int kDetailSize = 512;
+// The key light's variance shadow map (Donnelly & Lauritzen 2006): moments (z, z^2) blurred
+// by a separable Gaussian, so the penumbra is soft and one bilinear fetch shades a pixel.
+constexpr int kDefaultShadowMapSize = 256;
+constexpr float kDefaultShadowSoftness = 0.0035f;  // metres, Gaussian sigma of the edge
+constexpr int kShadowBlurTaps = 4;                 // per side, see shadow_blur.frag
+constexpr float kDefaultShadowReuseTexels = 0.5f;
+constexpr float kDetailRepeat = 14.0f;  // pore tile repeats across the face's UV square
+constexpr float kIrisDiameterMm = 11.7f;  // adult human mean (horizontal visible iris)
+// Pupil diameter behind effectors.pupil 0..1 (the light-reflex range of Pamplona et al.).
+constexpr float kPupilMinMm = 1.85f, kPupilMaxMm = 7.89f;
+
+bool is_transparent(const Material& m) {
+  switch (m.kind) {
+    case MaterialKind::Sclera:  // its cornea is clear (see face.frag)
+    case MaterialKind::LacrimalFluid:
+    case MaterialKind::EyeBlend:
+    case MaterialKind::EyeOcclusion:
+    case MaterialKind::Eyelashes: return true;
+    default: break;
+  }
+  return m.alphaBlend;
+}
+
+// Draw order inside each list: skin first (it hides most of the rest: early depth rejects),
+// then eyes, then the mouth. Transparent: occlusion, blend, tear line, lashes on top.
+int draw_rank(MaterialKind kind) {
+  switch (kind) {
+    case MaterialKind::Skin: return 0;
+    case MaterialKind::Iris: return 2;
+    case MaterialKind::Teeth: return 3;
+    case MaterialKind::GumsTongue: return 4;
+    case MaterialKind::MouthSocket: return 5;
+    case MaterialKind::Generic: return 6;
+    case MaterialKind::Sclera: return 9;
+    case MaterialKind::EyeOcclusion: return 10;
+    case MaterialKind::EyeBlend: return 11;
+    case MaterialKind::LacrimalFluid: return 12;
+    case MaterialKind::Eyelashes: return 13;
+  }
+  return 6;
+}
+
+float default_roughness(MaterialKind kind, float fallback) {
+  switch (kind) {
+    case MaterialKind::Skin: return 0.46f;
+    case MaterialKind::Teeth: return 0.25f;
+    case MaterialKind::GumsTongue: return 0.3f;
+    case MaterialKind::Sclera:
+    case MaterialKind::Iris: return 0.08f;
+    default: break;
+  }
+  return fallback;
+}
+
+struct Part {
+  GLsizei count = 0;
+  std::size_t offsetBytes = 0;
+  MaterialKind kind = MaterialKind::Generic;
+  glm::vec4 baseColour{0.8f};
+  float roughness = 0.5f;
+  bool transparent = false;
+  bool cull = false;
+};
+
+glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? v : d; }
+float or_default(float v, float d) { return v > 0.0f ? v : d; }
+
+int default_samples(bool software) {
+  // llvmpipe's multisampling costs 5-7x a single-sampled frame and FXAA about +70 %
+  // (bench_render), so live frames on the software rasteriser are single-sampled; offline
+  // rendering asks for FXAA (vagus-render does). GPUs get 4x MSAA.
+  return software ? 1 : 4;
+}
+
+class GlRenderer final : public Renderer {
+ public:
+  GlRenderer(const RendererDesc& desc, std::shared_ptr<const Character> character)
+      : desc_(desc), character_(std::move(character)) {}
+  ~GlRenderer() override {
+    if (context_) {
+      context_->make_current();
+      destroy_targets();
+      GLuint textures[] = {lut_, detail_, sweatTear_, shadowMoments_, shadowTemp_, blackTexture_};
+      glDeleteTextures(6, textures);
+      GLuint shadowFbos[] = {shadowFbo_, shadowTempFbo_, shadowBlurFbo_};
+      glDeleteFramebuffers(3, shadowFbos);
+      glDeleteRenderbuffers(1, &shadowDepth_);
+      GLuint buffers[] = {positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_};
+      glDeleteBuffers(5, buffers);
+      glDeleteVertexArrays(1, &vao_);
+      glDeleteVertexArrays(1, &emptyVao_);
+      for (auto& f : face_) f.reset();
+      shadow_.reset();
+      shadowBlur_.reset();
+      fxaa_.reset();
+    }
+  }
+
+  bool init(std::string& error);
+
+  Frame draw(const FaceState& state) override {
+    const auto start = Clock::now();
+    context_->make_current();
+    timings_ = {};
+    // The rig reads only the AUs, eyes, head and identity: an unchanged pose keeps its mesh.
+    const bool samePose = poseValid_ && same_pose(state);
+    if (!samePose) {
+      rig_->update(state);
+      remember_pose(state);
+    }
+    timings_.rigSkipped = samePose;
+    auto mark = start;
+    auto lap = [&mark](double& into) {
+      const auto now = Clock::now();
+      into = std::chrono::duration<double, std::milli>(now - mark).count();
+      mark = now;
+    };
+    lap(timings_.rig);
+    upload_dynamic(rig_->mesh(), state, !samePose);
+    if (desc_.profile) glFinish();
+    lap(timings_.upload);
+    render(state, mark);
+    Frame frame;
+    frame.width = width_;
+    frame.height = height_;
+    frame.rgba.resize(static_cast<std::size_t>(width_) * height_ * 4);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, readFbo());
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, frame.rgba.data());
+    lap(timings_.readback);
+    present();
+    frame.sequence = ++sequence_;
+    timings_.total = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    return frame;
+  }
+
+  FrameTimings last_timings() const override { return timings_; }
+
+  bool resize(int width, int height) override {
+    if (width < 1 || height < 1 || width > kMaxFrameWidth || height > kMaxFrameHeight)
+      return false;
+    if (width == width_ && height == height_) return true;
+    context_->make_current();
+    destroy_targets();
+    std::string error;
+    const int oldW = width_, oldH = height_;
+    width_ = width;
+    height_ = height;
+    if (!create_targets(error)) {
+      width_ = oldW;
+      height_ = oldH;
+      create_targets(error);
+      return false;
+    }
+    if (context_->has_window()) context_->set_window_size(width, height);
+    return true;
+  }
+
+  void set_camera(const Camera& camera) override { camera_ = camera; }
+  void set_view(CameraView view) override {
+    camera_ = camera_preset(view, *character_, static_cast<float>(width_) / height_);
+  }
+  Camera camera() const override { return camera_; }
+  void set_light(const LightRig& light) override { desc_.light = light; }
+  void set_skin(const SkinDesc& skin) override {
+    const bool reseed = skin.mapSeed != desc_.skin.mapSeed;
+    desc_.skin = skin;
+    if (reseed) {
+      context_->make_current();
+      upload_detail();
+    }
+  }
+  void set_debug_view(DebugView view) override { desc_.debugView = view; }
+  RendererInfo info() const override { return info_; }
+  const Character& character() const override { return *character_; }
+  int width() const override { return width_; }
+  int height() const override { return height_; }
+  bool poll_close() override { return context_->poll_close(); }
+
+ private:
+  bool create_targets(std::string& error);
+  void destroy_targets();
+  void upload_static();
+  void upload_detail();
+  using Clock = std::chrono::steady_clock;
+  void upload_dynamic(const DeformedMesh& mesh, const FaceState& state, bool poseChanged);
+  // Draws the frame; with RendererDesc::profile, stage times are taken from `mark` on.
+  void render(const FaceState& state, Clock::time_point& mark);
+  bool same_pose(const FaceState& s) const {
+    auto eq = [](const EyeState& a, const EyeState& b) {
+      return a.yaw == b.yaw && a.pitch == b.pitch && a.lidClosure == b.lidClosure;
+    };
+    return s.actionUnits.left == poseAus_.left && s.actionUnits.right == poseAus_.right &&
+           eq(s.leftEye, poseLeftEye_) && eq(s.rightEye, poseRightEye_) &&
+           s.head.yaw == poseHead_.yaw && s.head.pitch == poseHead_.pitch &&
+           s.head.roll == poseHead_.roll && s.identity == poseIdentity_;
+  }
+  void remember_pose(const FaceState& s) {
+    poseAus_ = s.actionUnits;
+    poseLeftEye_ = s.leftEye;
+    poseRightEye_ = s.rightEye;
+    poseHead_ = s.head;
+    poseIdentity_ = s.identity;
+    poseValid_ = true;
+  }
+  void draw_parts(bool transparent, bool shadowPass);
+  void present();
+  GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_ : resolveFbo_; }
+
+  RendererDesc desc_;
+  std::shared_ptr<const Character> character_;
+  std::unique_ptr<Context> context_;
+  std::optional<CharacterRig> rig_;
+  // Face program variants (see face.frag): skin, eyes, mouth and generic, debug views.
+  enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
+  std::array<std::unique_ptr<Program>, kVariantCount> face_;
+  std::unique_ptr<Program> shadow_, shadowBlur_, fxaa_;
+  void set_face_uniforms(Program& p, const FaceState& state);
+  Program* current_ = nullptr;
+  RendererInfo info_;
+  Camera camera_;
+  int width_ = 0, height_ = 0, samples_ = 1, shadowSize_ = kDefaultShadowMapSize;
+  bool fxaaOn_ = false;
+  std::uint64_t sequence_ = 0;
+  FrameTimings timings_;
+  // The rig's inputs of the last update (see same_pose).
+  bool poseValid_ = false;
+  ActionUnits poseAus_;
+  EyeState poseLeftEye_, poseRightEye_;
+  HeadPose poseHead_;
+  std::vector<float> poseIdentity_;
+
+  std::vector<Part> parts_;
+  GLuint vao_ = 0, emptyVao_ = 0, positionVbo_ = 0, normalVbo_ = 0, staticVbo_ = 0,
+         tensionVbo_ = 0, ibo_ = 0;
+  GLuint lut_ = 0, detail_ = 0, sweatTear_ = 0, blackTexture_ = 0;
+  // shadowFbo_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
+  GLuint shadowFbo_ = 0, shadowDepth_ = 0, shadowMoments_ = 0;
+  GLuint shadowTempFbo_ = 0, shadowTemp_ = 0, shadowBlurFbo_ = 0;
+  GLuint msaaFbo_ = 0, msaaColour_ = 0, msaaDepth_ = 0;
+  GLuint resolveFbo_ = 0, resolveColour_ = 0, fxaaFbo_ = 0, fxaaColour_ = 0;
+  std::uint64_t sweatRevision_ = ~0ull;
+  int sweatW_ = 0, sweatH_ = 0;
+  bool sweatPresent_ = false;
+  std::vector<glm::vec4> tension_;  // stretch, compression, crease orientation (CreaseField)
+  std::vector<glm::vec2> tensionScalar_;
+  std::vector<glm::vec3> lastPositions_, shadowPositions_;
+  CreaseField creaseField_;
+  std::vector<glm::vec2> crease_;
+  float shadowTexelWorld_ = 0.0f;  // one shadow-map texel in metres
+  TensionMap tensionMap_;  // TensionMap of the deformed skin against the rest pose
+
+  glm::vec3 sceneCentre_{0.0f};
+  float sceneRadius_ = 0.2f;
+  float irisRadius_ = 0.0057f;
+  glm::vec2 mouthDepth_{0.0f, 0.01f};
+  glm::vec3 eyeWorldLeft_{0.0f}, eyeWorldRight_{0.0f};
+  bool eyeCoat_ = false;
+  bool cullOn_ = false;
+  // This frame's light and camera, shared by the program variants' uniforms.
+  glm::vec3 frameKeyDir_{0.0f}, frameFillDir_{0.0f}, frameRimDir_{0.0f};
+  glm::vec3 frameKeyColour_{0.0f}, frameFillColour_{0.0f}, frameRimColour_{0.0f};
+  float frameExposure_ = 1.0f;
+  glm::mat4 frameViewProj_{1.0f}, frameLightViewProj_{1.0f};
+  bool shadowValid_ = false, meshChanged_ = true;
+  glm::mat4 shadowMatrix_{0.0f};
+};
+
+bool GlRenderer::init(std::string& error) {
+  const auto start = std::chrono::steady_clock::now();
+  width_ = desc_.width ? desc_.width : kDefaultFrameWidth;
+  height_ = desc_.height ? desc_.height : kDefaultFrameHeight;
+  if (width_ < 1 || height_ < 1 || width_ > kMaxFrameWidth || height_ > kMaxFrameHeight) {
+    error = "frame size " + std::to_string(width_) + "x" + std::to_string(height_) +
+            " outside 1x1 .. " + std::to_string(kMaxFrameWidth) + "x" +
+            std::to_string(kMaxFrameHeight);
+    return false;
+  }
+  if (character_->positions.empty() || character_->indices.empty()) {
+    error = "character '" + character_->name + "' has no geometry";
+    return false;
+  }
+  std::string log;
+  rig_ = CharacterRig::create(*character_, &log);
+  if (!rig_) {
+    error = "rig: " + log;
+    return false;
+  }
+
+  ContextResult made = desc_.backend == Backend::Window
+                           ? create_window_context(desc_, width_, height_)
+                           : create_offscreen_context(desc_.device);
+  if (!made.context) {
+    error = made.error;
+    return false;
+  }
+  context_ = std::move(made.context);
+  info_.backend = context_->backend_name();
+  const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  info_.device = renderer ? renderer : "unknown";
+  info_.version = version ? version : "unknown";
+  info_.software = info_.device.find("llvmpipe") != std::string::npos ||
+                   info_.device.find("softpipe") != std::string::npos ||
+                   info_.device.find("Software") != std::string::npos;
+  GLint major = 0, minor = 0;
+  glGetIntegerv(GL_MAJOR_VERSION, &major);
+  glGetIntegerv(GL_MINOR_VERSION, &minor);
+  if (major * 10 + minor < 45) {
+    error = "OpenGL 4.5 needed, the context gives " + info_.version;
+    return false;
+  }
+
+  const auto dir = shader_dir(desc_.shaderDir);
+  static constexpr const char* kVariantDefines[kVariantCount] = {
+      "#define VAGUS_SKIN 1\n", "#define VAGUS_EYE 1\n", "#define VAGUS_MOUTH 1\n",
+      "#define VAGUS_DEBUG 1\n"};
+  for (int v = 0; v < kVariantCount; ++v) {
+    face_[static_cast<std::size_t>(v)] = std::make_unique<Program>();
+    if (!face_[static_cast<std::size_t>(v)]->load(dir, "face.vert", "face.frag", error,
+                                                   kVariantDefines[v]))
+      return false;
+  }
+  shadow_ = std::make_unique<Program>();
+  shadowBlur_ = std::make_unique<Program>();
+  fxaa_ = std::make_unique<Program>();
+  if (!shadow_->load(dir, "shadow.vert", "shadow.frag", error) ||
+      !shadowBlur_->load(dir, "fullscreen.vert", "shadow_blur.frag", error) ||
+      !fxaa_->load(dir, "fullscreen.vert", "fxaa.frag", error))
+    return false;
+
+  samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
+  GLint maxSamples = 1;
+  glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+  samples_ = std::clamp(samples_, 1, std::max(1, static_cast<int>(maxSamples)));
+  fxaaOn_ = desc_.fxaa;
+  info_.samples = samples_;
+  shadowSize_ = desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
+                                        : kDefaultShadowMapSize;
+
+  upload_static();
+  if (!create_targets(error)) return false;
+  camera_ = camera_preset(desc_.view, *character_, static_cast<float>(width_) / height_);
+
+  if (desc_.warmUp) {
+    // llvmpipe JIT-compiles each program/state at its first draw: pay it here, hidden.
+    FaceState neutral;
+    neutral.character = character_->name;
+    const DeformedMesh& mesh = rig_->update(neutral);
+    upload_dynamic(mesh, neutral, true);
+    auto mark = Clock::now();
+    const DebugView keep = desc_.debugView;
+    for (DebugView v : {DebugView::MaterialId, DebugView::Shaded}) {
+      desc_.debugView = v;
+      render(neutral, mark);
+    }
+    desc_.debugView = keep;
+    std::uint8_t pixel[4];
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, readFbo());
+    glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, pixel);
+  }
+  const GLenum err = glGetError();
+  if (err != GL_NO_ERROR) {
+    error = "OpenGL error " + std::to_string(err) + " during set-up";
+    return false;
+  }
+  info_.startupSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+void GlRenderer::upload_static() {
+  const Character& c = *character_;
+  const std::size_t n = c.positions.size();
+
+  // Scene bounds for the shadow map.
+  glm::vec3 lo(1e9f), hi(-1e9f);
+  for (const auto& p : c.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  sceneCentre_ = 0.5f * (lo + hi);
+  sceneRadius_ = std::max(0.5f * glm::length(hi - lo), 0.01f);
+  shadowTexelWorld_ = 2.0f * sceneRadius_ / static_cast<float>(shadowSize_);
+
+  // Static attributes: uv, rest position, skin parameters.
+  const std::vector<glm::vec4> skin = compute_skin_attributes(c);
+  const std::vector<float> lips = compute_vermilion(c);
+  constexpr std::size_t kStatic = 10;  // floats per vertex
+  std::vector<float> data(n * kStatic);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::vec2 uv = i < c.uvs.size() ? c.uvs[i] : glm::vec2(0.0f);
+    float* d = data.data() + i * kStatic;
+    d[0] = uv.x;
+    d[1] = uv.y;
+    d[2] = c.positions[i].x;
+    d[3] = c.positions[i].y;
+    d[4] = c.positions[i].z;
+    d[5] = skin[i].x;
+    d[6] = skin[i].y;
+    d[7] = skin[i].z;
+    d[8] = skin[i].w;
+    d[9] = lips[i];
+  }
+
+  // Iris radius (in the rest mesh, about each eye's optical axis) and the mouth's depth range.
+  float irisMax = 0.0f, irisBack = 0.0f;
+  float mouthBack = 1e9f, mouthFront = -1e9f;
+  for (const auto& sm : c.submeshes) {
+    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
+    const MaterialKind kind = c.materials[static_cast<std::size_t>(sm.material)].kind;
+    for (std::uint32_t k = 0; k < sm.indexCount; ++k) {
+      const std::uint32_t v = c.indices[sm.firstIndex + k];
+      if (v >= n) continue;
+      const glm::vec3 p = c.positions[v];
+      if (kind == MaterialKind::Iris) {
+        const glm::vec3 centre = p.x > 0.0f ? c.leftEye.centre : c.rightEye.centre;
+        const glm::vec3 local = p - centre;
+        if (local.z > 0.0f) irisMax = std::max(irisMax, std::hypot(local.x, local.y));
+        irisBack = std::min(irisBack, local.z);
+      } else if (kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
+                 kind == MaterialKind::MouthSocket) {
+        mouthBack = std::min(mouthBack, p.z);
+        mouthFront = std::max(mouthFront, p.z);
+      }
+    }
+  }
+  const float eyeRadius = 0.5f * (c.leftEye.radius + c.rightEye.radius);
+  // An Iris mesh reaching behind the eye's centre is a whole eyeball carrying the sclera too
+  // (ICT-FaceKit); the Sclera mesh is then a clear coat over it. The iris's radius follows
+  // the human eye: 11.7 mm visible iris on a 24 mm eyeball.
+  eyeCoat_ = irisBack < -0.5f * eyeRadius;
+  irisRadius_ = (irisMax > 0.0f && !eyeCoat_) ? irisMax : eyeRadius * (kIrisDiameterMm / 24.0f);
+  if (mouthFront > mouthBack) mouthDepth_ = glm::vec2(mouthBack, mouthFront);
+
+  // Parts, sorted by draw rank.
+  parts_.clear();
+  for (const auto& sm : c.submeshes) {
+    if (sm.indexCount == 0) continue;
+    Part part;
+    part.count = static_cast<GLsizei>(sm.indexCount);
+    part.offsetBytes = static_cast<std::size_t>(sm.firstIndex) * sizeof(std::uint32_t);
+    if (sm.material >= 0 && static_cast<std::size_t>(sm.material) < c.materials.size()) {
+      const Material& m = c.materials[static_cast<std::size_t>(sm.material)];
+      part.kind = m.kind;
+      part.baseColour = m.baseColour;
+      part.roughness = default_roughness(m.kind, m.roughness);
+      part.transparent = is_transparent(m);
+      // The skin is closed and faces outward: its back faces are never seen. (Eyes are not
+      // culled: the built-in head's iris is a one-sided disc wound either way.)
+      part.cull = m.kind == MaterialKind::Skin;
+    }
+    parts_.push_back(part);
+  }
+  std::stable_sort(parts_.begin(), parts_.end(), [](const Part& a, const Part& b) {
+    return draw_rank(a.kind) < draw_rank(b.kind);
+  });
+
+  glGenVertexArrays(1, &vao_);
+  glGenVertexArrays(1, &emptyVao_);
+  glBindVertexArray(vao_);
+  // Positions and normals: one buffer each, allocated once and overwritten in place
+  // (glBufferSubData straight from the rig's arrays: no interleaving copy, no re-allocation).
+  glGenBuffers(1, &positionVbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, positionVbo_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+               c.positions.data(), GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  std::vector<glm::vec3> restNormals(c.normals);
+  restNormals.resize(n, glm::vec3(0.0f, 0.0f, 1.0f));
+  glGenBuffers(1, &normalVbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, normalVbo_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+               restNormals.data(), GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  glGenBuffers(1, &staticVbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, staticVbo_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
+               data.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(2);
+  constexpr GLsizei kStride = kStatic * sizeof(float);
+  glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, kStride, nullptr);
+  glEnableVertexAttribArray(3);
+  glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(2 * sizeof(float)));
+  glEnableVertexAttribArray(4);
+  glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(5 * sizeof(float)));
+  glEnableVertexAttribArray(6);
+  glVertexAttribPointer(6, 1, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(9 * sizeof(float)));
+  tension_.assign(n, glm::vec4(0.0f));
+  tensionScalar_.assign(n, glm::vec2(0.0f));
+  crease_.assign(n, glm::vec2(0.0f));
+  tensionMap_ = TensionMap(c.positions, c.indices);
+  creaseField_ = CreaseField(c);
+  glGenBuffers(1, &tensionVbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)), tension_.data(),
+               GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(5);
+  glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
+  glGenBuffers(1, &ibo_);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+               static_cast<GLsizeiptr>(c.indices.size() * sizeof(std::uint32_t)),
+               c.indices.data(), GL_STATIC_DRAW);
+  glBindVertexArray(0);
+
+  // The pre-integrated skin LUT.
+  const std::vector<float> lut = make_skin_lut(kLutWidth, kLutHeight);
+  glGenTextures(1, &lut_);
+  glBindTexture(GL_TEXTURE_2D, lut_);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB16F, kLutWidth, kLutHeight, 0, GL_RGB, GL_FLOAT,
+               lut.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+
+  glGenTextures(1, &detail_);
+  upload_detail();
+
+  const std::uint8_t black[4] = {0, 0, 0, 0};
+  glGenTextures(1, &blackTexture_);
+  glBindTexture(GL_TEXTURE_2D, blackTexture_);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, 1, 1, 0, GL_RG, GL_UNSIGNED_BYTE, black);
+  // The same sampler state as the real sweat/tear texture: llvmpipe keys its compiled shader
+  // variants on it, so switching between the two must not cost a compile mid-run.
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glGenTextures(1, &sweatTear_);
+
+  // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
+  auto moments_target = [&](GLuint& tex, GLuint& fbo) {
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RG32F, shadowSize_, shadowSize_);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
+  };
+  moments_target(shadowMoments_, shadowFbo_);
+  glGenRenderbuffers(1, &shadowDepth_);
+  glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, shadowSize_, shadowSize_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, shadowDepth_);
+  moments_target(shadowTemp_, shadowTempFbo_);
+  glGenFramebuffers(1, &shadowBlurFbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_, 0);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void GlRenderer::upload_detail() {
+  const std::uint32_t seed = desc_.skin.mapSeed ? desc_.skin.mapSeed : 1u;
+  const auto pixels = make_detail_texture(kDetailSize, seed);
+  glBindTexture(GL_TEXTURE_2D, detail_);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, kDetailSize, kDetailSize, 0, GL_RGBA,
+               GL_UNSIGNED_BYTE, pixels.data());
+  glGenerateMipmap(GL_TEXTURE_2D);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+}
+
+bool GlRenderer::create_targets(std::string& error) {
+  glGenFramebuffers(1, &msaaFbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
+  glGenRenderbuffers(1, &msaaColour_);
+  glBindRenderbuffer(GL_RENDERBUFFER, msaaColour_);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_ > 1 ? samples_ : 0, GL_RGBA8,
+                                   width_, height_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaaColour_);
+  glGenRenderbuffers(1, &msaaDepth_);
+  glBindRenderbuffer(GL_RENDERBUFFER, msaaDepth_);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_ > 1 ? samples_ : 0,
+                                   GL_DEPTH_COMPONENT24, width_, height_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    error = "multisampled framebuffer incomplete at " + std::to_string(width_) + "x" +
+            std::to_string(height_);
+    return false;
+  }
+  auto colour_target = [&](GLuint& fbo, GLuint& tex) {
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width_, height_);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
+    return glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  };
+  if (!colour_target(resolveFbo_, resolveColour_) ||
+      (fxaaOn_ && !colour_target(fxaaFbo_, fxaaColour_))) {
+    error = "colour framebuffer incomplete";
+    return false;
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return true;
+}
+
+void GlRenderer::destroy_targets() {
+  GLuint fbos[] = {msaaFbo_, resolveFbo_, fxaaFbo_};
+  glDeleteFramebuffers(3, fbos);
+  GLuint rbs[] = {msaaColour_, msaaDepth_};
+  glDeleteRenderbuffers(2, rbs);
+  GLuint texs[] = {resolveColour_, fxaaColour_};
+  glDeleteTextures(2, texs);
+  msaaFbo_ = resolveFbo_ = fxaaFbo_ = msaaColour_ = msaaDepth_ = resolveColour_ = fxaaColour_ = 0;
+}
+
+void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
+                                bool poseChanged) {
+  const std::size_t n = character_->positions.size();
+  // Positions are compared with the last upload: an unchanged mesh keeps its buffers, its
+  // TensionMap and (see render) its shadow map.
+  meshChanged_ = poseChanged && mesh.positions.size() == n &&
+                 (lastPositions_.size() != n ||
+                  std::memcmp(lastPositions_.data(), mesh.positions.data(),
+                              n * sizeof(glm::vec3)) != 0);
+  if (meshChanged_) {
+    lastPositions_ = mesh.positions;
+    glBindBuffer(GL_ARRAY_BUFFER, positionVbo_);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+                    mesh.positions.data());
+    if (mesh.normals.size() == n) {
+      glBindBuffer(GL_ARRAY_BUFFER, normalVbo_);
+      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+                      mesh.normals.data());
+    }
+    // Wrinkles: compression (and stretch) per vertex and the direction creases run in.
+    const bool tension = tensionMap_.compute(mesh.positions, tensionScalar_);
+    const bool crease = creaseField_.compute(mesh.positions, crease_);
+    if (tension || crease) {
+      for (std::size_t i = 0; i < n; ++i)
+        tension_[i] = glm::vec4(tension ? tensionScalar_[i] : glm::vec2(0.0f),
+                                crease ? crease_[i] : glm::vec2(0.0f));
+      glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_);
+      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)),
+                      tension_.data());
+    }
+  }
+  eyeWorldLeft_ = mesh.leftEyeCentre;
+  eyeWorldRight_ = mesh.rightEyeCentre;
+
+  // The sweat/tear texture, re-uploaded only when its revision changes.
+  const auto& st = state.sweatTear;
+  const bool valid = st.width > 0 && st.height > 0 &&
+                     st.rg.size() == static_cast<std::size_t>(st.width) * st.height * 2 &&
+                     st.width <= 4096 && st.height <= 4096;
+  if (!valid) {
+    sweatPresent_ = false;
+  } else if (!sweatPresent_ || st.revision != sweatRevision_ || st.width != sweatW_ ||
+             st.height != sweatH_) {
+    glBindTexture(GL_TEXTURE_2D, sweatTear_);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    if (st.width != sweatW_ || st.height != sweatH_ || !sweatPresent_) {
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, st.width, st.height, 0, GL_RG, GL_UNSIGNED_BYTE,
+                   st.rg.data());
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    } else {
+      glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, st.width, st.height, GL_RG, GL_UNSIGNED_BYTE,
+                      st.rg.data());
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    sweatW_ = st.width;
+    sweatH_ = st.height;
+    sweatRevision_ = st.revision;
+    sweatPresent_ = true;
+  }
+}
+
+void GlRenderer::draw_parts(bool transparent, bool shadowPass) {
+  const bool idView = desc_.debugView != DebugView::Shaded;
+  for (const Part& part : parts_) {
+    if (part.transparent != transparent) continue;
+    if (part.cull != cullOn_) {
+      if (part.cull) glEnable(GL_CULL_FACE);
+      else glDisable(GL_CULL_FACE);
+      cullOn_ = part.cull;
+    }
+    if (shadowPass) {
+      // Only the skin casts the key light's shadow: the eyes, teeth and tongue lie inside it.
+      if (part.kind != MaterialKind::Skin) continue;
+      glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
+                     reinterpret_cast<void*>(part.offsetBytes));
+      continue;
+    }
+    if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
+    Program* program = face_[kDebugVariant].get();
+    if (!idView) {
+      switch (part.kind) {
+        case MaterialKind::Skin: program = face_[kSkinVariant].get(); break;
+        case MaterialKind::Sclera:
+        case MaterialKind::Iris:
+        case MaterialKind::LacrimalFluid:
+        case MaterialKind::EyeBlend:
+        case MaterialKind::EyeOcclusion:
+        case MaterialKind::Eyelashes: program = face_[kEyeVariant].get(); break;
+        default: program = face_[kMouthVariant].get(); break;
+      }
+    }
+    if (program != current_) {
+      glUseProgram(program->id());
+      current_ = program;
+    }
+    glUniform1i(program->uniform("uMaterial"), static_cast<int>(part.kind));
+    glUniform4fv(program->uniform("uBaseColour"), 1, glm::value_ptr(part.baseColour));
+    glUniform1f(program->uniform("uRoughness"), part.roughness);
+    glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
+                   reinterpret_cast<void*>(part.offsetBytes));
+  }
+}
+
+void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
+  auto lap = [&](double& into) {
+    if (!desc_.profile) return;
+    glFinish();
+    const auto now = Clock::now();
+    into = std::chrono::duration<double, std::milli>(now - mark).count();
+    mark = now;
+  };
+  const LightRig& L = desc_.light;
+  const glm::vec3 keyDir = glm::normalize(or_default(L.keyDirection, {-0.45f, 0.55f, 0.70f}));
+  const glm::vec3 fillDir = glm::normalize(or_default(L.fillDirection, {0.65f, 0.05f, 0.75f}));
+  const glm::vec3 rimDir = glm::normalize(or_default(L.rimDirection, {0.2f, 0.6f, -0.8f}));
+  const glm::vec3 keyColour = or_default(L.keyColour, {1.0f, 0.96f, 0.90f}) *
+                              or_default(L.keyIntensity, 2.4f);
+  const glm::vec3 fillColour = glm::vec3(0.85f, 0.92f, 1.0f) * or_default(L.fillIntensity, 0.7f);
+  const glm::vec3 rimColour = glm::vec3(1.0f, 0.97f, 0.94f) * or_default(L.rimIntensity, 1.4f);
+  float exposure = or_default(L.exposure, 1.0f);
+  if (L.useSceneLuminance) exposure *= std::clamp(state.luminance / 100.0f, 0.01f, 100.0f);
+
+  // The light's view: orthographic, fitted to the character's bounding sphere.
+  const glm::vec3 up = std::abs(keyDir.y) > 0.99f ? glm::vec3(0, 0, 1) : glm::vec3(0, 1, 0);
+  const glm::mat4 lightView =
+      glm::lookAt(sceneCentre_ + keyDir * sceneRadius_ * 2.0f, sceneCentre_, up);
+  const glm::mat4 lightProj = glm::ortho(-sceneRadius_, sceneRadius_, -sceneRadius_,
+                                         sceneRadius_, sceneRadius_, sceneRadius_ * 3.0f);
+  const glm::mat4 lightViewProj = lightProj * lightView;
+  frameKeyDir_ = keyDir;
+  frameFillDir_ = fillDir;
+  frameRimDir_ = rimDir;
+  frameKeyColour_ = keyColour;
+  frameFillColour_ = fillColour;
+  frameRimColour_ = rimColour;
+  frameExposure_ = exposure;
+  frameLightViewProj_ = lightViewProj;
+
+  glBindVertexArray(vao_);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDisable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  cullOn_ = false;
+
+  // Shadow pass; skipped while the light is still and no vertex moved by more than
+  // shadowReuseTexels texels since the map was drawn (a sub-texel change is invisible
+  // through the soft filter).
+  const bool shaded = desc_.debugView == DebugView::Shaded;
+  bool shadowCurrent = shadowValid_ && lightViewProj == shadowMatrix_;
+  if (shadowCurrent && meshChanged_) {
+    const float reuse = desc_.shadowReuseTexels == 0.0f ? kDefaultShadowReuseTexels
+                                                        : desc_.shadowReuseTexels;
+    const float limit = reuse * shadowTexelWorld_;
+    const float limit2 = reuse > 0.0f ? limit * limit : -1.0f;
+    const std::size_t n = std::min(shadowPositions_.size(), lastPositions_.size());
+    shadowCurrent = n == lastPositions_.size();
+    for (std::size_t i = 0; i < n && shadowCurrent; ++i) {
+      const glm::vec3 d = lastPositions_[i] - shadowPositions_[i];
+      shadowCurrent = glm::dot(d, d) <= limit2;
+    }
+  }
+  timings_.shadowReused = shaded && shadowCurrent;
+  if (shaded && !shadowCurrent) {
+    shadowValid_ = true;
+    shadowMatrix_ = lightViewProj;
+    shadowPositions_ = lastPositions_;
+    glFrontFace(GL_CCW);
+    glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo_);
+    glViewport(0, 0, shadowSize_, shadowSize_);
+    glClearColor(1.0f, 1.0f, 0.0f, 0.0f);  // nothing: the far plane (z = 1, z^2 = 1)
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glUseProgram(shadow_->id());
+    glUniformMatrix4fv(shadow_->uniform("uLightViewProj"), 1, GL_FALSE,
+                       glm::value_ptr(lightViewProj));
+    draw_parts(false, true);
+    // Separable Gaussian blur of the moments: x into the temporary, y back.
+    const float softness = L.keyShadowSoftness == 0.0f ? kDefaultShadowSoftness
+                                                       : std::max(L.keyShadowSoftness, 0.0f);
+    const float sigma = softness / shadowTexelWorld_;  // texels
+    if (sigma > 0.25f) {
+      // Taps at +-1..kShadowBlurTaps steps; the kernel reaches 2 sigma.
+      const float step = 2.0f * sigma / static_cast<float>(kShadowBlurTaps);
+      std::array<float, kShadowBlurTaps + 1> weights{};
+      float sum = 0.0f;
+      for (int i = 0; i <= kShadowBlurTaps; ++i) {
+        const float x = static_cast<float>(i) * step;
+        weights[static_cast<std::size_t>(i)] = std::exp(-0.5f * x * x / (sigma * sigma));
+        sum += (i == 0 ? 1.0f : 2.0f) * weights[static_cast<std::size_t>(i)];
+      }
+      for (float& w : weights) w /= sum;
+      glDisable(GL_DEPTH_TEST);
+      glDisable(GL_CULL_FACE);
+      cullOn_ = false;
+      glUseProgram(shadowBlur_->id());
+      glUniform1i(shadowBlur_->uniform("uImage"), 0);
+      glUniform1fv(shadowBlur_->uniform("uWeights"), kShadowBlurTaps + 1, weights.data());
+      glActiveTexture(GL_TEXTURE0);
+      glBindVertexArray(emptyVao_);
+      const float texel = 1.0f / static_cast<float>(shadowSize_);
+      glBindFramebuffer(GL_FRAMEBUFFER, shadowTempFbo_);
+      glBindTexture(GL_TEXTURE_2D, shadowMoments_);
+      glUniform2f(shadowBlur_->uniform("uStep"), step * texel, 0.0f);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_);
+      glBindTexture(GL_TEXTURE_2D, shadowTemp_);
+      glUniform2f(shadowBlur_->uniform("uStep"), 0.0f, step * texel);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glBindVertexArray(vao_);
+      glEnable(GL_DEPTH_TEST);
+    }
+  }
+  lap(timings_.shadow);
+
+  // Face pass. Flip Y so row 0 of the framebuffer is the image's top row.
+  const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
+  const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
+                             view_projection(camera_, aspect);
+  frameViewProj_ = viewProj;
+
+  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
+  glViewport(0, 0, width_, height_);
+  glFrontFace(GL_CW);  // the flip mirrors the winding
+  // Background: a soft studio grey (sRGB-encoded, like everything in this framebuffer).
+  if (shaded) glClearColor(0.16f, 0.17f, 0.19f, 1.0f);
+  else glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+  for (auto& f : face_) set_face_uniforms(*f, state);
+  current_ = nullptr;
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, lut_);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_2D, detail_);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, sweatPresent_ ? sweatTear_ : blackTexture_);
+  glActiveTexture(GL_TEXTURE3);
+  glBindTexture(GL_TEXTURE_2D, shadowMoments_);
+
+  draw_parts(false, false);
+  {
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    draw_parts(true, false);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+  }
+  glFrontFace(GL_CCW);
+  lap(timings_.face);
+
+  // Resolve (and FXAA).
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_);
+  glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
+                    GL_NEAREST);
+  if (fxaaOn_ && shaded) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fxaaFbo_);
+    glDisable(GL_DEPTH_TEST);
+    glUseProgram(fxaa_->id());
+    glUniform1i(fxaa_->uniform("uImage"), 0);
+    glUniform2f(fxaa_->uniform("uTexel"), 1.0f / width_, 1.0f / height_);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, resolveColour_);
+    glBindVertexArray(emptyVao_);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glEnable(GL_DEPTH_TEST);
+  } else if (fxaaOn_) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fxaaFbo_);
+    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+  }
+  glBindVertexArray(0);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  lap(timings_.post);
+}
+
+void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
+  const LightRig& L = desc_.light;
+  const glm::vec3 keyDir = frameKeyDir_, fillDir = frameFillDir_, rimDir = frameRimDir_;
+  const glm::vec3 keyColour = frameKeyColour_, fillColour = frameFillColour_,
+                  rimColour = frameRimColour_;
+  const float exposure = frameExposure_;
+  const glm::mat4 viewProj = frameViewProj_, lightViewProj = frameLightViewProj_;
+  glUseProgram(p.id());
+  glUniformMatrix4fv(p.uniform("uViewProj"), 1, GL_FALSE, glm::value_ptr(viewProj));
+  glUniformMatrix4fv(p.uniform("uLightViewProj"), 1, GL_FALSE, glm::value_ptr(lightViewProj));
+  glUniform1i(p.uniform("uDebugView"), static_cast<int>(desc_.debugView));
+  glUniform3fv(p.uniform("uCameraPos"), 1, glm::value_ptr(camera_.eye));
+  glUniform3fv(p.uniform("uKeyDir"), 1, glm::value_ptr(keyDir));
+  glUniform3fv(p.uniform("uKeyColour"), 1, glm::value_ptr(keyColour));
+  glUniform3fv(p.uniform("uFillDir"), 1, glm::value_ptr(fillDir));
+  glUniform3fv(p.uniform("uFillColour"), 1, glm::value_ptr(fillColour));
+  glUniform3fv(p.uniform("uRimDir"), 1, glm::value_ptr(rimDir));
+  glUniform3fv(p.uniform("uRimColour"), 1, glm::value_ptr(rimColour));
+  glUniform1f(p.uniform("uEnvironment"), or_default(L.environment, 0.35f));
+  glUniform1f(p.uniform("uExposure"), exposure);
+  glUniform1f(p.uniform("uShadowTexel"), 1.0f / static_cast<float>(shadowSize_));
+  // Normal offset of the shadow lookup (1.5 texels) against acne on surfaces facing the light.
+  glUniform1f(p.uniform("uShadowNormalOffset"), 1.5f * shadowTexelWorld_);
+
+  const SkinDesc& S = desc_.skin;
+  const Effectors& e = state.effectors;
+  auto clamp01 = [](float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.5f; };
+  glUniform1f(p.uniform("uMelanin"), clamp01(S.melanin));
+  glUniform1f(p.uniform("uSkinTone"), clamp01(e.skinTone));
+  glUniform1f(p.uniform("uPerfusionGain"), std::max(S.perfusionGain, 0.0f));
+  glUniform1f(p.uniform("uPoreStrength"), std::max(S.poreStrength, 0.0f));
+  glUniform1f(p.uniform("uWrinkleStrength"), std::max(S.wrinkleStrength, 0.0f));
+  glUniform1f(p.uniform("uDetailScale"), kDetailRepeat);
+  const float pupil = clamp01(e.pupil);
+  const float pupilMm = kPupilMinMm + (kPupilMaxMm - kPupilMinMm) * pupil;
+  glUniform1f(p.uniform("uPupil"), pupil);
+  glUniform1f(p.uniform("uPupilRadius"), irisRadius_ * pupilMm / kIrisDiameterMm);
+  glUniform1f(p.uniform("uIrisRadius"), irisRadius_);
+  glUniform1f(p.uniform("uScleraRedness"), clamp01(e.scleraRedness));
+  glUniform1f(p.uniform("uTearLine"), clamp01(e.tearLine));
+  glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(character_->leftEye.centre));
+  glUniform3fv(p.uniform("uEyeCentreRight"), 1, glm::value_ptr(character_->rightEye.centre));
+  glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth_));
+  glUniform1i(p.uniform("uEyeCoat"), eyeCoat_ ? 1 : 0);
+  glUniform3fv(p.uniform("uEyeCentreWorldLeft"), 1, glm::value_ptr(eyeWorldLeft_));
+  glUniform3fv(p.uniform("uEyeCentreWorldRight"), 1, glm::value_ptr(eyeWorldRight_));
+
+  glUniform1i(p.uniform("uSkinLut"), 0);
+  glUniform1i(p.uniform("uDetail"), 1);
+  glUniform1i(p.uniform("uSweatTear"), 2);
+  glUniform1i(p.uniform("uShadowMap"), 3);
+}
+
+void GlRenderer::present() {
+  if (!context_->has_window()) return;
+  int w = 0, h = 0;
+  context_->drawable_size(w, h);
+  if (w > 0 && h > 0) {
+    // The image is stored top row first; the window's origin is bottom left: flip in the blit.
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, readFbo());
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    glBlitFramebuffer(0, 0, width_, height_, 0, h, w, 0, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
+  context_->present();
+}
+
+}  // namespace
+}  // namespace gl
+
+CreateResult create_renderer(const RendererDesc& desc, std::shared_ptr<const Character> character) {
+  if (!character) return {nullptr, "no character"};
+  if (desc.backend == Backend::Null) return gl::create_null_renderer(desc, std::move(character));
+  auto renderer = std::make_unique<gl::GlRenderer>(desc, std::move(character));
+  std::string error;
+  if (!renderer->init(error)) return {nullptr, error};
+  return {std::move(renderer), {}};
+}
+
+}  // namespace vagus

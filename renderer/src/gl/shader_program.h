@@ -1,0 +1,37 @@
+// GLSL programs loaded from the shader folder at run time.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <unordered_map>
+
+#include "gl/gl_api.h"
+
+namespace vagus::gl {
+
+// The shader folder: `preferred` if not empty, else $VAGUS_SHADER_DIR, else the build's
+// shaders/ (compile definition VAGUS_SHADER_DIR).
+std::filesystem::path shader_dir(const std::string& preferred);
+
+class Program {
+ public:
+  Program() = default;
+  ~Program();
+  Program(const Program&) = delete;
+  Program& operator=(const Program&) = delete;
+
+  // Compiles and links <dir>/<vertex> and <dir>/<fragment>; false and a message with the
+  // driver's log on failure.
+  // `defines` ("#define X 1\n" lines) go right after each source's #version line.
+  bool load(const std::filesystem::path& dir, const std::string& vertex,
+            const std::string& fragment, std::string& error, const std::string& defines = {});
+  GLuint id() const { return id_; }
+  // Uniform location, cached; -1 (silently ignored by glUniform*) when the linker dropped it.
+  GLint uniform(const char* name);
+
+ private:
+  GLuint id_ = 0;
+  std::unordered_map<std::string, GLint> locations_;
+};
+
+}  // namespace vagus::gl

@@ -1,0 +1,145 @@
+// Daemon: the BML server behind vagusd. Sockets on one I/O thread, the Realizer on a clock
+// thread that owns it (and, through TickSink, whatever draws its FaceState).
+//
+//   vagus::server::DaemonOptions options;         // zero-config: 127.0.0.1:7500, real time
+//   options.bmlPort = 0;                           // pick a free port
+//   vagus::server::Daemon daemon(options);
+//   if (auto error = daemon.listen(); !error.empty()) { report(error); return 2; }
+//   std::printf("bml-port=%u\n", daemon.bml_port());
+//   return daemon.run();                           // until SIGINT/SIGTERM or request_shutdown()
+//
+// Data path: socket bytes -> BmlFramer (per client, I/O thread) -> inbox (mutex + condition
+// variable) -> clock thread: Realizer::perform / step -> feedback, addressed by ClientId ->
+// asio::post to the I/O thread -> that client's bounded output queue -> socket, one feedback
+// element per line. The clock thread sleeps exactly until Realizer::next_event_time() (or the
+// next tick, or new input), so a sync point's feedback leaves within a fraction of a
+// millisecond of its scheduled time. docs/DAEMON.md has the protocol, options and limits.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "vagus/face_state.h"
+#include "vagus/realizer.h"
+#include "vagus/server/framer.h"
+
+namespace vagus::server {
+
+inline constexpr std::uint16_t kDefaultBmlPort = 7500;
+inline constexpr std::size_t kDefaultMaxClients = 64;
+inline constexpr std::size_t kDefaultMaxOutputQueueBytes = std::size_t{4} << 20;  // 4 MiB
+inline constexpr double kDefaultTickRate = 60.0;         // Hz
+inline constexpr double kDefaultShutdownTimeout = 2.0;   // seconds
+inline constexpr double kDefaultMaxAdvance = 3600.0;     // seconds of virtual time per command
+
+struct DaemonOptions {
+  std::string bindAddress = "127.0.0.1";
+  std::uint16_t bmlPort = kDefaultBmlPort;  // 0: the system picks a free port
+  // Largest BML document (prolog included); longer ones get PARSING_FAILURE and the
+  // connection re-synchronises at the next <bml (see BmlFramer).
+  std::size_t maxDocumentBytes = kDefaultMaxDocumentBytes;
+  // Connections beyond this get one warningFeedback line and are closed.
+  std::size_t maxClients = kDefaultMaxClients;
+  // Feedback bytes waiting for one client's socket. A client that lets more pile up is
+  // disconnected (feedback is never dropped silently); its blocks still run to the end.
+  std::size_t maxOutputQueueBytes = kDefaultMaxOutputQueueBytes;
+  // The realizer is stepped at this rate (and at every event) so that physiology evolves and
+  // every TickSink gets frames; 0 steps only at events and input.
+  double tickRate = kDefaultTickRate;
+  // Virtual time: the clock starts at 0 and moves only by <?vagus advance S?>.
+  bool virtualTime = false;
+  // Longest single <?vagus advance S?> (virtual time), to bound the work one line can ask.
+  double maxAdvance = kDefaultMaxAdvance;
+  // At shutdown, how long clients get to read the final feedback before sockets close.
+  double shutdownTimeout = kDefaultShutdownTimeout;
+  bool handleSignals = true;  // SIGINT and SIGTERM shut down cleanly (vagusd); off in tests
+  bool logConnections = false;  // one stderr line per connect / disconnect
+  RealizerOptions realizer;     // characterId, seed, maxBehavioursPerBlock, maxActiveBlocks
+};
+
+// Something that runs on the clock thread, next to the realizer: the live renderer, a
+// recorder, a state exporter. The clock thread calls start() once before the first tick,
+// tick() after every scheduled tick (tickRate) with the realizer's state, and stop() after
+// the last feedback at shutdown. Calls come from the one thread that owns the realizer, so
+// the state may be read without locks; tick() must not block for long (a slow sink should
+// drop frames, not slow the timeline) and must not throw (report errors its own way).
+//
+// A sink may also serve control instructions (`<?vagus still PATH?>`) and add fields to
+// `<?vagus status?>`. An instruction it takes is answered later, from any thread, through
+// the LineSender given to attach(); the daemon keeps that client's connection open until the
+// answer has gone out, also when the client has closed its sending side.
+using LineSender = std::function<void(ClientId client, std::string line)>;
+
+class TickSink {
+ public:
+  virtual ~TickSink() = default;
+  // Before start(), on the thread that calls Daemon::run(): how to answer a client later.
+  virtual void attach(LineSender /*send*/) {}
+  virtual void start() {}
+  virtual void tick(double time, const FaceState& state) = 0;
+  // Shutdown has begun: the face as it was then, before every block is ended.
+  virtual void shutting_down(double /*time*/, const FaceState& /*state*/) {}
+  virtual void stop() {}
+  // A <?vagus COMMAND ARGUMENT?> the daemon does not serve itself, with the state at the
+  // clock time it was read. true: taken, and the sink sends exactly one line for it through
+  // the LineSender (its answer or a warningFeedback). Clock thread; must not block.
+  virtual bool instruction(ClientId /*client*/, std::string_view /*command*/,
+                           std::string_view /*argument*/, double /*time*/,
+                           const FaceState& /*state*/) {
+    return false;
+  }
+  // Fields appended to the <?vagus status ...?> answer: " key=value" pairs. Clock thread.
+  virtual std::string status() const { return {}; }
+};
+
+// Counters, readable from any thread (also sent as <?vagus status ...?>).
+struct DaemonStats {
+  std::size_t clients = 0;          // connected now
+  std::size_t activeBlocks = 0;     // scheduled or running
+  std::uint64_t connections = 0;    // accepted since start
+  std::uint64_t refusedConnections = 0;  // over maxClients
+  std::uint64_t documents = 0;      // framed and handed to the realizer
+  std::uint64_t feedbackLines = 0;  // produced for clients (feedback and answers)
+  std::uint64_t droppedLines = 0;   // addressed to a client that had gone
+  std::uint64_t slowClients = 0;    // disconnected for exceeding maxOutputQueueBytes
+  std::uint64_t ticks = 0;          // TickSink ticks
+  double time = 0.0;                // realizer clock
+};
+
+class Daemon {
+ public:
+  explicit Daemon(DaemonOptions options = {});
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  // Binds and listens on the BML port. Returns "" or a description of what failed.
+  std::string listen();
+  std::uint16_t bml_port() const;  // after listen(): the actual port (also when 0 was asked)
+
+  // Before run(): adds a sink on the clock thread.
+  void add_tick_sink(std::shared_ptr<TickSink> sink);
+
+  // Serves until shutdown; the calling thread becomes the I/O thread. Returns 0 after a
+  // clean shutdown (every block ended with feedback, queues flushed or timed out).
+  int run();
+
+  // Thread-safe: begins the shutdown that SIGINT/SIGTERM begins.
+  void request_shutdown();
+
+  // Real time: the steady_clock instant that is time 0 on the realizer's clock.
+  std::chrono::steady_clock::time_point clock_origin() const;
+  DaemonStats stats() const;
+  const DaemonOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vagus::server

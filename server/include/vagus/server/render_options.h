@@ -1,0 +1,28 @@
+// What vagusd's live renderer does (server/render/, vagus/server/render_sink.h). Plain values
+// only, so that the command line can be parsed without linking the renderer.
+#pragma once
+
+#include <string>
+
+namespace vagus::server {
+
+inline constexpr int kDefaultRenderWidth = 640;
+inline constexpr int kDefaultRenderHeight = 480;
+inline constexpr double kDefaultRenderFps = 30.0;  // frames per wall-clock second
+inline constexpr double kMaxRenderFps = 240.0;
+inline constexpr const char* kDefaultOutputDir = "out";
+// Stills that could not be started yet (the renderer is busy) wait in a queue this long;
+// more are answered with a warning at once, so one client cannot queue unbounded work.
+inline constexpr int kDefaultMaxPendingStills = 16;
+
+struct LiveRenderOptions {
+  bool enabled = true;      // --no-render (or --render-fps 0): no character, no GL
+  int width = kDefaultRenderWidth, height = kDefaultRenderHeight;
+  double fps = kDefaultRenderFps;
+  bool window = false;      // a GLFW window (X11) instead of the offscreen EGL context
+  std::string outputDir = kDefaultOutputDir;  // where relative still paths go
+  std::string stillOnExit;  // a still of the face as it was when shutdown began
+  int maxPendingStills = kDefaultMaxPendingStills;
+};
+
+}  // namespace vagus::server

@@ -1,0 +1,123 @@
+// RenderSink: vagusd's live renderer, a TickSink that draws the realizer's FaceState.
+//
+//   auto character = std::make_shared<const vagus::Character>(vagus::load_default_character(&log));
+//   auto sink = std::make_shared<vagus::server::RenderSink>(options, character);
+//   daemon.add_tick_sink(sink);      // start() creates the renderer and warms it
+//   ...                              // <?vagus still out.png?> from any client
+//   sink->stats().framesDrawn;
+//
+// Rendering never delays feedback. The renderer lives on its own thread (a GL context is
+// bound to the thread that made it), started at a lower scheduling priority so that the clock
+// and I/O threads win a busy core; its llvmpipe worker threads inherit that priority. The
+// clock thread's tick() only checks whether a frame is due (at most one per 1/fps of wall
+// clock) and whether the render thread is idle, and if so copies the FaceState into a
+// one-slot mailbox; a frame that is not due, or arrives while the last one is still being
+// drawn, is dropped, never queued. Stills are queued (bounded) ahead of live frames and
+// draw the exact state of the moment they were asked for, so the same BML, seed and clock
+// give the same still whatever the machine's load.
+//
+// Stills: `<?vagus still PATH?>` writes PATH (a .png; relative paths go under outputDir,
+// folders are created) and its JSON sidecar (PATH with .json, vagus/sidecar.h), then answers
+// `<?vagus still PATH?>` with the path written, or a warningFeedback line saying why not.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "vagus/character.h"
+#include "vagus/face_state.h"
+#include "vagus/renderer.h"
+#include "vagus/server/daemon.h"
+#include "vagus/server/render_options.h"
+
+namespace vagus::server {
+
+// Readable from any thread.
+struct RenderStats {
+  bool ready = false;           // the renderer was created and warmed
+  std::string error;            // why it was not, when it was not
+  std::uint64_t framesDrawn = 0;   // live frames (stills not counted)
+  std::uint64_t framesDropped = 0; // due frames skipped because the last was still drawing
+  std::uint64_t stillsWritten = 0;
+  std::uint64_t stillsFailed = 0;  // refused or failed to write
+  double fps = 0.0;             // live frames per second over the last second or so
+  double lastDrawMs = 0.0;      // draw and read-back of the latest live frame
+  std::string character;        // Character::name
+  std::string device;           // RendererInfo::device
+  double startupSeconds = 0.0;  // create_renderer, warm-up included
+};
+
+class RenderSink : public TickSink {
+ public:
+  RenderSink(LiveRenderOptions options, std::shared_ptr<const Character> character);
+  ~RenderSink() override;
+  RenderSink(const RenderSink&) = delete;
+  RenderSink& operator=(const RenderSink&) = delete;
+
+  // Starts the render thread and waits until the renderer is created and warmed (or failed:
+  // then the daemon runs on without pictures, stills are refused, and the error says why).
+  // Returns "" or that error. Called by start() if not called before; vagusd calls it before
+  // it announces its port, so that a client never waits for the warm-up.
+  std::string open();
+
+  void attach(LineSender send) override;
+  void start() override;  // open()
+  void tick(double time, const FaceState& state) override;
+  void shutting_down(double time, const FaceState& state) override;
+  // Writes the still-on-exit, finishes every queued still (answering each), joins the thread.
+  void stop() override;
+  bool instruction(ClientId client, std::string_view command, std::string_view argument,
+                   double time, const FaceState& state) override;
+  // " renderFps=.. framesDrawn=.. framesDropped=.. stills=.. character=.."
+  std::string status() const override;
+
+  RenderStats stats() const;
+  // The latest live frame (empty before the first one).
+  vagus::Frame latest_frame() const;
+  // Where a still path given by a client ends up: relative ones under outputDir.
+  std::filesystem::path resolve_still_path(std::string_view path) const;
+  const LiveRenderOptions& options() const { return options_; }
+
+ private:
+  struct Still {
+    ClientId client = 0;
+    bool answer = true;           // false: still-on-exit, logged instead
+    std::filesystem::path file;
+    std::string asked;            // the path as the client wrote it
+    double time = 0.0;
+    FaceState state;
+  };
+
+  void render_main();
+  void write_still(Renderer& renderer, const Still& still);
+  void answer(const Still& still, const std::string& line);
+
+  LiveRenderOptions options_;
+  std::shared_ptr<const Character> character_;
+  LineSender send_;
+  std::thread thread_;
+
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  bool started_ = false, quit_ = false;
+  bool busy_ = false;               // the render thread is drawing a live frame
+  std::optional<FaceState> mailbox_;
+  std::deque<Still> stills_;
+  RenderStats stats_;
+  vagus::Frame latest_;  // vagus::Frame, not the framer's server::Frame
+  mutable std::deque<std::chrono::steady_clock::time_point> recent_;  // live frames of the last second
+
+  // Clock thread only.
+  std::chrono::steady_clock::time_point nextFrame_{};
+};
+
+}  // namespace vagus::server

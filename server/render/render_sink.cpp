@@ -1,0 +1,344 @@
+#include "vagus/server/render_sink.h"
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <system_error>
+#include <utility>
+
+#include "vagus/feedback.h"
+#include "vagus/image_io.h"
+#include "vagus/sidecar.h"
+
+namespace vagus::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The render thread's nice value relative to the daemon: the clock and I/O threads, which
+// carry feedback, win a contested core; llvmpipe's workers inherit it from their creator.
+constexpr int kRenderThreadNiceness = 10;
+// The window backend's events are polled at least this often while nothing is drawn.
+constexpr auto kWindowPoll = std::chrono::milliseconds(50);
+
+void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
+
+// A request that cannot be read is a PARSING_FAILURE; one that could not be carried out
+// (no renderer, a full queue, a write error) is CANNOT_CREATE_BEHAVIOR.
+std::string warning(std::string text,
+                    bml::WarningType type = bml::WarningType::CannotCreateBehavior) {
+  return to_xml(Feedback{bml::Warning{"", type, std::move(text)}});
+}
+
+// Text that must stay inside one feedback line and one processing instruction.
+bool printable_path(std::string_view path) {
+  for (char c : path)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
+  return path.find("?>") == std::string_view::npos;
+}
+
+bool has_png_extension(const std::filesystem::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png";
+}
+
+std::string status_word(std::string text) {
+  for (char& c : text)
+    if (std::isspace(static_cast<unsigned char>(c)) || c == '?' || c == '>') c = '_';
+  return text.empty() ? "none" : text;
+}
+
+}  // namespace
+
+RenderSink::RenderSink(LiveRenderOptions options, std::shared_ptr<const Character> character)
+    : options_(std::move(options)), character_(std::move(character)) {
+  stats_.character = character_ ? character_->name : "";
+}
+
+RenderSink::~RenderSink() {
+  if (thread_.joinable()) {
+    {
+      std::lock_guard lock(m_);
+      quit_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+}
+
+void RenderSink::attach(LineSender send) { send_ = std::move(send); }
+
+void RenderSink::start() { open(); }
+
+std::string RenderSink::open() {
+  if (thread_.joinable()) {
+    std::lock_guard lock(m_);
+    return stats_.error;
+  }
+  thread_ = std::thread([this] { render_main(); });
+  std::unique_lock lock(m_);
+  cv_.wait(lock, [this] { return started_; });
+  if (stats_.ready) {
+    log("rendering '" + stats_.character + "' at " + std::to_string(options_.width) + "x" +
+        std::to_string(options_.height) + ", " + std::to_string(options_.fps) + " fps on " +
+        stats_.device + " (" + std::to_string(stats_.startupSeconds) + " s to start)");
+  } else {
+    log("rendering is off: " + stats_.error);
+  }
+  return stats_.error;
+}
+
+void RenderSink::render_main() {
+  // Per-thread on Linux: only this thread (and the GL threads it creates) is lowered.
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kRenderThreadNiceness);
+
+  RendererDesc desc;
+  desc.backend = options_.window ? Backend::Window : Backend::Offscreen;
+  desc.width = options_.width;
+  desc.height = options_.height;
+  desc.windowTitle = "Vagus - " + (character_ ? character_->name : std::string("no character"));
+  CreateResult made;
+  if (character_) {
+    made = create_renderer(desc, character_);
+  } else {
+    made.error = "no character";
+  }
+  {
+    std::lock_guard lock(m_);
+    started_ = true;
+    stats_.ready = made.renderer != nullptr;
+    stats_.error = made.error;
+    if (made.renderer) {
+      RendererInfo info = made.renderer->info();
+      stats_.device = info.device;
+      stats_.startupSeconds = info.startupSeconds;
+    }
+  }
+  cv_.notify_all();
+  Renderer* renderer = made.renderer.get();
+  bool windowClosed = false;
+
+  std::unique_lock lock(m_);
+  while (true) {
+    auto work = [this] { return quit_ || !stills_.empty() || mailbox_.has_value(); };
+    if (renderer && options_.window && !windowClosed) {
+      cv_.wait_for(lock, kWindowPoll, work);
+    } else {
+      cv_.wait(lock, work);
+    }
+    if (renderer && options_.window && !windowClosed) {
+      lock.unlock();
+      if (renderer->poll_close()) {
+        windowClosed = true;
+        log("window closed: live frames stop (stills are still drawn)");
+      }
+      lock.lock();
+    }
+    if (!stills_.empty()) {
+      // Stills first: a client waits for them; a live frame can always be dropped.
+      Still still = std::move(stills_.front());
+      stills_.pop_front();
+      lock.unlock();
+      if (renderer) {
+        write_still(*renderer, still);
+      } else {
+        answer(still, warning("still " + still.asked + " not written: rendering is off (" +
+                              made.error + ")"));
+      }
+      lock.lock();
+      continue;
+    }
+    if (mailbox_) {
+      FaceState state = std::move(*mailbox_);
+      mailbox_.reset();
+      if (!renderer || windowClosed) continue;
+      busy_ = true;
+      lock.unlock();
+      auto t0 = Clock::now();
+      vagus::Frame frame = renderer->draw(state);
+      auto t1 = Clock::now();
+      lock.lock();
+      busy_ = false;
+      latest_ = std::move(frame);
+      ++stats_.framesDrawn;
+      stats_.lastDrawMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+      recent_.push_back(t1);
+      while (t1 - recent_.front() > std::chrono::seconds(1)) recent_.pop_front();
+      continue;
+    }
+    if (quit_) break;
+  }
+  lock.unlock();
+  made.renderer.reset();  // the GL context goes with the thread that made it
+}
+
+void RenderSink::tick(double /*time*/, const FaceState& state) {
+  if (options_.fps <= 0) return;
+  const auto now = Clock::now();
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / options_.fps));
+  // A quarter-period tolerance keeps 30 fps on a 60 Hz tick although ticks wake a little
+  // early or late.
+  if (now + period / 4 < nextFrame_) return;
+  nextFrame_ += period;
+  if (nextFrame_ <= now) nextFrame_ = now + period;
+  {
+    std::lock_guard lock(m_);
+    if (!stats_.ready || quit_) return;
+    if (busy_ || mailbox_) {
+      ++stats_.framesDropped;  // the last frame is still being drawn: never queue behind it
+      return;
+    }
+    mailbox_ = state;  // about 0.05 ms with ICT-FaceKit's 512x512 sweat/tear map
+  }
+  cv_.notify_one();
+}
+
+std::filesystem::path RenderSink::resolve_still_path(std::string_view path) const {
+  std::filesystem::path p(path);
+  if (p.is_relative()) p = std::filesystem::path(options_.outputDir) / p;
+  return p.lexically_normal();
+}
+
+bool RenderSink::instruction(ClientId client, std::string_view command, std::string_view argument,
+                             double time, const FaceState& state) {
+  if (command != "still") return false;
+  auto refuse = [&](const std::string& why) {
+    {
+      std::lock_guard lock(m_);
+      ++stats_.stillsFailed;
+    }
+    if (send_) send_(client, warning(why, bml::WarningType::ParsingFailure));
+    return true;
+  };
+  while (!argument.empty() && std::isspace(static_cast<unsigned char>(argument.back())))
+    argument.remove_suffix(1);
+  if (argument.empty()) return refuse("<?vagus still PATH?> needs a path (a .png file)");
+  if (!printable_path(argument)) return refuse("still path with control characters or '?>' refused");
+  std::filesystem::path file = resolve_still_path(argument);
+  if (!has_png_extension(file))
+    return refuse("still " + std::string(argument) + " not written: the path must end in .png");
+  Still still{client, true, file, std::string(argument), time, state};
+  {
+    std::lock_guard lock(m_);
+    if (started_ && !stats_.ready) {
+      ++stats_.stillsFailed;
+      if (send_)
+        send_(client, warning("still " + still.asked + " not written: rendering is off (" +
+                              stats_.error + ")"));
+      return true;
+    }
+    if (stills_.size() >= static_cast<std::size_t>(options_.maxPendingStills)) {
+      ++stats_.stillsFailed;
+      if (send_)
+        send_(client, warning("still " + still.asked + " not written: " +
+                              std::to_string(stills_.size()) +
+                              " stills already queued (max-pending-stills)"));
+      return true;
+    }
+    stills_.push_back(std::move(still));
+  }
+  cv_.notify_one();
+  return true;
+}
+
+void RenderSink::shutting_down(double time, const FaceState& state) {
+  if (options_.stillOnExit.empty() || !printable_path(options_.stillOnExit)) return;
+  Still still{0, false, resolve_still_path(options_.stillOnExit), options_.stillOnExit, time, state};
+  if (!has_png_extension(still.file)) {
+    log("--still-on-exit " + options_.stillOnExit + " not written: the path must end in .png");
+    return;
+  }
+  {
+    std::lock_guard lock(m_);
+    stills_.push_back(std::move(still));  // not bounded: one, from the command line
+  }
+  cv_.notify_one();
+}
+
+void RenderSink::stop() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(m_);
+    quit_ = true;
+    mailbox_.reset();
+  }
+  cv_.notify_all();
+  thread_.join();  // every queued still is written and answered first
+}
+
+void RenderSink::answer(const Still& still, const std::string& line) {
+  if (still.answer) {
+    if (send_) send_(still.client, line);
+  } else {
+    log(line);
+  }
+}
+
+void RenderSink::write_still(Renderer& renderer, const Still& still) {
+  vagus::Frame frame = renderer.draw(still.state);
+  std::string error;
+  std::error_code ec;
+  if (still.file.has_parent_path()) std::filesystem::create_directories(still.file.parent_path(), ec);
+  std::filesystem::path json = still.file;
+  json.replace_extension(".json");
+  bool ok = !ec;
+  if (ec) error = "cannot create " + still.file.parent_path().string() + ": " + ec.message();
+  if (ok) ok = write_png(still.file, frame, &error);
+  if (ok) {
+    SidecarInfo info;
+    info.renderer = renderer.info();
+    info.width = frame.width;
+    info.height = frame.height;
+    info.imageFile = still.file.filename().string();
+    info.frameRate = 0.0;
+    info.frames = 1;
+    info.source = still.answer ? "vagusd <?vagus still?> at t=" + std::to_string(still.time)
+                               : "vagusd --still-on-exit at t=" + std::to_string(still.time);
+    info.camera = renderer.camera();
+    info.view = kCameraViewNames[0];
+    ok = write_sidecar(json, make_sidecar(still.state, info), &error);
+  }
+  {
+    std::lock_guard lock(m_);
+    ++(ok ? stats_.stillsWritten : stats_.stillsFailed);
+  }
+  if (ok) {
+    answer(still, "<?vagus still " + still.file.string() + "?>");
+  } else {
+    answer(still, warning("still " + still.asked + " not written: " + error));
+  }
+}
+
+RenderStats RenderSink::stats() const {
+  std::lock_guard lock(m_);
+  RenderStats s = stats_;
+  const auto now = Clock::now();
+  while (!recent_.empty() && now - recent_.front() > std::chrono::seconds(1)) recent_.pop_front();
+  s.fps = static_cast<double>(recent_.size());
+  return s;
+}
+
+std::string RenderSink::status() const {
+  RenderStats s = stats();
+  char fps[32];
+  std::snprintf(fps, sizeof fps, "%.1f", s.fps);
+  return std::string(" renderFps=") + fps + " framesDrawn=" + std::to_string(s.framesDrawn) +
+         " framesDropped=" + std::to_string(s.framesDropped) +
+         " stills=" + std::to_string(s.stillsWritten) +
+         " renderSize=" + std::to_string(options_.width) + "x" + std::to_string(options_.height) +
+         " character=" + status_word(s.character);
+}
+
+vagus::Frame RenderSink::latest_frame() const {
+  std::lock_guard lock(m_);
+  return latest_;
+}
+
+}  // namespace vagus::server

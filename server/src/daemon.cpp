@@ -1,0 +1,693 @@
+#include "vagus/server/daemon.h"
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <asio.hpp>
+
+#include "vagus/feedback.h"
+
+namespace vagus::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using asio::ip::tcp;
+
+constexpr std::size_t kReadChunk = 64 * 1024;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string warning_line(std::string id, bml::WarningType type, std::string text) {
+  return to_xml(Feedback{bml::Warning{std::move(id), type, std::move(text)}});
+}
+
+// Quoted input in a warning: printable ASCII only, so that the line stays valid XML whatever
+// bytes a client sent.
+std::string printable(std::string_view text) {
+  std::string out(text);
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
+  return out;
+}
+
+std::string format_time(double t) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.6f", t);
+  return b;
+}
+
+// What the I/O thread hands to the clock thread, in stream order per client.
+struct Input {
+  enum class Kind {
+    Document,     // perform it
+    Instruction,  // <?vagus ...?>
+    Line,         // a ready feedback line for the client (framer warnings)
+    EndOfInput,   // the client will send nothing more (it may still read)
+    SinkReply,    // a TickSink's late answer to an instruction it took
+    Shutdown,
+  };
+  Kind kind = Kind::Document;
+  ClientId client = 0;
+  std::string text;
+};
+
+// What the clock thread hands back: a line for a client, or "close once flushed".
+struct Output {
+  ClientId client = 0;
+  std::string line;
+  bool close = false;
+};
+
+struct Session {
+  Session(tcp::socket s, ClientId i, FramerOptions framing)
+      : socket(std::move(s)), id(i), framer(framing) {}
+  tcp::socket socket;
+  ClientId id;
+  BmlFramer framer;
+  std::array<char, kReadChunk> readBuf{};
+  std::string pending;   // lines not yet handed to the socket
+  std::string inFlight;  // the write in progress
+  bool writing = false;
+  bool closeAfterFlush = false;
+  bool closed = false;
+  bool inputEnded = false;
+};
+
+}  // namespace
+
+struct Daemon::Impl {
+  explicit Impl(DaemonOptions o) : opt(std::move(o)), realizer(opt.realizer) {}
+
+  DaemonOptions opt;
+
+  // ---- I/O thread -------------------------------------------------------------------------
+  asio::io_context io{1};
+  asio::executor_work_guard<asio::io_context::executor_type> work = asio::make_work_guard(io);
+  tcp::acceptor acceptor{io};
+  asio::signal_set signals{io};
+  asio::steady_timer shutdownTimer{io};
+  std::unordered_map<ClientId, std::shared_ptr<Session>> sessions;
+  ClientId nextClient = 1;
+  bool stopping = false;       // shutdown begun: accept nothing, perform nothing new
+  bool finalFlushing = false;  // the clock thread is done; close sessions once flushed
+  std::uint16_t boundPort = 0;
+  std::vector<Frame> frames;   // scratch
+
+  // ---- handed across ------------------------------------------------------------------------
+  std::mutex inMutex;
+  std::condition_variable inCv;
+  std::vector<Input> inbox;
+
+  // ---- clock thread -------------------------------------------------------------------------
+  Realizer realizer;
+  std::vector<std::shared_ptr<TickSink>> sinks;
+  Clock::time_point origin = Clock::now();  // fixed at construction: readable from any thread
+  std::thread clockThread;
+  double virtualNow = 0.0;
+  double lastStep = 0.0;
+  std::uint64_t tickIndex = 0;
+  // Blocks accepted and not yet ended, per client: a client that has stopped sending is
+  // disconnected once its last block has ended and its feedback is flushed.
+  std::unordered_map<ClientId, std::unordered_set<std::string>> liveBlocks;
+  std::unordered_set<ClientId> inputEnded;
+  // Instructions taken by a TickSink and not yet answered, per client: like a live block,
+  // an owed answer keeps a half-closed connection open.
+  std::unordered_map<ClientId, std::size_t> owedReplies;
+
+  // ---- any thread ---------------------------------------------------------------------------
+  std::atomic<std::size_t> clients{0}, activeBlocks{0};
+  std::atomic<std::uint64_t> connections{0}, refused{0}, documents{0}, feedbackLines{0},
+      droppedLines{0}, slowClients{0}, ticks{0};
+  std::atomic<double> clockTime{0.0};
+
+  void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
+
+  // ===== I/O thread ==========================================================================
+
+  std::string listen() {
+    asio::error_code ec;
+    auto address = asio::ip::make_address(opt.bindAddress, ec);
+    if (ec) return "bad bind address '" + opt.bindAddress + "': " + ec.message();
+    tcp::endpoint endpoint(address, opt.bmlPort);
+    if (acceptor.is_open()) acceptor.close(ec);
+    acceptor.open(endpoint.protocol(), ec);
+    if (!ec) acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
+    if (!ec) acceptor.bind(endpoint, ec);
+    if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
+    if (ec) {
+      asio::error_code ignored;
+      acceptor.close(ignored);
+      return "cannot listen on " + opt.bindAddress + ":" + std::to_string(opt.bmlPort) + ": " +
+             ec.message();
+    }
+    boundPort = acceptor.local_endpoint().port();
+    return {};
+  }
+
+  void accept() {
+    acceptor.async_accept([this](asio::error_code ec, tcp::socket socket) {
+      if (stopping || ec == asio::error::operation_aborted) return;
+      if (ec) {  // e.g. out of file descriptors: report, keep serving the others
+        log("accept failed: " + ec.message());
+        accept();
+        return;
+      }
+      ++connections;
+      asio::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
+      if (sessions.size() >= opt.maxClients) {
+        refuse(std::move(socket));
+      } else {
+        auto s = std::make_shared<Session>(std::move(socket), nextClient++,
+                                           FramerOptions{.maxDocumentBytes = opt.maxDocumentBytes});
+        sessions.emplace(s->id, s);
+        clients = sessions.size();
+        if (opt.logConnections) log("client " + std::to_string(s->id) + " connected");
+        read(s);
+      }
+      accept();
+    });
+  }
+
+  void refuse(tcp::socket socket) {
+    ++refused;
+    auto sock = std::make_shared<tcp::socket>(std::move(socket));
+    auto line = std::make_shared<std::string>(
+        warning_line("", bml::WarningType::CannotCreateBehavior,
+                     "too many clients (max-clients=" + std::to_string(opt.maxClients) +
+                         "): connection closed") +
+        "\n");
+    if (opt.logConnections) log("connection refused: max-clients reached");
+    asio::async_write(*sock, asio::buffer(*line), [sock, line](asio::error_code, std::size_t) {
+      asio::error_code ignored;
+      sock->shutdown(tcp::socket::shutdown_both, ignored);
+      sock->close(ignored);
+    });
+  }
+
+  void read(const std::shared_ptr<Session>& s) {
+    s->socket.async_read_some(
+        asio::buffer(s->readBuf), [this, s](asio::error_code ec, std::size_t n) {
+          if (s->closed) return;
+          if (ec) {
+            end_of_input(s, ec);
+            return;
+          }
+          if (!stopping) {
+            frames.clear();
+            s->framer.feed(std::string_view(s->readBuf.data(), n), frames);
+            hand_over(s->id, frames);
+          }
+          read(s);
+        });
+  }
+
+  void hand_over(ClientId client, std::vector<Frame>& list) {
+    if (list.empty()) return;
+    {
+      std::lock_guard lock(inMutex);
+      for (auto& f : list) {
+        switch (f.kind) {
+          case Frame::Kind::Document:
+            inbox.push_back({Input::Kind::Document, client, std::move(f.text)});
+            break;
+          case Frame::Kind::Instruction:
+            inbox.push_back({Input::Kind::Instruction, client, std::move(f.text)});
+            break;
+          case Frame::Kind::Oversize:
+            inbox.push_back(
+                {Input::Kind::Line, client,
+                 warning_line(f.blockId, bml::WarningType::ParsingFailure,
+                              "document longer than max-document-bytes=" +
+                                  std::to_string(opt.maxDocumentBytes) +
+                                  " refused; input skipped to the next <bml")});
+            break;
+          case Frame::Kind::StrayText:
+            inbox.push_back({Input::Kind::Line, client,
+                             warning_line("", bml::WarningType::ParsingFailure,
+                                          "text outside any <bml> document ignored (" +
+                                              std::to_string(f.bytes) + " bytes): " +
+                                              printable(f.text))});
+            break;
+        }
+      }
+    }
+    inCv.notify_one();
+  }
+
+  // The peer closed its sending side (or the connection broke). What it sent in full is
+  // performed; an unfinished document is dropped. A clean half-close keeps the session for
+  // the feedback of its blocks; an error closes it now.
+  void end_of_input(const std::shared_ptr<Session>& s, asio::error_code ec) {
+    if (s->inputEnded) return;
+    s->inputEnded = true;
+    frames.clear();
+    std::size_t dropped = s->framer.finish(frames);
+    if (!stopping) hand_over(s->id, frames);
+    if (dropped > 0 && opt.logConnections)
+      log("client " + std::to_string(s->id) + " left mid-document (" + std::to_string(dropped) +
+          " bytes dropped)");
+    if (ec != asio::error::eof || stopping) {
+      close_session(s);
+      return;
+    }
+    {
+      std::lock_guard lock(inMutex);
+      inbox.push_back({Input::Kind::EndOfInput, s->id, {}});
+    }
+    inCv.notify_one();
+  }
+
+  void close_session(const std::shared_ptr<Session>& s) {
+    if (s->closed) return;
+    s->closed = true;
+    asio::error_code ignored;
+    s->socket.shutdown(tcp::socket::shutdown_both, ignored);
+    s->socket.close(ignored);
+    sessions.erase(s->id);
+    clients = sessions.size();
+    if (opt.logConnections) log("client " + std::to_string(s->id) + " disconnected");
+    if (finalFlushing && sessions.empty()) finish();
+  }
+
+  void deliver(std::vector<Output>& batch) {
+    for (auto& o : batch) {
+      auto it = sessions.find(o.client);
+      if (it == sessions.end()) {
+        if (!o.line.empty()) ++droppedLines;
+        continue;
+      }
+      std::shared_ptr<Session> s = it->second;
+      if (!o.line.empty()) {
+        s->pending += o.line;
+        s->pending += '\n';
+      }
+      if (o.close) s->closeAfterFlush = true;
+      if (s->pending.size() + s->inFlight.size() > opt.maxOutputQueueBytes) {
+        ++slowClients;
+        log("client " + std::to_string(s->id) + " did not read its feedback (max-output-queue=" +
+            std::to_string(opt.maxOutputQueueBytes) + " bytes): disconnected");
+        close_session(s);
+        continue;
+      }
+      write(s);
+    }
+  }
+
+  void write(const std::shared_ptr<Session>& s) {
+    if (s->writing || s->closed) return;
+    if (s->pending.empty()) {
+      if (s->closeAfterFlush) close_session(s);
+      return;
+    }
+    s->inFlight.swap(s->pending);
+    s->pending.clear();
+    s->writing = true;
+    asio::async_write(s->socket, asio::buffer(s->inFlight),
+                      [this, s](asio::error_code ec, std::size_t) {
+                        s->writing = false;
+                        s->inFlight.clear();
+                        if (s->closed) return;
+                        if (ec) {
+                          close_session(s);
+                          return;
+                        }
+                        write(s);
+                      });
+  }
+
+  void begin_shutdown() {
+    if (stopping) return;
+    stopping = true;
+    asio::error_code ignored;
+    acceptor.close(ignored);
+    signals.cancel(ignored);
+    {
+      std::lock_guard lock(inMutex);
+      inbox.push_back({Input::Kind::Shutdown, 0, {}});
+    }
+    inCv.notify_one();
+  }
+
+  // Posted by the clock thread after its last batch: every block has ended with feedback.
+  void final_flush() {
+    finalFlushing = true;
+    std::vector<std::shared_ptr<Session>> all;
+    for (auto& [id, s] : sessions) all.push_back(s);
+    for (auto& s : all) {
+      s->closeAfterFlush = true;
+      write(s);
+    }
+    if (sessions.empty()) {
+      finish();
+      return;
+    }
+    shutdownTimer.expires_after(std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(opt.shutdownTimeout)));
+    shutdownTimer.async_wait([this](asio::error_code ec) {
+      if (ec) return;
+      log(std::to_string(sessions.size()) + " client(s) did not take their final feedback within " +
+          "shutdown-timeout: closed");
+      std::vector<std::shared_ptr<Session>> rest;
+      for (auto& [id, s] : sessions) rest.push_back(s);
+      for (auto& s : rest) close_session(s);
+    });
+  }
+
+  void finish() {
+    shutdownTimer.cancel();
+    work.reset();
+  }
+
+  // ===== clock thread ========================================================================
+
+  double current_time() const {
+    if (opt.virtualTime) return virtualNow;
+    return std::chrono::duration<double>(Clock::now() - origin).count();
+  }
+
+  double tick_period() const { return opt.tickRate > 0 ? 1.0 / opt.tickRate : kInf; }
+  double next_tick() const {
+    return opt.tickRate > 0 ? static_cast<double>(tickIndex) / opt.tickRate : kInf;
+  }
+
+  void collect(std::vector<Output>& batch) {
+    for (auto& ev : realizer.take_feedback()) {
+      if (const auto* p = std::get_if<BlockProgress>(&ev.feedback)) {
+        auto colon = p->id.rfind(':');
+        if (colon != std::string::npos) {
+          std::string block = p->id.substr(0, colon);
+          if (p->id.compare(colon + 1, std::string::npos, "end") == 0) {
+            auto it = liveBlocks.find(ev.client);
+            if (it != liveBlocks.end()) {
+              it->second.erase(block);
+              if (it->second.empty()) liveBlocks.erase(it);
+            }
+          } else {
+            liveBlocks[ev.client].insert(block);
+          }
+        }
+      } else if (const auto* pr = std::get_if<PredictionFeedback>(&ev.feedback)) {
+        liveBlocks[ev.client].insert(pr->blockId);
+      }
+      batch.push_back({ev.client, to_xml(ev.feedback), false});
+    }
+  }
+
+  // Steps the realizer through every event and tick up to `target`, in time order, so that
+  // sync points fire at their own times even when the thread woke late.
+  void advance_to(double target, std::vector<Output>& batch) {
+    if (target < lastStep) target = lastStep;
+    if (!opt.virtualTime && opt.tickRate > 0 && next_tick() < target - tick_period()) {
+      // Real time fell behind (a slow sink, a busy machine): drop the missed ticks.
+      tickIndex = static_cast<std::uint64_t>(std::floor(target * opt.tickRate));
+    }
+    while (true) {
+      double event = realizer.next_event_time();
+      double tick = next_tick();
+      double next = std::min(event, tick);
+      if (!(next <= target)) break;
+      if (next < lastStep) next = lastStep;
+      realizer.step(next);
+      lastStep = next;
+      collect(batch);
+      if (tick <= next) {
+        ++tickIndex;
+        ++ticks;
+        for (auto& sink : sinks) sink->tick(next, realizer.state());
+      } else if (!(realizer.next_event_time() > next)) {
+        // An event the step did not consume: do not spin on it; the final step below runs.
+        break;
+      }
+    }
+    if (target > lastStep || realizer.now() < target) {
+      realizer.step(target);
+      lastStep = target;
+    }
+    collect(batch);
+  }
+
+  // Any thread: a TickSink's answer goes through the inbox so that it keeps its place after
+  // the feedback the clock thread has already produced for that client.
+  void sink_reply(ClientId client, std::string line) {
+    {
+      std::lock_guard lock(inMutex);
+      inbox.push_back({Input::Kind::SinkReply, client, std::move(line)});
+    }
+    inCv.notify_one();
+  }
+
+  void take_sink_reply(Input& in, std::vector<Output>& batch) {
+    if (auto it = owedReplies.find(in.client); it != owedReplies.end() && --it->second == 0)
+      owedReplies.erase(it);
+    batch.push_back({in.client, std::move(in.text), false});
+  }
+
+  void reply(ClientId client, std::string line, std::vector<Output>& batch) {
+    batch.push_back({client, std::move(line), false});
+  }
+
+  void instruction(const Input& in, std::vector<Output>& batch) {
+    std::istringstream words(in.text);
+    std::string command;
+    words >> command;
+    if (command == "advance") {
+      std::string arg;
+      words >> arg;
+      char* end = nullptr;
+      double dt = std::strtod(arg.c_str(), &end);
+      if (!opt.virtualTime) {
+        reply(in.client,
+              warning_line("", bml::WarningType::ParsingFailure,
+                           "<?vagus advance?> needs a daemon started with --virtual-time"),
+              batch);
+        return;
+      }
+      if (arg.empty() || *end != '\0' || !std::isfinite(dt) || dt < 0 || dt > opt.maxAdvance) {
+        reply(in.client,
+              warning_line("", bml::WarningType::ParsingFailure,
+                           "<?vagus advance S?> needs 0 <= S <= max-advance=" +
+                               format_time(opt.maxAdvance) + " seconds, got '" +
+                               printable(arg) + "'"),
+              batch);
+        return;
+      }
+      virtualNow += dt;
+      advance_to(virtualNow, batch);
+      reply(in.client, "<?vagus time " + format_time(virtualNow) + "?>", batch);
+    } else if (command == "time") {
+      reply(in.client, "<?vagus time " + format_time(lastStep) + "?>", batch);
+    } else if (command == "status") {
+      std::string s = "<?vagus status time=" + format_time(lastStep) +
+                      " clients=" + std::to_string(clients.load()) +
+                      " activeBlocks=" + std::to_string(realizer.active_blocks()) +
+                      " documents=" + std::to_string(documents.load()) +
+                      " feedbackLines=" + std::to_string(feedbackLines.load()) +
+                      " droppedLines=" + std::to_string(droppedLines.load()) +
+                      " connections=" + std::to_string(connections.load()) +
+                      " refusedConnections=" + std::to_string(refused.load()) +
+                      " slowClients=" + std::to_string(slowClients.load()) +
+                      " ticks=" + std::to_string(ticks.load()) +
+                      " virtualTime=" + (opt.virtualTime ? "1" : "0");
+      for (const auto& sink : sinks) s += sink->status();
+      s += "?>";
+      reply(in.client, std::move(s), batch);
+    } else {
+      std::string argument;
+      std::getline(words >> std::ws, argument);
+      for (auto& sink : sinks) {
+        if (sink->instruction(in.client, command, argument, lastStep, realizer.state())) {
+          ++owedReplies[in.client];
+          return;
+        }
+      }
+      std::string why = command == "still"
+                            ? "<?vagus still PATH?> needs live rendering, which is off here"
+                            : "unknown instruction <?vagus " + printable(in.text) +
+                                  "?> (known: advance S, time, status, still PATH)";
+      reply(in.client, warning_line("", bml::WarningType::ParsingFailure, std::move(why)), batch);
+    }
+  }
+
+  void clock_main() {
+    for (auto& sink : sinks) sink->start();
+    std::vector<Input> items;
+    std::vector<Output> batch;
+    bool running = true;
+    while (running) {
+      {
+        std::unique_lock lock(inMutex);
+        auto ready = [this] { return !inbox.empty(); };
+        if (inbox.empty()) {
+          double event = realizer.next_event_time();
+          // advance_to() has stepped every event up to lastStep; one still reported there was
+          // not consumed, so look again shortly instead of spinning on it.
+          if (event <= lastStep) event = lastStep + 1e-3;
+          double next = opt.virtualTime ? kInf : std::min(event, next_tick());
+          if (std::isinf(next)) {
+            inCv.wait(lock, ready);
+          } else {
+            auto deadline = origin + std::chrono::duration_cast<Clock::duration>(
+                                         std::chrono::duration<double>(next));
+            inCv.wait_until(lock, deadline, ready);
+          }
+        }
+        items.swap(inbox);
+      }
+      advance_to(current_time(), batch);
+      std::size_t done = 0;
+      for (auto& in : items) {
+        ++done;
+        switch (in.kind) {
+          case Input::Kind::Document: {
+            ++documents;
+            double now = std::max(current_time(), lastStep);
+            advance_to(now, batch);
+            try {
+              realizer.perform(in.text, in.client, now);
+            } catch (const std::exception& e) {
+              // The realizer answers bad BML with feedback; should anything still escape
+              // (out of memory), only this document fails, not the daemon.
+              batch.push_back({in.client,
+                               warning_line("", bml::WarningType::CannotCreateBehavior,
+                                            std::string("document not performed: ") + e.what()),
+                               false});
+            }
+            advance_to(now, batch);
+            break;
+          }
+          case Input::Kind::Instruction: instruction(in, batch); break;
+          case Input::Kind::Line: batch.push_back({in.client, std::move(in.text), false}); break;
+          case Input::Kind::EndOfInput: inputEnded.insert(in.client); break;
+          case Input::Kind::SinkReply: take_sink_reply(in, batch); break;
+          case Input::Kind::Shutdown: {
+            double now = std::max(current_time(), lastStep);
+            advance_to(now, batch);
+            for (auto& sink : sinks) sink->shutting_down(now, realizer.state());
+            realizer.end_all(now);
+            collect(batch);
+            running = false;
+            break;
+          }
+        }
+        if (!running) break;
+      }
+      if (!running) {
+        // Answers owed to clients still go out; documents after the shutdown are not performed.
+        for (std::size_t i = done; i < items.size(); ++i)
+          if (items[i].kind == Input::Kind::SinkReply) take_sink_reply(items[i], batch);
+      }
+      items.clear();
+      for (auto it = inputEnded.begin(); it != inputEnded.end();) {
+        if (!liveBlocks.contains(*it) && !owedReplies.contains(*it)) {
+          batch.push_back({*it, {}, true});
+          it = inputEnded.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      activeBlocks = realizer.active_blocks();
+      clockTime = lastStep;
+      if (!batch.empty()) {
+        for (const auto& o : batch) feedbackLines += o.line.empty() ? 0 : 1;
+        asio::post(io, [this, out = std::move(batch)]() mutable { deliver(out); });
+        batch = {};
+      }
+    }
+    for (auto& sink : sinks) sink->stop();
+    // stop() has answered everything its sink had taken (a sink finishes its work there):
+    // those answers go out with the final flush. Anything else left in the inbox arrived
+    // after shutdown began and is not performed.
+    {
+      std::lock_guard lock(inMutex);
+      for (auto& in : inbox)
+        if (in.kind == Input::Kind::SinkReply) take_sink_reply(in, batch);
+      inbox.clear();
+    }
+    if (!batch.empty()) {
+      for (const auto& o : batch) feedbackLines += o.line.empty() ? 0 : 1;
+      asio::post(io, [this, out = std::move(batch)]() mutable { deliver(out); });
+    }
+    asio::post(io, [this] { final_flush(); });
+  }
+
+  int run() {
+    if (!acceptor.is_open()) {
+      if (auto error = listen(); !error.empty()) {
+        log(error);
+        return 2;
+      }
+    }
+    if (opt.handleSignals) {
+      signals.add(SIGINT);
+      signals.add(SIGTERM);
+      signals.async_wait([this](asio::error_code ec, int) {
+        if (!ec) begin_shutdown();
+      });
+    }
+    accept();
+    for (auto& sink : sinks)
+      sink->attach([this](ClientId client, std::string line) { sink_reply(client, std::move(line)); });
+    clockThread = std::thread([this] { clock_main(); });
+    io.run();
+    if (clockThread.joinable()) clockThread.join();
+    return 0;
+  }
+};
+
+Daemon::Daemon(DaemonOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+
+Daemon::~Daemon() {
+  if (impl_->clockThread.joinable()) {
+    // run() was left by an exception: stop the clock thread before the members go.
+    {
+      std::lock_guard lock(impl_->inMutex);
+      impl_->inbox.push_back({Input::Kind::Shutdown, 0, {}});
+    }
+    impl_->inCv.notify_one();
+    impl_->clockThread.join();
+  }
+}
+
+std::string Daemon::listen() { return impl_->listen(); }
+std::uint16_t Daemon::bml_port() const { return impl_->boundPort; }
+void Daemon::add_tick_sink(std::shared_ptr<TickSink> sink) {
+  if (sink) impl_->sinks.push_back(std::move(sink));
+}
+int Daemon::run() { return impl_->run(); }
+void Daemon::request_shutdown() {
+  asio::post(impl_->io, [impl = impl_.get()] { impl->begin_shutdown(); });
+}
+std::chrono::steady_clock::time_point Daemon::clock_origin() const { return impl_->origin; }
+const DaemonOptions& Daemon::options() const { return impl_->opt; }
+
+DaemonStats Daemon::stats() const {
+  DaemonStats s;
+  s.clients = impl_->clients;
+  s.activeBlocks = impl_->activeBlocks;
+  s.connections = impl_->connections;
+  s.refusedConnections = impl_->refused;
+  s.documents = impl_->documents;
+  s.feedbackLines = impl_->feedbackLines;
+  s.droppedLines = impl_->droppedLines;
+  s.slowClients = impl_->slowClients;
+  s.ticks = impl_->ticks;
+  s.time = impl_->clockTime;
+  return s;
+}
+
+}  // namespace vagus::server

@@ -1,0 +1,220 @@
+#include "vagus/server/options.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <optional>
+#include <string_view>
+
+namespace vagus::server {
+namespace {
+
+std::optional<unsigned long long> parse_unsigned(std::string_view s) {
+  unsigned long long v = 0;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
+  return v;
+}
+
+std::optional<double> parse_double(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  double v = std::strtod(s.c_str(), &end);
+  if (*end != '\0' || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+std::string daemon_usage() {
+  DaemonOptions d;
+  LiveRenderOptions r;
+  auto num = [](double v) {
+    std::string s = std::to_string(v);
+    while (s.size() > 1 && s.back() == '0') s.pop_back();
+    if (!s.empty() && s.back() == '.') s.pop_back();
+    return s;
+  };
+  return "usage: vagusd [options]\n"
+         "Vagus behaviour realizer daemon: BML 1.0 in, BML feedback out, one document after\n"
+         "another on a TCP connection (see docs/DAEMON.md).\n\n"
+         "  --bind ADDR                  address to listen on (" + d.bindAddress + ")\n"
+         "  --bml-port N                 BML port, 0 picks a free one (" +
+         std::to_string(d.bmlPort) + "); prints bml-port=N once listening\n"
+         "  --virtual-time               clock moves only by <?vagus advance S?>\n"
+         "  --tick-rate HZ               steps per second besides events, 0: events only (" +
+         num(d.tickRate) + ")\n"
+         "  --character ID               characterId in feedback (" + d.realizer.characterId +
+         ")\n"
+         "  --seed N                     seed of blinks, saccades, particles (" +
+         std::to_string(d.realizer.seed) + ")\n"
+         "  --instant-physiology         effectors follow the tones at once (tests)\n"
+         "limits:\n"
+         "  --max-document-bytes N       longest BML document (" +
+         std::to_string(d.maxDocumentBytes) + ")\n"
+         "  --max-behaviours-per-block N behaviours in one block (" +
+         std::to_string(d.realizer.maxBehavioursPerBlock) + ")\n"
+         "  --max-active-blocks N        blocks scheduled or running at once (" +
+         std::to_string(d.realizer.maxActiveBlocks) + ")\n"
+         "  --max-clients N              connections at once (" + std::to_string(d.maxClients) +
+         ")\n"
+         "  --max-output-queue BYTES     unread feedback bytes before a client is cut off (" +
+         std::to_string(d.maxOutputQueueBytes) + ")\n"
+         "  --max-advance S              longest single virtual-time advance (" +
+         num(d.maxAdvance) + ")\n"
+         "  --shutdown-timeout S         time clients get to read final feedback (" +
+         num(d.shutdownTimeout) + ")\n"
+         "live rendering (the default character, drawn at the rate below):\n"
+         "  --no-render                  no character, no GL; stills are refused\n"
+         "  --render-size WxH            frame size (" + std::to_string(r.width) + "x" +
+         std::to_string(r.height) + ")\n"
+         "  --render-fps FPS             frames per second, 0: no rendering (" + num(r.fps) +
+         ")\n"
+         "  --window                     draw into a GLFW window instead of offscreen\n"
+         "  --output-dir DIR             where relative <?vagus still PATH?> paths go (" +
+         r.outputDir + ")\n"
+         "  --still-on-exit PATH         a still (PNG + JSON sidecar) of the face at shutdown\n"
+         "  --max-pending-stills N       stills queued at once before refusing (" +
+         std::to_string(r.maxPendingStills) + ")\n"
+         "other:\n"
+         "  --log-connections            one stderr line per connect/disconnect\n"
+         "  --help, --version\n";
+}
+
+CommandLineResult parse_command_line(int argc, const char* const* argv, CommandLine& out) {
+  DaemonOptions& d = out.daemon;
+  LiveRenderOptions& r = out.render;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    std::string value;
+    bool hasValue = false;
+    if (auto eq = arg.find('='); arg.starts_with("--") && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      hasValue = true;
+    }
+    auto flag = [&](bool& target) {
+      if (hasValue) {
+        out.message = arg + " takes no value";
+        return false;
+      }
+      target = true;
+      return true;
+    };
+    auto need = [&]() -> bool {
+      if (hasValue) return true;
+      if (i + 1 >= argc) {
+        out.message = arg + " needs a value";
+        return false;
+      }
+      value = argv[++i];
+      return true;
+    };
+    auto count = [&](auto& target, unsigned long long lo, unsigned long long hi) {
+      if (!need()) return false;
+      auto v = parse_unsigned(value);
+      if (!v || *v < lo || *v > hi) {
+        out.message = arg + ": expected an integer in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got '" + value + "'";
+        return false;
+      }
+      target = static_cast<std::remove_reference_t<decltype(target)>>(*v);
+      return true;
+    };
+    auto seconds = [&](double& target, double lo, double hi) {
+      if (!need()) return false;
+      auto v = parse_double(value);
+      if (!v || *v < lo || *v > hi) {
+        out.message = arg + ": expected a number in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got '" + value + "'";
+        return false;
+      }
+      target = *v;
+      return true;
+    };
+    constexpr auto kHuge = std::numeric_limits<std::uint32_t>::max();
+    bool ok = true;
+    if (arg == "--help" || arg == "-h") {
+      out.message = daemon_usage();
+      return CommandLineResult::Help;
+    } else if (arg == "--version") {
+      out.message = std::string("vagusd ") + VAGUS_VERSION + "\n";
+      return CommandLineResult::Version;
+    } else if (arg == "--bind") {
+      ok = need();
+      d.bindAddress = value;
+    } else if (arg == "--bml-port") {
+      ok = count(d.bmlPort, 0, 65535);
+    } else if (arg == "--virtual-time") {
+      ok = flag(d.virtualTime);
+    } else if (arg == "--tick-rate") {
+      ok = seconds(d.tickRate, 0.0, 1000.0);
+    } else if (arg == "--character") {
+      ok = need();
+      d.realizer.characterId = value;
+      out.characterGiven = true;
+      if (ok && value.empty()) ok = false, out.message = "--character needs a non-empty id";
+    } else if (arg == "--seed") {
+      ok = count(d.realizer.seed, 0, std::numeric_limits<std::uint64_t>::max());
+    } else if (arg == "--instant-physiology") {
+      ok = flag(d.realizer.instantPhysiology);
+    } else if (arg == "--max-document-bytes") {
+      ok = count(d.maxDocumentBytes, 64, std::size_t{1} << 30);
+    } else if (arg == "--max-behaviours-per-block") {
+      ok = count(d.realizer.maxBehavioursPerBlock, 1, kHuge);
+    } else if (arg == "--max-active-blocks") {
+      ok = count(d.realizer.maxActiveBlocks, 1, kHuge);
+    } else if (arg == "--max-clients") {
+      ok = count(d.maxClients, 1, 100000);
+    } else if (arg == "--max-output-queue") {
+      ok = count(d.maxOutputQueueBytes, 1024, std::size_t{1} << 32);
+    } else if (arg == "--max-advance") {
+      ok = seconds(d.maxAdvance, 0.0, 1e6);
+    } else if (arg == "--shutdown-timeout") {
+      ok = seconds(d.shutdownTimeout, 0.0, 600.0);
+    } else if (arg == "--no-render") {
+      bool off = false;
+      ok = flag(off);
+      if (ok) r.enabled = false;
+    } else if (arg == "--render-size") {
+      ok = need();
+      if (ok) {
+        auto x = value.find('x');
+        auto w = x == std::string::npos ? std::nullopt : parse_unsigned(value.substr(0, x));
+        auto h = x == std::string::npos ? std::nullopt : parse_unsigned(value.substr(x + 1));
+        if (!w || !h || *w < 1 || *h < 1 || *w > 3840 || *h > 2160) {
+          ok = false;
+          out.message = "--render-size: expected WxH within 1x1..3840x2160, got '" + value + "'";
+        } else {
+          r.width = static_cast<int>(*w);
+          r.height = static_cast<int>(*h);
+        }
+      }
+    } else if (arg == "--render-fps") {
+      ok = seconds(r.fps, 0.0, kMaxRenderFps);
+    } else if (arg == "--window") {
+      ok = flag(r.window);
+    } else if (arg == "--output-dir") {
+      ok = need();
+      r.outputDir = value;
+      if (ok && value.empty()) ok = false, out.message = "--output-dir needs a directory";
+    } else if (arg == "--still-on-exit") {
+      ok = need();
+      r.stillOnExit = value;
+      if (ok && value.empty()) ok = false, out.message = "--still-on-exit needs a path";
+    } else if (arg == "--max-pending-stills") {
+      ok = count(r.maxPendingStills, 1, 1024);
+    } else if (arg == "--log-connections") {
+      ok = flag(d.logConnections);
+    } else {
+      out.message = "unknown option '" + std::string(argv[i]) + "' (see --help)";
+      return CommandLineResult::Error;
+    }
+    if (!ok) return CommandLineResult::Error;
+  }
+  if (r.fps == 0.0) r.enabled = false;
+  return CommandLineResult::Run;
+}
+
+}  // namespace vagus::server

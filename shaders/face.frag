@@ -1,0 +1,483 @@
+#version 450 core
+// Shading of every head material. The renderer compiles this file four times with one of
+// VAGUS_SKIN, VAGUS_EYE, VAGUS_MOUTH (teeth, tongue, mouth socket, generic) or VAGUS_DEBUG
+// defined: llvmpipe executes both sides of every branch, so each variant carries only its
+// materials' code. Inside a variant the material is a uniform. Without a define (the lint)
+// everything compiles. Linear workflow: all colours are linear; ACES tone mapping and sRGB
+// encoding happen at the end of this shader.
+//
+// Skin: albedo from melanin, generated albedo variation and a blood perfusion map, shifted by
+// the skinTone effector (hemoglobin: redder when flushed, desaturated yellow-grey when pale);
+// diffuse through a pre-integrated skin LUT (Penner 2011) indexed by N.L and curvature;
+// GGX specular; pores, wrinkles (TensionMap compression), sweat and tears perturb the normal
+// by surface gradients (Mikkelsen 2010), so no tangents are needed.
+
+#if !defined(VAGUS_SKIN) && !defined(VAGUS_EYE) && !defined(VAGUS_MOUTH) && !defined(VAGUS_DEBUG)
+#define VAGUS_SKIN
+#define VAGUS_EYE
+#define VAGUS_MOUTH
+#define VAGUS_DEBUG
+#endif
+
+in VertexData {
+  vec3 worldPos;
+  vec3 normal;
+  vec2 uv;
+  vec3 rest;
+  vec4 skin;
+  vec4 tension;
+  float lip;
+  vec4 shadowPos;
+} vIn;
+
+// MaterialKind (vagus/character.h), in order.
+const int kSkin = 0;
+const int kMouthSocket = 1;
+const int kGumsTongue = 2;
+const int kTeeth = 3;
+const int kSclera = 4;
+const int kIris = 5;
+const int kLacrimalFluid = 6;
+const int kEyeBlend = 7;
+const int kEyeOcclusion = 8;
+const int kEyelashes = 9;
+const int kGeneric = 10;
+
+uniform int uMaterial;
+uniform vec4 uBaseColour;        // material's own colour (Generic), linear
+uniform float uRoughness;
+uniform int uDebugView;          // 0 shaded, 1 material id, 2 normals
+
+uniform vec3 uCameraPos;
+uniform vec3 uKeyDir, uKeyColour;
+uniform vec3 uFillDir, uFillColour;
+uniform vec3 uRimDir, uRimColour;
+uniform float uEnvironment;
+uniform float uExposure;
+
+uniform sampler2D uSkinLut;      // pre-integrated diffuse: x = N.L*0.5+0.5, y = curvature
+uniform sampler2D uDetail;       // R albedo noise, G pore height, B wrinkle ridges, A veins
+uniform sampler2D uSweatTear;    // R tears, G sweat (FaceState::sweatTear)
+uniform sampler2D uShadowMap;    // variance shadow map: blurred (z, z^2) from the key light
+uniform float uShadowTexel;
+
+uniform float uMelanin;          // 0 very light .. 1 very dark
+uniform float uSkinTone;         // effector: 0 pale, 0.5 neutral, 1 flushed
+uniform float uPerfusionGain;
+uniform float uPoreStrength;
+uniform float uWrinkleStrength;
+uniform float uDetailScale;      // UV repeats of the pore tile
+
+uniform float uPupil;            // effector 0..1
+uniform float uPupilRadius;      // metres, in the iris plane of the rest mesh
+uniform float uIrisRadius;       // metres
+uniform float uScleraRedness;    // effector 0..1
+uniform float uTearLine;         // effector: reflectivity of the lacrimal fluid
+uniform vec3 uEyeCentreLeft, uEyeCentreRight;  // rest positions
+uniform vec3 uEyeCentreWorldLeft, uEyeCentreWorldRight;  // deformed (head pose)
+uniform int uEyeCoat;           // 1: the Sclera mesh is a clear coat over an eyeball (ICT)
+uniform vec2 uMouthDepth;        // rest z of the mouth's back and front (teeth, tongue AO)
+
+out vec4 fragColour;
+
+const float kPi = 3.14159265;
+
+vec3 aces(vec3 x) {
+  // Narkowicz's fit of the ACES RRT+ODT.
+  return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+
+vec3 encode_srgb(vec3 c) {
+  // The sRGB curve's power segment through three square roots (Taylor's fit, within one
+  // 8-bit step of 1.055 c^(1/2.4) - 0.055): llvmpipe's pow costs a log2 and an exp2.
+  vec3 s1 = sqrt(c), s2 = sqrt(s1), s3 = sqrt(s2);
+  vec3 power = 0.585122381 * s1 + 0.783140355 * s2 - 0.368262736 * s3;
+  return mix(c * 12.92, power, step(0.0031308, c));
+}
+
+// Perturbs n by a height field h (metres-ish) through screen-space surface gradients.
+vec3 bump(vec3 n, float h) {
+  vec3 dpdx = dFdx(vIn.worldPos), dpdy = dFdy(vIn.worldPos);
+  vec3 r1 = cross(dpdy, n), r2 = cross(n, dpdx);
+  float det = dot(dpdx, r1);
+  vec3 grad = sign(det) * (dFdx(h) * r1 + dFdy(h) * r2);
+  return normalize(abs(det) * n - grad);
+}
+
+float shadow_factor() {
+  vec3 p = vIn.shadowPos.xyz / vIn.shadowPos.w * 0.5 + 0.5;
+  if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) return 1.0;
+  // Chebyshev's upper bound on the lit fraction of the blurred footprint; exact for one
+  // occluder over one receiver (a soft penumbra). The low end is cut to curb light bleeding.
+  vec2 m = texture(uShadowMap, p.xy).rg;
+  float variance = max(m.y - m.x * m.x, 2e-7);
+  float d = p.z - m.x;
+  float pmax = variance / (variance + d * d);
+  return d <= 0.0 ? 1.0 : clamp((pmax - 0.35) / 0.65, 0.0, 1.0);
+}
+
+float ggx_specular(vec3 n, vec3 v, vec3 l, float roughness, float f0) {
+  vec3 h = normalize(v + l);
+  float nl = max(dot(n, l), 0.0), nv = max(dot(n, v), 1e-3), nh = max(dot(n, h), 0.0);
+  float a = roughness * roughness, a2 = a * a;
+  float q = nh * nh * (a2 - 1.0) + 1.0;
+  float d = a2 / (kPi * q * q);
+  float k = a * 0.5;
+  float g = nv / (nv * (1.0 - k) + k) * (nl / (nl * (1.0 - k) + k));
+  float m = 1.0 - max(dot(v, h), 0.0), m2 = m * m;
+  float f = f0 + (1.0 - f0) * m2 * m2 * m;  // Schlick
+  return d * g * f / max(4.0 * nv, 1e-3);  // the nl of the integral is in g's numerator
+}
+
+vec3 hemisphere(vec3 n) {
+  vec3 sky = vec3(0.55, 0.62, 0.75), ground = vec3(0.32, 0.27, 0.23);
+  return mix(ground, sky, n.y * 0.5 + 0.5) * uEnvironment;
+}
+
+// Skin albedo before the moment's blood flow: melanin, then natural variation.
+vec3 melanin_albedo(float m) {
+  vec3 light = vec3(0.66, 0.41, 0.30);
+  vec3 medium = vec3(0.40, 0.20, 0.11);
+  vec3 dark = vec3(0.10, 0.045, 0.025);
+  return m < 0.5 ? mix(light, medium, m * 2.0) : mix(medium, dark, m * 2.0 - 1.0);
+}
+
+vec3 skin_albedo(float perfusion, float noise) {
+  vec3 albedo = melanin_albedo(clamp(uMelanin, 0.0, 1.0));
+  albedo *= 0.94 + 0.12 * noise;
+  // Resting blood perfusion reddens cheeks, nose, lips and ears a little.
+  albedo *= mix(vec3(1.0), vec3(1.15, 0.74, 0.72), perfusion * 0.85);
+  float t = clamp(uSkinTone, 0.0, 1.0) - 0.5;
+  float flush = max(t, 0.0) * 2.0, pale = max(-t, 0.0) * 2.0;
+  // Flushing: more oxygenated hemoglobin, a multiplicative red shift so it shows on dark skin.
+  albedo *= mix(vec3(1.0), vec3(1.22, 0.66, 0.64), flush * (0.35 + 0.65 * perfusion));
+  // Pallor: less blood; the colour falls toward a desaturated yellow-grey.
+  float lum = dot(albedo, vec3(0.2126, 0.7152, 0.0722));
+  vec3 sallow = lum * vec3(1.10, 1.02, 0.80);
+  albedo = mix(albedo, sallow, pale * (0.45 + 0.55 * perfusion) * 0.85);
+  return albedo;
+}
+
+// Wrinkle creases across the direction of compression. q: the CreaseField's doubled-angle
+// vector (cos 2a, sin 2a) * anisotropy of the compression direction a in UV space. Four
+// stripe sets (0, 45, 90, 135 degrees) are blended by how close each is to a, which keeps the
+// lines straight where a varies (a stripe phase along a varying direction would bend).
+// Falls back to the detail texture's fixed creases where the compression is isotropic.
+float crease_height(vec2 uv, vec2 q, float fallback, float wobble) {
+  float aniso = length(q);
+  if (aniso < 1e-3) return fallback;
+  vec2 qn = q / aniso;
+  const vec2 dirs[4] = vec2[4](vec2(1.0, 0.0), vec2(0.70711, 0.70711), vec2(0.0, 1.0),
+                               vec2(-0.70711, 0.70711));
+  const vec2 doubled[4] = vec2[4](vec2(1.0, 0.0), vec2(0.0, 1.0), vec2(-1.0, 0.0),
+                                  vec2(0.0, -1.0));
+  float sum = 0.0, weights = 1e-4;
+  for (int k = 0; k < 4; ++k) {
+    float w = max(dot(qn, doubled[k]), 0.0);
+    w *= w;
+    // Height varies along the compression: valleys 1/20 UV apart, each a smooth bump of
+    // half the period (a polynomial of the phase: llvmpipe's cos is several times dearer).
+    float t = fract(dot(uv, dirs[k]) * 20.0 + wobble * 0.8) - 0.5;
+    float valley = max(1.0 - 16.0 * t * t, 0.0);
+    sum += w * valley * valley;
+    weights += w;
+  }
+  return mix(fallback, sum / weights, smoothstep(0.05, 0.35, aniso));
+}
+
+struct Surface {
+  vec3 albedo;
+  vec3 n;         // shading normal (detail)
+  vec3 nDiffuse;  // smooth normal for subsurface diffuse
+  float roughness;
+  float f0;
+  float specular; // scale
+  float cavity;   // ambient occlusion
+};
+
+vec3 shade(Surface s, float curvature, bool teeth) {
+  vec3 v = normalize(uCameraPos - vIn.worldPos);
+  float sh = shadow_factor();
+  vec3 dirs[3] = vec3[3](uKeyDir, uFillDir, uRimDir);
+  vec3 cols[3] = vec3[3](uKeyColour, uFillColour, uRimColour);
+  vec3 diffuse = vec3(0.0), spec = vec3(0.0);
+#if defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
+  // Red penumbrae: light scattered past the key light's shadow edge (approximates
+  // pow(sh, (0.55, 1.1, 1.3)) without pow).
+  vec3 penumbra = clamp(vec3(sh * (2.0 - sh) * 0.75 + sh * 0.25, sh, sh * sh * 0.4 + sh * 0.6),
+                        0.0, 1.0);
+#endif
+  for (int i = 0; i < 3; ++i) {
+    vec3 l = dirs[i];
+    float visibility = i == 0 ? sh : 1.0;
+    vec3 d;
+#if defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
+    // Light bleeding past the terminator: the pre-integrated profile for the key light; the
+    // fill and rim take a red-weighted wrap (the profile's shape at low curvature) instead
+    // of two more LUT fetches.
+    float nl = dot(s.nDiffuse, l);
+    if (i == 0) {
+      d = texture(uSkinLut, vec2(nl * 0.5 + 0.5, curvature)).rgb * penumbra;
+    } else {
+      vec3 wrap = vec3(0.30, 0.12, 0.08);
+      d = clamp((vec3(nl) + wrap) / (1.0 + wrap), 0.0, 1.0);
+      d *= d;
+    }
+#else
+    float nl = dot(s.nDiffuse, l);
+    float halfLambert = clamp(nl * 0.5 + 0.5, 0.0, 1.0);
+    d = vec3(teeth ? halfLambert * halfLambert : max(nl, 0.0)) * visibility;
+#endif
+    diffuse += d * cols[i];
+    // The fill is broad and low: its highlight is left out (a GGX evaluation per pixel).
+    if (i != 1) spec += ggx_specular(s.n, v, l, s.roughness, s.f0) * cols[i] * visibility;
+  }
+  vec3 ambient = hemisphere(s.nDiffuse) * s.cavity;
+  vec3 r = reflect(-v, s.n);
+  float c = 1.0 - max(dot(s.n, v), 0.0), c2 = c * c;
+  float fres = s.f0 + (1.0 - s.f0) * c2 * c2 * c;
+  vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * s.cavity;
+  return s.albedo * (diffuse + ambient) + (spec + envSpec) * s.specular;
+}
+
+vec3 eye_local(out bool left) {
+  left = vIn.rest.x > 0.0;  // +X is the character's left
+  return vIn.rest - (left ? uEyeCentreLeft : uEyeCentreRight);
+}
+
+// On an eyeball that carries both the iris and the sclera (ICT-FaceKit's inner sphere),
+// whether this fragment lies outside the iris.
+bool eyeball_is_sclera() {
+  if (uEyeCoat == 0) return false;
+  bool left;
+  vec3 local = eye_local(left);
+  return length(local.xy) > uIrisRadius;
+}
+
+// The sclera: white, reddened and veined toward the periphery by scleraRedness, a darker
+// limbus at the cornea's edge. Sets the surface's gloss too.
+vec3 sclera_colour(inout Surface s) {
+  bool left;
+  vec3 local = eye_local(left);
+  float ring = length(local.xy);
+  float front = local.z > 0.0 ? 1.0 : 0.0;
+  float corneaEdge = uIrisRadius * 1.02;
+  vec4 fine = texture(uDetail, vIn.uv * 4.0);
+  float r = clamp(uScleraRedness, 0.0, 1.0);
+  float periphery = clamp(smoothstep(uIrisRadius * 1.15, uIrisRadius * 2.0, ring) +
+                          (1.0 - front), 0.0, 1.0);
+  float veins = smoothstep(0.55, 0.9, fine.a);
+  float red = smoothstep(0.3, 1.0, r);
+  // Below neutral the sclera pales toward blue-white; above it a diffuse pink, then veins.
+  vec3 white = mix(vec3(0.58, 0.60, 0.64), vec3(0.58, 0.53, 0.48), smoothstep(0.0, 0.6, r));
+  float spread = 0.6 + 0.4 * periphery;  // injection is strongest away from the cornea
+  vec3 col = mix(white, vec3(0.62, 0.16, 0.13), red * 0.7 * spread);
+  col = mix(col, vec3(0.36, 0.02, 0.02), veins * spread * (0.1 + 0.85 * red));
+  col *= mix(0.55, 1.0, smoothstep(corneaEdge, corneaEdge * 1.3, ring) + (1.0 - front));
+  s.roughness = 0.1;
+  s.f0 = 0.025;
+  s.specular = uEyeCoat != 0 ? 0.2 : 1.2;
+  return col;
+}
+
+vec3 material_id_colour(int m) {
+  // Distinct flat colours for image-statistics tests (see RendererDesc::debugView).
+  const vec3 ids[11] = vec3[11](vec3(1, 0, 0), vec3(0, 1, 0), vec3(0, 0, 1), vec3(1, 1, 0),
+                                vec3(1, 0, 1), vec3(0, 1, 1), vec3(1, 0.5, 0), vec3(0.5, 0, 1),
+                                vec3(0, 0.5, 0), vec3(0.5, 0.5, 0.5), vec3(1, 1, 1));
+  return ids[clamp(m, 0, 10)];
+}
+
+void main() {
+  vec3 n = normalize(vIn.normal);
+  if (!gl_FrontFacing) n = -n;
+#if defined(VAGUS_DEBUG)
+  if (uDebugView == 1) {
+    // The cornea is clear in this view too: the iris shows through the sclera shell.
+    bool left;
+    vec3 local = eye_local(left);
+    bool cornea = uMaterial == kSclera &&
+                  (uEyeCoat != 0 || (local.z > 0.0 && length(local.xy) < uIrisRadius * 1.02));
+    int id = uMaterial == kIris && eyeball_is_sclera() ? kSclera : uMaterial;
+    fragColour = cornea ? vec4(0.0) : vec4(material_id_colour(id), 1.0);
+    return;
+  }
+  if (uDebugView == 2) {
+    fragColour = vec4(n * 0.5 + 0.5, 1.0);
+    return;
+  }
+#endif
+#if defined(VAGUS_SKIN) || defined(VAGUS_EYE) || defined(VAGUS_MOUTH)
+
+  vec4 sweatTear = texture(uSweatTear, vIn.uv);
+  float wet = clamp(max(sweatTear.r, sweatTear.g), 0.0, 1.0);
+  Surface s;
+  s.n = n;
+  s.nDiffuse = n;
+  s.roughness = uRoughness;
+  s.f0 = 0.04;
+  s.specular = 1.0;
+  s.cavity = 1.0;
+  s.albedo = uBaseColour.rgb;
+  float alpha = 1.0;
+  float curvature = 0.0;
+  bool teeth = false;
+
+  if (false) {
+#if defined(VAGUS_SKIN)
+  } else if (uMaterial == kSkin) {
+    vec4 coarse = texture(uDetail, vIn.uv * 3.0);
+    vec4 fine = texture(uDetail, vIn.uv * uDetailScale);
+    float stretch = clamp(vIn.tension.x, 0.0, 1.0);
+    float compression = clamp(vIn.tension.y * uWrinkleStrength, 0.0, 1.0);
+    float lip = clamp(vIn.lip, 0.0, 1.0);
+    // The crease lines wobble and fade with the low-frequency albedo noise (not the pores:
+    // pore-scale wobble breaks the lines into dots).
+    float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r) *
+                   (0.7 + 0.3 * coarse.r);
+    // Stretched skin blanches (blood pushed out of the capillaries); perfusion follows.
+    float perfusion = clamp(vIn.skin.x * uPerfusionGain, 0.0, 1.0) * (1.0 - 0.4 * stretch);
+    curvature = vIn.skin.y;
+    s.cavity = vIn.skin.z;
+    s.albedo = skin_albedo(perfusion, coarse.r);
+    // Height field: pores (softened where stretched), wrinkles where compressed, droplets.
+    float pores = (fine.g - 0.5) * 0.00012 * uPoreStrength * (1.0 - 0.5 * stretch);
+    float wrinkles = -crease * 0.0006 * compression;
+    float droplets = (sweatTear.g + sweatTear.r) * 0.0004;
+    float h = pores * (1.0 + 2.0 * wet) + wrinkles + droplets;
+    s.n = bump(n, h);
+    s.nDiffuse = normalize(mix(n, s.n, 0.35));
+    s.albedo *= 1.0 - 0.22 * compression * crease;
+    // The vermilion: thin epithelium over dense capillaries, so the lips are as red as the
+    // blood under them (darker with melanin, bluish-grey when pale, deeper when flushed).
+    if (lip > 0.0) {
+      float t = clamp(uSkinTone, 0.0, 1.0) - 0.5;
+      vec3 vermilion = mix(vec3(0.50, 0.13, 0.12), vec3(0.16, 0.045, 0.04), uMelanin);
+      vermilion *= mix(vec3(1.0), vec3(1.08, 0.80, 0.82), max(t, 0.0) * 2.0);
+      float vl = dot(vermilion, vec3(0.2126, 0.7152, 0.0722));
+      vermilion = mix(vermilion, vl * vec3(0.95, 0.92, 1.05) * 1.15, max(-t, 0.0) * 1.2);
+      s.albedo = mix(s.albedo, vermilion * (0.92 + 0.16 * coarse.r), lip * 0.9);
+    }
+    // Eyebrows painted into the albedo: hair colour follows melanin, strands from the tile.
+    float brow = vIn.skin.w * (0.35 + 0.65 * texture(uDetail, vIn.uv * vec2(23.0, 61.0)).b);
+    vec3 hair = mix(vec3(0.045, 0.026, 0.014), vec3(0.012, 0.008, 0.005), uMelanin);
+    float browCover = smoothstep(0.08, 0.45, brow) * 0.85;
+    s.albedo = mix(s.albedo, hair, browCover);
+    s.cavity *= 1.0 - 0.25 * compression * coarse.b;
+    // Sweat and tears: a water film, smoother and more specular.
+    // The lips are moist and smoother than skin.
+    s.roughness = mix(mix(mix(0.46, 0.7, browCover), 0.32, lip), 0.12, wet);
+    s.f0 = mix(0.028, 0.02, wet);
+    s.specular = mix(mix(0.8, 1.1, lip), 1.6, wet);
+#endif
+#if defined(VAGUS_EYE)
+  } else if (uMaterial == kIris && eyeball_is_sclera()) {
+    s.albedo = sclera_colour(s);
+  } else if (uMaterial == kIris) {
+    // Iris: radial fibres, a dark limbal ring, the pupil a disc of radius uPupilRadius.
+    bool left;
+    vec3 local = eye_local(left);
+    float ring = length(local.xy);
+    vec4 fine = texture(uDetail, vIn.uv * 4.0);
+    float angle = atan(local.y, local.x);
+    float fibre = 0.5 + 0.5 * sin(angle * 61.0 + fine.g * 6.0) * sin(angle * 23.0 + fine.r * 3.0);
+    float u = clamp(ring / max(uIrisRadius, 1e-5), 0.0, 1.0);
+    vec3 iris = mix(vec3(0.055, 0.026, 0.011), vec3(0.16, 0.085, 0.035), fibre * 0.7 + 0.3 * fine.r);
+    iris = mix(iris, vec3(0.20, 0.13, 0.05), smoothstep(0.45, 0.25, u) * 0.5);  // collarette
+    iris = mix(iris, vec3(0.02, 0.012, 0.008), smoothstep(0.80, 1.0, u));      // limbal ring
+    float inPupil = 1.0 - smoothstep(uPupilRadius * 0.94, uPupilRadius * 1.04, ring);
+    s.albedo = mix(iris, vec3(0.003), inPupil);
+    if (uEyeCoat == 0) {
+      // No clear coat in front (a separate iris mesh): the cornea's highlight goes here, on
+      // the eyeball sphere's normal, since the iris itself is nearly flat.
+      s.n = normalize(vIn.worldPos - (left ? uEyeCentreWorldLeft : uEyeCentreWorldRight));
+      s.roughness = 0.05;
+      s.f0 = 0.025;
+      s.specular = 1.5;
+    } else {
+      s.roughness = 0.35;
+      s.specular = 0.3;
+    }
+  } else if (uMaterial == kSclera && uEyeCoat != 0) {
+    // The clear, wet outer shell of the eyeball (cornea and the tear film over the sclera):
+    // reflection only, added over what lies beneath.
+    s.albedo = vec3(0.0);
+    s.roughness = 0.04;
+    s.f0 = 0.03;
+    s.specular = 1.0;
+    alpha = 0.0;
+  } else if (uMaterial == kSclera) {
+    bool left;
+    vec3 local = eye_local(left);
+    if (local.z > 0.0 && length(local.xy) < uIrisRadius * 1.02) {
+      alpha = 0.0;  // the clear cornea over a separate iris mesh
+      s.albedo = vec3(0.0);
+    } else {
+      s.albedo = sclera_colour(s);
+    }
+  } else if (uMaterial == kLacrimalFluid) {
+    // The tear line: nearly invisible when dry, a reflective film as tearLine rises.
+    s.albedo = vec3(0.0);
+    s.roughness = 0.05;
+    s.f0 = 0.02 + 0.2 * uTearLine;
+    s.specular = 0.3 + 2.5 * uTearLine;
+    alpha = 0.05 + 0.6 * clamp(uTearLine, 0.0, 1.0);
+  } else if (uMaterial == kEyeOcclusion) {
+    // A soft shadow where the lids meet the eyeball: darker toward the corners and lids.
+    bool left;
+    vec3 local = eye_local(left);
+    float radial = length(local.xy) / max(uIrisRadius * 2.1, 1e-5);
+    s.albedo = vec3(0.0);
+    s.specular = 0.0;
+    alpha = 0.55 * smoothstep(0.55, 1.0, radial);
+  } else if (uMaterial == kEyeBlend) {
+    s.albedo = skin_albedo(0.2, 0.5) * 0.8;
+    s.specular = 0.0;
+    alpha = 0.25;
+  } else if (uMaterial == kEyelashes) {
+    // Lash cards carry no texture: strands from a UV stripe pattern, thinning to the tips.
+    float strand = smoothstep(0.22, 0.0, abs(fract(vIn.uv.x * 70.0 + fract(vIn.uv.y) * 0.3) - 0.5));
+    float tip = smoothstep(1.0, 0.15, fract(vIn.uv.y));
+    bool left;
+    vec3 local = eye_local(left);
+    float lower = local.y < 0.0 ? 0.35 : 1.0;  // lower lashes are shorter and sparser
+    s.albedo = vec3(0.012, 0.009, 0.007);
+    s.roughness = 0.5;
+    alpha = 0.75 * strand * tip * lower;
+#endif
+#if defined(VAGUS_MOUTH)
+  } else if (uMaterial == kTeeth || uMaterial == kGumsTongue || uMaterial == kMouthSocket) {
+    // Inside the mouth, light falls off with depth.
+    float depth = clamp((vIn.rest.z - uMouthDepth.x) / max(uMouthDepth.y - uMouthDepth.x, 1e-4),
+                        0.0, 1.0);
+    s.cavity = mix(0.15, 1.0, depth * depth);
+    if (uMaterial == kTeeth) {
+      // Enamel: translucent, so its diffuse is wrapped (half-Lambert) rather than cut at the
+      // terminator, and its specular broad and faint: the small, dense tooth mesh under a
+      // sharp highlight and a hard shadow read as grey noise.
+      s.albedo = vec3(0.66, 0.61, 0.50);
+      // Light diffuses through the enamel: the diffuse normal leans toward the viewer,
+      // which evens out the facets of each tooth.
+      s.nDiffuse = normalize(n + 2.0 * normalize(uCameraPos - vIn.worldPos));
+      s.roughness = 0.5;
+      s.specular = 0.15;
+      teeth = true;
+    } else if (uMaterial == kGumsTongue) {
+      s.albedo = vec3(0.55, 0.17, 0.16);
+      s.roughness = 0.3;
+    } else {
+      s.albedo = vec3(0.20, 0.04, 0.04);
+      s.roughness = 0.5;
+    }
+    s.albedo *= s.cavity;
+  } else {
+    alpha = uBaseColour.a;
+#endif
+  }
+
+  vec3 radiance = shade(s, curvature, teeth) * uExposure;
+  vec3 encoded = encode_srgb(aces(radiance));
+  // Blending is premultiplied (ONE, ONE_MINUS_SRC_ALPHA); the tear film's reflection adds.
+  fragColour = vec4(uMaterial == kLacrimalFluid ? encoded : encoded * alpha, alpha);
+#endif
+}

@@ -1,0 +1,17 @@
+# Lints one compile-time variant of a shader: inserts `#define <DEFINE> 1` after the #version
+# line (as the renderer does) and runs glslangValidator on the result.
+# cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_SKIN -DOUT=dir -P lint_variant.cmake
+file(READ ${SOURCE} text)
+string(FIND "${text}" "\n" eol)
+math(EXPR after "${eol} + 1")
+string(SUBSTRING "${text}" 0 ${after} head)
+string(SUBSTRING "${text}" ${after} -1 tail)
+get_filename_component(name ${SOURCE} NAME_WE)
+get_filename_component(ext ${SOURCE} EXT)
+set(variant ${OUT}/${name}_${DEFINE}${ext})
+file(WRITE ${variant} "${head}#define ${DEFINE} 1\n${tail}")
+execute_process(COMMAND ${VALIDATOR} ${variant} RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE out)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${variant}:\n${out}")
+endif()

@@ -1,0 +1,5 @@
+#version 450 core
+// Key-light shadow map: the skin seen from the light (orthographic).
+layout(location = 0) in vec3 aPosition;
+uniform mat4 uLightViewProj;
+void main() { gl_Position = uLightViewProj * vec4(aPosition, 1.0); }

@@ -1,0 +1,31 @@
+# Runs vagus-render: two stills with the same seed must be byte-identical and come with a
+# sidecar; a sequence of 0.2 s at 10 fps must give 2 frames (t = 0, 0.1) and a sequence sidecar.
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+foreach(run a b)
+  execute_process(COMMAND ${RENDER} -q --character builtin --still 0.5 --seed 7 --size 160x120
+                          --au 12=1 -o ${OUT}/still_${run}.png RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "vagus-render failed (${rc})")
+  endif()
+endforeach()
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${OUT}/still_a.png ${OUT}/still_b.png
+                RESULT_VARIABLE same)
+if(NOT same EQUAL 0)
+  message(FATAL_ERROR "same seed, different stills")
+endif()
+file(READ ${OUT}/still_a.json sidecar)
+string(JSON format GET "${sidecar}" format)
+string(JSON au GET "${sidecar}" actionUnits 0 au)
+string(JSON width GET "${sidecar}" image width)
+if(NOT format STREQUAL "vagus-sidecar" OR NOT au EQUAL 12 OR NOT width EQUAL 160)
+  message(FATAL_ERROR "unexpected sidecar: ${sidecar}")
+endif()
+execute_process(COMMAND ${RENDER} -q --character builtin --duration 0.2 --fps 10 --size 64x48
+                        -o ${OUT}/seq_%03d.png RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/seq_001.png OR NOT EXISTS ${OUT}/seq_000.sequence.json)
+  message(FATAL_ERROR "sequence not written (${rc})")
+endif()
+if(EXISTS ${OUT}/seq_002.png)
+  message(FATAL_ERROR "sequence longer than 0.2 s at 10 fps")
+endif()

@@ -1,0 +1,29 @@
+# The Figure 6 BML files (examples/figure6/) are what the frame tests play through the
+# Realizer; the tests find them here.
+target_compile_definitions(test_gl_physiology PRIVATE
+                           VAGUS_FIGURE6_DIR="${CMAKE_SOURCE_DIR}/examples/figure6")
+
+# Each Figure 6 file is a valid document of the schema (bml_schema/).
+find_program(VAGUS_FIGURE6_XMLLINT xmllint)
+if(VAGUS_FIGURE6_XMLLINT)
+  file(GLOB VAGUS_FIGURE6_BML CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/examples/figure6/*.bml)
+  foreach(file ${VAGUS_FIGURE6_BML})
+    get_filename_component(name ${file} NAME_WE)
+    add_test(NAME schema.figure6.${name}
+             COMMAND ${VAGUS_FIGURE6_XMLLINT} --noout
+                     --schema ${CMAKE_SOURCE_DIR}/bml_schema/bml-1.0.xsd ${file})
+    set_tests_properties(schema.figure6.${name} PROPERTIES LABELS "schema;figure6")
+  endforeach()
+else()
+  message(WARNING "xmllint not found (Debian: libxml2-utils): Figure 6 schema tests not added")
+endif()
+
+# scripts/figure6.sh end to end at 96x96 per still (vagus-render and ffmpeg needed).
+find_program(VAGUS_FIGURE6_FFMPEG ffmpeg)
+if(TARGET vagus_render AND VAGUS_FIGURE6_FFMPEG)
+  add_test(NAME figure6.script
+           COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_SOURCE_DIR} -DBUILD=${CMAKE_BINARY_DIR}
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/figure6_script_test -DSIZE=96
+                   -P ${CMAKE_CURRENT_LIST_DIR}/figure6_script_check.cmake)
+  set_tests_properties(figure6.script PROPERTIES LABELS "gl;figure6" TIMEOUT 300)
+endif()

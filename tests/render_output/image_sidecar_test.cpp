@@ -1,0 +1,171 @@
+// PNG/JPEG writing and the sidecar, without GL.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "vagus/image_io.h"
+#include "vagus/sidecar.h"
+
+namespace vagus {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_file(const std::string& name) {
+  return fs::temp_directory_path() / ("vagus-render-output-" + std::to_string(getpid()) + "-" + name);
+}
+
+Frame gradient(int w, int h) {
+  Frame f;
+  f.width = w;
+  f.height = h;
+  f.rgba.resize(std::size_t(w) * h * 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = f.rgba.data() + (std::size_t(y) * w + x) * 4;
+      p[0] = std::uint8_t(x * 255 / std::max(w - 1, 1));
+      p[1] = std::uint8_t(y * 255 / std::max(h - 1, 1));
+      p[2] = std::uint8_t((x + y) & 0xff);
+      p[3] = std::uint8_t(255 - (x & 0x7f));
+    }
+  return f;
+}
+
+TEST(Png, RoundTripIsLosslessAndTopRowFirst) {
+  const Frame f = gradient(37, 21);
+  const auto file = temp_file("a.png");
+  std::string error;
+  ASSERT_TRUE(write_png(file, f, &error)) << error;
+  auto back = read_png(file, &error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(back->width, 37);
+  EXPECT_EQ(back->height, 21);
+  EXPECT_EQ(back->rgba, f.rgba);
+  EXPECT_FALSE(fs::exists(fs::path(file.string() + ".part")));
+  fs::remove(file);
+}
+
+TEST(Png, LargestSizeIsWritten) {
+  Frame f;
+  f.width = kMaxFrameWidth;
+  f.height = kMaxFrameHeight;
+  f.rgba.assign(std::size_t(f.width) * f.height * 4, 128);
+  std::string error;
+  const auto bytes = encode_png(f, &error, 1);
+  ASSERT_FALSE(bytes.empty()) << error;
+  EXPECT_EQ(bytes[1], 'P');
+}
+
+TEST(Png, RefusesBadFramesAndFiles) {
+  std::string error;
+  Frame f;
+  EXPECT_FALSE(write_png(temp_file("bad.png"), f, &error));
+  EXPECT_NE(error.find("outside"), std::string::npos);
+  f.width = f.height = 4;
+  f.rgba.resize(10);
+  EXPECT_FALSE(write_png(temp_file("bad.png"), f, &error));
+  EXPECT_NE(error.find("bytes"), std::string::npos);
+  f.width = kMaxFrameWidth + 1;
+  f.height = 1;
+  f.rgba.resize(std::size_t(f.width) * 4);
+  EXPECT_FALSE(valid_frame(f, &error));
+  EXPECT_FALSE(write_png("/nonexistent-dir/x.png", gradient(2, 2), &error));
+  EXPECT_FALSE(read_png("/nonexistent-dir/x.png", &error));
+  const auto junk = temp_file("junk.png");
+  std::ofstream(junk) << "not a png at all";
+  EXPECT_FALSE(read_png(junk, &error));
+  fs::remove(junk);
+}
+
+TEST(Jpeg, EncodesAndDecodesCloseToTheSource) {
+  const Frame f = gradient(64, 48);
+  std::string error;
+  const auto bytes = encode_jpeg(f, 95, &error);
+  ASSERT_GT(bytes.size(), 100u) << error;
+  EXPECT_EQ(bytes[0], 0xFF);
+  EXPECT_EQ(bytes[1], 0xD8);
+  auto back = decode_jpeg(bytes, &error);
+  ASSERT_TRUE(back) << error;
+  ASSERT_EQ(back->width, 64);
+  double diff = 0;
+  for (std::size_t i = 0; i < f.rgba.size(); i += 4)
+    for (int c = 0; c < 3; ++c) diff += std::abs(int(f.rgba[i + c]) - int(back->rgba[i + c]));
+  EXPECT_LT(diff / (64.0 * 48.0 * 3.0), 6.0);
+  EXPECT_FALSE(decode_jpeg({1, 2, 3}, &error));
+}
+
+TEST(Sidecar, ListsEveryParameterOfTheFrame) {
+  FaceState s;
+  s.character = "ict-facekit";
+  s.time = 1.25;
+  s.seed = 0xFFFFFFFFFFFFFFF1ull;
+  s.actionUnits.set(12, Side::Both, 1.0f);
+  s.actionUnits.set(6, Side::Left, 0.5f);
+  s.actionUnits.set(1, Side::Left, 0.25f);
+  s.actionUnits.set(1, Side::Right, 0.75f);
+  s.sympathetic = 80.0f;
+  s.parasympathetic = 10.0f;
+  s.effectors.pupil = 0.8f;
+  s.pupilDiameterMm = 6.5f;
+  s.identity = {0.5f, -1.0f};
+  s.head.yaw = 0.1f;
+  s.leftEye.lidClosure = 0.3f;
+  SidecarInfo info;
+  info.width = 1280;
+  info.height = 720;
+  info.imageFile = "still.png";
+  info.renderer.backend = "egl-offscreen";
+  info.renderer.device = "llvmpipe";
+  info.view = "front";
+  info.skin.melanin = 0.7f;
+  const nlohmann::json j = make_sidecar(s, info);
+  EXPECT_EQ(j["format"], "vagus-sidecar");
+  EXPECT_EQ(j["software"]["version"], VAGUS_VERSION);
+  EXPECT_EQ(j["renderer"]["device"], "llvmpipe");
+  EXPECT_EQ(j["image"]["width"], 1280);
+  EXPECT_EQ(j["character"]["name"], "ict-facekit");
+  EXPECT_EQ(j["character"]["identity"].size(), 2u);
+  EXPECT_EQ(j["seedString"], "18446744073709551601");
+  EXPECT_DOUBLE_EQ(j["time"].get<double>(), 1.25);
+  // AU12 both sides, AU6 left only, AU1 one entry per side.
+  const auto& aus = j["actionUnits"];
+  ASSERT_EQ(aus.size(), 4u);
+  EXPECT_EQ(aus[0]["au"], 1);
+  EXPECT_EQ(aus[0]["side"], "left");
+  EXPECT_EQ(aus[1]["side"], "right");
+  EXPECT_EQ(aus[2]["au"], 6);
+  EXPECT_EQ(aus[2]["side"], "left");
+  EXPECT_EQ(aus[3]["au"], 12);
+  EXPECT_EQ(aus[3]["side"], "both");
+  EXPECT_FLOAT_EQ(j["autonomic"]["sympathetic"].get<float>(), 80.0f);
+  for (const char* e : kEffectorNames) EXPECT_TRUE(j["effectors"].contains(e)) << e;
+  EXPECT_FLOAT_EQ(j["pupilDiameterMm"].get<float>(), 6.5f);
+  EXPECT_FLOAT_EQ(j["gaze"]["leftEye"]["lidClosure"].get<float>(), 0.3f);
+  EXPECT_FLOAT_EQ(j["head"]["yaw"].get<float>(), 0.1f);
+  EXPECT_FLOAT_EQ(j["skin"]["melanin"].get<float>(), 0.7f);
+  EXPECT_TRUE(j["light"].contains("keyIntensity"));
+  EXPECT_EQ(j["camera"]["view"], "front");
+}
+
+TEST(Sidecar, NonFiniteValuesBecomeNullAndTheFileParses) {
+  FaceState s;
+  s.effectors.sweat = std::nanf("");
+  s.time = std::numeric_limits<double>::infinity();
+  const auto j = make_sidecar(s, {});
+  EXPECT_TRUE(j["effectors"]["sweat"].is_null());
+  EXPECT_TRUE(j["time"].is_null());
+  const auto file = temp_file("s.json");
+  std::string error;
+  ASSERT_TRUE(write_sidecar(file, j, &error)) << error;
+  std::ifstream in(file);
+  const auto back = nlohmann::json::parse(in, nullptr, false);
+  EXPECT_FALSE(back.is_discarded());
+  EXPECT_EQ(back["format"], "vagus-sidecar");
+  fs::remove(file);
+  EXPECT_FALSE(write_sidecar("/nonexistent-dir/s.json", j, &error));
+}
+
+}  // namespace
+}  // namespace vagus

@@ -1,0 +1,250 @@
+// The Daemon library in-process: command-line options, the TickSink hook, the clock.
+#include <gtest/gtest.h>
+
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "daemon_process.h"
+#include "vagus/server/daemon.h"
+#include "vagus/server/options.h"
+
+using vagus::server::CommandLine;
+using vagus::server::CommandLineResult;
+using vagus::server::parse_command_line;
+
+namespace {
+
+CommandLineResult parse(std::vector<const char*> args, CommandLine& cl) {
+  args.insert(args.begin(), "vagusd");
+  return parse_command_line(static_cast<int>(args.size()), args.data(), cl);
+}
+
+// Records what the clock thread shows it.
+class RecordingSink : public vagus::server::TickSink {
+ public:
+  void start() override {
+    std::lock_guard lock(m);
+    events.push_back("start");
+    thread = std::this_thread::get_id();
+  }
+  void tick(double t, const vagus::FaceState&) override {
+    std::lock_guard lock(m);
+    times.push_back(t);
+    if (std::this_thread::get_id() != thread) wrongThread = true;
+  }
+  void stop() override {
+    std::lock_guard lock(m);
+    events.push_back("stop");
+  }
+  std::mutex m;
+  std::vector<std::string> events;
+  std::vector<double> times;
+  std::thread::id thread;
+  bool wrongThread = false;
+};
+
+}  // namespace
+
+TEST(DaemonOptions, DefaultsAreTheDocumentedOnes) {
+  CommandLine cl;
+  ASSERT_EQ(parse({}, cl), CommandLineResult::Run);
+  EXPECT_EQ(cl.daemon.bindAddress, "127.0.0.1");
+  EXPECT_EQ(cl.daemon.bmlPort, 7500);
+  EXPECT_FALSE(cl.daemon.virtualTime);
+  EXPECT_EQ(cl.daemon.maxDocumentBytes, std::size_t{1} << 20);
+  EXPECT_EQ(cl.daemon.maxClients, 64u);
+  EXPECT_EQ(cl.daemon.tickRate, 60.0);
+}
+
+TEST(DaemonOptions, EveryLimitIsAnOption) {
+  CommandLine cl;
+  ASSERT_EQ(parse({"--bml-port", "0", "--virtual-time", "--max-document-bytes=4096",
+                   "--max-clients", "3", "--max-output-queue", "65536",
+                   "--max-behaviours-per-block", "12", "--max-active-blocks=7",
+                   "--tick-rate", "25", "--max-advance", "5", "--shutdown-timeout", "0.5",
+                   "--character", "ict", "--seed", "99", "--instant-physiology",
+                   "--bind", "0.0.0.0", "--log-connections"},
+                  cl),
+            CommandLineResult::Run)
+      << cl.message;
+  const auto& d = cl.daemon;
+  EXPECT_EQ(d.bmlPort, 0);
+  EXPECT_TRUE(d.virtualTime);
+  EXPECT_EQ(d.maxDocumentBytes, 4096u);
+  EXPECT_EQ(d.maxClients, 3u);
+  EXPECT_EQ(d.maxOutputQueueBytes, 65536u);
+  EXPECT_EQ(d.realizer.maxBehavioursPerBlock, 12u);
+  EXPECT_EQ(d.realizer.maxActiveBlocks, 7u);
+  EXPECT_EQ(d.tickRate, 25.0);
+  EXPECT_EQ(d.maxAdvance, 5.0);
+  EXPECT_EQ(d.shutdownTimeout, 0.5);
+  EXPECT_EQ(d.realizer.characterId, "ict");
+  EXPECT_EQ(d.realizer.seed, 99u);
+  EXPECT_TRUE(d.realizer.instantPhysiology);
+  EXPECT_EQ(d.bindAddress, "0.0.0.0");
+  EXPECT_TRUE(d.logConnections);
+}
+
+TEST(DaemonOptions, BadValuesAreErrorsNotClamps) {
+  for (std::vector<const char*> bad :
+       {std::vector<const char*>{"--bml-port", "70000"}, {"--bml-port", "-1"},
+        {"--max-clients", "0"}, {"--max-clients"}, {"--tick-rate", "fast"},
+        {"--max-document-bytes", "10"}, {"--virtual-time=1"}, {"--frobnicate"},
+        {"--character", ""}, {"--shutdown-timeout", "inf"}}) {
+    CommandLine cl;
+    EXPECT_EQ(parse(bad, cl), CommandLineResult::Error) << bad[0];
+    EXPECT_FALSE(cl.message.empty());
+  }
+  CommandLine cl;
+  EXPECT_EQ(parse({"--help"}, cl), CommandLineResult::Help);
+  EXPECT_NE(cl.message.find("--max-document-bytes"), std::string::npos);
+}
+
+TEST(DaemonLibrary, BadBindAddressIsAnErrorValue) {
+  vagus::server::Daemon daemon({.bindAddress = "not an address", .bmlPort = 0});
+  EXPECT_NE(daemon.listen(), "");
+}
+
+TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
+  vagus::server::DaemonOptions o;
+  o.bmlPort = 0;
+  o.virtualTime = true;
+  o.tickRate = 10.0;
+  o.handleSignals = false;
+  vagus::server::Daemon daemon(o);
+  ASSERT_EQ(daemon.listen(), "");
+  auto sink = std::make_shared<RecordingSink>();
+  daemon.add_tick_sink(sink);
+  int rc = -1;
+  std::thread io([&] { rc = daemon.run(); });
+  {
+    vagus::testing::Connection c(daemon.bml_port());
+    c.send("<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"t\">"
+           "<wait id=\"w\" start=\"0\" end=\"0.35\"/></bml>");
+    auto got = c.advance(1.0);
+    bool ended = false;
+    for (auto& f : got) ended |= f.id == "t:end" && f.globalTime == 0.35;
+    EXPECT_TRUE(ended);
+    daemon.request_shutdown();
+    EXPECT_TRUE(c.at_eof(5.0));
+  }
+  io.join();
+  EXPECT_EQ(rc, 0);
+  std::lock_guard lock(sink->m);
+  ASSERT_EQ(sink->times.size(), 11u);  // 0, 0.1, ..., 1.0
+  for (std::size_t i = 0; i < sink->times.size(); ++i)
+    EXPECT_DOUBLE_EQ(sink->times[i], static_cast<double>(i) / 10.0);
+  EXPECT_FALSE(sink->wrongThread);
+  EXPECT_NE(sink->thread, std::this_thread::get_id());
+  EXPECT_EQ(sink->events, (std::vector<std::string>{"start", "stop"}));
+  EXPECT_EQ(daemon.stats().ticks, 11u);
+}
+
+TEST(DaemonLibrary, RealTimeClockStartsAtOrigin) {
+  vagus::server::DaemonOptions o;
+  o.bmlPort = 0;
+  o.handleSignals = false;
+  vagus::server::Daemon daemon(o);
+  ASSERT_EQ(daemon.listen(), "");
+  std::thread io([&] { daemon.run(); });
+  {
+    vagus::testing::Connection c(daemon.bml_port());
+    c.send("<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"o\"/>");
+    auto got = c.until_id("o:start", 5.0);
+    const double now =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - daemon.clock_origin())
+            .count();
+    EXPECT_LE(got.back().globalTime, now);
+    EXPECT_GT(got.back().globalTime, now - 0.5);
+  }
+  daemon.request_shutdown();
+  io.join();
+}
+
+TEST(DaemonOptions, LiveRenderingOptions) {
+  CommandLine cl;
+  ASSERT_EQ(parse({}, cl), CommandLineResult::Run);
+  EXPECT_TRUE(cl.render.enabled);
+  EXPECT_EQ(cl.render.width, 640);
+  EXPECT_EQ(cl.render.height, 480);
+  EXPECT_EQ(cl.render.fps, 30.0);
+  EXPECT_FALSE(cl.render.window);
+  EXPECT_EQ(cl.render.outputDir, "out");
+  EXPECT_FALSE(cl.characterGiven);
+
+  CommandLine a;
+  ASSERT_EQ(parse({"--render-size", "160x120", "--render-fps=12.5", "--window", "--output-dir",
+                   "/tmp/x", "--still-on-exit", "end.png", "--character", "ada"},
+                  a),
+            CommandLineResult::Run);
+  EXPECT_EQ(a.render.width, 160);
+  EXPECT_EQ(a.render.height, 120);
+  EXPECT_EQ(a.render.fps, 12.5);
+  EXPECT_TRUE(a.render.window);
+  EXPECT_EQ(a.render.outputDir, "/tmp/x");
+  EXPECT_EQ(a.render.stillOnExit, "end.png");
+  EXPECT_TRUE(a.characterGiven);
+
+  CommandLine off;
+  ASSERT_EQ(parse({"--render-fps", "0"}, off), CommandLineResult::Run);
+  EXPECT_FALSE(off.render.enabled);
+  CommandLine none;
+  ASSERT_EQ(parse({"--no-render"}, none), CommandLineResult::Run);
+  EXPECT_FALSE(none.render.enabled);
+
+  for (const char* bad : {"640", "0x480", "640x", "x480", "4000x480", "640x480x3", "-1x2"}) {
+    CommandLine b;
+    EXPECT_EQ(parse({"--render-size", bad}, b), CommandLineResult::Error) << bad;
+  }
+  CommandLine b1, b2, b3;
+  EXPECT_EQ(parse({"--render-fps", "-1"}, b1), CommandLineResult::Error);
+  EXPECT_EQ(parse({"--render-fps", "1000"}, b2), CommandLineResult::Error);
+  EXPECT_EQ(parse({"--no-render=1"}, b3), CommandLineResult::Error);
+}
+
+namespace {
+class InstructionSink : public vagus::server::TickSink {
+ public:
+  void attach(vagus::server::LineSender s) override { send = std::move(s); }
+  void tick(double, const vagus::FaceState&) override {}
+  bool instruction(vagus::ClientId client, std::string_view command, std::string_view argument,
+                   double time, const vagus::FaceState&) override {
+    if (command != "echo") return false;
+    // Answered later from another thread, as a renderer would.
+    std::thread([s = send, client, a = std::string(argument), time] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      s(client, "<?vagus echo " + a + " at " + std::to_string(time) + "?>");
+    }).detach();
+    return true;
+  }
+  std::string status() const override { return " sinkField=7"; }
+  vagus::server::LineSender send;
+};
+}  // namespace
+
+TEST(DaemonLibrary, SinkInstructionsAreAnsweredLaterAndKeepTheConnectionOpen) {
+  vagus::server::DaemonOptions o;
+  o.bmlPort = 0;
+  o.virtualTime = true;
+  o.handleSignals = false;
+  vagus::server::Daemon daemon(o);
+  ASSERT_EQ(daemon.listen(), "");
+  daemon.add_tick_sink(std::make_shared<InstructionSink>());
+  std::thread io([&] { daemon.run(); });
+  {
+    vagus::testing::Connection c(daemon.bml_port());
+    EXPECT_EQ(vagus::testing::status_value(c.status(), "sinkField"), 7);
+    c.send("<?vagus advance 0.5?>\n<?vagus echo hello world?>\n");
+    c.shutdown_write();  // the answer is owed: the daemon must not close before it is sent
+    auto got = c.until([](const vagus::testing::Feedback& f) { return f.id.starts_with("echo"); });
+    EXPECT_EQ(got.back().raw, "<?vagus echo hello world at 0.500000?>");
+    EXPECT_TRUE(c.at_eof());
+    vagus::testing::Connection d(daemon.bml_port());
+    d.send("<?vagus nosuch?>\n");
+    auto w = d.until([](const vagus::testing::Feedback& f) { return f.element == "warningFeedback"; });
+    EXPECT_EQ(w.back().type, "PARSING_FAILURE");
+  }
+  daemon.request_shutdown();
+  io.join();
+}

@@ -1,0 +1,385 @@
+#include "render_job.h"
+
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <variant>
+
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "vagus/assets.h"
+#include "vagus/character_io.h"
+#include "vagus/image_io.h"
+#include "vagus/realizer.h"
+#include "vagus/sidecar.h"
+
+namespace vagus::render_tool {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (std::size_t i = 0; i < suffix.size(); ++i) {
+    const char a = static_cast<char>(std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])));
+    if (a != suffix[i]) return false;
+  }
+  return true;
+}
+
+std::shared_ptr<const Character> load_character(const std::string& which, std::string& log) {
+  if (which.empty()) return std::make_shared<Character>(load_default_character(&log));
+  if (which == "builtin") return std::make_shared<Character>(make_builtin_head());
+  if (which == "ict") {
+    auto neutral = find_asset(kIctNeutralAsset);
+    if (!neutral) {
+      log = "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS)";
+      return nullptr;
+    }
+    auto c = load_ict_facekit_cached(neutral->parent_path(), &log);
+    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
+  }
+  if (ends_with(which, ".gltf") || ends_with(which, ".glb")) {
+    auto c = load_gltf(which, &log);
+    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
+  }
+  log = "unknown character '" + which + "' (ict, builtin or a .gltf/.glb file)";
+  return nullptr;
+}
+
+// ffmpeg as a child process reading raw RGBA on its stdin (no shell: paths stay literal).
+class VideoPipe {
+ public:
+  bool open(const std::string& file, int width, int height, double fps, int crf,
+            std::string& error) {
+    int fds[2];
+    if (pipe(fds) != 0) {
+      error = std::string("pipe: ") + std::strerror(errno);
+      return false;
+    }
+    const std::string size = std::to_string(width) + "x" + std::to_string(height);
+    std::ostringstream rate;
+    rate << fps;
+    const std::string crfText = std::to_string(crf);
+    pid_ = fork();
+    if (pid_ < 0) {
+      error = std::string("fork: ") + std::strerror(errno);
+      return false;
+    }
+    if (pid_ == 0) {
+      dup2(fds[0], 0);
+      close(fds[0]);
+      close(fds[1]);
+      const std::string rateText = rate.str();
+      execlp("ffmpeg", "ffmpeg", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
+             "-pix_fmt", "rgba", "-s", size.c_str(), "-r", rateText.c_str(), "-i", "-", "-c:v",
+             "libx264", "-preset", "medium", "-crf", crfText.c_str(), "-pix_fmt", "yuv420p",
+             "-movflags", "+faststart", file.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(fds[0]);
+    out_ = fdopen(fds[1], "wb");
+    if (!out_) {
+      error = "fdopen failed";
+      return false;
+    }
+    return true;
+  }
+  bool write(const Frame& frame) {
+    return out_ && std::fwrite(frame.rgba.data(), 1, frame.rgba.size(), out_) == frame.rgba.size();
+  }
+  // Closes the pipe and waits; true when ffmpeg exited with 0.
+  bool close_and_wait(std::string& error) {
+    if (out_) std::fclose(out_);
+    out_ = nullptr;
+    if (pid_ <= 0) return false;
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
+    error = WIFEXITED(status) && WEXITSTATUS(status) == 127
+                ? "ffmpeg not found on PATH"
+                : "ffmpeg failed (status " + std::to_string(status) + ")";
+    return false;
+  }
+  ~VideoPipe() {
+    std::string ignored;
+    if (pid_ > 0) close_and_wait(ignored);
+  }
+
+ private:
+  pid_t pid_ = -1;
+  FILE* out_ = nullptr;
+};
+
+void apply_overrides(const Job& job, FaceState& state) {
+  for (const auto& o : job.actionUnits) state.actionUnits.set(o.au, o.side, o.intensity);
+  for (const auto& [e, v] : job.effectors) state.effectors[e] = v;
+}
+
+nlohmann::json timeline_entry(std::uint64_t frame, const FaceState& s) {
+  nlohmann::json j = make_sidecar(s, {});
+  nlohmann::json out;
+  out["frame"] = frame;
+  for (const char* key : {"time", "actionUnits", "autonomic", "effectors", "pupilDiameterMm",
+                          "luminance", "gaze", "head"})
+    out[key] = j[key];
+  return out;
+}
+
+}  // namespace
+
+bool parse_au_override(const std::string& text, AuOverride& out) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) return false;
+  std::string key = text.substr(0, eq);
+  Side side = Side::Both;
+  if (key.front() == 'L' || key.front() == 'R') {
+    side = key.front() == 'L' ? Side::Left : Side::Right;
+    key.erase(0, 1);
+  } else if (key.back() == 'L' || key.back() == 'R') {
+    side = key.back() == 'L' ? Side::Left : Side::Right;
+    key.pop_back();
+  }
+  if (key.size() > 2 && (key[0] == 'A' || key[0] == 'a') && (key[1] == 'U' || key[1] == 'u'))
+    key.erase(0, 2);
+  char* end = nullptr;
+  const long au = std::strtol(key.c_str(), &end, 10);
+  if (key.empty() || *end != '\0' || au <= 0 || au >= kMaxActionUnit) return false;
+  const std::string v = text.substr(eq + 1);
+  const double value = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !(value >= 0.0 && value <= 1.0)) return false;
+  out = {static_cast<int>(au), side, static_cast<float>(value)};
+  return true;
+}
+
+bool parse_effector_override(const std::string& text, std::pair<Effector, float>& out) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string name = text.substr(0, eq), v = text.substr(eq + 1);
+  char* end = nullptr;
+  const double value = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !(value >= 0.0 && value <= 1.0)) return false;
+  for (int e = 0; e < kEffectorCount; ++e)
+    if (name == kEffectorNames[static_cast<std::size_t>(e)]) {
+      out = {static_cast<Effector>(e), static_cast<float>(value)};
+      return true;
+    }
+  return false;
+}
+
+bool parse_size(const std::string& text, int& width, int& height) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return false;
+  char* end = nullptr;
+  const long w = std::strtol(text.substr(0, x).c_str(), &end, 10);
+  if (*end != '\0') return false;
+  const long h = std::strtol(text.substr(x + 1).c_str(), &end, 10);
+  if (*end != '\0') return false;
+  if (w < 1 || h < 1 || w > kMaxFrameWidth || h > kMaxFrameHeight) return false;
+  width = static_cast<int>(w);
+  height = static_cast<int>(h);
+  return true;
+}
+
+std::string frame_path(const std::string& pattern, std::uint64_t frame) {
+  const auto pct = pattern.find('%');
+  if (pct == std::string::npos) return pattern;
+  std::size_t i = pct + 1;
+  int widthDigits = 0;
+  while (i < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[i])))
+    widthDigits = widthDigits * 10 + (pattern[i++] - '0');
+  if (i >= pattern.size() || pattern[i] != 'd') return pattern;
+  std::string number = std::to_string(frame);
+  if (static_cast<int>(number.size()) < widthDigits)
+    number.insert(0, static_cast<std::size_t>(widthDigits) - number.size(), '0');
+  return pattern.substr(0, pct) + number + pattern.substr(i + 1);
+}
+
+int run(const Job& job) {
+  std::string log;
+  auto character = load_character(job.character, log);
+  if (!character) {
+    std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
+    return 1;
+  }
+  if (!job.quiet && !log.empty()) std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
+
+  std::string bml;
+  if (!job.bmlFile.empty()) {
+    std::ifstream in(job.bmlFile, std::ios::binary);
+    if (!in) {
+      std::fprintf(stderr, "vagus-render: cannot read %s\n", job.bmlFile.c_str());
+      return 1;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    bml = ss.str();
+  }
+
+  const bool video = ends_with(job.output, ".mp4");
+  const bool jpeg = ends_with(job.output, ".jpg") || ends_with(job.output, ".jpeg");
+  const bool still = job.stillTime >= 0.0 || (!video && job.output.find('%') == std::string::npos);
+  if (video && (job.renderer.width % 2 || job.renderer.height % 2)) {
+    std::fprintf(stderr, "vagus-render: MP4 (yuv420p) needs an even width and height\n");
+    return 2;
+  }
+
+  RendererDesc desc = job.renderer;
+  auto made = create_renderer(desc, character);
+  if (!made.renderer) {
+    std::fprintf(stderr, "vagus-render: renderer: %s\n", made.error.c_str());
+    return 1;
+  }
+  Renderer& renderer = *made.renderer;
+  if (!job.quiet)
+    std::fprintf(stderr, "vagus-render: %s on %s, %dx%d, %d samples, ready in %.2f s\n",
+                 character->name.c_str(), renderer.info().device.c_str(), renderer.width(),
+                 renderer.height(), renderer.info().samples, renderer.info().startupSeconds);
+
+  if (job.zoom != 1.0f || job.haveTarget) {
+    Camera camera = renderer.camera();
+    const glm::vec3 offset = (camera.eye - camera.target) / job.zoom;
+    if (job.haveTarget) camera.target = glm::vec3(job.target[0], job.target[1], job.target[2]);
+    camera.eye = camera.target + offset;
+    camera.nearPlane = std::max(0.005f, glm::length(offset) * 0.3f);
+    renderer.set_camera(camera);
+  }
+
+  RealizerOptions options;
+  options.characterId = character->name;
+  options.seed = job.seed;
+  Realizer realizer(options);
+  if (!bml.empty()) realizer.perform(bml, 1, 0.0);
+  auto report_feedback = [&] {
+    // Warnings matter to whoever wrote the BML; progress feedback does not here.
+    for (const auto& ev : realizer.take_feedback())
+      if (!job.quiet && std::holds_alternative<bml::Warning>(ev.feedback))
+        std::fprintf(stderr, "vagus-render: %s\n", to_xml(ev.feedback).c_str());
+  };
+  report_feedback();
+
+  SidecarInfo info;
+  info.renderer = renderer.info();
+  info.width = renderer.width();
+  info.height = renderer.height();
+  info.source = job.bmlFile;
+  info.camera = renderer.camera();
+  info.view = job.zoom != 1.0f || job.haveTarget
+                  ? std::string("custom")
+                  : std::string(kCameraViewNames[static_cast<std::size_t>(desc.view)]);
+  info.light = desc.light;
+  info.skin = desc.skin;
+  const double dt = 1.0 / job.frameRate;
+
+  auto state_at = [&](double t) {
+    realizer.step(t);
+    report_feedback();
+    FaceState s = realizer.state();
+    s.seed = job.seed;
+    if (s.character.empty()) s.character = character->name;
+    apply_overrides(job, s);
+    return s;
+  };
+
+  std::string error;
+  if (still) {
+    // Step at the frame rate up to t so the still equals that frame of the sequence.
+    const double t = std::max(job.stillTime, 0.0);
+    const auto frames = static_cast<std::uint64_t>(std::floor(t / dt + 1e-9));
+    for (std::uint64_t k = 0; k < frames; ++k) realizer.step(static_cast<double>(k) * dt);
+    const FaceState s = state_at(t);
+    const Frame frame = renderer.draw(s);
+    const bool ok = jpeg ? write_jpeg(job.output, frame, kDefaultJpegQuality, &error)
+                         : write_png(job.output, frame, &error);
+    if (!ok) {
+      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+      return 1;
+    }
+    if (job.sidecar) {
+      info.imageFile = fs::path(job.output).filename().string();
+      if (!write_sidecar(fs::path(job.output).replace_extension(".json"), make_sidecar(s, info),
+                         &error)) {
+        std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+        return 1;
+      }
+    }
+    if (!job.quiet) std::fprintf(stderr, "vagus-render: wrote %s (t = %.3f s)\n", job.output.c_str(), t);
+    return 0;
+  }
+
+  VideoPipe pipeOut;
+  if (video && !pipeOut.open(job.output, renderer.width(), renderer.height(), job.frameRate,
+                             job.crf, error)) {
+    std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+    return 1;
+  }
+  std::signal(SIGPIPE, SIG_IGN);  // a dying ffmpeg must give an error, not kill us
+  nlohmann::json timeline = nlohmann::json::array();
+  FaceState last;
+  std::uint64_t frameIndex = 0;
+  double idleSince = -1.0;
+  for (;; ++frameIndex) {
+    const double t = static_cast<double>(frameIndex) * dt;
+    // Frames at 0, 1/fps, ... before the duration: S seconds give S * fps frames.
+    if (job.duration > 0.0 && t > job.duration - 1e-9) break;
+    if (t > kMaxDuration) break;
+    last = state_at(t);
+    if (job.duration <= 0.0) {
+      const bool idle = realizer.active_blocks() == 0 &&
+                        realizer.next_event_time() == std::numeric_limits<double>::infinity();
+      if (idle && idleSince < 0.0) idleSince = t;
+      if (!idle) idleSince = -1.0;
+      if (idleSince >= 0.0 && t - idleSince > kDefaultTail) break;
+    }
+    const Frame frame = renderer.draw(last);
+    if (video) {
+      if (!pipeOut.write(frame)) {
+        pipeOut.close_and_wait(error);
+        std::fprintf(stderr, "vagus-render: writing to ffmpeg failed: %s\n", error.c_str());
+        return 1;
+      }
+    } else {
+      const std::string file = frame_path(job.output, frameIndex);
+      if (!write_png(file, frame, &error, 3)) {
+        std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+        return 1;
+      }
+    }
+    if (job.sidecar) timeline.push_back(timeline_entry(frameIndex, last));
+  }
+  if (video && !pipeOut.close_and_wait(error)) {
+    std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+    return 1;
+  }
+  if (job.sidecar) {
+    info.imageFile = fs::path(job.output).filename().string();
+    info.frameRate = job.frameRate;
+    info.frames = frameIndex;
+    nlohmann::json j = make_sidecar(last, info);
+    j["timeline"] = std::move(timeline);
+    // video.mp4 -> video.json; frames_%05d.png -> frames_00000.sequence.json
+    const fs::path file =
+        video ? fs::path(job.output).replace_extension(".json")
+              : fs::path(fs::path(frame_path(job.output, 0)).replace_extension("").string() +
+                         ".sequence.json");
+    if (!write_sidecar(file, j, &error)) {
+      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+      return 1;
+    }
+  }
+  if (!job.quiet)
+    std::fprintf(stderr, "vagus-render: wrote %llu frames to %s\n",
+                 static_cast<unsigned long long>(frameIndex), job.output.c_str());
+  return 0;
+}
+
+}  // namespace vagus::render_tool
