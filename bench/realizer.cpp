@@ -1,6 +1,7 @@
 // Scheduler and Realizer speed: parse + schedule of a 10-behaviour block with cross-references
 // (target: median <= 20 us) and one Realizer::step with 50 active behaviours (target <= 50 us);
-// the same for the expression layer (appraisal expansion, clips, bundles).
+// the same for the expression layer (appraisal expansion, clips, bundles); and a speech
+// block from perform() to the first frame whose mouth moves (target < 100 ms).
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -10,6 +11,7 @@
 #include "vagus/physiology.h"
 #include "vagus/realizer.h"
 #include "vagus/scheduler.h"
+#include "vagus/speech.h"
 
 namespace {
 
@@ -186,6 +188,75 @@ void BM_BodyOnly50(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_BodyOnly50)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// A speech block from perform() (parse, schedule, fresh espeak-ng synthesis: the cache is
+// cleared every iteration) to the first 60 Hz step whose mouth has opened: the compute
+// latency before a renderer can show the lips moving. The timeline seconds until the first
+// speech sound are not compute and are reported as the counter first_sound_ms.
+void BM_SpeechPerformToFirstMouth(benchmark::State& state) {
+  vagus::Realizer r;
+  double t = 0.0;
+  int n = 0;
+  double steps = 0.0, firstSound = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    vagus::speech::SpeechSynthesizer::clear_cache();
+    const std::string xml =
+        "<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"say" +
+        std::to_string(++n) +
+        "\" composition=\"REPLACE\"><speech id=\"s\"><text>Hello, I am glad to <sync id=\"m\"/> "
+        "see you again today.</text></speech></bml>";
+    t += 10.0;
+    state.ResumeTiming();
+    r.perform(xml, 1, t);
+    double at = t;
+    int k = 0;
+    do {
+      at = t + k / 60.0;
+      r.step(at);
+    } while (r.state().actionUnits.get(25) < 0.05f && ++k < 120);
+    benchmark::DoNotOptimize(r.state().actionUnits.left[25]);
+    state.PauseTiming();
+    steps += k + 1;
+    firstSound += (at - t) * 1000.0;
+    r.take_feedback();
+    state.ResumeTiming();
+  }
+  state.counters["steps_to_mouth"] = steps / static_cast<double>(state.iterations());
+  state.counters["first_sound_ms"] = firstSound / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_SpeechPerformToFirstMouth)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// One 60 Hz step while a synthesised speech is running (mouth sampled and blended): a long
+// utterance, performed again (REPLACE, cached synthesis, untimed) before it ends.
+void BM_StepWithSpeech(benchmark::State& state) {
+  std::string words;
+  for (int i = 0; i < 40; ++i) words += "and then we spoke about the weather ";
+  vagus::Realizer r;
+  int n = 0;
+  double t = 0.0, until = 0.0;
+  auto say = [&]() {
+    r.perform("<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"talk" +
+                  std::to_string(++n) + "\" composition=\"REPLACE\"><speech id=\"s\"><text>" +
+                  words + "</text></speech></bml>",
+              1, t);
+    until = t + r.speech_audio().front().utterance->duration - 0.5;
+    r.take_feedback();
+  };
+  say();
+  for (auto _ : state) {
+    t += 1.0 / 60.0;
+    if (t > until) {
+      state.PauseTiming();
+      say();
+      state.ResumeTiming();
+    }
+    r.step(t);
+    benchmark::DoNotOptimize(r.state().actionUnits.left[25]);
+  }
+  state.counters["speech_s"] = r.speech_audio().front().utterance->duration;
+}
+BENCHMARK(BM_StepWithSpeech)->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 

@@ -19,6 +19,10 @@ namespace {
 
 // CPU time of the whole process (every llvmpipe rasteriser thread included), ms: on a shared
 // machine a steadier measure of the work per frame than wall-clock time.
+double per_iteration(const benchmark::State& state) {
+  return static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+}
+
 double process_cpu_ms() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
@@ -77,8 +81,7 @@ void BM_Frame(benchmark::State& state) {
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
-  state.counters["cpu_ms"] =
-      (process_cpu_ms() - cpu0) / static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
   state.SetLabel(made.renderer->info().device + ", " +
                  std::to_string(made.renderer->info().samples) + "x MSAA");
 }
@@ -149,7 +152,7 @@ void BM_FrameStages(benchmark::State& state) {
     sum.readback += ft.readback;
     reused += ft.shadowReused ? 1 : 0;
   }
-  const double n = static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  const double n = per_iteration(state);
   state.counters["rig_ms"] = sum.rig / n;
   state.counters["upload_ms"] = sum.upload / n;
   state.counters["shadow_ms"] = sum.shadow / n;
@@ -159,7 +162,13 @@ void BM_FrameStages(benchmark::State& state) {
   state.counters["shadow_reused"] = reused / n;
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / n;
 }
-BENCHMARK(BM_FrameStages)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_FrameStages)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 // A still pose (a held expression, the camera and light at rest): the rig, the uploads and
 // the shadow map are all skipped, only the face pass and the readback remain.
@@ -174,12 +183,14 @@ void BM_FrameStill(benchmark::State& state) {
   }
   const vagus::FaceState still = busy_state(0.5);
   made.renderer->draw(still);
+  const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     vagus::Frame f = made.renderer->draw(still);
     benchmark::DoNotOptimize(f.rgba.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
 }
 BENCHMARK(BM_FrameStill)
     ->Args({640, 480})

@@ -690,15 +690,17 @@ struct Realizer::Impl {
 
   // The mouth of the speech running at t, merged into the combined AUs by the blending rule
   // of docs/SPEECH.md (speech owns the articulators, AU10/AU20 by max, corners attenuated
-  // while the lips close). Only between the behaviour's start and end: an interrupted speech
-  // (REPLACE) is gone and its mouth with it. Overlapping speeches blend in start order.
+  // while the lips close). From kActivityRamp before its start (the lips anticipate the first
+  // sound, e.g. close before an initial /b/) once its block runs, to its end; an interrupted
+  // speech (REPLACE) is gone and its mouth with it. Overlapping speeches blend in start order.
   void speak(double t, ActionUnits& aus) const {
     std::vector<const TimedBehaviour*> running;
     for (const auto& rb : blocks) {
       if (!rb.started) continue;
       for (std::size_t i = 0; i < rb.tb.behaviours.size(); ++i) {
         const TimedBehaviour& b = rb.tb.behaviours[i];
-        if (b.utterance && rb.begun[i] && t >= b.start() && t <= b.end()) running.push_back(&b);
+        if (b.utterance && t >= b.start() - speech::kActivityRamp && t <= b.end())
+          running.push_back(&b);
       }
     }
     std::stable_sort(running.begin(), running.end(),

@@ -163,6 +163,7 @@ void RenderSink::render_main() {
       auto t0 = Clock::now();
       vagus::Frame frame = renderer->draw(state);
       auto t1 = Clock::now();
+      if (listener_) listener_(frame);
       lock.lock();
       busy_ = false;
       latest_ = std::move(frame);

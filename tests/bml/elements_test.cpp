@@ -406,7 +406,10 @@ TEST(Attributes, XmlNamespaceAttributesAreMarkup) {
   const ParseResult r =
       parse_clean(block("<speech id=\"s\" xml:lang=\"en\"><text xml:space=\"preserve\">Hi"
                         "</text></speech>"));
-  EXPECT_TRUE(find_behaviour(r, "s")->attributes.empty());
+  // xml:space is markup; xml:lang is the speech's language (it picks the voice).
+  const auto& attributes = find_behaviour(r, "s")->attributes;
+  ASSERT_EQ(attributes.size(), 1u);
+  EXPECT_EQ(attributes.at("xml:lang"), "en");
 }
 
 TEST(Required, MarksBehavioursAndConstraints) {

@@ -163,5 +163,27 @@ TEST(FrameSkipping, SamePoseSameFrameAndStagesSkipped) {
   EXPECT_EQ(first.rgba, back.rgba);
 }
 
+// The mouth interior is skipped where the head hides it (seen from behind) and drawn when the
+// jaw drops in front of the camera. (ICT-FaceKit's neutral lips are just apart: from the
+// front its interior shows through a thin gap and is drawn.)
+TEST(FrameSkipping, MouthInteriorOnlyWhenVisible) {
+  const auto character = test::shared_character();
+  RendererDesc desc;
+  desc.width = 160;
+  desc.height = 120;
+  auto made = create_renderer(desc, character);
+  ASSERT_NE(made.renderer, nullptr) << made.error;
+  FaceState open = test::neutral_state(*character);
+  open.actionUnits.set(26, Side::Both, 1.0f);
+  open.actionUnits.set(25, Side::Both, 1.0f);
+  made.renderer->draw(open);
+  EXPECT_FALSE(made.renderer->last_timings().mouthHidden);
+  Camera behind = made.renderer->camera();
+  behind.eye = behind.target - (behind.eye - behind.target);
+  made.renderer->set_camera(behind);
+  made.renderer->draw(open);
+  EXPECT_TRUE(made.renderer->last_timings().mouthHidden);
+}
+
 }  // namespace
 }  // namespace vagus

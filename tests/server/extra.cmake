@@ -42,7 +42,7 @@ if(VAGUS_SERVER_RENDER_TESTS AND TARGET vagus_server_render)
     VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
   vagus_target_defaults(test_server_render)
   gtest_discover_tests(test_server_render WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                       PROPERTIES LABELS "server;gl" DISCOVERY_TIMEOUT 60)
+                       PROPERTIES LABELS gl DISCOVERY_TIMEOUT 60)
 endif()
 
 # The README's first command, end to end against this build (no setup, no rebuild).

@@ -162,6 +162,7 @@ struct FrameTimings {
   double readback = 0.0;  // glReadPixels into the Frame
   double total = 0.0;
   bool rigSkipped = false, shadowReused = false;
+  bool mouthHidden = false;  // the mouth interior was skipped (its box hidden behind the lips)
 };
 
 class Renderer {

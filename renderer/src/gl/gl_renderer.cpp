@@ -10,7 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <optional>
+#include <utility>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -95,6 +97,12 @@ struct Part {
   bool cull = false;
 };
 
+// Teeth, gums and tongue, mouth socket: hidden behind the lips unless the mouth is open.
+bool is_mouth_interior(MaterialKind kind) {
+  return kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
+         kind == MaterialKind::MouthSocket;
+}
+
 glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? v : d; }
 float or_default(float v, float d) { return v > 0.0f ? v : d; }
 
@@ -118,8 +126,11 @@ class GlRenderer final : public Renderer {
       GLuint shadowFbos[] = {shadowFbo_, shadowTempFbo_, shadowBlurFbo_};
       glDeleteFramebuffers(3, shadowFbos);
       glDeleteRenderbuffers(1, &shadowDepth_);
-      GLuint buffers[] = {positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_};
-      glDeleteBuffers(5, buffers);
+      GLuint buffers[] = {positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_, mouthBoxVbo_,
+                          mouthBoxIbo_};
+      glDeleteBuffers(7, buffers);
+      glDeleteVertexArrays(1, &mouthBoxVao_);
+      glDeleteQueries(1, &mouthQuery_);
       glDeleteVertexArrays(1, &vao_);
       glDeleteVertexArrays(1, &emptyVao_);
       for (auto& f : face_) f.reset();
@@ -161,6 +172,11 @@ class GlRenderer final : public Renderer {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, frame.rgba.data());
     lap(timings_.readback);
+    if (mouthQuery_ != 0 && desc_.debugView == DebugView::Shaded) {
+      GLuint passed = 1;  // the frame has been read back: the result is available
+      glGetQueryObjectuiv(mouthQuery_, GL_QUERY_RESULT, &passed);
+      timings_.mouthHidden = passed == 0;
+    }
     present();
     frame.sequence = ++sequence_;
     timings_.total = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -279,6 +295,19 @@ class GlRenderer final : public Renderer {
   std::vector<glm::vec2> tensionScalar_;
   std::vector<glm::vec3> lastPositions_, shadowPositions_;
   CreaseField creaseField_;
+  // The mouth interior is drawn only when its proxy shows past the skin (an occlusion query,
+  // then conditional rendering): about 19k of ICT's 52k triangles. The proxy is one box per
+  // cell of a kMouthGrid x kMouthGrid grid over the interior's frontal extent: each box holds
+  // the triangles whose rest centroid falls in its cell, so together they hold every mouth
+  // triangle, and they hug its shape (one box would poke through the cheeks).
+  static constexpr int kMouthGrid = 8;
+  std::vector<std::uint32_t> mouthTriangles_;  // first index of each mouth triangle
+  std::vector<std::uint8_t> mouthCell_;        // its cell
+  int mouthBoxes_ = 0;
+  GLuint mouthBoxVao_ = 0, mouthBoxVbo_ = 0, mouthBoxIbo_ = 0, mouthQuery_ = 0;
+  bool mouthBoxDirty_ = true;
+  void update_mouth_box();
+  void begin_mouth_interior();
   std::vector<glm::vec2> crease_;
   float shadowTexelWorld_ = 0.0f;  // one shadow-map texel in metres
   TensionMap tensionMap_;  // TensionMap of the deformed skin against the rest pose
@@ -488,6 +517,57 @@ void GlRenderer::upload_static() {
   std::stable_sort(parts_.begin(), parts_.end(), [](const Part& a, const Part& b) {
     return draw_rank(a.kind) < draw_rank(b.kind);
   });
+  glm::vec2 mouthLo(std::numeric_limits<float>::max());
+  glm::vec2 mouthHi(-std::numeric_limits<float>::max());
+  for (const auto& sm : c.submeshes) {
+    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size() ||
+        !is_mouth_interior(c.materials[static_cast<std::size_t>(sm.material)].kind))
+      continue;
+    for (std::uint32_t k = 0; k + 2 < sm.indexCount; k += 3) {
+      const std::uint32_t first = sm.firstIndex + k;
+      if (first + 2 >= c.indices.size() || c.indices[first] >= n || c.indices[first + 1] >= n ||
+          c.indices[first + 2] >= n)
+        continue;
+      mouthTriangles_.push_back(first);
+      for (int e = 0; e < 3; ++e) {
+        const glm::vec3 p = c.positions[c.indices[first + static_cast<std::uint32_t>(e)]];
+        mouthLo = glm::min(mouthLo, glm::vec2(p));
+        mouthHi = glm::max(mouthHi, glm::vec2(p));
+      }
+    }
+  }
+  for (std::uint32_t first : mouthTriangles_) {
+    const glm::vec3 centroid = (c.positions[c.indices[first]] + c.positions[c.indices[first + 1]] +
+                                c.positions[c.indices[first + 2]]) / 3.0f;
+    const glm::vec2 t = (glm::vec2(centroid) - mouthLo) / glm::max(mouthHi - mouthLo, 1e-6f);
+    const int cx = std::clamp(static_cast<int>(t.x * kMouthGrid), 0, kMouthGrid - 1);
+    const int cy = std::clamp(static_cast<int>(t.y * kMouthGrid), 0, kMouthGrid - 1);
+    mouthCell_.push_back(static_cast<std::uint8_t>(cy * kMouthGrid + cx));
+  }
+  if (!mouthTriangles_.empty()) {
+    static constexpr std::uint16_t kBoxIndices[36] = {
+        0, 1, 2, 2, 1, 3, 4, 6, 5, 5, 6, 7, 0, 4, 1, 1, 4, 5,
+        2, 3, 6, 6, 3, 7, 0, 2, 4, 4, 2, 6, 1, 5, 3, 3, 5, 7};
+    constexpr int kCells = kMouthGrid * kMouthGrid;
+    std::vector<std::uint16_t> indices;
+    for (int box = 0; box < kCells; ++box)
+      for (std::uint16_t i : kBoxIndices)
+        indices.push_back(static_cast<std::uint16_t>(box * 8 + i));
+    glGenVertexArrays(1, &mouthBoxVao_);
+    glBindVertexArray(mouthBoxVao_);
+    glGenBuffers(1, &mouthBoxVbo_);
+    glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_);
+    glBufferData(GL_ARRAY_BUFFER, kCells * 8 * sizeof(glm::vec3), nullptr, GL_DYNAMIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+    glGenBuffers(1, &mouthBoxIbo_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mouthBoxIbo_);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint16_t)), indices.data(),
+                 GL_STATIC_DRAW);
+    glBindVertexArray(0);
+    glGenQueries(1, &mouthQuery_);
+  }
 
   glGenVertexArrays(1, &vao_);
   glGenVertexArrays(1, &emptyVao_);
@@ -667,6 +747,7 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
                               n * sizeof(glm::vec3)) != 0);
   if (meshChanged_) {
     lastPositions_ = mesh.positions;
+    mouthBoxDirty_ = true;
     glBindBuffer(GL_ARRAY_BUFFER, positionVbo_);
     glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
                     mesh.positions.data());
@@ -722,6 +803,7 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
 
 void GlRenderer::draw_parts(bool transparent, bool shadowPass) {
   const bool idView = desc_.debugView != DebugView::Shaded;
+  bool inMouth = false;
   for (const Part& part : parts_) {
     if (part.transparent != transparent) continue;
     if (part.cull != cullOn_) {
@@ -737,6 +819,14 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass) {
       continue;
     }
     if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
+    const bool mouth = !transparent && mouthQuery_ != 0 && is_mouth_interior(part.kind);
+    if (mouth && !inMouth) {
+      begin_mouth_interior();
+      inMouth = true;
+    } else if (!mouth && inMouth) {
+      glEndConditionalRender();
+      inMouth = false;
+    }
     Program* program = face_[kDebugVariant].get();
     if (!idView) {
       switch (part.kind) {
@@ -760,6 +850,64 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass) {
     glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
                    reinterpret_cast<void*>(part.offsetBytes));
   }
+  if (inMouth) glEndConditionalRender();
+}
+
+void GlRenderer::update_mouth_box() {
+  const Character& c = *character_;
+  const std::vector<glm::vec3>& p =
+      lastPositions_.size() == c.positions.size() ? lastPositions_ : c.positions;
+  constexpr int kCells = kMouthGrid * kMouthGrid;
+  std::array<glm::vec3, kCells> lo, hi;
+  lo.fill(glm::vec3(std::numeric_limits<float>::max()));
+  hi.fill(glm::vec3(-std::numeric_limits<float>::max()));
+  for (std::size_t t = 0; t < mouthTriangles_.size(); ++t) {
+    const std::uint8_t cell = mouthCell_[t];
+    for (std::uint32_t e = 0; e < 3; ++e) {
+      const glm::vec3 v = p[c.indices[mouthTriangles_[t] + e]];
+      lo[cell] = glm::min(lo[cell], v);
+      hi[cell] = glm::max(hi[cell], v);
+    }
+  }
+  // Empty cells collapse to nothing; filled ones get a millimetre of margin.
+  std::vector<glm::vec3> corners;
+  corners.reserve(kCells * 8);
+  mouthBoxes_ = 0;
+  for (int cell = 0; cell < kCells; ++cell) {
+    if (lo[cell].x > hi[cell].x) continue;
+    const glm::vec3 a = lo[cell] - glm::vec3(0.001f), b = hi[cell] + glm::vec3(0.001f);
+    for (int k = 0; k < 8; ++k)
+      corners.emplace_back(k & 1 ? b.x : a.x, k & 2 ? b.y : a.y, k & 4 ? b.z : a.z);
+    ++mouthBoxes_;
+  }
+  glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_);
+  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(corners.size() * sizeof(glm::vec3)),
+                  corners.data());
+  mouthBoxDirty_ = false;
+}
+
+// Draws the mouth interior's proxy boxes, invisible, against the depth of what is drawn so
+// far (the skin) and makes the following draws conditional on any sample of them passing.
+// The boxes contain every mouth triangle, so boxes hidden behind the lips hide them all.
+void GlRenderer::begin_mouth_interior() {
+  if (mouthBoxDirty_) update_mouth_box();
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glDepthMask(GL_FALSE);
+  const bool cull = cullOn_;
+  if (cull) glDisable(GL_CULL_FACE);
+  glUseProgram(shadow_->id());
+  current_ = nullptr;
+  glUniformMatrix4fv(shadow_->uniform("uLightViewProj"), 1, GL_FALSE,
+                     glm::value_ptr(frameViewProj_));
+  glBindVertexArray(mouthBoxVao_);
+  glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_);
+  glDrawElements(GL_TRIANGLES, 36 * mouthBoxes_, GL_UNSIGNED_SHORT, nullptr);
+  glEndQuery(GL_ANY_SAMPLES_PASSED);
+  glBindVertexArray(vao_);
+  if (cull) glEnable(GL_CULL_FACE);
+  glDepthMask(GL_TRUE);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glBeginConditionalRender(mouthQuery_, GL_QUERY_WAIT);
 }
 
 void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {

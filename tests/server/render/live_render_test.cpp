@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <string>
 #include <vector>
@@ -17,7 +18,9 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon_process.h"
+#include "vagus/character_io.h"
 #include "vagus/image_io.h"
+#include "vagus/server/render_sink.h"
 
 using vagus::testing::Connection;
 using vagus::testing::DaemonProcess;
@@ -298,4 +301,34 @@ TEST(LiveRender, WindowBackendRendersUnderXvfb) {
   auto frame = vagus::read_png(out / "window.png", &error);
   ASSERT_TRUE(frame) << error;
   EXPECT_GT(varied_share(*frame), 0.05);
+}
+
+TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
+  vagus::server::LiveRenderOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.fps = 1000.0 / 30.0;  // every tick below is due
+  auto sink = std::make_shared<vagus::server::RenderSink>(
+      o, std::make_shared<const vagus::Character>(vagus::make_builtin_head()));
+  std::mutex m;
+  std::vector<std::pair<int, int>> sizes;
+  sink->set_frame_listener([&](const vagus::Frame& f) {
+    std::lock_guard lock(m);
+    sizes.emplace_back(f.width, f.height);
+  });
+  ASSERT_EQ(sink->open(), "");
+  EXPECT_EQ(sink->stats().character, "builtin-head");
+  vagus::FaceState state;
+  for (int i = 0; i < 200 && sink->stats().framesDrawn < 3; ++i) {
+    state.time = i * 0.03;
+    sink->tick(state.time, state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+  sink->stop();
+  auto stats = sink->stats();
+  EXPECT_GE(stats.framesDrawn, 3u);
+  EXPECT_EQ(sink->latest_frame().width, 64);
+  std::lock_guard lock(m);
+  ASSERT_EQ(sizes.size(), stats.framesDrawn);
+  EXPECT_EQ(sizes.front(), std::make_pair(64, 48));
 }

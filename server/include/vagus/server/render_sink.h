@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -69,6 +70,12 @@ class RenderSink : public TickSink {
   // it announces its port, so that a client never waits for the warm-up.
   std::string open();
 
+  // Called on the render thread with every live frame, right after it is drawn (a video or
+  // MJPEG publisher, a recorder). Set before open(); it must be quick, as it holds up the
+  // next frame, never the feedback.
+  using FrameListener = std::function<void(const vagus::Frame& frame)>;
+  void set_frame_listener(FrameListener listener) { listener_ = std::move(listener); }
+
   void attach(LineSender send) override;
   void start() override;  // open()
   void tick(double time, const FaceState& state) override;
@@ -104,6 +111,7 @@ class RenderSink : public TickSink {
   LiveRenderOptions options_;
   std::shared_ptr<const Character> character_;
   LineSender send_;
+  FrameListener listener_;
   std::thread thread_;
 
   mutable std::mutex m_;

@@ -1,0 +1,8 @@
+# vagus_http: the daemon's HTTP side (frames, MJPEG, status, POST /bml, WebSocket), a library
+# with hooks so that it knows no realizer; docs/HTTP.md.
+vagus_glob_sources(HTTP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(vagus_http STATIC ${HTTP_SOURCES})
+target_include_directories(vagus_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_link_libraries(vagus_http PUBLIC Threads::Threads PRIVATE vagus_renderer nlohmann_json::nlohmann_json)
+target_compile_definitions(vagus_http PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+vagus_target_defaults(vagus_http)

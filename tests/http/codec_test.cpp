@@ -1,0 +1,129 @@
+// The raw frame format and the WebSocket building blocks, against published vectors.
+#include <gtest/gtest.h>
+
+#include "vagus/http/raw_frame.h"
+#include "vagus/http/websocket.h"
+
+namespace vagus::http {
+namespace {
+
+std::string hex(std::span<const std::uint8_t> data) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  for (auto b : data) {
+    out += kDigits[b >> 4];
+    out += kDigits[b & 15];
+  }
+  return out;
+}
+
+TEST(Sha1, Rfc3174Vectors) {
+  EXPECT_EQ(hex(sha1("abc")), "a9993e364706816aba3e25717850c26c9cd0d89d");
+  EXPECT_EQ(hex(sha1("")), "da39a3ee5e6b4b0d3255bfef95601890afd80709");
+  EXPECT_EQ(hex(sha1("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq")),
+            "84983e441c3bd26ebaae4aa1f95129e5e54670f1");
+  EXPECT_EQ(hex(sha1(std::string(1000000, 'a'))), "34aa973cd4c4daa4f61eeb2bdbad27316534016f");
+}
+
+TEST(Base64, Rfc4648Vectors) {
+  auto b64 = [](std::string_view s) {
+    return base64_encode({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()});
+  };
+  EXPECT_EQ(b64(""), "");
+  EXPECT_EQ(b64("f"), "Zg==");
+  EXPECT_EQ(b64("fo"), "Zm8=");
+  EXPECT_EQ(b64("foo"), "Zm9v");
+  EXPECT_EQ(b64("foobar"), "Zm9vYmFy");
+}
+
+TEST(WebSocket, AcceptKeyFromRfc6455) {
+  EXPECT_EQ(websocket_accept_key("dGhlIHNhbXBsZSBub25jZQ=="), "s3pPLMBiTxaQ9kYGzzhZRbK+xOo=");
+}
+
+TEST(WebSocket, FramesRoundTripAtEveryLengthForm) {
+  for (std::size_t n : {0u, 125u, 126u, 65535u, 65536u}) {
+    const std::string payload(n, 'x');
+    const auto frame = websocket_frame(WsOpcode::Text, payload);
+    bool incomplete = true;
+    auto decoded = decode_websocket_frame(frame, false, 1 << 20, &incomplete);
+    ASSERT_TRUE(decoded) << n;
+    EXPECT_EQ(decoded->payload, payload);
+    EXPECT_EQ(decoded->frameBytes, frame.size());
+    // Every proper prefix asks for more bytes.
+    decode_websocket_frame(std::span(frame).first(frame.size() - 1), false, 1 << 20, &incomplete);
+    EXPECT_TRUE(incomplete);
+  }
+}
+
+TEST(WebSocket, DecodeRefusesUnmaskedOversizedAndReserved) {
+  const auto frame = websocket_frame(WsOpcode::Text, "hello");
+  bool incomplete = true;
+  EXPECT_FALSE(decode_websocket_frame(frame, true, 100, &incomplete));
+  EXPECT_FALSE(incomplete);
+  EXPECT_FALSE(decode_websocket_frame(frame, false, 4, &incomplete));
+  EXPECT_FALSE(incomplete);
+  std::vector<std::uint8_t> rsv = frame;
+  rsv[0] |= 0x40;
+  EXPECT_FALSE(decode_websocket_frame(rsv, false, 100, &incomplete));
+  std::vector<std::uint8_t> op = frame;
+  op[0] = 0x83;
+  EXPECT_FALSE(decode_websocket_frame(op, false, 100, &incomplete));
+}
+
+TEST(RawFrame, HeaderLayoutAndRoundTrip) {
+  std::vector<std::uint8_t> rgba(3 * 2 * 4);
+  for (std::size_t i = 0; i < rgba.size(); ++i) rgba[i] = static_cast<std::uint8_t>(i);
+  const auto bytes = encode_raw_frame(RawFrameFormat::Rgba8, 3, 2, 1.25, 42, rgba);
+  ASSERT_EQ(bytes.size(), kRawFrameHeaderBytes + rgba.size());
+  EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "VGFR");
+  EXPECT_EQ(bytes[4], 1);  // version, little-endian
+  EXPECT_EQ(bytes[6], 1);  // RGBA8
+  EXPECT_EQ(bytes[8], 3);  // width
+  EXPECT_EQ(bytes[12], 2); // height
+  EXPECT_EQ(bytes[24], 42);  // sequence
+  EXPECT_EQ(bytes[32], 24);  // payload length
+  std::string error;
+  auto h = decode_raw_frame_header(bytes, &error);
+  ASSERT_TRUE(h) << error;
+  EXPECT_EQ(h->format, RawFrameFormat::Rgba8);
+  EXPECT_EQ(h->width, 3u);
+  EXPECT_EQ(h->height, 2u);
+  EXPECT_DOUBLE_EQ(h->timestamp, 1.25);
+  EXPECT_EQ(h->sequence, 42u);
+  EXPECT_EQ(h->payloadBytes, 24u);
+  EXPECT_TRUE(std::equal(rgba.begin(), rgba.end(), bytes.begin() + kRawFrameHeaderBytes));
+}
+
+TEST(RawFrame, JpegPayloadKeepsItsLength) {
+  const std::vector<std::uint8_t> jpeg = {0xFF, 0xD8, 0xFF, 0xD9};
+  const auto bytes = encode_raw_frame(RawFrameFormat::Jpeg, 640, 480, 0.0, 1, jpeg);
+  auto h = decode_raw_frame_header(bytes);
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->format, RawFrameFormat::Jpeg);
+  EXPECT_EQ(h->payloadBytes, 4u);
+}
+
+TEST(RawFrame, RefusesInconsistentInput) {
+  std::string error;
+  EXPECT_TRUE(encode_raw_frame(RawFrameFormat::Rgba8, 2, 2, 0, 0,
+                               std::vector<std::uint8_t>(15), &error).empty());
+  EXPECT_FALSE(error.empty());
+  EXPECT_TRUE(encode_raw_frame(RawFrameFormat::Jpeg, 2, 2, 0, 0, {}, &error).empty());
+  auto good = encode_raw_frame(RawFrameFormat::Rgba8, 1, 1, 0, 0, std::vector<std::uint8_t>(4));
+  EXPECT_FALSE(decode_raw_frame_header(std::span(good).first(39), &error));
+  auto bad = good;
+  bad[0] = 'X';
+  EXPECT_FALSE(decode_raw_frame_header(bad, &error));
+  bad = good;
+  bad[4] = 9;
+  EXPECT_FALSE(decode_raw_frame_header(bad, &error));
+  bad = good;
+  bad[6] = 7;
+  EXPECT_FALSE(decode_raw_frame_header(bad, &error));
+  bad = good;
+  bad[32] = 5;
+  EXPECT_FALSE(decode_raw_frame_header(bad, &error));
+}
+
+}  // namespace
+}  // namespace vagus::http
