@@ -8,6 +8,9 @@ target_link_libraries(vagus_server PUBLIC vagus_realizer Threads::Threads)
 target_compile_definitions(vagus_server PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 vagus_target_defaults(vagus_server)
 
+# vagus_http: the HTTP side (frames, MJPEG, status, POST /bml, WebSocket); docs/HTTP.md.
+add_subdirectory(http)
+
 add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 target_link_libraries(vagusd PRIVATE vagus_server)
 vagus_target_defaults(vagusd)

@@ -1,9 +1,3 @@
-# vagus-render must exist for the integration runs below. The top level adds
-# tools/vagus_render before tests/; until then this brings it in.
-if(NOT TARGET vagus_render)
-  add_subdirectory(${CMAKE_SOURCE_DIR}/tools/vagus_render ${CMAKE_BINARY_DIR}/tools/vagus_render)
-endif()
-
 # vagus-render end to end: a still of the built-in head with its sidecar, twice with the same
 # seed (the bytes must match), and a short PNG sequence.
 add_test(NAME vagus_render.still_is_deterministic

@@ -1,8 +1,4 @@
-# tests/http: the HTTP library (built here too while server/CMakeLists.txt does not add it) and
-# the Python client's tests against the real daemon.
-if(NOT TARGET vagus_http)
-  add_subdirectory(${CMAKE_SOURCE_DIR}/server/http ${CMAKE_BINARY_DIR}/server/http)
-endif()
+# tests/http: the HTTP library's tests and the Python client's tests against the real daemon.
 if(TARGET test_http)
   target_link_libraries(test_http PRIVATE vagus_http nlohmann_json::nlohmann_json)
 endif()
