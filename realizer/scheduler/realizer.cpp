@@ -113,6 +113,15 @@ struct RunBlock {
   bool started = false;
 };
 
+// The oculomotor system of this realizer: its seed, and the character's eyes where known.
+OculomotorOptions oculomotor_options(const RealizerOptions& options) {
+  OculomotorOptions o;
+  o.seed = options.seed;
+  if (options.leftEyeCentre) o.leftEyeCentre = *options.leftEyeCentre;
+  if (options.rightEyeCentre) o.rightEyeCentre = *options.rightEyeCentre;
+  return o;
+}
+
 }  // namespace
 
 struct Realizer::Impl {
@@ -147,7 +156,7 @@ struct Realizer::Impl {
   explicit Impl(RealizerOptions o)
       : options(std::move(o)),
         physiology(PhysiologyOptions{.instant = options.instantPhysiology, .seed = options.seed}),
-        oculomotor(OculomotorOptions{.seed = options.seed}),
+        oculomotor(oculomotor_options(options)),
         expressions(ExpressionLibrary::with_builtin()),
         clips(ClipLibrary::with_builtin()),
         appraisal(AppraisalTable::builtin()) {

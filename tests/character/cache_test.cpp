@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "fixtures.h"
+#include "temp_dir.h"
 
 namespace vagus {
 namespace {
@@ -10,7 +11,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_file(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "vagus-cache-test";
+  const fs::path dir = vagus::test::unique_temp_dir("vagus-cache-test");
   fs::create_directories(dir);
   return dir / name;
 }
@@ -117,7 +118,7 @@ TEST(CharacterCache, StaleTruncatedAndCorruptFilesAreRejected) {
 TEST(CharacterCache, IctColdWarmAndCorruptRebuild) {
   auto dir = test::ict_dir();
   if (!dir) GTEST_SKIP() << "ICT-FaceKit not found along the asset search path";
-  const fs::path cacheDir = fs::temp_directory_path() / "vagus-cache-test" / "ict";
+  const fs::path cacheDir = vagus::test::unique_temp_dir("vagus-cache-test") / "ict";
   fs::remove_all(cacheDir);
   std::string log;
   CachedLoadInfo info;
@@ -154,7 +155,7 @@ TEST(CharacterCache, IctColdWarmAndCorruptRebuild) {
 }
 
 TEST(CharacterCache, SourceKeyFollowsTheFiles) {
-  const fs::path dir = fs::temp_directory_path() / "vagus-cache-test" / "key";
+  const fs::path dir = vagus::test::unique_temp_dir("vagus-cache-test") / "key";
   fs::remove_all(dir);
   fs::create_directories(dir);
   { std::ofstream(dir / "a.obj") << "v 0 0 0\n"; }

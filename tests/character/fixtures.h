@@ -9,12 +9,13 @@
 #include <gtest/gtest.h>
 
 #include "vagus/assets.h"
+#include "temp_dir.h"
 #include "vagus/character_io.h"
 
 namespace vagus::test {
 
 inline std::filesystem::path test_cache_dir() {
-  return std::filesystem::temp_directory_path() / "vagus-test-character-cache";
+  return vagus::test::unique_temp_dir("vagus-test-character-cache");
 }
 
 inline std::optional<std::filesystem::path> ict_dir() {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fixtures.h"
+#include "temp_dir.h"
 #include "vagus/rig.h"
 
 namespace vagus {
@@ -15,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "vagus-gltf-test";
+  const fs::path dir = vagus::test::unique_temp_dir("vagus-gltf-test");
   fs::create_directories(dir);
   return dir / name;
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "fixtures.h"
+#include "temp_dir.h"
 #include "vagus/rig.h"
 
 namespace vagus {
@@ -213,7 +214,7 @@ TEST(IctImport, MissingFolderIsAnErrorValue) {
 }
 
 TEST(IctImport, MalformedObjIsAnErrorValue) {
-  const auto dir = std::filesystem::temp_directory_path() / "vagus-bad-ict";
+  const auto dir = vagus::test::unique_temp_dir("vagus-bad-ict");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "generic_neutral_mesh.obj");

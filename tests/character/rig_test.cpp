@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "fixtures.h"
+#include "temp_dir.h"
 #include "vagus/rig.h"
 
 namespace vagus {
@@ -130,7 +131,7 @@ TEST(AuMapping, MalformedFilesAreErrorValues) {
 }
 
 TEST(AuMapping, DataDirIsOverridable) {
-  const auto dir = std::filesystem::temp_directory_path() / "vagus-rig-data-test";
+  const auto dir = vagus::test::unique_temp_dir("vagus-rig-data-test");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "au_mapping_arkit.json");

@@ -74,5 +74,30 @@ TEST(RealizerChain, HeadStrokesAndGazeReadyMatchTheirFeedback) {
   EXPECT_NEAR(ready.gazeTarget.z, 0.6f, 0.05f) << "the camera target";
 }
 
+// The Realizer aims the eyes from the character's eye centres when it is given them: a target at
+// the height of those centres needs no pitch, while the default geometry (eyes at y = 0) would
+// look up to it.
+TEST(RealizerChain, EyesAimFromTheCharactersEyeCentres) {
+  const char* bml =
+      "<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" xmlns:vg=\"urn:vagus:bml:1.0\""
+      " id=\"b1\"><vg:target id=\"p\" position=\"0 0.1 0.4\"/>"
+      "<gaze id=\"g1\" target=\"p\" start=\"0\" end=\"3\"/></bml>";
+  auto pitch_at_2s = [&](bool characterEyes) {
+    RealizerOptions o;
+    o.synthesizeSpeech = false;
+    if (characterEyes) {
+      o.leftEyeCentre = Vec3f{0.032f, 0.1f, 0.0f};
+      o.rightEyeCentre = Vec3f{-0.032f, 0.1f, 0.0f};
+    }
+    Realizer r(o);
+    r.perform(bml, 1, 0.0);
+    for (int i = 0; i <= 120; ++i) r.step(i / 60.0);
+    const FaceState& s = r.state();
+    return 0.5f * (s.leftEye.pitch + s.rightEye.pitch);
+  };
+  EXPECT_LT(std::fabs(pitch_at_2s(true)), 2.0f * float(test::kDeg));
+  EXPECT_GT(pitch_at_2s(false), 8.0f * float(test::kDeg));
+}
+
 }  // namespace
 }  // namespace vagus

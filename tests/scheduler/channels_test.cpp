@@ -5,6 +5,7 @@
 #include <variant>
 
 #include "helpers.h"
+#include "temp_dir.h"
 
 namespace vagus {
 namespace {
@@ -159,7 +160,7 @@ TEST(Channels, EmotionAliasAndUserBundle) {
   Timeline joy(R"(<vg:emotion id="e" name="joy" ans="none"/>)");
   EXPECT_NEAR(joy.at(1.0).actionUnits.get(12), 1.0f, kEps);
 
-  const auto dir = std::filesystem::temp_directory_path() / "vagus-scheduler-bundles";
+  const auto dir = vagus::test::unique_temp_dir("vagus-scheduler-bundles");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "smirk.json");

@@ -6,6 +6,7 @@
 #include <variant>
 
 #include "helpers.h"
+#include "temp_dir.h"
 
 namespace vagus {
 namespace {
@@ -152,7 +153,7 @@ TEST(Appraisal, FeedbackForEveryExpandedBehaviourAndAusAtTheOnsetsInOrder) {
 
 // A clip written for the tests: linear ramps whose values are easy to predict.
 struct ClipDir {
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / "vagus-scheduler-clips";
+  std::filesystem::path dir = vagus::test::unique_temp_dir("vagus-scheduler-clips");
   ClipDir() {
     std::filesystem::create_directories(dir);
     std::ofstream f(dir / "ramp.json");
@@ -202,7 +203,7 @@ TEST(Animation, MissingClipIsCannotCreateWithTheReason) {
 }
 
 TEST(Animation, BadClipFileGivesItsError) {
-  const auto dir = std::filesystem::temp_directory_path() / "vagus-scheduler-badclip";
+  const auto dir = vagus::test::unique_temp_dir("vagus-scheduler-badclip");
   std::filesystem::create_directories(dir);
   { std::ofstream(dir / "broken.json") << R"({"format": "vagus-clip", "version": 1, "tracks": [)"; }
   RealizerOptions o;

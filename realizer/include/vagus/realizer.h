@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -44,6 +45,9 @@ struct RealizerOptions {
   // behaviour and its <sync> points, and its phonemes move the mouth. false: the text
   // estimate of docs/TIMING.md times it and the mouth does not move.
   bool synthesizeSpeech = true;
+  // The character's eye rotation centres (character space, metres), so that vergence and gaze
+  // timing aim from where its eyes really are. Unset: OculomotorOptions' defaults.
+  std::optional<Vec3f> leftEyeCentre, rightEyeCentre;
 };
 
 // A synthesised speech on the timeline, for audio output: its first sample plays at `start`.
