@@ -28,9 +28,10 @@ if(VAGUS_SERVER_XMLLINT)
 endif()
 
 # Live rendering in vagusd (tests/server/render/): the daemon with its renderer on, stills,
-# the window backend under Xvfb. Label `gl` so that the sanitizer tree skips them.
+# the window backend under Xvfb. GL tests: label `gl`, and not built where
+# VAGUS_BUILD_GL_TESTS is off (the sanitizer tree).
 file(GLOB VAGUS_SERVER_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR}/render/*.cpp)
-if(VAGUS_SERVER_RENDER_TESTS AND TARGET vagus_server_render)
+if(VAGUS_BUILD_GL_TESTS AND VAGUS_SERVER_RENDER_TESTS AND TARGET vagus_server_render)
   add_executable(test_server_render ${VAGUS_SERVER_RENDER_TESTS})
   target_link_libraries(test_server_render PRIVATE vagus_server_render GTest::gtest
                         GTest::gtest_main Threads::Threads)
