@@ -46,11 +46,12 @@ if(VAGUS_BUILD_GL_TESTS AND VAGUS_SERVER_RENDER_TESTS AND TARGET vagus_server_re
                        PROPERTIES LABELS gl DISCOVERY_TIMEOUT 60)
 endif()
 
-# The README's first command, end to end against this build (no setup, no rebuild).
-if(TARGET vagusd AND TARGET vagus-send)
+# The README's first command, end to end against this build (no setup, no rebuild). It renders
+# through Mesa, whose allocations LeakSanitizer reports at exit, so it is a GL test.
+if(VAGUS_BUILD_GL_TESTS AND TARGET vagusd AND TARGET vagus-send)
   add_test(NAME server.demo_script
            COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/demo.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(server.demo_script PROPERTIES
-    LABELS "server;gl" TIMEOUT 180
+    LABELS "gl;demo" TIMEOUT 180
     ENVIRONMENT "VAGUS_SKIP_BUILD=1;VAGUS_DEMO_OUT=${CMAKE_BINARY_DIR}/demo-out")
 endif()
