@@ -31,6 +31,23 @@ namespace vagus {
 namespace gl {
 namespace {
 
+// A linearly filtered, edge-clamped texture of `format` as the colour attachment of a new
+// framebuffer (left bound); true when the framebuffer is complete.
+bool texture_target(GLenum format, int width, int height, GLuint& tex, GLuint& fbo) {
+  glGenTextures(1, &tex);
+  glBindTexture(GL_TEXTURE_2D, tex);
+  glTexStorage2D(GL_TEXTURE_2D, 1, format, width, height);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glGenFramebuffers(1, &fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
+  return glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+}
+
+
 constexpr int kLutWidth = 128, kLutHeight = 64;
 constexpr int kDetailSize = 512;
 // The key light's variance shadow map (Donnelly & Lauritzen 2006): moments (z, z^2) blurred
@@ -649,24 +666,12 @@ void GlRenderer::upload_static() {
   glGenTextures(1, &sweatTear_);
 
   // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
-  auto moments_target = [&](GLuint& tex, GLuint& fbo) {
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D, tex);
-    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RG32F, shadowSize_, shadowSize_);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glGenFramebuffers(1, &fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
-  };
-  moments_target(shadowMoments_, shadowFbo_);
+  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowMoments_, shadowFbo_);
   glGenRenderbuffers(1, &shadowDepth_);
   glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, shadowSize_, shadowSize_);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, shadowDepth_);
-  moments_target(shadowTemp_, shadowTempFbo_);
+  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowTemp_, shadowTempFbo_);
   glGenFramebuffers(1, &shadowBlurFbo_);
   glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_, 0);
@@ -704,21 +709,8 @@ bool GlRenderer::create_targets(std::string& error) {
             std::to_string(height_);
     return false;
   }
-  auto colour_target = [&](GLuint& fbo, GLuint& tex) {
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D, tex);
-    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width_, height_);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glGenFramebuffers(1, &fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
-    return glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
-  };
-  if (!colour_target(resolveFbo_, resolveColour_) ||
-      (fxaaOn_ && !colour_target(fxaaFbo_, fxaaColour_))) {
+  if (!texture_target(GL_RGBA8, width_, height_, resolveColour_, resolveFbo_) ||
+      (fxaaOn_ && !texture_target(GL_RGBA8, width_, height_, fxaaColour_, fxaaFbo_))) {
     error = "colour framebuffer incomplete";
     return false;
   }
