@@ -41,6 +41,7 @@ add_compile_definitions(VAGUS_VERSION="${PROJECT_VERSION}"
 enable_testing()
 add_subdirectory(realizer)
 add_subdirectory(renderer)
+add_subdirectory(media)
 add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(bml_schema)

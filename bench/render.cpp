@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <ctime>
 #include <unistd.h>
 
@@ -62,10 +63,22 @@ vagus::FaceState busy_state(double t) {
   return s;
 }
 
+// Arg 2 of the frame benchmarks: how the skin is shaded (vagus::SkinShading: 0 the default,
+// deferred on llvmpipe; 1 forward; 2 deferred).
+vagus::SkinShading skin_shading(const benchmark::State& state, int arg) {
+  return static_cast<vagus::SkinShading>(std::clamp<std::int64_t>(state.range(arg), 0, 2));
+}
+
+std::string label(const vagus::Renderer& r) {
+  return r.info().device + ", " + std::to_string(r.info().samples) + "x MSAA, " +
+         (r.info().deferredSkin ? "deferred" : "forward") + " skin";
+}
+
 void BM_Frame(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = static_cast<int>(state.range(0));
   desc.height = static_cast<int>(state.range(1));
+  desc.skinShading = skin_shading(state, 2);
   auto made = vagus::create_renderer(desc, character());
   if (!made.renderer) {
     state.SkipWithError(made.error.c_str());
@@ -82,19 +95,20 @@ void BM_Frame(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
-  state.SetLabel(made.renderer->info().device + ", " +
-                 std::to_string(made.renderer->info().samples) + "x MSAA");
+  state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_Frame)
-    ->Args({640, 480})
-    ->Args({1280, 720})
-    ->Args({1920, 1080})
-    ->Args({3840, 2160})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1280, 720, 0})
+    ->Args({1280, 720, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({3840, 2160, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
 
-// The same at 1280x720 without MSAA (FXAA instead), for comparison.
+// The same at 1280x720 single-sampled with FXAA (vagus-render's stills), for comparison.
 void BM_FrameFxaa(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = 1280;
@@ -108,6 +122,7 @@ void BM_FrameFxaa(benchmark::State& state) {
   }
   double t = 0.0;
   made.renderer->draw(busy_state(t));
+  const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
     vagus::Frame f = made.renderer->draw(busy_state(t));
@@ -115,17 +130,21 @@ void BM_FrameFxaa(benchmark::State& state) {
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_FrameFxaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
 // Where a frame's time goes: RendererDesc::profile waits for the GPU after each stage, and
 // the mean stage times are reported as counters (ms). Arg 0: the shadow map is redrawn every
 // frame (shadowReuseTexels < 0); 1: the default reuse; 2: redrawn every frame, and the face
-// pass with the flat material-id shader (what the geometry alone costs).
+// pass with the flat material-id shader (what the geometry alone costs). Args 1, 2: frame
+// size; arg 3: skin shading (see skin_shading).
 void BM_FrameStages(benchmark::State& state) {
   vagus::RendererDesc desc;
-  desc.width = 1280;
-  desc.height = 720;
+  desc.width = static_cast<int>(state.range(1));
+  desc.height = static_cast<int>(state.range(2));
+  desc.skinShading = skin_shading(state, 3);
   desc.profile = true;
   if (state.range(0) != 1) desc.shadowReuseTexels = -1.0f;
   if (state.range(0) == 2) desc.debugView = vagus::DebugView::MaterialId;
@@ -161,11 +180,15 @@ void BM_FrameStages(benchmark::State& state) {
   state.counters["readback_ms"] = sum.readback / n;
   state.counters["shadow_reused"] = reused / n;
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / n;
+  state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_FrameStages)
-    ->Arg(0)
-    ->Arg(1)
-    ->Arg(2)
+    ->Args({0, 1280, 720, 0})
+    ->Args({1, 1280, 720, 0})
+    ->Args({1, 1280, 720, 1})
+    ->Args({2, 1280, 720, 0})
+    ->Args({1, 640, 480, 0})
+    ->Args({1, 640, 480, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
@@ -176,6 +199,7 @@ void BM_FrameStill(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = static_cast<int>(state.range(0));
   desc.height = static_cast<int>(state.range(1));
+  desc.skinShading = skin_shading(state, 2);
   auto made = vagus::create_renderer(desc, character());
   if (!made.renderer) {
     state.SkipWithError(made.error.c_str());
@@ -191,10 +215,13 @@ void BM_FrameStill(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_FrameStill)
-    ->Args({640, 480})
-    ->Args({1280, 720})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1280, 720, 0})
+    ->Args({1280, 720, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);

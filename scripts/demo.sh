@@ -4,6 +4,8 @@
 # print the feedback and where the pictures are, and shut the daemon down cleanly.
 # Usage: scripts/demo.sh [build-dir]
 #   VAGUS_DEMO_PORT=7500   pin the BML port (default: a free one)
+#   VAGUS_DEMO_HTTP_PORT=7580  pin the HTTP port of the control panel (default: a free one)
+#   VAGUS_DEMO_STAY=1      keep the daemon running after the demo (the panel stays up) until Ctrl-C
 #   VAGUS_DEMO_OUT=DIR     where the stills go (default: out/demo in the source tree)
 #   VAGUS_DEMO_SIZE=WxH    still and live frame size (default 640x480)
 #   VAGUS_SKIP_BUILD=1     play against an existing build without setup and build
@@ -40,7 +42,7 @@ trap cleanup EXIT
 # Start the daemon on a free port (or VAGUS_DEMO_PORT) and read the port it announces. It
 # announces it once the character is loaded (the first run imports ICT-FaceKit into the cache,
 # which takes longer) and the renderer is warm.
-"$vagusd" --bml-port "${VAGUS_DEMO_PORT:-0}" --output-dir "$out" \
+"$vagusd" --bml-port "${VAGUS_DEMO_PORT:-0}" --http-port "${VAGUS_DEMO_HTTP_PORT:-0}" --output-dir "$out" \
   --render-size "${VAGUS_DEMO_SIZE:-640x480}" >"$log/stdout" 2>"$log/stderr" &
 daemon=$!
 port=""
@@ -59,7 +61,13 @@ if [ -z "$port" ]; then
   exit 1
 fi
 sed 's/^/  /' "$log/stderr"
+for _ in $(seq 1 50); do
+  http_port="$(sed -n 's/^http-port=//p' "$log/stdout")"
+  [ -n "$http_port" ] && break
+  sleep 0.1
+done
 echo "vagusd is listening on 127.0.0.1:$port (pid $daemon)"
+echo "control panel and live stream: http://127.0.0.1:${http_port:-?}/"
 
 # Stills: as the block starts, at the smile's peak (held on the stressed word by the
 # block's constraint), at the nod's stroke, and after the block has ended.
@@ -72,6 +80,10 @@ status=0
   --still 04-end.png \
   "$root/examples/demo.bml" | tee "$log/feedback" || status=$?
 
+if [ "${VAGUS_DEMO_STAY:-0}" = "1" ]; then
+  echo "the daemon stays up: open http://127.0.0.1:${http_port:-?}/ ; Ctrl-C to stop"
+  wait "$daemon" || true
+fi
 # Clean shutdown: SIGTERM ends every block with feedback and exits 0.
 kill -TERM "$daemon"
 daemon_status=0

@@ -13,7 +13,7 @@ PACKAGES=(
   libturbojpeg0-dev libpng-dev zlib1g-dev
   ffmpeg
   libxml2-utils
-  xvfb xauth
+  xvfb xauth chromium
   libespeak-ng-dev espeak-ng-data
   python3 curl
 )
@@ -32,4 +32,26 @@ if ((${#missing[@]})); then
   export DEBIAN_FRONTEND=noninteractive
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# The control panel's browser test drives Debian's chromium through playwright-core, which
+# needs Node.js 20 or later. Debian 12's own nodejs is 18: it is installed when no node is
+# there at all, and the browser test then says that it was skipped and why.
+if ! command -v node >/dev/null 2>&1; then
+  echo "vagus setup: installing nodejs npm"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+fi
+root="$(cd "$(dirname "$0")/.." && pwd)"
+web="$root/tests/web"
+if command -v npm >/dev/null 2>&1 && [ -f "$web/package-lock.json" ]; then
+  # npm ci only when the lock file changed since the last install.
+  stamp="$web/node_modules/.vagus-lock"
+  if [ ! -f "$stamp" ] || ! cmp -s "$web/package-lock.json" "$stamp"; then
+    echo "vagus setup: npm ci in tests/web"
+    (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+    cp "$web/package-lock.json" "$stamp"
+  fi
 fi

@@ -12,7 +12,11 @@ vagus_target_defaults(vagus_server)
 add_subdirectory(http)
 
 add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-target_link_libraries(vagusd PRIVATE vagus_server)
+target_link_libraries(vagusd PRIVATE vagus_server vagus_http nlohmann_json::nlohmann_json)
+# The control panel is served from the source tree unless --web-root or VAGUS_WEB_ROOT says
+# otherwise (there is no install layout yet).
+target_compile_definitions(vagusd PRIVATE
+                           VAGUS_DEFAULT_WEB_ROOT="${CMAKE_SOURCE_DIR}/clients/web")
 vagus_target_defaults(vagusd)
 
 # vagus_server_render: the live renderer (RenderSink), kept apart so that vagus-send and the

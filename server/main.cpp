@@ -1,14 +1,57 @@
-// vagusd: the Vagus behaviour realizer daemon. See docs/DAEMON.md.
+// vagusd: the Vagus behaviour realizer daemon. See docs/DAEMON.md and docs/HTTP.md.
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "vagus/character_io.h"
+#include "vagus/http/http_server.h"
 #include "vagus/server/daemon.h"
 #include "vagus/server/options.h"
+#include "vagus/server/record_sink.h"
 #include "vagus/server/render_sink.h"
+#include "vagus/server/speech_stream_sink.h"
+#include "vagus/server/state_tap.h"
+
+namespace {
+
+void log_lines(const std::string& text) {
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty()) std::fprintf(stderr, "vagusd: %s\n", line.c_str());
+}
+
+std::string web_root(const vagus::server::HttpCommandLine& http) {
+  if (!http.webRoot.empty()) return http.webRoot;
+  if (const char* env = std::getenv("VAGUS_WEB_ROOT"); env && *env) return env;
+  return VAGUS_DEFAULT_WEB_ROOT;
+}
+
+// The latest live frame, shared between the render thread (writer) and the HTTP side.
+class FrameSlot {
+ public:
+  void set(std::shared_ptr<const vagus::http::HttpFrame> frame) {
+    std::lock_guard lock(m_);
+    frame_ = std::move(frame);
+  }
+  std::shared_ptr<const vagus::http::HttpFrame> get() const {
+    std::lock_guard lock(m_);
+    return frame_;
+  }
+
+ private:
+  mutable std::mutex m_;
+  std::shared_ptr<const vagus::http::HttpFrame> frame_;
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
   vagus::server::CommandLine cl;
@@ -25,25 +68,127 @@ int main(int argc, char** argv) {
   // A peer that vanishes must cost an error code on write, not the process.
   std::signal(SIGPIPE, SIG_IGN);
 
-  // The character is loaded before the realizer exists: feedback names it (characterId)
-  // unless --character says otherwise.
+  // The character is loaded whether or not the daemon renders, before the realizer exists:
+  // feedback names it (characterId, unless --character says otherwise) and gaze aims from its
+  // eye centres, so feedback is the same with and without --no-render.
+  std::string loadLog;
+  auto character = std::make_shared<const vagus::Character>(vagus::load_default_character(&loadLog));
+  log_lines(loadLog);
+  std::fprintf(stderr, "vagusd: character '%s' from %s\n", character->name.c_str(),
+               character->source.c_str());
+  if (!cl.characterGiven) cl.daemon.realizer.characterId = character->name;
+  cl.daemon.realizer.leftEyeCentre =
+      vagus::Vec3f{character->leftEye.centre.x, character->leftEye.centre.y,
+                   character->leftEye.centre.z};
+  cl.daemon.realizer.rightEyeCentre =
+      vagus::Vec3f{character->rightEye.centre.x, character->rightEye.centre.y,
+                   character->rightEye.centre.z};
+
   std::shared_ptr<vagus::server::RenderSink> sink;
-  if (cl.render.enabled) {
-    std::string log;
-    auto character = std::make_shared<const vagus::Character>(vagus::load_default_character(&log));
-    std::istringstream lines(log);
-    for (std::string line; std::getline(lines, line);)
-      if (!line.empty()) std::fprintf(stderr, "vagusd: %s\n", line.c_str());
-    std::fprintf(stderr, "vagusd: character '%s' from %s\n", character->name.c_str(),
-                 character->source.c_str());
-    if (!cl.characterGiven) cl.daemon.realizer.characterId = character->name;
-    sink = std::make_shared<vagus::server::RenderSink>(cl.render, std::move(character));
+  if (cl.render.enabled) sink = std::make_shared<vagus::server::RenderSink>(cl.render, character);
+  auto stateTap = std::make_shared<vagus::server::StateTap>();
+  // The recorder takes the live frames, so it exists only with the renderer; without one,
+  // <?vagus record ...?> is answered with a warning that says so.
+  std::shared_ptr<vagus::server::RecordSink> recorder;
+  if (sink) {
+    vagus::server::RecordOptions ro;
+    ro.outputDir = cl.render.outputDir;
+    ro.width = cl.render.width;
+    ro.height = cl.render.height;
+    if (cl.render.fps > 0) ro.fps = cl.render.fps;
+    ro.recordPath = cl.record;
+    recorder = std::make_shared<vagus::server::RecordSink>(ro);
+  } else if (!cl.record.empty()) {
+    std::fprintf(stderr, "vagusd: --record needs live rendering, which --no-render turns off\n");
+    return 2;
   }
 
   vagus::server::Daemon daemon(cl.daemon);
+  daemon.add_tick_sink(stateTap);
+  FrameSlot latestFrame;
+  std::unique_ptr<vagus::http::HttpServer> http;
+  if (cl.http.enabled) {
+    vagus::http::HttpHooks hooks;
+    hooks.latest_frame = [&latestFrame] { return latestFrame.get(); };
+    hooks.perform_bml = [&daemon](std::string xml, vagus::http::FeedbackCallback cb) {
+      daemon.submit(std::move(xml), [cb = std::move(cb)](std::vector<std::string> lines,
+                                                         bool done) { cb(std::move(lines), done); });
+    };
+    hooks.status_json = [&daemon, &sink, &character] {
+      auto d = daemon.stats();
+      nlohmann::json j = {{"version", VAGUS_VERSION},
+                          {"character", character->name},
+                          {"time", d.time},
+                          {"virtualTime", daemon.options().virtualTime},
+                          {"clients", d.clients},
+                          {"activeBlocks", d.activeBlocks},
+                          {"connections", d.connections},
+                          {"refusedConnections", d.refusedConnections},
+                          {"documents", d.documents},
+                          {"feedbackLines", d.feedbackLines},
+                          {"droppedLines", d.droppedLines},
+                          {"slowClients", d.slowClients},
+                          {"ticks", d.ticks}};
+      if (sink) {
+        auto r = sink->stats();
+        j["render"] = {{"ready", r.ready},         {"error", r.error},
+                       {"device", r.device},       {"fps", r.fps},
+                       {"framesDrawn", r.framesDrawn}, {"framesDropped", r.framesDropped},
+                       {"lastDrawMs", r.lastDrawMs}, {"stillsWritten", r.stillsWritten},
+                       {"stillsFailed", r.stillsFailed}, {"startupSeconds", r.startupSeconds},
+                       {"width", sink->options().width}, {"height", sink->options().height}};
+      } else {
+        j["render"] = nullptr;
+      }
+      return j.dump();
+    };
+    hooks.state_json = [stateTap] { return stateTap->latest(); };
+    vagus::http::HttpOptions options;
+    options.bind = cl.daemon.bindAddress;
+    options.port = cl.http.port;
+    options.web_root = web_root(cl.http);
+    try {
+      http = std::make_unique<vagus::http::HttpServer>(daemon.io_context(), std::move(hooks),
+                                                       options);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "vagusd: cannot listen for HTTP on %s:%u: %s\n",
+                   options.bind.c_str(), options.port, e.what());
+      return 2;
+    }
+    daemon.on_shutdown([&http] { http->stop(); });
+    // Speech audio for /stream.audio and /ws?audio=1, as it is heard (interruptions cut it).
+    daemon.add_tick_sink(std::make_shared<vagus::server::SpeechStreamSink>(
+        [&http](const vagus::server::SpeechChunk& c) {
+          vagus::http::HttpAudioChunk chunk;
+          chunk.sampleRate = c.sampleRate;
+          chunk.start = c.start;
+          chunk.samples = c.samples;
+          http->publish_audio(chunk);
+        }));
+  }
+
   if (sink) {
+    sink->set_frame_listener([&latestFrame, &http, recorder](const vagus::Frame& frame,
+                                                             double time) {
+      if (recorder) recorder->on_frame(frame, time);
+      auto f = std::make_shared<vagus::http::HttpFrame>();
+      f->width = frame.width;
+      f->height = frame.height;
+      f->rgba = frame.rgba;
+      f->sequence = frame.sequence;
+      f->time = time;
+      if (http) http->publish(*f);
+      latestFrame.set(std::move(f));
+    });
     sink->open();  // a renderer that cannot start is logged; feedback is served regardless
     daemon.add_tick_sink(sink);
+    daemon.add_tick_sink(recorder);  // after the renderer: it stops once the last frame is drawn
+  }
+  if (cl.audioOut) {
+    vagus::media::AudioOutOptions ao;
+    ao.enabled = true;
+    if (!cl.audioPlayer.empty()) ao.player = cl.audioPlayer;
+    daemon.add_tick_sink(std::make_shared<vagus::server::AudioOutSink>(ao));
   }
   if (auto error = daemon.listen(); !error.empty()) {
     std::fprintf(stderr, "vagusd: %s\n", error.c_str());
@@ -53,8 +198,12 @@ int main(int argc, char** argv) {
                cl.daemon.bindAddress.c_str(), daemon.bml_port(),
                cl.daemon.virtualTime ? "virtual" : "real", cl.daemon.realizer.characterId.c_str(),
                sink ? "on" : "off");
-  // Machine-readable, flushed: scripts and tests started with --bml-port 0 read it.
+  if (http)
+    std::fprintf(stderr, "vagusd: HTTP on http://%s:%u/ (panel from %s)\n",
+                 cl.daemon.bindAddress.c_str(), http->port(), web_root(cl.http).c_str());
+  // Machine-readable, flushed: scripts and tests started with port 0 read them.
   std::printf("bml-port=%u\n", daemon.bml_port());
+  if (http) std::printf("http-port=%u\n", http->port());
   std::fflush(stdout);
   int rc = daemon.run();
   if (sink) {

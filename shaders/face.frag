@@ -3,8 +3,10 @@
 // VAGUS_SKIN, VAGUS_EYE, VAGUS_MOUTH (teeth, tongue, mouth socket, generic) or VAGUS_DEBUG
 // defined: llvmpipe executes both sides of every branch, so each variant carries only its
 // materials' code. Inside a variant the material is a uniform. Without a define (the lint)
-// everything compiles. Linear workflow: all colours are linear; ACES tone mapping and sRGB
-// encoding happen at the end of this shader.
+// everything compiles. VAGUS_SKIN with VAGUS_DEFERRED is the deferred skin: the same skin
+// code in a full-screen pass, its inputs read from the G-buffer (skin_gbuffer.frag).
+// Linear workflow: all colours are linear; ACES tone mapping and sRGB encoding happen at the
+// end of this shader.
 //
 // Skin: albedo from melanin, generated albedo variation and a blood perfusion map, shifted by
 // the skinTone effector (hemoglobin: redder when flushed, desaturated yellow-grey when pale);
@@ -19,6 +21,26 @@
 #define VAGUS_DEBUG
 #endif
 
+#if defined(VAGUS_DEFERRED)
+// Deferred skin (with VAGUS_SKIN): a full-screen pass over the G-buffer that
+// skin_gbuffer.frag wrote; vIn is filled from it at the start of main().
+struct VertexData {
+  vec3 worldPos;
+  vec3 normal;
+  vec2 uv;
+  vec3 rest;
+  vec4 skin;
+  vec4 tension;
+  float lip;
+  vec4 shadowPos;
+};
+VertexData vIn;
+uniform sampler2D uGPosition, uGSkin;  // see skin_gbuffer.frag
+uniform usampler2D uGSurface;
+uniform float uShadowNormalOffset;  // metres along the normal for the shadow lookup
+uniform mat4 uLightViewProj;
+uniform float uPixelFootprint;      // world size of one pixel at unit distance (tan(fov/2)*2/h)
+#else
 in VertexData {
   vec3 worldPos;
   vec3 normal;
@@ -29,6 +51,7 @@ in VertexData {
   float lip;
   vec4 shadowPos;
 } vIn;
+#endif
 
 // MaterialKind (vagus/character.h), in order.
 const int kSkin = 0;
@@ -60,6 +83,9 @@ uniform sampler2D uDetail;       // R albedo noise, G pore height, B wrinkle rid
 uniform sampler2D uSweatTear;    // R tears, G sweat (FaceState::sweatTear)
 uniform sampler2D uShadowMap;    // variance shadow map: blurred (z, z^2) from the key light
 uniform float uShadowTexel;
+uniform float uShadowDepthRange;  // metres per unit of the shadow map's depth
+uniform float uShadowSoftness;    // sigma of the map's blur, metres
+uniform float uShadowTexelWorld;  // one texel of level 0, metres
 
 uniform float uMelanin;          // 0 very light .. 1 very dark
 uniform float uSkinTone;         // effector: 0 pale, 0.5 neutral, 1 flushed
@@ -101,19 +127,56 @@ vec3 bump(vec3 n, float h) {
   vec3 r1 = cross(dpdy, n), r2 = cross(n, dpdx);
   float det = dot(dpdx, r1);
   vec3 grad = sign(det) * (dFdx(h) * r1 + dFdy(h) * r2);
+#if defined(VAGUS_DEFERRED)
+  // A 2x2 quad of the G-buffer can straddle a discontinuity (a silhouette, the nose over the
+  // cheek, a UV seam), where the differences are not a surface gradient: there the pixel
+  // keeps its smooth normal. Along one surface a pixel spans about uPixelFootprint * distance
+  // (more at grazing angles, hence the factor 8) and the UV moves by far less than 0.02.
+  float reach = 8.0 * uPixelFootprint * distance(uCameraPos, vIn.worldPos);
+  vec2 duv = max(abs(dFdx(vIn.uv)), abs(dFdy(vIn.uv)));
+  bool surface = max(length(dpdx), length(dpdy)) < reach && max(duv.x, duv.y) < 0.02;
+  grad *= surface ? 1.0 : 0.0;
+#endif
   return normalize(abs(det) * n - grad);
+}
+
+// The key light is a softbox, not a point: a shadow's penumbra widens with the distance
+// from the occluder (sigma = uKeySpread * distance, LightRig::keySpread), so the nose's
+// shadow stays crisp and the jaw's on the neck turns into a broad gradient.
+uniform float uKeySpread;  // radians
+const float kWideShadowLod = 4.0;  // the widest penumbra's mip level: 16 texels, 32 mm at 256²
+
+// Chebyshev's upper bound on the lit fraction of a footprint with moments m at depth z;
+// exact for one occluder over one receiver. The low end is cut to curb light bleeding.
+float chebyshev(vec2 m, float z) {
+  float variance = max(m.y - m.x * m.x, 2e-7);
+  float d = z - m.x;
+  float pmax = variance / (variance + d * d);
+  return d <= 0.0 ? 1.0 : clamp((pmax - 0.35) / 0.65, 0.0, 1.0);
 }
 
 float shadow_factor() {
   vec3 p = vIn.shadowPos.xyz / vIn.shadowPos.w * 0.5 + 0.5;
   if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) return 1.0;
-  // Chebyshev's upper bound on the lit fraction of the blurred footprint; exact for one
-  // occluder over one receiver (a soft penumbra). The low end is cut to curb light bleeding.
-  vec2 m = texture(uShadowMap, p.xy).rg;
+  // The blurred map (level 0) gives the mean occluder depth over the footprint (Yang et al.
+  // 2010: (mean - pmax z) / (1 - pmax)), hence the distance light travels past the occluder
+  // and the penumbra's wanted sigma.
+  vec2 m = textureLod(uShadowMap, p.xy, 0.0).rg;
   float variance = max(m.y - m.x * m.x, 2e-7);
   float d = p.z - m.x;
   float pmax = variance / (variance + d * d);
-  return d <= 0.0 ? 1.0 : clamp((pmax - 0.35) / 0.65, 0.0, 1.0);
+  float blocker = (m.x - pmax * p.z) / max(1.0 - pmax, 1e-4);
+  float dist = max(p.z - blocker, 0.0) * uShadowDepthRange;
+  float sigma = uKeySpread * dist;
+  // Two levels, not a per-pixel one (a per-pixel level makes llvmpipe filter lane by lane):
+  // the blurred map, and kWideShadowLod, whose texels add about half their width of sigma;
+  // the lit fractions are blended by how much of that extra blur is wanted.
+  float wide = 0.5 * uShadowTexelWorld * exp2(kWideShadowLod);
+  float extra = sqrt(max(sigma * sigma - uShadowSoftness * uShadowSoftness, 0.0));
+  float t = clamp(extra / wide, 0.0, 1.0);
+  float near = clamp((pmax - 0.35) / 0.65, 0.0, 1.0);
+  float far = chebyshev(textureLod(uShadowMap, p.xy, kWideShadowLod).rg, p.z);
+  return d <= 0.0 ? 1.0 : mix(near, far, t);
 }
 
 float ggx_specular(vec3 n, vec3 v, vec3 l, float roughness, float f0) {
@@ -195,7 +258,9 @@ struct Surface {
   float cavity;   // ambient occlusion
 };
 
-vec3 shade(Surface s, float curvature, bool teeth) {
+// teeth: enamel (see main); interior: inside the mouth, where s.cavity also stands for the
+// lips and cheeks that hide the lights.
+vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
   vec3 v = normalize(uCameraPos - vIn.worldPos);
   float sh = shadow_factor();
   vec3 dirs[3] = vec3[3](uKeyDir, uFillDir, uRimDir);
@@ -226,17 +291,29 @@ vec3 shade(Surface s, float curvature, bool teeth) {
 #else
     float nl = dot(s.nDiffuse, l);
     float halfLambert = clamp(nl * 0.5 + 0.5, 0.0, 1.0);
+    // Light that reaches a tooth scatters through the enamel and dentin into its shadowed
+    // part, so the lips' shadow on the teeth is shallower than on the gums.
+    if (teeth && i == 0) visibility = 0.3 + 0.7 * visibility;
+    if (interior) visibility *= s.cavity;
     d = vec3(teeth ? halfLambert * halfLambert : max(nl, 0.0)) * visibility;
 #endif
     diffuse += d * cols[i];
     // The fill is broad and low: its highlight is left out (a GGX evaluation per pixel).
     if (i != 1) spec += ggx_specular(s.n, v, l, s.roughness, s.f0) * cols[i] * visibility;
   }
-  vec3 ambient = hemisphere(s.nDiffuse) * s.cavity;
+  vec3 ambient = hemisphere(s.nDiffuse);
+  // Deep in the mouth the surroundings are the mouth's own pink tissue, not the sky: the
+  // ambient turns toward its colour (at the hemisphere's brightness) as the cavity closes,
+  // which keeps the side teeth from taking the sky's blue-grey.
+  if (interior)
+    ambient = mix(dot(ambient, vec3(0.2126, 0.7152, 0.0722)) * vec3(1.40, 0.90, 0.80), ambient,
+                  s.cavity);
+  ambient *= s.cavity;
   vec3 r = reflect(-v, s.n);
   float c = 1.0 - max(dot(s.n, v), 0.0), c2 = c * c;
   float fres = s.f0 + (1.0 - s.f0) * c2 * c2 * c;
   vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * s.cavity;
+  if (interior) spec *= s.cavity;  // the lips hide the lights' reflections too
   return s.albedo * (diffuse + ambient) + (spec + envSpec) * s.specular;
 }
 
@@ -289,8 +366,28 @@ vec3 material_id_colour(int m) {
 }
 
 void main() {
+#if defined(VAGUS_DEFERRED)
+  {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    vec4 g0 = texelFetch(uGPosition, px, 0), g2 = texelFetch(uGSkin, px, 0);
+    uvec4 g1 = texelFetch(uGSurface, px, 0);
+    vec2 nxy = unpackHalf2x16(g1.y), nzq = unpackHalf2x16(g1.z);
+    vec4 bytes = unpackUnorm4x8(g1.w);
+    vIn.worldPos = g0.xyz;
+    vIn.uv = vec2(g0.w, uintBitsToFloat(g1.x));
+    vIn.normal = vec3(nxy, nzq.x);
+    vIn.tension = vec4(bytes.xy, bytes.z * 2.0 - 1.0, nzq.y);
+    vIn.skin = vec4(bytes.w, g2.yzw);
+    vIn.lip = g2.x;
+    vIn.rest = vec3(0.0);
+    vIn.shadowPos = uLightViewProj *
+                    vec4(vIn.worldPos + normalize(vIn.normal) * uShadowNormalOffset, 1.0);
+  }
+  vec3 n = normalize(vIn.normal);
+#else
   vec3 n = normalize(vIn.normal);
   if (!gl_FrontFacing) n = -n;
+#endif
 #if defined(VAGUS_DEBUG)
   if (uDebugView == 1) {
     // The cornea is clear in this view too: the iris shows through the sclera shell.
@@ -321,7 +418,7 @@ void main() {
   s.albedo = uBaseColour.rgb;
   float alpha = 1.0;
   float curvature = 0.0;
-  bool teeth = false;
+  bool teeth = false, interior = false;
 
   if (false) {
 #if defined(VAGUS_SKIN)
@@ -451,11 +548,13 @@ void main() {
     float depth = clamp((vIn.rest.z - uMouthDepth.x) / max(uMouthDepth.y - uMouthDepth.x, 1e-4),
                         0.0, 1.0);
     s.cavity = mix(0.15, 1.0, depth * depth);
+    interior = true;
     if (uMaterial == kTeeth) {
       // Enamel: translucent, so its diffuse is wrapped (half-Lambert) rather than cut at the
       // terminator, and its specular broad and faint: the small, dense tooth mesh under a
-      // sharp highlight and a hard shadow read as grey noise.
-      s.albedo = vec3(0.66, 0.61, 0.50);
+      // sharp highlight and a hard shadow read as grey noise. Ivory: white enamel over
+      // yellowish dentin (albedo about 0.7).
+      s.albedo = vec3(0.72, 0.67, 0.56);
       // Light diffuses through the enamel: the diffuse normal leans toward the viewer,
       // which evens out the facets of each tooth.
       s.nDiffuse = normalize(n + 2.0 * normalize(uCameraPos - vIn.worldPos));
@@ -469,13 +568,12 @@ void main() {
       s.albedo = vec3(0.20, 0.04, 0.04);
       s.roughness = 0.5;
     }
-    s.albedo *= s.cavity;
   } else {
     alpha = uBaseColour.a;
 #endif
   }
 
-  vec3 radiance = shade(s, curvature, teeth) * uExposure;
+  vec3 radiance = shade(s, curvature, teeth, interior) * uExposure;
   vec3 encoded = encode_srgb(aces(radiance));
   // Blending is premultiplied (ONE, ONE_MINUS_SRC_ALPHA); the tear film's reflection adds.
   fragColour = vec4(uMaterial == kLacrimalFluid ? encoded : encoded * alpha, alpha);

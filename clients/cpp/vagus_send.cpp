@@ -19,6 +19,11 @@
 // block has ended. Each still is answered with <?vagus still WRITTEN?> (printed) or a
 // warningFeedback, and vagus-send waits for every answer.
 //
+// Recording and frames: --record PATH sends <?vagus record start PATH?> before the documents
+// and <?vagus record stop?> once every block has ended, and waits for the finished file's
+// answer; --frame PATH fetches the daemon's latest frame over HTTP (GET /frame.png, or
+// /frame.jpg for a .jpg PATH, from --http-port) at the end and writes it to PATH.
+//
 // Exit status: 0 done; 1 --strict and a warningFeedback arrived; 2 --timeout passed;
 // 3 usage, file or connection error.
 #include <poll.h>
@@ -59,6 +64,9 @@ struct Args {
   std::vector<std::string> files;
   std::vector<std::string> stillsAtEnd;                          // --still PATH
   std::vector<std::pair<std::string, std::string>> stillsAt;     // --still-at SYNC=PATH
+  std::string record;      // --record PATH
+  std::string frame;       // --frame PATH
+  std::string httpPort = "7580";
 };
 
 void usage(std::FILE* to) {
@@ -77,6 +85,10 @@ void usage(std::FILE* to) {
       "                  relative paths go under the daemon's --output-dir); repeatable\n"
       "  --still-at SYNC=PATH  ask for a still when the feedback for SYNC arrives\n"
       "                  (e.g. demo:joy:attackPeak=peak.png); repeatable\n"
+      "  --record PATH   record an MP4 (video + speech audio) from before the first document\n"
+      "                  until every block has ended; waits until the file is final\n"
+      "  --frame PATH    at the end, fetch the latest frame over HTTP (.png or .jpg)\n"
+      "  --http-port P   the daemon's HTTP port for --frame (7580)\n"
       "  -               read BML from stdin (the default without files)\n",
       to);
 }
@@ -131,6 +143,12 @@ bool parse_args(int argc, char** argv, Args& a) {
         return false;
       }
       a.stillsAt.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+    } else if (key == "--record") {
+      if (!value(a.record) || a.record.empty()) return false;
+    } else if (key == "--frame") {
+      if (!value(a.frame) || a.frame.empty()) return false;
+    } else if (key == "--http-port") {
+      if (!value(a.httpPort) || a.httpPort.empty()) return false;
     } else if (s == "-" || !s.starts_with("-")) {
       a.files.push_back(s);
     } else {
@@ -140,6 +158,43 @@ bool parse_args(int argc, char** argv, Args& a) {
   }
   if (a.files.empty()) a.files.push_back("-");
   return true;
+}
+
+// GET http://host:port/path; the body of a 200 answer, or an error message.
+bool http_get(const std::string& host, const std::string& port, const std::string& path,
+              std::string& body, std::string& error) {
+  try {
+    asio::io_context io;
+    tcp::socket s(io);
+    tcp::resolver resolver(io);
+    asio::connect(s, resolver.resolve(host, port));
+    std::string request = "GET " + path + " HTTP/1.1\r\nHost: " + host +
+                          "\r\nConnection: close\r\n\r\n";
+    asio::write(s, asio::buffer(request));
+    std::string all;
+    char buf[65536];
+    asio::error_code ec;
+    while (true) {
+      std::size_t n = s.read_some(asio::buffer(buf), ec);
+      all.append(buf, n);
+      if (ec) break;
+    }
+    auto end = all.find("\r\n\r\n");
+    if (end == std::string::npos || !all.starts_with("HTTP/1.")) {
+      error = "no HTTP answer";
+      return false;
+    }
+    std::string status = all.substr(9, 3);
+    if (status != "200") {
+      error = "HTTP " + all.substr(9, all.find("\r\n") - 9);
+      return false;
+    }
+    body = all.substr(end + 4);
+    return true;
+  } catch (const std::exception& e) {
+    error = e.what();
+    return false;
+  }
 }
 
 bool read_input(const std::string& name, std::string& out) {
@@ -169,7 +224,7 @@ Line classify(const std::string& text) {
     l.kind = Line::Kind::Time;
     return l;
   }
-  if (text.starts_with("<?vagus still")) {
+  if (text.starts_with("<?vagus still") || text.starts_with("<?vagus record")) {
     l.kind = Line::Kind::Still;
     return l;
   }
@@ -188,8 +243,10 @@ Line classify(const std::string& text) {
     l.kind = what == "end" ? Line::Kind::BlockEnd : Line::Kind::BlockStart;
   } else if (name == "warningFeedback") {
     l.kind = Line::Kind::Warning;
-    // The daemon's still warnings carry no id and speak of the still.
-    l.stillAnswer = id.empty() && std::string(root.child_value()).find("still") != std::string::npos;
+    // The daemon's still and record warnings carry no id and say which they answer.
+    std::string said = root.child_value();
+    l.stillAnswer = id.empty() && (said.find("still") != std::string::npos ||
+                                   said.find("record") != std::string::npos);
     auto c = id.find(':');
     l.block = id.substr(0, c);
     l.blockLevel = c == std::string::npos;
@@ -264,6 +321,11 @@ int main(int argc, char** argv) {
   bool warnings = false;
 
   std::string request;
+  std::size_t stillsOwed = 0;
+  if (!args.record.empty()) {
+    request += "<?vagus record start " + args.record + "?>\n";
+    ++stillsOwed;
+  }
   for (std::size_t i = 0; i < documents.size(); ++i) {
     request += documents[i];
     request += "\n<?vagus time?>\n";
@@ -284,8 +346,7 @@ int main(int argc, char** argv) {
     return n;
   };
 
-  std::size_t stillsOwed = 0;
-  bool endStillsSent = args.stillsAtEnd.empty();
+  bool endStillsSent = args.stillsAtEnd.empty() && args.record.empty();
   auto ask_still = [&](const std::string& path) {
     std::string ask = "<?vagus still " + path + "?>\n";
     asio::write(socket, asio::buffer(ask), ec);
@@ -298,6 +359,10 @@ int main(int argc, char** argv) {
   while (barriersOwed > 0 || pending() > 0 || stillsOwed > 0 || !endStillsSent) {
     if (barriersOwed == 0 && pending() == 0 && !endStillsSent) {
       for (const auto& path : args.stillsAtEnd) ask_still(path);
+      if (!args.record.empty()) {
+        asio::write(socket, asio::buffer(std::string("<?vagus record stop?>\n")), ec);
+        if (!ec) ++stillsOwed;
+      }
       endStillsSent = true;
       continue;
     }
@@ -364,5 +429,23 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   std::fflush(stdout);
+  if (!args.frame.empty()) {
+    std::string body, error;
+    std::string path = args.frame.ends_with(".jpg") || args.frame.ends_with(".jpeg")
+                           ? "/frame.jpg"
+                           : "/frame.png";
+    if (!http_get(args.host, args.httpPort, path, body, error)) {
+      std::fprintf(stderr, "vagus-send: --frame: GET %s from %s:%s failed: %s\n", path.c_str(),
+                   args.host.c_str(), args.httpPort.c_str(), error.c_str());
+      return kExitError;
+    }
+    std::ofstream out(args.frame, std::ios::binary);
+    out.write(body.data(), static_cast<std::streamsize>(body.size()));
+    if (!out) {
+      std::fprintf(stderr, "vagus-send: cannot write %s\n", args.frame.c_str());
+      return kExitError;
+    }
+    if (!args.quiet) std::printf("frame %s (%zu bytes)\n", args.frame.c_str(), body.size());
+  }
   return warnings && args.strict ? kExitWarnings : kExitOk;
 }

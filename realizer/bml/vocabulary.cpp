@@ -147,6 +147,14 @@ const BehaviourSpec kBehaviours[] = {
 static_assert(sizeof(kBehaviours) / sizeof(kBehaviours[0]) ==
               static_cast<std::size_t>(BehaviourType::Target) + 1);
 
+// Further elements that parse into an existing behaviour type (spec_of() gives the type's own
+// element above). vg:faceFacsShift is faceShift by Action Unit number: BML 1.0's faceShift
+// takes a lexeme only, so without it an AU could not be held at a new, possibly lower, value
+// without a REPLACE. Same attributes as faceFacs, start and end like every shift.
+const BehaviourSpec kOtherForms[] = {
+    {T::FaceShift, "faceFacsShift", N::Vagus, kStartEnd, kFaceFacsAttrs},
+};
+
 }  // namespace
 
 const BehaviourSpec* find_behaviour(Namespace ns, std::string_view element) {
@@ -155,6 +163,9 @@ const BehaviourSpec* find_behaviour(Namespace ns, std::string_view element) {
     if (spec.ns == ns) return &spec;
     // faceFacs is a core extension, but many clients write it in the core namespace.
     if (spec.type == BehaviourType::FaceFacs && ns == Namespace::Core) return &spec;
+  }
+  for (const BehaviourSpec& spec : kOtherForms) {
+    if (spec.element == element && spec.ns == ns) return &spec;
   }
   return nullptr;
 }

@@ -6,3 +6,12 @@ target_include_directories(vagus_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../incl
 target_link_libraries(vagus_http PUBLIC Threads::Threads PRIVATE vagus_renderer nlohmann_json::nlohmann_json)
 target_compile_definitions(vagus_http PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 vagus_target_defaults(vagus_http)
+
+# bench/http.cpp measures this library; bench/ is configured after server/, so the link is
+# added once every directory has been read.
+function(vagus_link_http_bench)
+  if(TARGET bench_http)
+    target_link_libraries(bench_http PRIVATE vagus_http)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL vagus_link_http_bench)

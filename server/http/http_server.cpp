@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -15,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vagus/http/audio_chunk.h"
+#include "vagus/http/raw_frame.h"
 #include "vagus/http/websocket.h"
 #include "vagus/image_io.h"
 
@@ -26,6 +30,177 @@ constexpr std::string_view kBoundary = "vagusframe";
 constexpr double kLingerSeconds = 1.0;
 
 using Bytes = std::shared_ptr<const std::string>;
+using Blob = std::shared_ptr<const std::vector<std::uint8_t>>;
+
+// One buffer of an answer and what keeps it alive: frames are sent as a header piece and the
+// payload shared by every viewer, never copied per viewer.
+struct Piece {
+  std::shared_ptr<const void> owner;
+  asio::const_buffer buffer;
+};
+Piece piece(Bytes b) {
+  const asio::const_buffer buf = asio::buffer(*b);
+  return {std::move(b), buf};
+}
+Piece piece(Blob b) {
+  const asio::const_buffer buf = asio::buffer(*b);
+  return {std::move(b), buf};
+}
+Blob blob(std::vector<std::uint8_t> v) {
+  return std::make_shared<const std::vector<std::uint8_t>>(std::move(v));
+}
+
+// One published frame as the I/O thread hands it out: each piece is made once on the
+// publishing thread, null when nobody takes it.
+struct PublishedFrame {
+  Bytes mjpeg_head;                  // the multipart part's boundary and headers
+  Blob jpeg, rgba;                   // payloads
+  Blob raw_jpeg_head, raw_rgba_head; // VGFR headers
+  Blob ws_jpeg_head, ws_rgba_head;   // a WebSocket binary frame header + the VGFR header
+};
+
+struct PublishedAudio {
+  Blob message;  // VGAU header + samples
+  Blob ws_head;  // a WebSocket binary frame header for it
+};
+
+// What a /stream.raw viewer or a /ws socket takes of each frame.
+enum class FrameFormat { None, Jpeg, Rgba };
+
+const char* format_name(FrameFormat f) {
+  return f == FrameFormat::Jpeg ? "jpeg" : f == FrameFormat::Rgba ? "rgba" : "";
+}
+
+// %XX decoding of a path or a query part; nullopt for a malformed escape or a NUL byte.
+std::optional<std::string> percent_decode(std::string_view s, bool plus_is_space) {
+  std::string out;
+  out.reserve(s.size());
+  auto hexval = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    char c = s[i];
+    if (c == '%') {
+      if (i + 2 >= s.size()) return std::nullopt;
+      const int hi = hexval(s[i + 1]), lo = hexval(s[i + 2]);
+      if (hi < 0 || lo < 0) return std::nullopt;
+      c = static_cast<char>(hi * 16 + lo);
+      i += 2;
+    } else if (c == '+' && plus_is_space) {
+      c = ' ';
+    }
+    if (c == '\0') return std::nullopt;
+    out += c;
+  }
+  return out;
+}
+
+// key=value pairs of a query string (the last of a repeated key wins); nullopt: malformed.
+std::optional<std::map<std::string, std::string>> parse_query(std::string_view q) {
+  std::map<std::string, std::string> out;
+  while (!q.empty()) {
+    const auto amp = q.find('&');
+    const std::string_view part = q.substr(0, amp);
+    q = amp == std::string_view::npos ? std::string_view() : q.substr(amp + 1);
+    if (part.empty()) continue;
+    const auto eq = part.find('=');
+    auto key = percent_decode(part.substr(0, eq), true);
+    auto value = percent_decode(
+        eq == std::string_view::npos ? std::string_view() : part.substr(eq + 1), true);
+    if (!key || !value) return std::nullopt;
+    out[*key] = *value;
+  }
+  return out;
+}
+
+std::optional<FrameFormat> parse_frame_format(const std::string& s) {
+  if (s == "jpeg") return FrameFormat::Jpeg;
+  if (s == "rgba") return FrameFormat::Rgba;
+  if (s.empty() || s == "0" || s == "none") return FrameFormat::None;
+  return std::nullopt;
+}
+
+// ---- static files (HttpOptions::web_root) ----------------------------------------------
+
+// The types served; any other file is refused (404), so a web root holding other things
+// (sources, backups) does not publish them.
+const char* static_content_type(const std::filesystem::path& file) {
+  static const std::map<std::string, const char*> kTypes = {
+      {".html", "text/html; charset=utf-8"},     {".htm", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"}, {".mjs", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},       {".json", "application/json"},
+      {".map", "application/json"},              {".svg", "image/svg+xml"},
+      {".png", "image/png"},                     {".ico", "image/x-icon"},
+      {".jpg", "image/jpeg"},                    {".jpeg", "image/jpeg"},
+      {".webp", "image/webp"},                   {".txt", "text/plain; charset=utf-8"},
+      {".wasm", "application/wasm"},             {".woff2", "font/woff2"},
+  };
+  std::string ext = file.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const auto it = kTypes.find(ext);
+  return it == kTypes.end() ? nullptr : it->second;
+}
+
+struct StaticFile {
+  int status = 404;
+  const char* type = nullptr;
+  std::string body;
+};
+
+// Whether `path` is `root` or lies under it, component by component (both canonical).
+bool inside(const std::filesystem::path& root, const std::filesystem::path& path) {
+  auto r = root.begin(), p = path.begin();
+  for (; r != root.end(); ++r, ++p) {
+    if (p == path.end() || *r != *p) return false;
+  }
+  return true;
+}
+
+// The file for a request path under `root`. Refused (404, never saying why, so nothing
+// outside the root can be probed): '..' or '.' segments, hidden names (a leading '.'),
+// empty segments (an absolute path after the first '/'), backslashes, anything whose
+// canonical path (symlinks resolved) leaves the canonical root, directories, other types.
+// A malformed %-escape or a NUL is 400; a file over `max_bytes` is 403.
+StaticFile load_static(const std::string& root, std::string_view target, std::size_t max_bytes) {
+  namespace fs = std::filesystem;
+  StaticFile out;
+  const auto decoded = percent_decode(target, false);
+  if (!decoded) return out.status = 400, out;
+  std::string_view rel(*decoded);
+  rel.remove_prefix(1);  // the leading '/' (parse_request checked it)
+  std::string relative = rel.empty() ? std::string("index.html") : std::string(rel);
+  if (relative.find('\\') != std::string::npos) return out;
+  fs::path path;
+  std::string_view rest(relative);
+  while (true) {
+    const auto slash = rest.find('/');
+    const std::string_view segment = rest.substr(0, slash);
+    if (segment.empty() || segment.front() == '.') return out;
+    path /= std::string(segment);
+    if (slash == std::string_view::npos) break;
+    rest.remove_prefix(slash + 1);
+  }
+  std::error_code ec;
+  const fs::path base = fs::canonical(root, ec);
+  if (ec) return out;
+  const fs::path file = fs::canonical(base / path, ec);
+  if (ec || !inside(base, file) || !fs::is_regular_file(file, ec)) return out;
+  out.type = static_content_type(file);
+  if (!out.type) return out;
+  const auto size = fs::file_size(file, ec);
+  if (ec) return out;
+  if (size > max_bytes) return out.status = 403, out;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return out;
+  out.body.resize(static_cast<std::size_t>(size));
+  in.read(out.body.data(), static_cast<std::streamsize>(size));
+  out.body.resize(static_cast<std::size_t>(in.gcount()));
+  out.status = 200;
+  return out;
+}
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -44,6 +219,7 @@ const char* reason(int status) {
     case 101: return "Switching Protocols";
     case 200: return "OK";
     case 400: return "Bad Request";
+    case 403: return "Forbidden";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 408: return "Request Timeout";
@@ -94,6 +270,7 @@ std::string format_time(double t) {
 
 struct Request {
   std::string method, target, version;
+  std::string query;  // after '?', still %-encoded
   std::multimap<std::string, std::string> headers;  // names lower-cased
   std::string header(const std::string& name) const {
     auto it = headers.find(name);
@@ -130,7 +307,10 @@ std::optional<Request> parse_request(std::string_view head) {
     if (colon == std::string_view::npos || colon == 0) return std::nullopt;
     req.headers.emplace(lower(line.substr(0, colon)), std::string(trim(line.substr(colon + 1))));
   }
-  if (auto q = req.target.find('?'); q != std::string::npos) req.target.resize(q);
+  if (auto q = req.target.find('?'); q != std::string::npos) {
+    req.query = req.target.substr(q + 1);
+    req.target.resize(q);
+  }
   return req;
 }
 
@@ -147,24 +327,33 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   HttpOptions options;
   asio::ip::tcp::acceptor acceptor;
   std::uint16_t bound_port = 0;
-  bool stopped = false;
+  std::atomic<bool> stopped{false};  // read by hook callbacks on any thread
 
   // I/O thread only.
   std::uint64_t next_id = 1;
   std::unordered_map<std::uint64_t, std::weak_ptr<Connection>> connections;
-  std::map<std::uint64_t, std::weak_ptr<Connection>> viewers;
+  std::map<std::uint64_t, std::weak_ptr<Connection>> viewers;  // take frames or audio
   std::map<std::uint64_t, std::weak_ptr<Connection>> websockets;
   std::uint64_t png_sequence = 0, jpeg_sequence = 0;  // what the still caches hold
   Bytes png_cache, jpeg_cache;
+  std::string last_state_in;                 // the state hook's last answer
+  std::optional<std::string> last_state_out;  // and the message made of it
 
-  std::atomic<std::size_t> viewer_count{0};
+  // What publish() must prepare, kept by the I/O thread as viewers come and go.
+  std::atomic<int> mjpeg_viewers{0}, jpeg_takers{0}, rgba_takers{0}, audio_listeners{0};
+  std::atomic<int> publish_backlog{0};   // frames posted to the I/O thread, not yet handed out
+  std::atomic<std::uint64_t> audio_sequence{0};
   mutable std::mutex stats_mutex;  // guards `stats_`
   HttpStats stats_;
 
   void start_accept();
-  void on_publish(Bytes part);
-  std::string status_body();
-  void update_viewer(std::uint64_t id, std::uint64_t sent, std::uint64_t dropped, bool gone);
+  void on_publish(const PublishedFrame& frame);
+  void on_audio(const PublishedAudio& audio);
+  nlohmann::json status_object();
+  std::string status_body() { return status_object().dump(); }
+  std::optional<std::string> state_message();
+  void update_viewer(const ViewerStats& v);
+  void remove_viewer(std::uint64_t id);
 };
 
 class Connection : public std::enable_shared_from_this<Connection> {
@@ -172,7 +361,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Connection(std::shared_ptr<HttpServer::Impl> server, asio::ip::tcp::socket socket,
              std::uint64_t id)
       : server_(std::move(server)), socket_(std::move(socket)), timer_(server_->io),
-        inbuf_(server_->options.max_header_bytes), id_(id) {}
+        state_timer_(server_->io), inbuf_(server_->options.max_header_bytes), id_(id) {}
 
   ~Connection() {
     close();  // a no-op unless the connection is dropped with its I/O (io_context teardown)
@@ -182,7 +371,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void start() {
-    arm_timer(server_->options.request_timeout_s, [](Connection& c) {
+    arm_timer(timer_, server_->options.request_timeout_s, [](Connection& c) {
       if (c.state_ == State::Reading) c.reply_and_close(error_response(408));
     });
     auto self = shared_from_this();
@@ -196,15 +385,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (state_ == State::Closed) return;
     state_ = State::Closed;
     timer_.cancel();
+    state_timer_.cancel();
     auto keep = std::move(self_);  // released when close() returns
     std::error_code ignored;
     socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
     socket_.close(ignored);
-    if (viewer_) {
-      server_->viewers.erase(id_);
-      server_->viewer_count.fetch_sub(1);
-      server_->update_viewer(id_, sent_, dropped_, true);
-    }
+    unsubscribe();
     if (websocket_) {
       server_->websockets.erase(id_);
       std::lock_guard lock(server_->stats_mutex);
@@ -212,32 +398,88 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
   }
 
-  // A frame part for /stream.mjpg: queued unless the viewer already has its quota waiting.
-  void offer_frame(const Bytes& part) {
-    if (state_ == State::Closed) return;
+  // A published frame: queued in this viewer's format unless it already has its quota of
+  // frames waiting (then dropped and counted: drop, not delay).
+  void offer_frame(const PublishedFrame& f) {
+    if (state_ == State::Closed || format_ == FrameFormat::None) return;
+    const Blob& payload = format_ == FrameFormat::Jpeg ? f.jpeg : f.rgba;
+    // Null when this viewer came after publish() looked at who watches: nothing to send yet.
+    if (!payload || (carrier_ == Carrier::Mjpeg && !f.mjpeg_head)) return;
     if (frames_queued_ >= server_->options.viewer_queue_frames) {
-      ++dropped_;
+      ++stats_.framesDropped;
     } else {
+      Pending p;
+      p.kind = Sends::Frame;
+      switch (carrier_) {
+        case Carrier::Mjpeg:
+          p.pieces = {piece(f.mjpeg_head), piece(payload), piece(crlf())};
+          break;
+        case Carrier::Raw:
+          p.pieces = {piece(format_ == FrameFormat::Jpeg ? f.raw_jpeg_head : f.raw_rgba_head),
+                      piece(payload)};
+          break;
+        case Carrier::Ws:
+          p.pieces = {piece(format_ == FrameFormat::Jpeg ? f.ws_jpeg_head : f.ws_rgba_head),
+                      piece(payload)};
+          break;
+      }
       ++frames_queued_;
-      send(part, true);
+      send(std::move(p));
     }
-    server_->update_viewer(id_, sent_, dropped_, false);
+    server_->update_viewer(stats_);
   }
 
-  void send_ws_text(std::string_view text) {
+  void offer_audio(const PublishedAudio& a) {
+    if (state_ == State::Closed || !stats_.audio) return;
+    // Bytes, not chunks: a daemon may publish an utterance's chunks all at once, ahead of
+    // their time. One chunk is always taken, however large.
+    const std::size_t bytes = a.message->size();
+    if (audio_queued_ > 0 && audio_queued_ + bytes > server_->options.audio_queue_bytes) {
+      ++stats_.audioDropped;
+    } else {
+      Pending p;
+      p.kind = Sends::Audio;
+      p.bytes = bytes;
+      if (carrier_ == Carrier::Ws) p.pieces.push_back(piece(a.ws_head));
+      p.pieces.push_back(piece(a.message));
+      audio_queued_ += bytes;
+      send(std::move(p));
+    }
+    server_->update_viewer(stats_);
+  }
+
+  void send_ws_text(std::string_view text, bool status = false) {
     auto frame = websocket_frame(WsOpcode::Text, text);
-    send(std::make_shared<const std::string>(frame.begin(), frame.end()), false);
+    send(Pending{{piece(blob(std::move(frame)))}, status ? Sends::Status : Sends::Other});
   }
 
  private:
   enum class State { Reading, Waiting, Streaming, WebSocket, Closing, Closed };
+  // How frames reach this connection: MJPEG parts, raw VGFR frames, WebSocket messages.
+  enum class Carrier { Mjpeg, Raw, Ws };
+  // What a queued write is, for the bookkeeping once it is written.
+  enum class Sends { Other, Frame, Audio, State, Status };
+  struct Pending {
+    std::vector<Piece> pieces;
+    Sends kind = Sends::Other;
+    std::size_t bytes = 0;  // an audio chunk's message size
+  };
 
-  void arm_timer(double seconds, void (*fire)(Connection&)) {
+  static Bytes crlf() {
+    static const Bytes kCrlf = std::make_shared<const std::string>("\r\n");
+    return kCrlf;
+  }
+
+  void arm_timer(asio::steady_timer& timer, double seconds, void (*fire)(Connection&)) {
     if (seconds <= 0) return;
-    timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+    timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(seconds)));
+    wait_timer(timer, fire);
+  }
+
+  void wait_timer(asio::steady_timer& timer, void (*fire)(Connection&)) {
     std::weak_ptr<Connection> weak = shared_from_this();
-    timer_.async_wait([weak, fire](std::error_code ec) {
+    timer.async_wait([weak, fire](std::error_code ec) {
       if (ec) return;
       if (auto c = weak.lock()) fire(*c);
     });
@@ -283,7 +525,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (peer_gone_) return close();
     std::error_code ignored;
     socket_.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
-    arm_timer(kLingerSeconds, [](Connection& c) { c.close(); });
+    arm_timer(timer_, kLingerSeconds, [](Connection& c) { c.close(); });
     drain();
   }
 
@@ -342,7 +584,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       reply_and_close(error_response(405, std::string("Allow: ") + method + "\r\n"));
       return false;
     };
-    if (t == "/") {
+    const bool has_root = !server_->options.web_root.empty();
+    if (t == "/" && !has_root) {
       if (only("GET"))
         reply_and_close(response(200, "text/html; charset=utf-8",
                                  "<!doctype html><title>Vagus</title>"
@@ -350,16 +593,30 @@ class Connection : public std::enable_shared_from_this<Connection> {
     } else if (t == "/frame.jpg" || t == "/frame.png") {
       if (only("GET")) serve_still(t == "/frame.png");
     } else if (t == "/stream.mjpg") {
-      if (only("GET")) start_stream();
+      if (only("GET")) start_stream(Carrier::Mjpeg, FrameFormat::Jpeg, false);
+    } else if (t == "/stream.raw") {
+      if (only("GET")) start_raw_stream();
+    } else if (t == "/stream.audio") {
+      if (only("GET")) start_stream(Carrier::Raw, FrameFormat::None, true);
     } else if (t == "/status") {
       if (only("GET")) reply_and_close(response(200, "application/json", server_->status_body()));
     } else if (t == "/bml") {
       if (only("POST")) start_bml(std::move(body));
     } else if (t == "/ws") {
       if (only("GET")) start_websocket();
+    } else if (has_root) {
+      if (only("GET")) serve_static();
     } else {
       reply_and_close(error_response(404));
     }
+  }
+
+  // Read on the I/O thread: the panel's files are few and small (max_static_file_bytes).
+  void serve_static() {
+    const StaticFile f = load_static(server_->options.web_root, request_.target,
+                                     server_->options.max_static_file_bytes);
+    if (f.status != 200) return reply_and_close(error_response(f.status));
+    reply_and_close(response(200, f.type, f.body, "X-Content-Type-Options: nosniff\r\n"));
   }
 
   void serve_still(bool png) {
@@ -382,24 +639,66 @@ class Connection : public std::enable_shared_from_this<Connection> {
     reply_and_close(response(200, png ? "image/png" : "image/jpeg", *cache, headers));
   }
 
-  void start_stream() {
+  void start_raw_stream() {
+    const auto query = parse_query(request_.query);
+    if (!query) return reply_and_close(error_response(400));
+    const auto it = query->find("format");
+    const auto format = parse_frame_format(it == query->end() ? "jpeg" : it->second);
+    if (!format || *format == FrameFormat::None) return reply_and_close(error_response(400));
+    start_stream(Carrier::Raw, *format, false);
+  }
+
+  // An HTTP stream: MJPEG parts, raw frames or audio chunks, until the viewer hangs up.
+  void start_stream(Carrier carrier, FrameFormat format, bool audio) {
     state_ = State::Streaming;
-    viewer_ = true;
-    if (server_->options.viewer_send_buffer_bytes > 0) {
+    carrier_ = carrier;
+    std::string type;
+    if (carrier == Carrier::Mjpeg)
+      type = "multipart/x-mixed-replace; boundary=" + std::string(kBoundary);
+    else if (audio)
+      type = "application/x-vagus-audio";
+    else
+      type = std::string("application/x-vagus-frames\r\nX-Vagus-Format: ") + format_name(format);
+    send(Pending{{piece(std::make_shared<const std::string>(
+                     "HTTP/1.1 200 OK\r\nContent-Type: " + type +
+                     "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n"))},
+                 Sends::Other});
+    subscribe(carrier == Carrier::Mjpeg ? "mjpeg" : audio ? "audio" : "raw", format, audio);
+    watch_for_close();
+  }
+
+  // Joins the viewers: publish() prepares what this connection takes from now on.
+  void subscribe(const char* kind, FrameFormat format, bool audio) {
+    if (format == FrameFormat::None && !audio) return;
+    format_ = format;
+    stats_.id = id_;
+    stats_.kind = kind;
+    stats_.format = format_name(format);
+    stats_.audio = audio;
+    if (format != FrameFormat::None && server_->options.viewer_send_buffer_bytes > 0) {
       std::error_code ignored;
       socket_.set_option(asio::socket_base::send_buffer_size(
                              static_cast<int>(server_->options.viewer_send_buffer_bytes)),
                          ignored);
     }
+    if (carrier_ == Carrier::Mjpeg) server_->mjpeg_viewers.fetch_add(1);
+    else if (format == FrameFormat::Jpeg) server_->jpeg_takers.fetch_add(1);
+    else if (format == FrameFormat::Rgba) server_->rgba_takers.fetch_add(1);
+    if (audio) server_->audio_listeners.fetch_add(1);
     server_->viewers[id_] = weak_from_this();
-    server_->viewer_count.fetch_add(1);
-    server_->update_viewer(id_, 0, 0, false);
-    send(std::make_shared<const std::string>(
-             "HTTP/1.1 200 OK\r\nContent-Type: multipart/x-mixed-replace; boundary=" +
-             std::string(kBoundary) +
-             "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n"),
-         false);
-    watch_for_close();
+    subscribed_ = true;
+    server_->update_viewer(stats_);
+  }
+
+  void unsubscribe() {
+    if (!subscribed_) return;
+    subscribed_ = false;
+    server_->viewers.erase(id_);
+    if (carrier_ == Carrier::Mjpeg) server_->mjpeg_viewers.fetch_sub(1);
+    else if (format_ == FrameFormat::Jpeg) server_->jpeg_takers.fetch_sub(1);
+    else if (format_ == FrameFormat::Rgba) server_->rgba_takers.fetch_sub(1);
+    if (stats_.audio) server_->audio_listeners.fetch_sub(1);
+    server_->remove_viewer(id_);
   }
 
   // Viewers and POST /bml clients send nothing more after their request: bytes are ignored,
@@ -420,22 +719,27 @@ class Connection : public std::enable_shared_from_this<Connection> {
     });
   }
 
+  // The body goes to the hook unchanged: a BML document or <?vagus ...?> instructions alike.
   void start_bml(std::string body) {
     if (!server_->hooks.perform_bml) return reply_and_close(error_response(503));
     if (body.empty()) return reply_and_close(error_response(400));
     state_ = State::Waiting;
-    arm_timer(server_->options.bml_timeout_s, [](Connection& c) {
+    arm_timer(timer_, server_->options.bml_timeout_s, [](Connection& c) {
       if (c.state_ == State::Waiting) c.finish_bml(504);
     });
     server_->hooks.perform_bml(std::move(body), feedback_callback(false));
     watch_for_close();  // keeps the connection alive while the block runs; notices a hang-up
   }
 
+  // The hook may call back from any thread after the connection, or the server, is gone: it
+  // then reaches nothing (the server's I/O context is only used while the server exists).
   FeedbackCallback feedback_callback(bool websocket) {
     std::weak_ptr<Connection> weak = shared_from_this();
-    asio::io_context& io = server_->io;
-    return [weak, &io, websocket](std::vector<std::string> lines, bool done) {
-      asio::post(io, [weak, lines = std::move(lines), done, websocket]() mutable {
+    std::weak_ptr<HttpServer::Impl> server = server_;
+    return [weak, server, websocket](std::vector<std::string> lines, bool done) {
+      auto impl = server.lock();
+      if (!impl || impl->stopped) return;
+      asio::post(impl->io, [weak, lines = std::move(lines), done, websocket]() mutable {
         auto c = weak.lock();
         if (!c) return;
         if (websocket) {
@@ -466,6 +770,24 @@ class Connection : public std::enable_shared_from_this<Connection> {
       return reply_and_close(error_response(400));
     if (request_.header("sec-websocket-version") != "13")
       return reply_and_close(error_response(426, "Sec-WebSocket-Version: 13\r\n"));
+    // The channels: ?state=N&frames=jpeg|rgba&audio=1 (docs/HTTP.md). A bad value is 400.
+    const auto query = parse_query(request_.query);
+    if (!query) return reply_and_close(error_response(400));
+    auto value = [&](const char* name) {
+      const auto it = query->find(name);
+      return it == query->end() ? std::string() : it->second;
+    };
+    double state_rate = 0.0;
+    if (const std::string rate = value("state"); !rate.empty()) {
+      auto [end, err] = std::from_chars(rate.data(), rate.data() + rate.size(), state_rate);
+      if (err != std::errc() || end != rate.data() + rate.size() || !(state_rate >= 0.0))
+        return reply_and_close(error_response(400));
+      state_rate = std::min(state_rate, server_->options.ws_max_state_rate);
+    }
+    const auto frames = parse_frame_format(value("frames"));
+    const std::string audio = value("audio");
+    if (!frames || !(audio.empty() || audio == "0" || audio == "1"))
+      return reply_and_close(error_response(400));
     state_ = State::WebSocket;
     websocket_ = true;
     server_->websockets[id_] = weak_from_this();
@@ -473,24 +795,60 @@ class Connection : public std::enable_shared_from_this<Connection> {
       std::lock_guard lock(server_->stats_mutex);
       ++server_->stats_.websockets;
     }
-    send(std::make_shared<const std::string>(
-             "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-             "Sec-WebSocket-Accept: " + websocket_accept_key(key) + "\r\n\r\n"),
-         false);
-    send_ws_text(server_->status_body());
+    send(Pending{{piece(std::make_shared<const std::string>(
+                     "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\n"
+                     "Connection: Upgrade\r\nSec-WebSocket-Accept: " +
+                     websocket_accept_key(key) + "\r\n\r\n"))},
+                 Sends::Other});
+    carrier_ = Carrier::Ws;
+    subscribe("ws", *frames, audio == "1");
+    send_status();
     schedule_ws_status();
+    if (state_rate > 0.0 && server_->hooks.state_json) {
+      state_period_ = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(1.0 / state_rate));
+      state_timer_.expires_after(std::chrono::steady_clock::duration::zero());
+      wait_timer(state_timer_, &Connection::on_state_tick);
+    }
     // Bytes that came after the handshake are the first frames.
     ws_in_.assign(asio::buffers_begin(inbuf_.data()), asio::buffers_end(inbuf_.data()));
     inbuf_.consume(inbuf_.size());
     ws_read();
   }
 
+  void send_status() {
+    if (status_pending_) return;  // the one still unsent will be as fresh
+    auto j = server_->status_object();
+    j["type"] = "status";
+    status_pending_ = true;
+    send_ws_text(j.dump(), true);
+  }
+
   void schedule_ws_status() {
-    arm_timer(server_->options.ws_status_interval_s, [](Connection& c) {
+    arm_timer(timer_, server_->options.ws_status_interval_s, [](Connection& c) {
       if (c.state_ != State::WebSocket) return;
-      c.send_ws_text(c.server_->status_body());
+      c.send_status();
       c.schedule_ws_status();
     });
+  }
+
+  // State messages keep their rate on the steady clock (no drift from handler latency). A
+  // snapshot supersedes the last: while one is still unsent the next is skipped, so a slow
+  // client gets fewer, never stale ones queued.
+  static void on_state_tick(Connection& c) {
+    if (c.state_ != State::WebSocket) return;
+    if (!c.state_pending_) {
+      if (auto message = c.server_->state_message()) {
+        auto frame = websocket_frame(WsOpcode::Text, *message);
+        c.state_pending_ = true;
+        c.send(Pending{{piece(blob(std::move(frame)))}, Sends::State});
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    auto next = c.state_timer_.expiry() + c.state_period_;
+    if (next < now) next = now + c.state_period_;  // fell behind: restart, no burst
+    c.state_timer_.expires_at(next);
+    c.wait_timer(c.state_timer_, &Connection::on_state_tick);
   }
 
   void ws_read() {
@@ -520,7 +878,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       switch (frame->opcode) {
         case WsOpcode::Ping: {
           auto pong = websocket_frame(WsOpcode::Pong, frame->payload);
-          send(std::make_shared<const std::string>(pong.begin(), pong.end()), false);
+          send(Pending{{piece(blob(std::move(pong)))}, Sends::Other});
           break;
         }
         case WsOpcode::Pong: break;
@@ -533,6 +891,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
             return false;
           }
           ws_message_ += frame->payload;
+          // One message is one submission, passed unchanged (BML or <?vagus ...?>).
           if (frame->fin) {
             if (server_->hooks.perform_bml && !ws_message_.empty())
               server_->hooks.perform_bml(std::move(ws_message_), feedback_callback(true));
@@ -554,41 +913,50 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (state_ == State::Closed || state_ == State::Closing) return;
     state_ = State::Closing;
     timer_.cancel();
-    send(std::move(data), false);
+    state_timer_.cancel();
+    unsubscribe();  // nothing more is offered to a closing connection
+    send(Pending{{piece(std::move(data))}, Sends::Other});
   }
 
-  void send(Bytes data, bool frame) {
+  void send(Pending p) {
     if (state_ == State::Closed) return;
-    out_.push_back({std::move(data), frame});
+    out_.push_back(std::move(p));
     if (out_.size() == 1) write_next();
   }
 
   void write_next() {
     auto self = shared_from_this();
-    asio::async_write(socket_, asio::buffer(*out_.front().data),
-                      [self](std::error_code ec, std::size_t) {
-                        if (self->state_ == State::Closed) return;
-                        if (ec) return self->close();
-                        if (self->out_.front().frame) {
-                          --self->frames_queued_;
-                          ++self->sent_;
-                          self->server_->update_viewer(self->id_, self->sent_, self->dropped_,
-                                                       false);
-                        }
-                        self->out_.pop_front();
-                        if (!self->out_.empty()) return self->write_next();
-                        if (self->state_ == State::Closing) self->linger_close();
-                      });
+    std::vector<asio::const_buffer> buffers;
+    buffers.reserve(out_.front().pieces.size());
+    for (const auto& p : out_.front().pieces) buffers.push_back(p.buffer);
+    asio::async_write(socket_, buffers, [self](std::error_code ec, std::size_t) {
+      if (self->state_ == State::Closed) return;
+      if (ec) return self->close();
+      switch (self->out_.front().kind) {
+        case Sends::Frame:
+          --self->frames_queued_;
+          ++self->stats_.framesSent;
+          self->server_->update_viewer(self->stats_);
+          break;
+        case Sends::Audio:
+          self->audio_queued_ -= self->out_.front().bytes;
+          ++self->stats_.audioSent;
+          self->server_->update_viewer(self->stats_);
+          break;
+        case Sends::State: self->state_pending_ = false; break;
+        case Sends::Status: self->status_pending_ = false; break;
+        case Sends::Other: break;
+      }
+      self->out_.pop_front();
+      if (!self->out_.empty()) return self->write_next();
+      if (self->state_ == State::Closing) self->linger_close();
+    });
   }
-
-  struct Pending {
-    Bytes data;
-    bool frame;
-  };
 
   std::shared_ptr<HttpServer::Impl> server_;
   asio::ip::tcp::socket socket_;
-  asio::steady_timer timer_;
+  asio::steady_timer timer_;        // request timeout, BML timeout, status interval, linger
+  asio::steady_timer state_timer_;  // /ws state messages
   asio::streambuf inbuf_;
   std::vector<char> body_buf_;
   std::array<char, 4096> scratch_{};
@@ -597,12 +965,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Request request_;
   std::string feedback_;
   std::deque<Pending> out_;
-  bool viewer_ = false, websocket_ = false;
-  bool read_pending_ = false;
+  bool websocket_ = false;
+  bool read_pending_ = false;  // asio allows one read at a time on a socket
   bool peer_gone_ = false;
-  std::shared_ptr<Connection> self_;  // set only while a half-closed POST /bml waits  // asio allows one read at a time on a socket
+  std::shared_ptr<Connection> self_;  // set only while a half-closed POST /bml waits
+  // Frames and audio (a viewer, a listener or a /ws socket that asked for them).
+  bool subscribed_ = false;
+  Carrier carrier_ = Carrier::Raw;
+  FrameFormat format_ = FrameFormat::None;
+  ViewerStats stats_;
   std::size_t frames_queued_ = 0;
-  std::uint64_t sent_ = 0, dropped_ = 0;
+  std::size_t audio_queued_ = 0;  // bytes of audio chunks not yet written
+  // /ws state and status messages: at most one of each unsent.
+  std::chrono::steady_clock::duration state_period_{};
+  bool state_pending_ = false, status_pending_ = false;
   std::vector<std::uint8_t> ws_in_;
   std::string ws_message_;
 };
@@ -636,29 +1012,39 @@ void HttpServer::Impl::start_accept() {
   });
 }
 
-void HttpServer::Impl::on_publish(Bytes part) {
+void HttpServer::Impl::on_publish(const PublishedFrame& frame) {
   for (auto it = viewers.begin(); it != viewers.end();) {
     auto c = it->second.lock();
     ++it;  // offer_frame may close the viewer, which erases its entry
-    if (c) c->offer_frame(part);
+    if (c) c->offer_frame(frame);
   }
 }
 
-void HttpServer::Impl::update_viewer(std::uint64_t id, std::uint64_t sent,
-                                     std::uint64_t dropped, bool gone) {
+void HttpServer::Impl::on_audio(const PublishedAudio& audio) {
+  for (auto it = viewers.begin(); it != viewers.end();) {
+    auto c = it->second.lock();
+    ++it;
+    if (c) c->offer_audio(audio);
+  }
+}
+
+void HttpServer::Impl::update_viewer(const ViewerStats& viewer) {
   std::lock_guard lock(stats_mutex);
   auto& v = stats_.viewers;
-  auto it = std::find_if(v.begin(), v.end(), [&](const ViewerStats& s) { return s.id == id; });
-  if (gone) {
-    if (it != v.end()) v.erase(it);
-    return;
-  }
-  if (it == v.end()) it = v.insert(v.end(), ViewerStats{id, 0, 0});
-  it->framesSent = sent;
-  it->framesDropped = dropped;
+  auto it = std::find_if(v.begin(), v.end(),
+                         [&](const ViewerStats& s) { return s.id == viewer.id; });
+  if (it == v.end()) v.push_back(viewer);
+  else *it = viewer;
 }
 
-std::string HttpServer::Impl::status_body() {
+void HttpServer::Impl::remove_viewer(std::uint64_t id) {
+  std::lock_guard lock(stats_mutex);
+  auto& v = stats_.viewers;
+  v.erase(std::remove_if(v.begin(), v.end(), [&](const ViewerStats& s) { return s.id == id; }),
+          v.end());
+}
+
+nlohmann::json HttpServer::Impl::status_object() {
   nlohmann::json daemon = nullptr;
   if (hooks.status_json) {
     daemon = nlohmann::json::parse(hooks.status_json(), nullptr, false);
@@ -672,24 +1058,51 @@ std::string HttpServer::Impl::status_body() {
     http["refusedConnections"] = stats_.refused;
     http["framesPublished"] = stats_.framesPublished;
     http["framesEncoded"] = stats_.framesEncoded;
+    http["framesSkipped"] = stats_.framesSkipped;
+    http["audioPublished"] = stats_.audioPublished;
+    http["audioRefused"] = stats_.audioRefused;
     http["websockets"] = stats_.websockets;
     http["viewers"] = nlohmann::json::array();
     for (const auto& v : stats_.viewers)
-      http["viewers"].push_back(
-          {{"id", v.id}, {"framesSent", v.framesSent}, {"framesDropped", v.framesDropped}});
+      http["viewers"].push_back({{"id", v.id},
+                                 {"kind", v.kind},
+                                 {"format", v.format},
+                                 {"audio", v.audio},
+                                 {"framesSent", v.framesSent},
+                                 {"framesDropped", v.framesDropped},
+                                 {"audioSent", v.audioSent},
+                                 {"audioDropped", v.audioDropped}});
   }
   http["port"] = bound_port;
-  return nlohmann::json{{"daemon", daemon}, {"http", http}}.dump();
+  return nlohmann::json{{"daemon", daemon}, {"http", http}};
+}
+
+std::optional<std::string> HttpServer::Impl::state_message() {
+  if (!hooks.state_json) return std::nullopt;
+  std::string json = hooks.state_json();
+  // The daemon's snapshot changes at its own rate: several sockets, or a socket faster than
+  // it, get the same text, checked and wrapped once.
+  if (json == last_state_in) return last_state_out;
+  auto j = nlohmann::json::parse(json, nullptr, false);
+  last_state_in = std::move(json);
+  if (!j.is_object()) {
+    last_state_out.reset();
+  } else {
+    j["type"] = "state";
+    last_state_out = j.dump();
+  }
+  return last_state_out;
 }
 
 HttpServer::HttpServer(asio::io_context& io, HttpHooks hooks, HttpOptions options)
     : impl_(std::make_shared<Impl>(io, std::move(hooks), std::move(options))) {
-  impl_->options.jpeg_quality = std::clamp(impl_->options.jpeg_quality, 1, 100);
-  impl_->options.png_compression = std::clamp(impl_->options.png_compression, 0, 9);
-  impl_->options.viewer_queue_frames = std::max<std::size_t>(1, impl_->options.viewer_queue_frames);
-  impl_->options.max_header_bytes = std::max<std::size_t>(256, impl_->options.max_header_bytes);
-  const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(impl_->options.bind),
-                                         impl_->options.port);
+  auto& o = impl_->options;
+  o.jpeg_quality = std::clamp(o.jpeg_quality, 1, 100);
+  o.png_compression = std::clamp(o.png_compression, 0, 9);
+  o.viewer_queue_frames = std::max<std::size_t>(1, o.viewer_queue_frames);
+  o.max_header_bytes = std::max<std::size_t>(256, o.max_header_bytes);
+  if (!(o.ws_max_state_rate > 0.0)) o.ws_max_state_rate = kDefaultWsMaxStateRate;
+  const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(o.bind), o.port);
   impl_->acceptor.open(endpoint.protocol());
   impl_->acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true));
   impl_->acceptor.bind(endpoint);
@@ -703,29 +1116,89 @@ HttpServer::~HttpServer() { stop(); }
 std::uint16_t HttpServer::port() const { return impl_->bound_port; }
 
 void HttpServer::publish(const HttpFrame& frame) {
+  Impl& impl = *impl_;
   {
-    std::lock_guard lock(impl_->stats_mutex);
-    ++impl_->stats_.framesPublished;
+    std::lock_guard lock(impl.stats_mutex);
+    ++impl.stats_.framesPublished;
   }
-  if (impl_->viewer_count.load() == 0) return;
-  std::string error;
-  const auto jpeg = encode_jpeg(to_frame(frame), impl_->options.jpeg_quality, &error);
-  if (jpeg.empty()) return;
-  {
-    std::lock_guard lock(impl_->stats_mutex);
-    ++impl_->stats_.framesEncoded;
+  const bool mjpeg = impl.mjpeg_viewers.load() > 0;
+  const bool jpeg = mjpeg || impl.jpeg_takers.load() > 0;
+  const bool rgba = impl.rgba_takers.load() > 0;
+  if (!jpeg && !rgba) return;
+  if (frame.width <= 0 || frame.height <= 0 ||
+      frame.rgba.size() != static_cast<std::size_t>(frame.width) * frame.height * 4)
+    return;
+  if (impl.publish_backlog.load() >= kPublishBacklogFrames) {
+    std::lock_guard lock(impl.stats_mutex);
+    ++impl.stats_.framesSkipped;
+    return;
   }
-  std::string part = "--" + std::string(kBoundary) +
-                     "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
-                     std::to_string(jpeg.size()) + "\r\nX-Vagus-Sequence: " +
-                     std::to_string(frame.sequence) + "\r\nX-Vagus-Time: " +
-                     format_time(frame.time) + "\r\n\r\n";
-  part.append(jpeg.begin(), jpeg.end());
-  part += "\r\n";
-  Bytes shared = std::make_shared<const std::string>(std::move(part));
+  const auto w = static_cast<std::uint32_t>(frame.width);
+  const auto h = static_cast<std::uint32_t>(frame.height);
+  auto heads = [&](RawFrameFormat format, std::size_t payload, Blob& raw, Blob& ws) {
+    const auto header = encode_raw_frame_header(format, w, h, frame.time, frame.sequence, payload);
+    raw = blob({header.begin(), header.end()});
+    auto ws_head = websocket_frame_header(WsOpcode::Binary, kRawFrameHeaderBytes + payload);
+    ws_head.insert(ws_head.end(), header.begin(), header.end());
+    ws = blob(std::move(ws_head));
+  };
+  auto out = std::make_shared<PublishedFrame>();
+  if (jpeg) {
+    std::string error;
+    auto data = encode_jpeg(to_frame(frame), impl.options.jpeg_quality, &error);
+    if (!data.empty()) {
+      {
+        std::lock_guard lock(impl.stats_mutex);
+        ++impl.stats_.framesEncoded;
+      }
+      const std::size_t size = data.size();
+      out->jpeg = blob(std::move(data));
+      if (mjpeg)
+        out->mjpeg_head = std::make_shared<const std::string>(
+            "--" + std::string(kBoundary) + "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
+            std::to_string(size) + "\r\nX-Vagus-Sequence: " + std::to_string(frame.sequence) +
+            "\r\nX-Vagus-Time: " + format_time(frame.time) + "\r\n\r\n");
+      heads(RawFrameFormat::Jpeg, size, out->raw_jpeg_head, out->ws_jpeg_head);
+    }
+  }
+  if (rgba) {
+    out->rgba = blob(frame.rgba);
+    heads(RawFrameFormat::Rgba8, frame.rgba.size(), out->raw_rgba_head, out->ws_rgba_head);
+  }
+  if (!out->jpeg && !out->rgba) return;
+  impl.publish_backlog.fetch_add(1);
   std::weak_ptr<Impl> weak = impl_;
-  asio::post(impl_->io, [weak, shared] {
-    if (auto impl = weak.lock(); impl && !impl->stopped) impl->on_publish(shared);
+  asio::post(impl.io, [weak, out] {
+    auto self = weak.lock();
+    if (!self) return;
+    self->publish_backlog.fetch_sub(1);
+    if (!self->stopped) self->on_publish(*out);
+  });
+}
+
+void HttpServer::publish_audio(const HttpAudioChunk& chunk) {
+  Impl& impl = *impl_;
+  const bool valid = chunk.channels >= 1 && chunk.channels <= kMaxAudioChannels &&
+                     chunk.sampleRate >= 1 && chunk.sampleRate <= kMaxAudioSampleRate &&
+                     chunk.samples.size() % static_cast<std::size_t>(chunk.channels) == 0 &&
+                     chunk.samples.size() / static_cast<std::size_t>(chunk.channels) <=
+                         kMaxAudioChunkFrames;
+  {
+    std::lock_guard lock(impl.stats_mutex);
+    ++(valid ? impl.stats_.audioPublished : impl.stats_.audioRefused);
+  }
+  if (!valid) return;
+  const std::uint64_t sequence = impl.audio_sequence.fetch_add(1) + 1;
+  if (impl.audio_listeners.load() == 0) return;
+  auto message = encode_audio_chunk(chunk.sampleRate, chunk.channels, chunk.start, sequence,
+                                    chunk.samples);
+  if (message.empty()) return;
+  auto out = std::make_shared<PublishedAudio>();
+  out->ws_head = blob(websocket_frame_header(WsOpcode::Binary, message.size()));
+  out->message = blob(std::move(message));
+  std::weak_ptr<Impl> weak = impl_;
+  asio::post(impl.io, [weak, out] {
+    if (auto self = weak.lock(); self && !self->stopped) self->on_audio(*out);
   });
 }
 

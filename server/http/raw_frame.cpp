@@ -2,25 +2,12 @@
 
 #include <cstring>
 
+#include "little_endian.h"
+
 namespace vagus::http {
-namespace {
-
-void put(std::vector<std::uint8_t>& out, std::uint64_t value, int bytes) {
-  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<std::uint8_t>(value >> (8 * i)));
-}
-
-std::uint64_t get(std::span<const std::uint8_t> data, std::size_t at, int bytes) {
-  std::uint64_t value = 0;
-  for (int i = 0; i < bytes; ++i) value |= std::uint64_t{data[at + i]} << (8 * i);
-  return value;
-}
-
-bool fail(std::string* error, const char* message) {
-  if (error) *error = message;
-  return false;
-}
-
-}  // namespace
+using detail::fail;
+using detail::get;
+using detail::put;
 
 std::vector<std::uint8_t> encode_raw_frame(RawFrameFormat format, std::uint32_t width,
                                            std::uint32_t height, double timestamp,
@@ -40,8 +27,20 @@ std::vector<std::uint8_t> encode_raw_frame(RawFrameFormat format, std::uint32_t 
     fail(error, "unknown frame format");
     return {};
   }
+  const auto header =
+      encode_raw_frame_header(format, width, height, timestamp, sequence, payload.size());
   std::vector<std::uint8_t> out;
   out.reserve(kRawFrameHeaderBytes + payload.size());
+  out.insert(out.end(), header.begin(), header.end());
+  out.insert(out.end(), payload.begin(), payload.end());
+  return out;
+}
+
+std::array<std::uint8_t, kRawFrameHeaderBytes> encode_raw_frame_header(
+    RawFrameFormat format, std::uint32_t width, std::uint32_t height, double timestamp,
+    std::uint64_t sequence, std::uint64_t payload_bytes) {
+  std::vector<std::uint8_t> out;
+  out.reserve(kRawFrameHeaderBytes);
   out.insert(out.end(), kRawFrameMagic, kRawFrameMagic + 4);
   put(out, kRawFrameVersion, 2);
   put(out, static_cast<std::uint16_t>(format), 2);
@@ -52,9 +51,10 @@ std::vector<std::uint8_t> encode_raw_frame(RawFrameFormat format, std::uint32_t 
   std::memcpy(&bits, &timestamp, sizeof bits);
   put(out, bits, 8);
   put(out, sequence, 8);
-  put(out, payload.size(), 8);
-  out.insert(out.end(), payload.begin(), payload.end());
-  return out;
+  put(out, payload_bytes, 8);
+  std::array<std::uint8_t, kRawFrameHeaderBytes> header{};
+  std::memcpy(header.data(), out.data(), kRawFrameHeaderBytes);
+  return header;
 }
 
 std::optional<RawFrameHeader> decode_raw_frame_header(std::span<const std::uint8_t> data,

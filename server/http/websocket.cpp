@@ -64,9 +64,14 @@ std::string websocket_accept_key(std::string_view client_key) {
 }
 
 std::vector<std::uint8_t> websocket_frame(WsOpcode opcode, std::string_view payload) {
+  std::vector<std::uint8_t> out = websocket_frame_header(opcode, payload.size());
+  out.insert(out.end(), payload.begin(), payload.end());
+  return out;
+}
+
+std::vector<std::uint8_t> websocket_frame_header(WsOpcode opcode, std::uint64_t n) {
   std::vector<std::uint8_t> out;
   out.push_back(static_cast<std::uint8_t>(0x80 | static_cast<std::uint8_t>(opcode)));
-  const std::uint64_t n = payload.size();
   if (n < 126) {
     out.push_back(static_cast<std::uint8_t>(n));
   } else if (n <= 0xFFFF) {
@@ -77,7 +82,6 @@ std::vector<std::uint8_t> websocket_frame(WsOpcode opcode, std::string_view payl
     out.push_back(127);
     for (int i = 7; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(n >> (8 * i)));
   }
-  out.insert(out.end(), payload.begin(), payload.end());
   return out;
 }
 

@@ -1,5 +1,7 @@
 #include "vagus/server/render_sink.h"
 
+#include "instruction_text.h"
+
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -27,19 +29,8 @@ constexpr auto kWindowPoll = std::chrono::milliseconds(50);
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
-// A request that cannot be read is a PARSING_FAILURE; one that could not be carried out
-// (no renderer, a full queue, a write error) is CANNOT_CREATE_BEHAVIOR.
-std::string warning(std::string text,
-                    bml::WarningType type = bml::WarningType::CannotCreateBehavior) {
-  return to_xml(Feedback{bml::Warning{"", type, std::move(text)}});
-}
-
-// Text that must stay inside one feedback line and one processing instruction.
-bool printable_path(std::string_view path) {
-  for (char c : path)
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
-  return path.find("?>") == std::string_view::npos;
-}
+using detail::printable_path;
+using detail::warning;
 
 bool has_png_extension(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
@@ -124,13 +115,28 @@ void RenderSink::render_main() {
   Renderer* renderer = made.renderer.get();
   bool windowClosed = false;
 
+  // Live frames are paced here: the mailbox always holds the newest state (tick() replaces
+  // it), and a frame is drawn from it once one is due, at most one per 1/fps of wall clock.
+  // So the latest frame shows the clock's latest state also in virtual time, where ticks come
+  // in bursts and then stop. A quarter-period tolerance keeps 30 fps on a 60 Hz tick although
+  // ticks wake a little early or late.
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / std::max(options_.fps, 1e-3)));
+  Clock::time_point nextFrame{};
   std::unique_lock lock(m_);
   while (true) {
-    auto work = [this] { return quit_ || !stills_.empty() || mailbox_.has_value(); };
-    if (renderer && options_.window && !windowClosed) {
-      cv_.wait_for(lock, kWindowPoll, work);
-    } else {
-      cv_.wait(lock, work);
+    auto due = [&] { return mailbox_.has_value() && Clock::now() + period / 4 >= nextFrame; };
+    auto work = [&] { return quit_ || !stills_.empty() || due(); };
+    if (!work()) {
+      Clock::time_point until = Clock::time_point::max();
+      if (mailbox_) until = nextFrame - period / 4;
+      if (renderer && options_.window && !windowClosed)
+        until = std::min(until, Clock::now() + kWindowPoll);
+      if (until == Clock::time_point::max()) {
+        cv_.wait(lock, work);
+      } else {
+        cv_.wait_until(lock, until, work);
+      }
     }
     if (renderer && options_.window && !windowClosed) {
       lock.unlock();
@@ -154,18 +160,23 @@ void RenderSink::render_main() {
       lock.lock();
       continue;
     }
-    if (mailbox_) {
+    if (due()) {
       FaceState state = std::move(*mailbox_);
       mailbox_.reset();
       if (!renderer || windowClosed) continue;
-      busy_ = true;
+      const auto now = Clock::now();
+      if (nextFrame != Clock::time_point{} && now - nextFrame >= period) {
+        // Frames that fell due while the last one was drawing were skipped, never queued.
+        stats_.framesDropped += static_cast<std::uint64_t>((now - nextFrame) / period);
+      }
+      nextFrame += period;
+      if (nextFrame <= now) nextFrame = now + period;
       lock.unlock();
       auto t0 = Clock::now();
       vagus::Frame frame = renderer->draw(state);
       auto t1 = Clock::now();
-      if (listener_) listener_(frame);
+      if (listener_) listener_(frame, state.time);
       lock.lock();
-      busy_ = false;
       latest_ = std::move(frame);
       ++stats_.framesDrawn;
       stats_.lastDrawMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
@@ -181,22 +192,13 @@ void RenderSink::render_main() {
 
 void RenderSink::tick(double /*time*/, const FaceState& state) {
   if (options_.fps <= 0) return;
-  const auto now = Clock::now();
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(1.0 / options_.fps));
-  // A quarter-period tolerance keeps 30 fps on a 60 Hz tick although ticks wake a little
-  // early or late.
-  if (now + period / 4 < nextFrame_) return;
-  nextFrame_ += period;
-  if (nextFrame_ <= now) nextFrame_ = now + period;
   {
     std::lock_guard lock(m_);
     if (!stats_.ready || quit_) return;
-    if (busy_ || mailbox_) {
-      ++stats_.framesDropped;  // the last frame is still being drawn: never queue behind it
-      return;
-    }
-    mailbox_ = state;  // about 0.05 ms with ICT-FaceKit's 512x512 sweat/tear map
+    // The newest state replaces an undrawn one: the render thread draws the latest when a
+    // frame is due and never queues behind itself. About 0.05 ms with ICT-FaceKit's 512x512
+    // sweat/tear map.
+    mailbox_ = state;
   }
   cv_.notify_one();
 }

@@ -1,5 +1,6 @@
 #include "vagus/server/daemon.h"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -106,6 +107,10 @@ struct Daemon::Impl {
   bool finalFlushing = false;  // the clock thread is done; close sessions once flushed
   std::uint16_t boundPort = 0;
   std::vector<Frame> frames;   // scratch
+  // Clients inside the process (the HTTP side): their lines go to a callback, not a socket.
+  std::unordered_map<ClientId, ExternalCallback> externals;
+  std::vector<std::function<void()>> shutdownHooks;
+  asio::steady_timer hookTimer{io};
 
   // ---- handed across ------------------------------------------------------------------------
   std::mutex inMutex;
@@ -115,6 +120,7 @@ struct Daemon::Impl {
   // ---- clock thread -------------------------------------------------------------------------
   Realizer realizer;
   std::vector<std::shared_ptr<TickSink>> sinks;
+  bool speechSinks = false;  // some sink wants_speech()
   Clock::time_point origin = Clock::now();  // fixed at construction: readable from any thread
   std::thread clockThread;
   double virtualNow = 0.0;
@@ -284,7 +290,64 @@ struct Daemon::Impl {
     if (finalFlushing && sessions.empty()) finish();
   }
 
+  // Performs a document or instruction for an in-process client (Daemon::submit).
+  void submit(std::string text, ExternalCallback done) {
+    if (stopping) {
+      done({warning_line("", bml::WarningType::CannotCreateBehavior,
+                         "the daemon is shutting down: not performed")},
+           true);
+      return;
+    }
+    ClientId id = nextClient++;
+    externals.emplace(id, std::move(done));
+    BmlFramer framer(FramerOptions{.maxDocumentBytes = opt.maxDocumentBytes});
+    frames.clear();
+    framer.feed(text, frames);
+    std::size_t dropped = framer.finish(frames);
+    hand_over(id, frames);
+    {
+      std::lock_guard lock(inMutex);
+      if (dropped > 0)
+        inbox.push_back({Input::Kind::Line, id,
+                         warning_line("", bml::WarningType::ParsingFailure,
+                                      "incomplete document (" + std::to_string(dropped) +
+                                          " bytes) not performed")});
+      inbox.push_back({Input::Kind::EndOfInput, id, {}});
+    }
+    inCv.notify_one();
+  }
+
+  // Gathers each external client's lines of one batch into one callback call.
+  void deliver_external(std::vector<Output>& batch) {
+    std::unordered_map<ClientId, std::vector<std::string>> lines;
+    std::vector<ClientId> order, closed;
+    for (auto& o : batch) {
+      if (!externals.contains(o.client)) continue;
+      auto [it, fresh] = lines.try_emplace(o.client);
+      if (fresh) order.push_back(o.client);
+      if (!o.line.empty()) it->second.push_back(o.line);
+      if (o.close) closed.push_back(o.client);
+    }
+    std::erase_if(batch, [&](const Output& o) { return lines.contains(o.client); });
+    for (ClientId id : order) {
+      bool done = std::find(closed.begin(), closed.end(), id) != closed.end();
+      auto it = externals.find(id);
+      ExternalCallback cb = done ? std::move(it->second) : it->second;
+      if (done) externals.erase(it);
+      if (cb) cb(std::move(lines[id]), done);
+    }
+  }
+
+  // Shutdown: every external client that is still waiting is told it is done.
+  void release_externals() {
+    auto rest = std::move(externals);
+    externals.clear();
+    for (auto& [id, cb] : rest)
+      if (cb) cb({}, true);
+  }
+
   void deliver(std::vector<Output>& batch) {
+    if (!externals.empty()) deliver_external(batch);
     for (auto& o : batch) {
       auto it = sessions.find(o.client);
       if (it == sessions.end()) {
@@ -346,6 +409,7 @@ struct Daemon::Impl {
   // Posted by the clock thread after its last batch: every block has ended with feedback.
   void final_flush() {
     finalFlushing = true;
+    release_externals();
     std::vector<std::shared_ptr<Session>> all;
     for (auto& [id, s] : sessions) all.push_back(s);
     for (auto& s : all) {
@@ -370,7 +434,19 @@ struct Daemon::Impl {
 
   void finish() {
     shutdownTimer.cancel();
-    work.reset();
+    if (shutdownHooks.empty()) {
+      work.reset();
+      return;
+    }
+    // Answers just handed to in-process clients (HTTP) get a moment to be written before
+    // their servers close.
+    hookTimer.expires_after(std::chrono::milliseconds(kShutdownHookDelayMs));
+    hookTimer.async_wait([this](asio::error_code) {
+      auto hooks = std::move(shutdownHooks);
+      shutdownHooks.clear();
+      for (auto& hook : hooks) hook();
+      work.reset();
+    });
   }
 
   // ===== clock thread ========================================================================
@@ -425,6 +501,7 @@ struct Daemon::Impl {
       realizer.step(next);
       lastStep = next;
       collect(batch);
+      report_speech();
       if (tick <= next) {
         ++tickIndex;
         ++ticks;
@@ -437,8 +514,16 @@ struct Daemon::Impl {
     if (target > lastStep || realizer.now() < target) {
       realizer.step(target);
       lastStep = target;
+      report_speech();
     }
     collect(batch);
+  }
+
+  void report_speech() {
+    if (!speechSinks) return;
+    auto utterances = realizer.speech_audio();
+    for (auto& sink : sinks)
+      if (sink->wants_speech()) sink->speech(lastStep, utterances);
   }
 
   // Any thread: a TickSink's answer goes through the inbox so that it keeps its place after
@@ -515,10 +600,10 @@ struct Daemon::Impl {
           return;
         }
       }
-      std::string why = command == "still"
-                            ? "<?vagus still PATH?> needs live rendering, which is off here"
+      std::string why = command == "still" || command == "record"
+                            ? "<?vagus " + command + " ...?> needs live rendering, which is off here"
                             : "unknown instruction <?vagus " + printable(in.text) +
-                                  "?> (known: advance S, time, status, still PATH)";
+                                  "?> (known: advance S, time, status, still PATH, record start PATH, record stop)";
       reply(in.client, warning_line("", bml::WarningType::ParsingFailure, std::move(why)), batch);
     }
   }
@@ -666,9 +751,21 @@ Daemon::~Daemon() {
 std::string Daemon::listen() { return impl_->listen(); }
 std::uint16_t Daemon::bml_port() const { return impl_->boundPort; }
 void Daemon::add_tick_sink(std::shared_ptr<TickSink> sink) {
-  if (sink) impl_->sinks.push_back(std::move(sink));
+  if (!sink) return;
+  impl_->speechSinks = impl_->speechSinks || sink->wants_speech();
+  impl_->sinks.push_back(std::move(sink));
 }
 int Daemon::run() { return impl_->run(); }
+asio::io_context& Daemon::io_context() { return impl_->io; }
+void Daemon::on_shutdown(std::function<void()> hook) {
+  impl_->shutdownHooks.push_back(std::move(hook));
+}
+void Daemon::submit(std::string text, ExternalCallback callback) {
+  asio::post(impl_->io, [impl = impl_.get(), text = std::move(text),
+                         callback = std::move(callback)]() mutable {
+    impl->submit(std::move(text), std::move(callback));
+  });
+}
 void Daemon::request_shutdown() {
   asio::post(impl_->io, [impl = impl_.get()] { impl->begin_shutdown(); });
 }

@@ -77,6 +77,17 @@ std::string daemon_usage() {
          "  --still-on-exit PATH         a still (PNG + JSON sidecar) of the face at shutdown\n"
          "  --max-pending-stills N       stills queued at once before refusing (" +
          std::to_string(r.maxPendingStills) + ")\n"
+         "HTTP (frames, status, POST /bml, WebSocket, the control panel; docs/HTTP.md):\n"
+         "  --http-port N                HTTP port, 0 picks a free one (" +
+         std::to_string(kDefaultHttpPort) + "); prints http-port=N once listening\n"
+         "  --no-http                    no HTTP server\n"
+         "  --web-root DIR               the control panel's files (VAGUS_WEB_ROOT, else\n"
+         "                               clients/web of the source tree)\n"
+         "recording (docs/RECORDING.md):\n"
+         "  --record PATH                record MP4 (video + speech audio) from start-up;\n"
+         "                               finalized at shutdown\n"
+         "  --audio-out                  play speech on the sound device (aplay; optional)\n"
+         "  --audio-player CMD           the player program instead of aplay\n"
          "other:\n"
          "  --log-connections            one stderr line per connect/disconnect\n"
          "  --help, --version\n";
@@ -205,6 +216,26 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
       if (ok && value.empty()) ok = false, out.message = "--still-on-exit needs a path";
     } else if (arg == "--max-pending-stills") {
       ok = count(r.maxPendingStills, 1, 1024);
+    } else if (arg == "--http-port") {
+      ok = count(out.http.port, 0, 65535);
+    } else if (arg == "--no-http") {
+      bool off = false;
+      ok = flag(off);
+      if (ok) out.http.enabled = false;
+    } else if (arg == "--web-root") {
+      ok = need();
+      out.http.webRoot = value;
+      if (ok && value.empty()) ok = false, out.message = "--web-root needs a directory";
+    } else if (arg == "--record") {
+      ok = need();
+      out.record = value;
+      if (ok && value.empty()) ok = false, out.message = "--record needs a path";
+    } else if (arg == "--audio-out") {
+      ok = flag(out.audioOut);
+    } else if (arg == "--audio-player") {
+      ok = need();
+      out.audioPlayer = value;
+      if (ok && value.empty()) ok = false, out.message = "--audio-player needs a program";
     } else if (arg == "--log-connections") {
       ok = flag(d.logConnections);
     } else {

@@ -1,6 +1,7 @@
 // The raw frame format and the WebSocket building blocks, against published vectors.
 #include <gtest/gtest.h>
 
+#include "vagus/http/audio_chunk.h"
 #include "vagus/http/raw_frame.h"
 #include "vagus/http/websocket.h"
 
@@ -123,6 +124,90 @@ TEST(RawFrame, RefusesInconsistentInput) {
   bad = good;
   bad[32] = 5;
   EXPECT_FALSE(decode_raw_frame_header(bad, &error));
+}
+
+TEST(RawFrame, HeaderAloneMatchesTheWholeFrame) {
+  const std::vector<std::uint8_t> payload = {1, 2, 3, 4, 5, 6, 7, 8};
+  const auto whole = encode_raw_frame(RawFrameFormat::Rgba8, 2, 1, 1.25, 77, payload);
+  const auto header = encode_raw_frame_header(RawFrameFormat::Rgba8, 2, 1, 1.25, 77, 8);
+  ASSERT_EQ(whole.size(), kRawFrameHeaderBytes + payload.size());
+  EXPECT_TRUE(std::equal(header.begin(), header.end(), whole.begin()));
+}
+
+TEST(WebSocketFrame, HeaderLengthForms) {
+  // RFC 6455 5.2: 7-bit length up to 125, 16-bit after 126, 64-bit after 127, big-endian.
+  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 125)), "827d");
+  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 126)), "827e007e");
+  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 65535)), "827effff");
+  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 65536)), "827f0000000000010000");
+  const auto whole = websocket_frame(WsOpcode::Text, std::string(300, 'a'));
+  const auto header = websocket_frame_header(WsOpcode::Text, 300);
+  ASSERT_EQ(whole.size(), header.size() + 300);
+  EXPECT_TRUE(std::equal(header.begin(), header.end(), whole.begin()));
+}
+
+TEST(AudioChunk, RoundTripAndLayout) {
+  const std::vector<std::int16_t> samples = {0, 1, -2, 32767, -32768, 258};
+  const auto chunk = encode_audio_chunk(22050, 2, 3.5, 42, samples);
+  ASSERT_EQ(chunk.size(), kAudioChunkHeaderBytes + samples.size() * 2);
+  // magic, version 1, channels 2, rate 22050 = 0x5622, 3 frames; all little-endian.
+  EXPECT_EQ(hex(std::span(chunk).first(16)), "56474155" "0100" "0200" "22560000" "03000000");
+  EXPECT_EQ(hex(std::span(chunk).subspan(24, 8)), "2a00000000000000");
+  EXPECT_EQ(hex(std::span(chunk).subspan(32)), "0000" "0100" "feff" "ff7f" "0080" "0201");
+  std::string error;
+  const auto h = decode_audio_chunk_header(chunk, &error);
+  ASSERT_TRUE(h) << error;
+  EXPECT_EQ(h->version, kAudioChunkVersion);
+  EXPECT_EQ(h->channels, 2);
+  EXPECT_EQ(h->sampleRate, 22050u);
+  EXPECT_EQ(h->frames, 3u);
+  EXPECT_DOUBLE_EQ(h->start, 3.5);
+  EXPECT_EQ(h->sequence, 42u);
+  EXPECT_EQ(h->payloadBytes(), 12u);
+  const auto back = decode_audio_chunk_samples(chunk, &error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(*back, samples);
+  // An empty chunk is valid (a marker at a time).
+  const auto empty = encode_audio_chunk(16000, 1, 0.0, 1, {});
+  ASSERT_EQ(empty.size(), kAudioChunkHeaderBytes);
+  EXPECT_TRUE(decode_audio_chunk_samples(empty)->empty());
+}
+
+TEST(AudioChunk, RefusesInconsistentInput) {
+  std::string error;
+  const std::vector<std::int16_t> three(3);
+  EXPECT_TRUE(encode_audio_chunk(22050, 0, 0, 1, three, &error).empty());
+  EXPECT_FALSE(error.empty());
+  EXPECT_TRUE(encode_audio_chunk(22050, kMaxAudioChannels + 1, 0, 1, three).empty());
+  EXPECT_TRUE(encode_audio_chunk(0, 1, 0, 1, three).empty());
+  EXPECT_TRUE(encode_audio_chunk(kMaxAudioSampleRate + 1, 1, 0, 1, three).empty());
+  EXPECT_TRUE(encode_audio_chunk(22050, 2, 0, 1, three).empty());  // 1.5 frames
+  EXPECT_TRUE(encode_audio_chunk(22050, 1, 0, 1,
+                                 std::vector<std::int16_t>(kMaxAudioChunkFrames + 1)).empty());
+  EXPECT_FALSE(encode_audio_chunk(22050, 1, 0, 1,
+                                  std::vector<std::int16_t>(kMaxAudioChunkFrames)).empty());
+
+  const auto good = encode_audio_chunk(22050, 1, 0, 1, three);
+  EXPECT_FALSE(decode_audio_chunk_header(std::span(good).first(31), &error));
+  auto bad = good;
+  bad[3] = 'X';
+  EXPECT_FALSE(decode_audio_chunk_header(bad, &error));
+  bad = good;
+  bad[4] = 2;  // version 2
+  EXPECT_FALSE(decode_audio_chunk_header(bad, &error));
+  bad = good;
+  bad[6] = 0;  // no channels
+  EXPECT_FALSE(decode_audio_chunk_header(bad, &error));
+  bad = good;
+  bad[8] = bad[9] = 0;  // rate 0
+  EXPECT_FALSE(decode_audio_chunk_header(bad, &error));
+  bad = good;
+  bad[15] = 0x7F;  // frames far over the limit
+  EXPECT_FALSE(decode_audio_chunk_header(bad, &error));
+  // A header that promises more samples than the data holds.
+  EXPECT_TRUE(decode_audio_chunk_header(std::span(good).first(36)));
+  EXPECT_FALSE(decode_audio_chunk_samples(std::span(good).first(36), &error));
+  EXPECT_EQ(error, "short payload");
 }
 
 }  // namespace

@@ -1,150 +1,15 @@
 // HttpServer in-process with fake hooks, spoken to by blocking asio clients.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <map>
-#include <mutex>
-#include <thread>
-
 #include <nlohmann/json.hpp>
 
-#include "vagus/http/http_server.h"
-#include "vagus/http/websocket.h"
+#include "http_fixture.h"
 #include "vagus/image_io.h"
 
 namespace vagus::http {
 namespace {
 
-using namespace std::chrono_literals;
-using asio::ip::tcp;
-
-std::shared_ptr<HttpFrame> make_frame(int w, int h, std::uint64_t seq, bool noise = false) {
-  auto f = std::make_shared<HttpFrame>();
-  f->width = w;
-  f->height = h;
-  f->sequence = seq;
-  f->time = 0.5 * static_cast<double>(seq);
-  f->rgba.resize(static_cast<std::size_t>(w) * h * 4);
-  std::uint32_t state = 12345u + static_cast<std::uint32_t>(seq);
-  for (std::size_t i = 0; i < f->rgba.size(); ++i) {
-    state = state * 1664525u + 1013904223u;
-    f->rgba[i] = noise ? static_cast<std::uint8_t>(state >> 24) : static_cast<std::uint8_t>(i);
-  }
-  return f;
-}
-
-class Client {
- public:
-  explicit Client(std::uint16_t port, int receive_buffer = 0) : socket_(io_) {
-    socket_.open(tcp::v4());
-    if (receive_buffer > 0)
-      socket_.set_option(asio::socket_base::receive_buffer_size(receive_buffer));
-    socket_.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-  }
-  void write(std::string_view data) { asio::write(socket_, asio::buffer(data)); }
-  // Everything until the server closes.
-  std::string read_all() {
-    std::error_code ec;
-    asio::read(socket_, buf_, asio::transfer_all(), ec);
-    std::string out(asio::buffers_begin(buf_.data()), asio::buffers_end(buf_.data()));
-    buf_.consume(buf_.size());
-    return out;
-  }
-  std::string read_until(std::string_view delim) {
-    const std::size_t n = asio::read_until(socket_, buf_, delim);
-    std::string out(asio::buffers_begin(buf_.data()), asio::buffers_begin(buf_.data()) + n);
-    buf_.consume(n);
-    return out;
-  }
-  std::string read_exactly(std::size_t n) {
-    if (buf_.size() < n) asio::read(socket_, buf_, asio::transfer_exactly(n - buf_.size()));
-    std::string out(asio::buffers_begin(buf_.data()), asio::buffers_begin(buf_.data()) + n);
-    buf_.consume(n);
-    return out;
-  }
-  tcp::socket& socket() { return socket_; }
-
- private:
-  asio::io_context io_;
-  tcp::socket socket_;
-  asio::streambuf buf_;
-};
-
-int status_of(const std::string& response) {
-  if (response.size() < 12 || response.rfind("HTTP/1.1 ", 0) != 0) return -1;
-  return std::stoi(response.substr(9, 3));
-}
-
-std::string body_of(const std::string& response) {
-  const auto at = response.find("\r\n\r\n");
-  return at == std::string::npos ? std::string() : response.substr(at + 4);
-}
-
-std::string header_of(const std::string& head, const std::string& name) {
-  const auto at = head.find("\r\n" + name + ": ");
-  if (at == std::string::npos) return {};
-  const auto start = at + name.size() + 4;
-  return head.substr(start, head.find("\r\n", start) - start);
-}
-
-class HttpServerTest : public ::testing::Test {
- protected:
-  void start(HttpOptions options = {}) {
-    hooks_.latest_frame = [this]() -> std::shared_ptr<const HttpFrame> {
-      std::lock_guard lock(mutex_);
-      return frame_;
-    };
-    hooks_.status_json = [this] { return status_; };
-    hooks_.perform_bml = [this](std::string xml, FeedbackCallback cb) {
-      performed_.push_back(xml);
-      if (never_end_) return cb({"<blockProgress id=\"b1:start\" globalTime=\"0.000000\"/>"}, false);
-      // The realizer answers from its own thread, in several calls.
-      std::thread([cb, xml] {
-        cb({"<blockProgress id=\"b1:start\" globalTime=\"0.000000\"/>"}, false);
-        std::this_thread::sleep_for(10ms);
-        cb({"<syncPointProgress id=\"b1:h1:stroke\"/>",
-            "<blockProgress id=\"b1:end\" globalTime=\"1.000000\"/>"},
-           true);
-      }).detach();
-    };
-    server_ = std::make_unique<HttpServer>(io_, hooks_, options);
-    guard_.emplace(io_.get_executor());
-    thread_ = std::thread([this] { io_.run(); });
-  }
-  void TearDown() override {
-    if (!server_) return;
-    asio::post(io_, [this] { server_->stop(); guard_.reset(); });
-    thread_.join();
-    server_.reset();
-  }
-  std::string get(const std::string& raw) {
-    Client c(server_->port());
-    c.write(raw);
-    return c.read_all();
-  }
-  template <class Pred>
-  bool eventually(Pred pred, std::chrono::milliseconds limit = 3000ms) {
-    const auto end = std::chrono::steady_clock::now() + limit;
-    while (std::chrono::steady_clock::now() < end) {
-      if (pred()) return true;
-      std::this_thread::sleep_for(2ms);
-    }
-    return pred();
-  }
-
-  asio::io_context io_;
-  std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard_;
-  std::thread thread_;
-  HttpHooks hooks_;
-  std::unique_ptr<HttpServer> server_;
-  std::mutex mutex_;
-  std::shared_ptr<const HttpFrame> frame_;
-  std::string status_ = R"({"time":1.5,"clients":2})";
-  std::vector<std::string> performed_;
-  bool never_end_ = false;
-};
+using namespace vagus::http::test;
 
 TEST_F(HttpServerTest, PicksAFreePort) {
   start();
@@ -413,38 +278,6 @@ TEST_F(HttpServerTest, DisconnectedViewerIsForgotten) {
   EXPECT_TRUE(eventually([&] { return server_->stats().connections == 0; }));
   server_->publish(*make_frame(32, 24, 2));  // nobody left: no encoding, no crash
   EXPECT_EQ(status_of(get("GET /status HTTP/1.1\r\n\r\n")), 200);
-}
-
-std::string masked_text_frame(const std::string& payload) {
-  std::string out;
-  out += static_cast<char>(0x81);
-  const std::uint8_t mask[4] = {0x12, 0x34, 0x56, 0x78};
-  if (payload.size() < 126) {
-    out += static_cast<char>(0x80 | payload.size());
-  } else {
-    out += static_cast<char>(0x80 | 126);
-    out += static_cast<char>(payload.size() >> 8);
-    out += static_cast<char>(payload.size() & 0xFF);
-  }
-  for (auto m : mask) out += static_cast<char>(m);
-  for (std::size_t i = 0; i < payload.size(); ++i)
-    out += static_cast<char>(payload[i] ^ mask[i % 4]);
-  return out;
-}
-
-std::string read_ws_text(Client& c) {
-  const std::string head = c.read_exactly(2);
-  EXPECT_EQ(static_cast<std::uint8_t>(head[0]), 0x81);
-  std::size_t n = static_cast<std::uint8_t>(head[1]) & 0x7F;
-  if (n == 126) {
-    const std::string ext = c.read_exactly(2);
-    n = static_cast<std::uint8_t>(ext[0]) << 8 | static_cast<std::uint8_t>(ext[1]);
-  } else if (n == 127) {
-    const std::string ext = c.read_exactly(8);
-    n = 0;
-    for (char ch : ext) n = n << 8 | static_cast<std::uint8_t>(ch);
-  }
-  return c.read_exactly(n);
 }
 
 TEST_F(HttpServerTest, WebSocketCarriesStatusAndFeedback) {

@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -185,6 +186,26 @@ class Connection {
   Clock::time_point last_arrival() const { return lastArrival_; }
   int fd() const { return fd_; }
 
+  // Everything the peer sends until it closes (or the timeout passes), buffered text included.
+  std::string read_to_eof(double timeout) {
+    std::string all = std::move(buf_);
+    buf_.clear();
+    auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(timeout));
+    while (!eof_ && Clock::now() < deadline) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 100) <= 0) continue;
+      char chunk[65536];
+      ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+      if (n <= 0) {
+        eof_ = true;
+        break;
+      }
+      all.append(chunk, static_cast<std::size_t>(n));
+    }
+    return all;
+  }
+
  private:
   int fd_ = -1;
   std::string buf_;
@@ -210,6 +231,12 @@ class DaemonProcess {
     if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
     std::vector<std::string> argv = {VAGUSD_PATH, "--bml-port", "0"};
     if (rendering == Rendering::Off) argv.push_back("--no-render");
+    // HTTP on a free port (tests run in parallel), unless the test chose.
+    bool httpChosen = false;
+    for (const auto& a : args)
+      httpChosen |= a.starts_with("--http-port") || a == "--no-http";
+    if (!httpChosen) argv.insert(argv.end(), {"--http-port", "0"});
+    const bool httpOn = std::find(args.begin(), args.end(), "--no-http") == args.end();
     argv.insert(argv.end(), args.begin(), args.end());
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -228,7 +255,13 @@ class DaemonProcess {
     // may mean importing it once into the cache).
     std::string got;
     auto deadline = Clock::now() + std::chrono::seconds(rendering == Rendering::On ? 120 : 20);
-    while (got.find('\n') == std::string::npos && Clock::now() < deadline) {
+    auto lines_wanted = [&] {
+      auto first = got.find('\n');
+      if (first == std::string::npos) return false;
+      return !httpOn || got.find('\n', first + 1) != std::string::npos ||
+             !got.starts_with("bml-port=");
+    };
+    while (!lines_wanted() && Clock::now() < deadline) {
       pollfd p{out_, POLLIN, 0};
       if (::poll(&p, 1, 200) <= 0) continue;
       char c[256];
@@ -241,12 +274,15 @@ class DaemonProcess {
       throw std::runtime_error("vagusd did not announce its port: '" + got + "'");
     }
     port_ = std::atoi(got.c_str() + 9);
+    if (auto h = got.find("http-port="); h != std::string::npos)
+      httpPort_ = std::atoi(got.c_str() + h + 10);
   }
   ~DaemonProcess() { kill_now(); }
   DaemonProcess(const DaemonProcess&) = delete;
   DaemonProcess& operator=(const DaemonProcess&) = delete;
 
   int port() const { return port_; }
+  int http_port() const { return httpPort_; }  // 0 with --no-http
   pid_t pid() const { return pid_; }
 
   void signal(int sig) { ::kill(pid_, sig); }
@@ -281,6 +317,34 @@ class DaemonProcess {
   pid_t pid_ = -1;
   int out_ = -1;
   int port_ = 0;
+  int httpPort_ = 0;
 };
+
+// One HTTP/1.1 request to 127.0.0.1:port; the whole answer (status line, headers, body),
+// read until the server closes (every vagusd answer is Connection: close).
+struct HttpAnswer {
+  int status = 0;
+  std::string headers, body;
+};
+
+inline HttpAnswer http_request(int port, const std::string& method, const std::string& path,
+                               const std::string& body = {}, double timeout = 30.0) {
+  Connection c(port);
+  std::string req = method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n";
+  if (!body.empty() || method == "POST")
+    req += "Content-Type: application/xml\r\nContent-Length: " + std::to_string(body.size()) +
+           "\r\n";
+  req += "\r\n" + body;
+  c.send(req);
+  std::string all = c.read_to_eof(timeout);
+  HttpAnswer a;
+  auto end = all.find("\r\n\r\n");
+  if (all.size() >= 12 && all.starts_with("HTTP/1.")) a.status = std::atoi(all.c_str() + 9);
+  if (end != std::string::npos) {
+    a.headers = all.substr(0, end);
+    a.body = all.substr(end + 4);
+  }
+  return a;
+}
 
 }  // namespace vagus::testing

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "grid.h"
 #include "render_job.h"
 
 namespace {
@@ -34,7 +35,16 @@ void usage() {
       "      --software        force the software rasteriser (llvmpipe)\n"
       "      --crf N           libx264 quality for MP4 (default 18)\n"
       "      --no-sidecar      do not write the .json sidecar\n"
-      "  -q, --quiet\n");
+      "  -q, --quiet\n"
+      "Stimulus sets (docs/STIMULI.md):\n"
+      "  vagus-render --grid FILE --out DIR [--shard i/N] [--dry-run] [--software]\n"
+      "                        render every item of a grid (or of shard i of N: item index\n"
+      "                        mod N = i-1) into DIR with DIR/manifest.csv (a shard writes\n"
+      "                        manifest-i-of-N.csv); complete items are skipped; --dry-run\n"
+      "                        prints the manifest it would write and writes nothing;\n"
+      "                        the grid file holds every other setting\n"
+      "  vagus-render --merge-manifests DIR\n"
+      "                        join DIR/manifest-*-of-N.csv into DIR/manifest.csv\n");
 }
 
 }  // namespace
@@ -42,6 +52,9 @@ void usage() {
 int main(int argc, char** argv) {
   using namespace vagus::render_tool;
   Job job;
+  std::string gridFile, mergeDir, jobOptions;
+  vagus::grid::Shard shard;
+  bool shardGiven = false, dryRun = false;
   job.renderer.width = 1280;
   job.renderer.height = 720;
   job.renderer.fxaa = true;  // offline: quality over speed
@@ -65,9 +78,30 @@ int main(int argc, char** argv) {
       }
       return d;
     };
+    // Settings of a single job; a grid file holds its own.
+    for (const char* o : {"--still", "--duration", "--fps", "--size", "--seed", "--view", "--character",
+                          "--au", "--effector", "--melanin", "--samples", "--zoom", "--target",
+                          "--no-fxaa", "--debug-view", "--crf", "--no-sidecar"})
+      if (a == o) jobOptions += (jobOptions.empty() ? "" : " ") + a;
     if (a == "-h" || a == "--help") {
       usage();
       return 0;
+    } else if (a == "--grid") {
+      gridFile = value("--grid");
+    } else if (a == "--shard") {
+      const char* v = value("--shard");
+      const auto parsed = vagus::grid::parse_shard(v);
+      if (!parsed) {
+        std::fprintf(stderr, "vagus-render: --shard wants i/N with 1 <= i <= N <= %d, got '%s'\n",
+                     vagus::grid::kMaxShards, v);
+        return 2;
+      }
+      shard = *parsed;
+      shardGiven = true;
+    } else if (a == "--dry-run") {
+      dryRun = true;
+    } else if (a == "--merge-manifests") {
+      mergeDir = value("--merge-manifests");
     } else if (a == "-o" || a == "--out") {
       job.output = value("--out");
     } else if (a == "--still") {
@@ -148,6 +182,53 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "vagus-render: one BML file only\n");
       return 2;
     }
+  }
+  if (!mergeDir.empty()) {
+    if (!gridFile.empty() || !job.bmlFile.empty()) {
+      std::fprintf(stderr, "vagus-render: --merge-manifests takes no grid or BML file\n");
+      return 2;
+    }
+    std::string error;
+    const auto rows = vagus::grid::merge_manifests(mergeDir, error);
+    if (!rows) {
+      std::fprintf(stderr, "vagus-render: merge: %s\n", error.c_str());
+      return 1;
+    }
+    if (!job.quiet)
+      std::fprintf(stderr, "vagus-render: %zu items merged into %s/manifest.csv\n", *rows,
+                   mergeDir.c_str());
+    return 0;
+  }
+  if ((shardGiven || dryRun) && gridFile.empty()) {
+    std::fprintf(stderr, "vagus-render: --shard and --dry-run go with --grid\n");
+    return 2;
+  }
+  if (!gridFile.empty()) {
+    if (!job.bmlFile.empty()) {
+      std::fprintf(stderr, "vagus-render: a grid generates its own BML: give --grid or a file\n");
+      return 2;
+    }
+    if (job.output.empty()) {
+      std::fprintf(stderr, "vagus-render: --grid needs --out DIR\n");
+      return 2;
+    }
+    if (!jobOptions.empty()) {
+      std::fprintf(stderr, "vagus-render: %s: set in the grid file with --grid (docs/STIMULI.md)\n",
+                   jobOptions.c_str());
+      return 2;
+    }
+    const auto read = vagus::grid::load_grid(gridFile);
+    if (!read.grid) {
+      for (const auto& e : read.errors) std::fprintf(stderr, "%s\n", e.c_str());
+      return 2;
+    }
+    vagus::grid::RunOptions run;
+    run.out = job.output;
+    run.shard = shard;
+    run.dryRun = dryRun;
+    run.device = job.renderer.device;
+    run.quiet = job.quiet;
+    return vagus::grid::run_grid(*read.grid, run);
   }
   if (job.output.empty()) {
     std::fprintf(stderr, "vagus-render: --out is required (see --help)\n");

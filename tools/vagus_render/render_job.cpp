@@ -1,8 +1,6 @@
 #include "render_job.h"
 
-#include <cerrno>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -11,13 +9,11 @@
 #include <sstream>
 #include <variant>
 
-#include <sys/types.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include "vagus/assets.h"
 #include "vagus/character_io.h"
 #include "vagus/image_io.h"
+#include "vagus/media/audio_track.h"
+#include "vagus/media/video_writer.h"
 #include "vagus/realizer.h"
 #include "vagus/sidecar.h"
 
@@ -54,71 +50,6 @@ std::shared_ptr<const Character> load_character(const std::string& which, std::s
   log = "unknown character '" + which + "' (ict, builtin or a .gltf/.glb file)";
   return nullptr;
 }
-
-// ffmpeg as a child process reading raw RGBA on its stdin (no shell: paths stay literal).
-class VideoPipe {
- public:
-  bool open(const std::string& file, int width, int height, double fps, int crf,
-            std::string& error) {
-    int fds[2];
-    if (pipe(fds) != 0) {
-      error = std::string("pipe: ") + std::strerror(errno);
-      return false;
-    }
-    const std::string size = std::to_string(width) + "x" + std::to_string(height);
-    std::ostringstream rate;
-    rate << fps;
-    const std::string crfText = std::to_string(crf);
-    pid_ = fork();
-    if (pid_ < 0) {
-      error = std::string("fork: ") + std::strerror(errno);
-      return false;
-    }
-    if (pid_ == 0) {
-      dup2(fds[0], 0);
-      close(fds[0]);
-      close(fds[1]);
-      const std::string rateText = rate.str();
-      execlp("ffmpeg", "ffmpeg", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-             "-pix_fmt", "rgba", "-s", size.c_str(), "-r", rateText.c_str(), "-i", "-", "-c:v",
-             "libx264", "-preset", "medium", "-crf", crfText.c_str(), "-pix_fmt", "yuv420p",
-             "-movflags", "+faststart", file.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(fds[0]);
-    out_ = fdopen(fds[1], "wb");
-    if (!out_) {
-      error = "fdopen failed";
-      return false;
-    }
-    return true;
-  }
-  bool write(const Frame& frame) {
-    return out_ && std::fwrite(frame.rgba.data(), 1, frame.rgba.size(), out_) == frame.rgba.size();
-  }
-  // Closes the pipe and waits; true when ffmpeg exited with 0.
-  bool close_and_wait(std::string& error) {
-    if (out_) std::fclose(out_);
-    out_ = nullptr;
-    if (pid_ <= 0) return false;
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
-    error = WIFEXITED(status) && WEXITSTATUS(status) == 127
-                ? "ffmpeg not found on PATH"
-                : "ffmpeg failed (status " + std::to_string(status) + ")";
-    return false;
-  }
-  ~VideoPipe() {
-    std::string ignored;
-    if (pid_ > 0) close_and_wait(ignored);
-  }
-
- private:
-  pid_t pid_ = -1;
-  FILE* out_ = nullptr;
-};
 
 void apply_overrides(const Job& job, FaceState& state) {
   for (const auto& o : job.actionUnits) state.actionUnits.set(o.au, o.side, o.intensity);
@@ -316,13 +247,22 @@ int run(const Job& job) {
     return 0;
   }
 
-  VideoPipe pipeOut;
-  if (video && !pipeOut.open(job.output, renderer.width(), renderer.height(), job.frameRate,
-                             job.crf, error)) {
-    std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
-    return 1;
+  // MP4: frame k shows time k / fps; the speech the realizer lists at each step becomes the
+  // audio track (cut where speech was interrupted), muxed when the video is complete.
+  media::VideoWriter videoOut;
+  media::AudioTrack audioTrack;
+  if (video) {
+    media::VideoOptions vo;
+    vo.width = renderer.width();
+    vo.height = renderer.height();
+    vo.fps = job.frameRate;
+    vo.crf = job.crf;
+    vo.timeOrigin = 0.0;
+    if (error = videoOut.open(job.output, vo); !error.empty()) {
+      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+      return 1;
+    }
   }
-  std::signal(SIGPIPE, SIG_IGN);  // a dying ffmpeg must give an error, not kill us
   nlohmann::json timeline = nlohmann::json::array();
   FaceState last;
   std::uint64_t frameIndex = 0;
@@ -333,6 +273,7 @@ int run(const Job& job) {
     if (job.duration > 0.0 && t > job.duration - 1e-9) break;
     if (t > kMaxDuration) break;
     last = state_at(t);
+    if (video && job.audio) audioTrack.observe(t, realizer.speech_audio());
     if (job.duration <= 0.0) {
       const bool idle = realizer.active_blocks() == 0 &&
                         realizer.next_event_time() == std::numeric_limits<double>::infinity();
@@ -342,9 +283,9 @@ int run(const Job& job) {
     }
     const Frame frame = renderer.draw(last);
     if (video) {
-      if (!pipeOut.write(frame)) {
-        pipeOut.close_and_wait(error);
-        std::fprintf(stderr, "vagus-render: writing to ffmpeg failed: %s\n", error.c_str());
+      if (!videoOut.add_frame(frame.rgba.data(), frame.rgba.size(), t)) {
+        const media::VideoResult failed = videoOut.finish();
+        std::fprintf(stderr, "vagus-render: writing to ffmpeg failed: %s\n", failed.error.c_str());
         return 1;
       }
     } else {
@@ -356,9 +297,17 @@ int run(const Job& job) {
     }
     if (job.sidecar) timeline.push_back(timeline_entry(frameIndex, last));
   }
-  if (video && !pipeOut.close_and_wait(error)) {
-    std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
-    return 1;
+  if (video) {
+    const double end = static_cast<double>(frameIndex) * dt;
+    if (job.audio && !audioTrack.empty()) {
+      const int rate = audioTrack.sample_rate();
+      videoOut.set_audio(audioTrack.mix(0.0, end, rate), rate);
+    }
+    const media::VideoResult written = videoOut.finish(end);
+    if (!written.ok) {
+      std::fprintf(stderr, "vagus-render: %s\n", written.error.c_str());
+      return 1;
+    }
   }
   if (job.sidecar) {
     info.imageFile = fs::path(job.output).filename().string();

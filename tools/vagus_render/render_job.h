@@ -37,6 +37,7 @@ struct Job {
   float target[3] = {0.0f, 0.0f, 0.0f};
   bool sidecar = true;
   int crf = 18;                   // libx264 constant rate factor for MP4
+  bool audio = true;              // MP4: the speech audio as an AAC track (when there is speech)
   bool quiet = false;
 };
 

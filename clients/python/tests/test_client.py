@@ -13,7 +13,7 @@ VAGUSD = os.environ.get("VAGUSD")
 
 
 def start_daemon():
-    args = [VAGUSD, "--virtual-time", "--bml-port", "0", "--no-render"]
+    args = [VAGUSD, "--virtual-time", "--bml-port", "0", "--no-render", "--no-http"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     for line in proc.stdout:
         if line.startswith("bml-port="):

@@ -85,8 +85,14 @@ struct LightRig {
   glm::vec3 rimDirection{0.0f};   // 0: behind above (0.2, 0.6, -0.8)
   float rimIntensity = 0.0f;      // 0: 1.4
   // Softness of the key light's shadow edge: the standard deviation (metres) of the blur of
-  // the variance shadow map, so the penumbra is about 4x this wide. 0: 3.5 mm; negative: hard.
+  // the variance shadow map, so the penumbra is about 4x this wide near the occluder. 0: 3.5 mm;
+  // negative: no blur (a hard edge, with keySpread negative too).
   float keyShadowSoftness = 0.0f;
+  // Angular size of the key light (radians, the standard deviation of its direction: a
+  // softbox): a shadow's penumbra widens by this much per metre between the occluder and the
+  // receiver, so the jaw's shadow on the neck is broad and the nose's stays crisp.
+  // 0: 0.14 (a softbox about 1 m wide at 2 m); negative: a point light.
+  float keySpread = 0.0f;
   float environment = 0.0f;       // 0: 0.35 (hemispheric sky/ground ambient)
   float exposure = 0.0f;          // 0: 1.0; scales radiance before ACES tone mapping
   bool useSceneLuminance = false; // scale exposure by FaceState::luminance / 100 cd/m2
@@ -106,6 +112,18 @@ struct SkinDesc {
 // without lighting or blending, so tests can count pixels of a part (iris, sclera, skin).
 enum class DebugView : std::uint8_t { Shaded, MaterialId, Normals };
 
+// How the skin is shaded (every other part is shaded as it is drawn).
+enum class SkinShading : std::uint8_t {
+  Default,   // Deferred when single-sampled, Forward with MSAA
+  // Shaded as its triangles are drawn: screen-space derivatives exact at every edge.
+  Forward,
+  // Its attributes into a G-buffer, then one full-screen shading pass: each covered pixel
+  // is shaded once. Faster on llvmpipe, which shades a dense mesh's small triangles in
+  // blocks of pixels and pays the whole skin shader for every lane of a block. Pixels on a
+  // silhouette or UV seam lose their pore/wrinkle normal. Single-sampled only.
+  Deferred,
+};
+
 // The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0 or 255 per channel,
 // 128 for Eyelashes' grey); distinct for every kind.
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind);
@@ -123,6 +141,7 @@ struct RendererDesc {
   // Waits for the GPU (glFinish) after each stage so FrameTimings splits the frame by stage;
   // costs some speed, for benchmarks and diagnosis only.
   bool profile = false;
+  SkinShading skinShading = SkinShading::Default;
   CameraView view = CameraView::Front;
   LightRig light;
   SkinDesc skin;
@@ -148,6 +167,7 @@ struct RendererInfo {
   std::string version;   // GL_VERSION or "none"
   int samples = 1;       // the MSAA sample count in effect
   bool software = false; // a CPU rasteriser
+  bool deferredSkin = false;  // the skin is shaded in a deferred pass (SkinShading)
   double startupSeconds = 0.0;  // create(), including warm-up
 };
 

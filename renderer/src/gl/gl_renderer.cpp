@@ -1,10 +1,12 @@
 // The GL backend: one draw path for the EGL offscreen and the GLFW window contexts.
 //
 // Per frame: CPU rig -> upload positions/normals (and the TensionMap) -> key-light shadow
-// map -> face pass into a multisampled framebuffer (opaque parts front to back, then the
-// premultiplied-alpha parts: eye occlusion, eye blend, tear line, eyelashes) -> resolve ->
-// optional FXAA -> glReadPixels (and a blit to the window). The projection is flipped
-// vertically so the framebuffer's first row is the image's top row: no CPU row flip.
+// map (variance moments, blurred, mipmapped) -> face pass into a multisampled framebuffer
+// (single-sampled: the skin first into the G-buffer and shaded by one full-screen pass;
+// opaque parts front to back, then the premultiplied-alpha parts: eye occlusion, eye blend,
+// tear line, eyelashes) -> resolve -> optional FXAA -> glReadPixels (and a blit to the
+// window). The projection is flipped vertically so the framebuffer's first row is the
+// image's top row: no CPU row flip.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -32,12 +34,17 @@ namespace gl {
 namespace {
 
 // A linearly filtered, edge-clamped texture of `format` as the colour attachment of a new
-// framebuffer (left bound); true when the framebuffer is complete.
-bool texture_target(GLenum format, int width, int height, GLuint& tex, GLuint& fbo) {
+// framebuffer (left bound); true when the framebuffer is complete. With mipmaps, its whole
+// chain is allocated (level 0 is the attachment) and filtered trilinearly.
+bool texture_target(GLenum format, int width, int height, GLuint& tex, GLuint& fbo,
+                    bool mipmaps = false) {
+  int levels = 1;
+  while (mipmaps && (std::max(width, height) >> levels) > 0) ++levels;
   glGenTextures(1, &tex);
   glBindTexture(GL_TEXTURE_2D, tex);
-  glTexStorage2D(GL_TEXTURE_2D, 1, format, width, height);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexStorage2D(GL_TEXTURE_2D, levels, format, width, height);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER,
+                  mipmaps ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
@@ -55,6 +62,7 @@ constexpr int kDetailSize = 512;
 constexpr int kDefaultShadowMapSize = 256;
 constexpr float kDefaultShadowSoftness = 0.0035f;  // metres, Gaussian sigma of the edge
 constexpr int kShadowBlurTaps = 4;                 // per side, see shadow_blur.frag
+constexpr float kDefaultKeySpread = 0.14f;  // radians: the key light's angular sigma (softbox)
 constexpr float kDefaultShadowReuseTexels = 0.5f;
 constexpr float kDetailRepeat = 14.0f;  // pore tile repeats across the face's UV square
 constexpr float kIrisDiameterMm = 11.7f;  // adult human mean (horizontal visible iris)
@@ -124,7 +132,7 @@ glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? 
 float or_default(float v, float d) { return v > 0.0f ? v : d; }
 
 int default_samples(bool software) {
-  // llvmpipe's multisampling costs 5-7x a single-sampled frame and FXAA about +70 %
+  // llvmpipe's multisampling costs 5-7x a single-sampled frame and FXAA about +50 %
   // (bench_render), so live frames on the software rasteriser are single-sampled; offline
   // rendering asks for FXAA (vagus-render does). GPUs get 4x MSAA.
   return software ? 1 : 4;
@@ -151,6 +159,8 @@ class GlRenderer final : public Renderer {
       glDeleteVertexArrays(1, &vao_);
       glDeleteVertexArrays(1, &emptyVao_);
       for (auto& f : face_) f.reset();
+      gbuffer_.reset();
+      skinDeferred_.reset();
       shadow_.reset();
       shadowBlur_.reset();
       fxaa_.reset();
@@ -269,7 +279,8 @@ class GlRenderer final : public Renderer {
     poseIdentity_ = s.identity;
     poseValid_ = true;
   }
-  void draw_parts(bool transparent, bool shadowPass);
+  // skipSkin: the skin is in the G-buffer (deferred), not drawn here.
+  void draw_parts(bool transparent, bool shadowPass, bool skipSkin = false);
   void present();
   GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_ : resolveFbo_; }
 
@@ -281,6 +292,13 @@ class GlRenderer final : public Renderer {
   enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
   std::array<std::unique_ptr<Program>, kVariantCount> face_;
   std::unique_ptr<Program> shadow_, shadowBlur_, fxaa_;
+  // Deferred skin (SkinShading::Deferred): the G-buffer pass and the full-screen shading.
+  std::unique_ptr<Program> gbuffer_, skinDeferred_;
+  bool deferred_ = false;
+  static constexpr int kGBufferTargets = 3;  // see skin_gbuffer.frag
+  GLuint gbufferFbo_ = 0;
+  std::array<GLuint, kGBufferTargets> gbufferTextures_{};
+  void shade_skin_deferred();
   void set_face_uniforms(Program& p, const FaceState& state);
   Program* current_ = nullptr;
   RendererInfo info_;
@@ -400,6 +418,12 @@ bool GlRenderer::init(std::string& error) {
                                                    kVariantDefines[v]))
       return false;
   }
+  gbuffer_ = std::make_unique<Program>();
+  skinDeferred_ = std::make_unique<Program>();
+  if (!gbuffer_->load(dir, "face.vert", "skin_gbuffer.frag", error) ||
+      !skinDeferred_->load(dir, "fullscreen.vert", "face.frag", error,
+                           "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n"))
+    return false;
   shadow_ = std::make_unique<Program>();
   shadowBlur_ = std::make_unique<Program>();
   fxaa_ = std::make_unique<Program>();
@@ -414,6 +438,9 @@ bool GlRenderer::init(std::string& error) {
   samples_ = std::clamp(samples_, 1, std::max(1, static_cast<int>(maxSamples)));
   fxaaOn_ = desc_.fxaa;
   info_.samples = samples_;
+  // The G-buffer is single-sampled: with MSAA the skin is shaded forward.
+  deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward;
+  info_.deferredSkin = deferred_;
   shadowSize_ = desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
                                         : kDefaultShadowMapSize;
 
@@ -666,7 +693,8 @@ void GlRenderer::upload_static() {
   glGenTextures(1, &sweatTear_);
 
   // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
-  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowMoments_, shadowFbo_);
+  // Its mipmaps widen the penumbra with the distance to the occluder (see face.frag).
+  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowMoments_, shadowFbo_, true);
   glGenRenderbuffers(1, &shadowDepth_);
   glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, shadowSize_, shadowSize_);
@@ -709,6 +737,31 @@ bool GlRenderer::create_targets(std::string& error) {
             std::to_string(height_);
     return false;
   }
+  if (deferred_) {
+    // The G-buffer shares the colour pass's depth buffer: the skin's depth stays for the
+    // eyes, the mouth and its occlusion query.
+    static constexpr GLenum kFormats[kGBufferTargets] = {GL_RGBA32F, GL_RGBA32UI, GL_RGBA8};
+    glGenFramebuffers(1, &gbufferFbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_);
+    glGenTextures(kGBufferTargets, gbufferTextures_.data());
+    std::array<GLenum, kGBufferTargets> attachments{};
+    for (int i = 0; i < kGBufferTargets; ++i) {
+      const GLuint tex = gbufferTextures_[static_cast<std::size_t>(i)];
+      glBindTexture(GL_TEXTURE_2D, tex);
+      glTexStorage2D(GL_TEXTURE_2D, 1, kFormats[i], width_, height_);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      attachments[static_cast<std::size_t>(i)] = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(i);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, attachments[static_cast<std::size_t>(i)],
+                             GL_TEXTURE_2D, tex, 0);
+    }
+    glDrawBuffers(kGBufferTargets, attachments.data());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      error = "G-buffer incomplete at " + std::to_string(width_) + "x" + std::to_string(height_);
+      return false;
+    }
+  }
   if (!texture_target(GL_RGBA8, width_, height_, resolveColour_, resolveFbo_) ||
       (fxaaOn_ && !texture_target(GL_RGBA8, width_, height_, fxaaColour_, fxaaFbo_))) {
     error = "colour framebuffer incomplete";
@@ -726,6 +779,10 @@ void GlRenderer::destroy_targets() {
   GLuint texs[] = {resolveColour_, fxaaColour_};
   glDeleteTextures(2, texs);
   msaaFbo_ = resolveFbo_ = fxaaFbo_ = msaaColour_ = msaaDepth_ = resolveColour_ = fxaaColour_ = 0;
+  glDeleteFramebuffers(1, &gbufferFbo_);
+  glDeleteTextures(kGBufferTargets, gbufferTextures_.data());
+  gbufferFbo_ = 0;
+  gbufferTextures_.fill(0);
 }
 
 void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
@@ -793,11 +850,12 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
   }
 }
 
-void GlRenderer::draw_parts(bool transparent, bool shadowPass) {
+void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
   const bool idView = desc_.debugView != DebugView::Shaded;
   bool inMouth = false;
   for (const Part& part : parts_) {
     if (part.transparent != transparent) continue;
+    if (skipSkin && part.kind == MaterialKind::Skin) continue;
     if (part.cull != cullOn_) {
       if (part.cull) glEnable(GL_CULL_FACE);
       else glDisable(GL_CULL_FACE);
@@ -900,6 +958,27 @@ void GlRenderer::begin_mouth_interior() {
   glDepthMask(GL_TRUE);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glBeginConditionalRender(mouthQuery_, GL_QUERY_WAIT);
+}
+
+// The skin's shading from the G-buffer: one full-screen triangle just in front of the far
+// plane, passing the depth test (GREATER, no writes) only where the skin lies, so the
+// rasteriser's early depth test skips the background in whole blocks.
+void GlRenderer::shade_skin_deferred() {
+  for (int i = 0; i < kGBufferTargets; ++i) {
+    glActiveTexture(GL_TEXTURE4 + static_cast<GLenum>(i));
+    glBindTexture(GL_TEXTURE_2D, gbufferTextures_[static_cast<std::size_t>(i)]);
+  }
+  glUseProgram(skinDeferred_->id());
+  current_ = nullptr;
+  glDisable(GL_CULL_FACE);
+  cullOn_ = false;
+  glDepthFunc(GL_GREATER);
+  glDepthMask(GL_FALSE);
+  glBindVertexArray(emptyVao_);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glBindVertexArray(vao_);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LEQUAL);
 }
 
 void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
@@ -1010,6 +1089,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
       glBindVertexArray(vao_);
       glEnable(GL_DEPTH_TEST);
     }
+    glBindTexture(GL_TEXTURE_2D, shadowMoments_);
+    glGenerateMipmap(GL_TEXTURE_2D);
   }
   lap(timings_.shadow);
 
@@ -1019,15 +1100,41 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
                              view_projection(camera_, aspect);
   frameViewProj_ = viewProj;
 
-  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
   glViewport(0, 0, width_, height_);
   glFrontFace(GL_CW);  // the flip mirrors the winding
+  for (auto& f : face_) set_face_uniforms(*f, state);
+  const bool deferred = deferred_ && shaded;
+  if (deferred) {
+    // The skin's attributes (and its depth) into the G-buffer.
+    set_face_uniforms(*gbuffer_, state);
+    set_face_uniforms(*skinDeferred_, state);
+    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_);
+    // Every target is cleared (the integer one cannot take glClear): pixels beside the skin
+    // enter the shading pass's screen-space differences, which must not depend on what an
+    // earlier frame left there (its discontinuity test sees a cleared neighbour as far away).
+    const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    const GLuint zeroBits[4] = {0u, 0u, 0u, 0u};
+    glClearBufferfv(GL_COLOR, 0, zero);
+    glClearBufferuiv(GL_COLOR, 1, zeroBits);
+    glClearBufferfv(GL_COLOR, 2, zero);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glUseProgram(gbuffer_->id());
+    for (const Part& part : parts_) {
+      if (part.kind != MaterialKind::Skin || part.transparent) continue;
+      if (part.cull != cullOn_) {
+        if (part.cull) glEnable(GL_CULL_FACE);
+        else glDisable(GL_CULL_FACE);
+        cullOn_ = part.cull;
+      }
+      glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
+                     reinterpret_cast<void*>(part.offsetBytes));
+    }
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
   // Background: a soft studio grey (sRGB-encoded, like everything in this framebuffer).
   if (shaded) glClearColor(0.16f, 0.17f, 0.19f, 1.0f);
   else glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-
-  for (auto& f : face_) set_face_uniforms(*f, state);
+  glClear(GL_COLOR_BUFFER_BIT | (deferred ? 0 : GL_DEPTH_BUFFER_BIT));
   current_ = nullptr;
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, lut_);
@@ -1038,7 +1145,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   glActiveTexture(GL_TEXTURE3);
   glBindTexture(GL_TEXTURE_2D, shadowMoments_);
 
-  draw_parts(false, false);
+  if (deferred) shade_skin_deferred();
+  draw_parts(false, false, deferred);
   {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
@@ -1100,6 +1208,16 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   glUniform1f(p.uniform("uShadowTexel"), 1.0f / static_cast<float>(shadowSize_));
   // Normal offset of the shadow lookup (1.5 texels) against acne on surfaces facing the light.
   glUniform1f(p.uniform("uShadowNormalOffset"), 1.5f * shadowTexelWorld_);
+  // Contact-hardening penumbra: the light's depth range, the blur's sigma and a texel in
+  // metres, and the key light's spread.
+  const float softness = L.keyShadowSoftness == 0.0f ? kDefaultShadowSoftness
+                                                     : std::max(L.keyShadowSoftness, 0.0f);
+  glUniform1f(p.uniform("uShadowDepthRange"), 2.0f * sceneRadius_);
+  glUniform1f(p.uniform("uShadowSoftness"), softness);
+  glUniform1f(p.uniform("uShadowTexelWorld"), shadowTexelWorld_);
+  glUniform1f(p.uniform("uKeySpread"), L.keySpread == 0.0f       ? kDefaultKeySpread
+                                       : std::isfinite(L.keySpread) ? std::max(L.keySpread, 0.0f)
+                                                                  : 0.0f);
 
   const SkinDesc& S = desc_.skin;
   const Effectors& e = state.effectors;
@@ -1128,6 +1246,14 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   glUniform1i(p.uniform("uDetail"), 1);
   glUniform1i(p.uniform("uSweatTear"), 2);
   glUniform1i(p.uniform("uShadowMap"), 3);
+  // Deferred skin: the G-buffer on units 4.., and a pixel's size for its discontinuity test.
+  static constexpr const char* kGBufferNames[kGBufferTargets] = {"uGPosition", "uGSurface",
+                                                                 "uGSkin"};
+  for (int i = 0; i < kGBufferTargets; ++i) glUniform1i(p.uniform(kGBufferNames[i]), 4 + i);
+  const float fovY = camera_.fovY > 0.0f ? camera_.fovY : glm::radians(25.0f);
+  glUniform1f(p.uniform("uPixelFootprint"),
+              2.0f * std::tan(0.5f * fovY) / static_cast<float>(height_));
+  glUniform1i(p.uniform("uMaterial"), static_cast<int>(MaterialKind::Skin));
 }
 
 void GlRenderer::present() {

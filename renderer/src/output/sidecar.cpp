@@ -80,6 +80,7 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                 {"fillIntensity", num(L.fillIntensity)}, {"rimDirection", vec(L.rimDirection)},
                 {"rimIntensity", num(L.rimIntensity)},   {"environment", num(L.environment)},
                 {"exposure", num(L.exposure)},           {"useSceneLuminance", L.useSceneLuminance},
+                {"keyShadowSoftness", num(L.keyShadowSoftness)}, {"keySpread", num(L.keySpread)},
                 {"note", "zero values mean the defaults documented in renderer.h"}};
   j["skin"] = {{"melanin", num(info.skin.melanin)},
                {"perfusionGain", num(info.skin.perfusionGain)},

@@ -77,6 +77,21 @@ double varied_share(const vagus::Frame& f) {
   return static_cast<double>(differ) / static_cast<double>(f.rgba.size() / 4);
 }
 
+// The status line once the first live frame is drawn. Live frames are drawn at a low
+// priority, paced by the wall clock: on a loaded machine the first one may take seconds.
+std::string status_after_first_frame(Connection& c, double timeout = 60.0) {
+  std::string status;
+  auto deadline = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(timeout));
+  do {
+    status = c.status();
+    if (status_value(status, "framesDrawn") > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  } while (std::chrono::steady_clock::now() < deadline);
+  return status;
+}
+
 std::vector<std::string> raw_lines_until_end(Connection& c, const std::string& endId) {
   std::vector<std::string> lines;
   for (int i = 0; i < 40; ++i) {
@@ -95,24 +110,19 @@ TEST(LiveRender, FeedbackIsExactlyTheSameWithRenderingOn) {
   std::string demo = vagus::testing::example("demo.bml");
   std::vector<std::string> off, on;
   {
-    DaemonProcess d({"--virtual-time", "--character", "vagus"});
+    DaemonProcess d({"--virtual-time"});  // --no-render: the same character, no GL
     Connection c(d.port());
     c.send(demo);
     off = raw_lines_until_end(c, "demo:end");
   }
   {
-    DaemonProcess d(render_args(out, {"--virtual-time", "--character", "vagus"}), Rendering::On);
+    DaemonProcess d(render_args(out, {"--virtual-time"}), Rendering::On);
     Connection c(d.port());
     c.send(demo);
     on = raw_lines_until_end(c, "demo:end");
     // Live frames are paced by the wall clock, also in virtual time: the advances above took
     // milliseconds, so the first frame may still be in the making.
-    long long drawn = 0;
-    for (int i = 0; i < 100 && drawn <= 0; ++i) {
-      drawn = status_value(c.status(), "framesDrawn");
-      if (drawn <= 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    EXPECT_GT(drawn, 0);
+    EXPECT_GT(status_value(status_after_first_frame(c), "framesDrawn"), 0);
   }
   ASSERT_GT(off.size(), 10u);
   EXPECT_EQ(on, off);
@@ -217,8 +227,7 @@ TEST(LiveRender, StatusNamesTheLoadedCharacterAndFeedbackUsesIt) {
   auto out = scratch("status");
   DaemonProcess d(render_args(out), Rendering::On);  // real time
   Connection c(d.port());
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
-  std::string status = c.status();
+  std::string status = status_after_first_frame(c);
   EXPECT_GT(status_value(status, "framesDrawn"), 0) << status;
   EXPECT_NE(status.find(" renderFps="), std::string::npos);
   std::smatch m;
@@ -288,8 +297,7 @@ TEST(LiveRender, WindowBackendRendersUnderXvfb) {
   DaemonProcess d(render_args(out, {"--window"}), Rendering::On);
   ::unsetenv("DISPLAY");
   Connection c(d.port());
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
-  std::string status = c.status();
+  std::string status = status_after_first_frame(c);
   EXPECT_GT(status_value(status, "framesDrawn"), 0) << status;
   auto got = still(c, "window.png");
   ASSERT_EQ(got.back().element, "?") << got.back().raw;
@@ -312,7 +320,7 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
       o, std::make_shared<const vagus::Character>(vagus::make_builtin_head()));
   std::mutex m;
   std::vector<std::pair<int, int>> sizes;
-  sink->set_frame_listener([&](const vagus::Frame& f) {
+  sink->set_frame_listener([&](const vagus::Frame& f, double) {
     std::lock_guard lock(m);
     sizes.emplace_back(f.width, f.height);
   });

@@ -14,6 +14,7 @@
 //   40     ...  payload (RGBA8: width*height*4 bytes, top row first; JPEG: a JFIF file)
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -45,6 +46,11 @@ std::vector<std::uint8_t> encode_raw_frame(RawFrameFormat format, std::uint32_t 
                                            std::uint64_t sequence,
                                            std::span<const std::uint8_t> payload,
                                            std::string* error = nullptr);
+
+// The header alone, for a payload of `payload_bytes` sent from elsewhere (no copy of it).
+std::array<std::uint8_t, kRawFrameHeaderBytes> encode_raw_frame_header(
+    RawFrameFormat format, std::uint32_t width, std::uint32_t height, double timestamp,
+    std::uint64_t sequence, std::uint64_t payload_bytes);
 
 // Reads a header from the first kRawFrameHeaderBytes of `data`; nullopt (with `error`) for a
 // short buffer, a wrong magic, an unknown version or format, or an RGBA8 length that does not

@@ -24,6 +24,10 @@ enum class WsOpcode : std::uint8_t { Continuation = 0, Text = 1, Binary = 2, Clo
 // A single unfragmented server frame (FIN set, unmasked, as servers must send).
 std::vector<std::uint8_t> websocket_frame(WsOpcode opcode, std::string_view payload);
 
+// The header of such a frame (2, 4 or 10 bytes) for a payload of `payload_bytes` sent after it
+// from elsewhere, so a large binary payload is never copied into the frame.
+std::vector<std::uint8_t> websocket_frame_header(WsOpcode opcode, std::uint64_t payload_bytes);
+
 struct WsFrame {
   bool fin = true;
   WsOpcode opcode = WsOpcode::Text;

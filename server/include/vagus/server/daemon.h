@@ -23,6 +23,9 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include <asio.hpp>
 
 #include "vagus/face_state.h"
 #include "vagus/realizer.h"
@@ -36,6 +39,7 @@ inline constexpr std::size_t kDefaultMaxOutputQueueBytes = std::size_t{4} << 20;
 inline constexpr double kDefaultTickRate = 60.0;         // Hz
 inline constexpr double kDefaultShutdownTimeout = 2.0;   // seconds
 inline constexpr double kDefaultMaxAdvance = 3600.0;     // seconds of virtual time per command
+inline constexpr int kShutdownHookDelayMs = 200;  // in-process answers' grace before their servers stop
 
 struct DaemonOptions {
   std::string bindAddress = "127.0.0.1";
@@ -75,6 +79,9 @@ struct DaemonOptions {
 // answer has gone out, also when the client has closed its sending side.
 using LineSender = std::function<void(ClientId client, std::string line)>;
 
+// Feedback lines for an in-process client (Daemon::submit); done on the last call.
+using ExternalCallback = std::function<void(std::vector<std::string> lines, bool done)>;
+
 class TickSink {
  public:
   virtual ~TickSink() = default;
@@ -95,6 +102,12 @@ class TickSink {
   }
   // Fields appended to the <?vagus status ...?> answer: " key=value" pairs. Clock thread.
   virtual std::string status() const { return {}; }
+  // A sink that records or plays speech audio says so here; it then gets speech() after every
+  // realizer step (events included, so an interruption is seen at its exact time) with the
+  // utterances scheduled or playing (Realizer::speech_audio()). One that vanishes before its
+  // start + duration was interrupted or replaced at `time`. Clock thread; must not block.
+  virtual bool wants_speech() const { return false; }
+  virtual void speech(double /*time*/, const std::vector<SpeechAudio>& /*utterances*/) {}
 };
 
 // Counters, readable from any thread (also sent as <?vagus status ...?>).
@@ -124,6 +137,19 @@ class Daemon {
 
   // Before run(): adds a sink on the clock thread.
   void add_tick_sink(std::shared_ptr<TickSink> sink);
+
+  // A client inside the process (the HTTP server, a test): `text` holds BML documents and
+  // <?vagus ...?> instructions, as a TCP client would send them, then its input ends. Every
+  // feedback line they cause reaches `callback` (on the I/O thread, in order, a batch at a
+  // time); the last call has done = true, once every block it started has ended and every
+  // instruction was answered (or at shutdown). Thread-safe.
+  void submit(std::string text, ExternalCallback callback);
+
+  // The I/O thread's context, for servers that share it (vagus::http::HttpServer); run()
+  // runs it. Hooks added by on_shutdown() run on it after the final feedback has gone out,
+  // before run() returns (to stop those servers).
+  asio::io_context& io_context();
+  void on_shutdown(std::function<void()> hook);
 
   // Serves until shutdown; the calling thread becomes the I/O thread. Returns 0 after a
   // clean shutdown (every block ended with feedback, queues flushed or timed out).

@@ -2,6 +2,7 @@
 // `vagusd --help` prints the list with defaults; docs/DAEMON.md explains each.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "vagus/server/daemon.h"
@@ -9,9 +10,22 @@
 
 namespace vagus::server {
 
+inline constexpr std::uint16_t kDefaultHttpPort = 7580;
+
+// The HTTP side (vagus_http, docs/HTTP.md): frames, status, POST /bml, /ws, the panel.
+struct HttpCommandLine {
+  bool enabled = true;                      // --no-http: none
+  std::uint16_t port = kDefaultHttpPort;    // 0: the system picks (printed as http-port=N)
+  std::string webRoot;                      // empty: VAGUS_WEB_ROOT, else the source tree's clients/web
+};
+
 struct CommandLine {
   DaemonOptions daemon;
   LiveRenderOptions render;
+  HttpCommandLine http;
+  std::string record;           // --record PATH: record video (and speech audio) from start-up
+  bool audioOut = false;        // --audio-out: play speech on the sound device (real time)
+  std::string audioPlayer;      // --audio-player CMD: the player instead of aplay
   bool characterGiven = false;  // --character was given: it wins over the loaded character's name
   std::string message;  // Help/Version: what to print; Error: what is wrong
 };

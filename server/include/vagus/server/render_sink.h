@@ -9,10 +9,11 @@
 // Rendering never delays feedback. The renderer lives on its own thread (a GL context is
 // bound to the thread that made it), started at a lower scheduling priority so that the clock
 // and I/O threads win a busy core; its llvmpipe worker threads inherit that priority. The
-// clock thread's tick() only checks whether a frame is due (at most one per 1/fps of wall
-// clock) and whether the render thread is idle, and if so copies the FaceState into a
-// one-slot mailbox; a frame that is not due, or arrives while the last one is still being
-// drawn, is dropped, never queued. Stills are queued (bounded) ahead of live frames and
+// clock thread's tick() only copies the FaceState into a one-slot mailbox, replacing an
+// undrawn one; the render thread draws the newest state whenever a frame is due (at most one
+// per 1/fps of wall clock). A frame that falls due while the last one is still being drawn is
+// dropped (counted), never queued, and the latest frame always shows the latest state, also
+// in virtual time. Stills are queued (bounded) ahead of live frames and
 // draw the exact state of the moment they were asked for, so the same BML, seed and clock
 // give the same still whatever the machine's load.
 //
@@ -72,8 +73,8 @@ class RenderSink : public TickSink {
 
   // Called on the render thread with every live frame, right after it is drawn (a video or
   // MJPEG publisher, a recorder). Set before open(); it must be quick, as it holds up the
-  // next frame, never the feedback.
-  using FrameListener = std::function<void(const vagus::Frame& frame)>;
+  // next frame, never the feedback. `time` is the realizer clock of the state drawn.
+  using FrameListener = std::function<void(const vagus::Frame& frame, double time)>;
   void set_frame_listener(FrameListener listener) { listener_ = std::move(listener); }
 
   void attach(LineSender send) override;
@@ -117,15 +118,12 @@ class RenderSink : public TickSink {
   mutable std::mutex m_;
   std::condition_variable cv_;
   bool started_ = false, quit_ = false;
-  bool busy_ = false;               // the render thread is drawing a live frame
   std::optional<FaceState> mailbox_;
   std::deque<Still> stills_;
   RenderStats stats_;
   vagus::Frame latest_;  // vagus::Frame, not the framer's server::Frame
   mutable std::deque<std::chrono::steady_clock::time_point> recent_;  // live frames of the last second
 
-  // Clock thread only.
-  std::chrono::steady_clock::time_point nextFrame_{};
 };
 
 }  // namespace vagus::server

@@ -1,0 +1,134 @@
+#include "process.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+extern char** environ;
+
+namespace vagus::media::detail {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A child's last lines of stderr quoted in an error: enough to say what went wrong.
+constexpr std::size_t kMaxQuotedLogBytes = 600;
+
+}  // namespace
+
+std::string errno_text(const char* what, int err) { return std::string(what) + ": " + std::strerror(err); }
+
+pid_t spawn(const std::vector<std::string>& args, int stdinFd, int stdoutFd,
+            const fs::path& stderrFile, std::string& error) {
+  std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (stdinFd >= 0) {
+    posix_spawn_file_actions_adddup2(&actions, stdinFd, 0);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  }
+  if (stdoutFd >= 0) {
+    posix_spawn_file_actions_adddup2(&actions, stdoutFd, 1);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  }
+  const std::string errPath = stderrFile.empty() ? std::string("/dev/null") : stderrFile.string();
+  posix_spawn_file_actions_addopen(&actions, 2, errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  // The child must not inherit this process's blocked SIGPIPE (see write_all) or ignored
+  // signals (vagusd ignores SIGPIPE): it gets default dispositions and an empty mask.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none, reset;
+  sigemptyset(&none);
+  sigemptyset(&reset);
+  for (int sig : {SIGPIPE, SIGINT, SIGTERM, SIGHUP}) sigaddset(&reset, sig);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setsigdefault(&attr, &reset);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  pid_t pid = -1;
+  const int rc = posix_spawnp(&pid, argv[0], &actions, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    error = rc == ENOENT ? args[0] + " not found on PATH" : errno_text(args[0].c_str(), rc);
+    return -1;
+  }
+  return pid;
+}
+
+int wait_child(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return status;
+}
+
+std::string tail_of(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
+    text.pop_back();
+  if (text.size() > kMaxQuotedLogBytes) text = "..." + text.substr(text.size() - kMaxQuotedLogBytes);
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  return text;
+}
+
+std::string exit_text(const std::string& program, int status, const fs::path& log) {
+  std::string why;
+  if (status < 0) {
+    why = program + ": lost the child process";
+  } else if (WIFSIGNALED(status)) {
+    why = program + " was killed by signal " + std::to_string(WTERMSIG(status));
+  } else {
+    why = program + " failed (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+  }
+  const std::string said = log.empty() ? std::string() : tail_of(log);
+  return said.empty() ? why : why + ": " + said;
+}
+
+bool exited_ok(int status) { return status >= 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+
+// A SIGPIPE made pending by this write is consumed before the mask is restored; one that was
+// pending before is left alone.
+bool write_all(int fd, const std::uint8_t* data, std::size_t size, std::string& error) {
+  sigset_t pipeSet, old, pending;
+  sigemptyset(&pipeSet);
+  sigaddset(&pipeSet, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipeSet, &old);
+  sigpending(&pending);
+  const bool wasPending = sigismember(&pending, SIGPIPE) == 1;
+  bool ok = true;
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      if (err == EPIPE && !wasPending) {
+        const timespec zero{0, 0};
+        sigtimedwait(&pipeSet, nullptr, &zero);
+      }
+      error = err == EPIPE ? "the child stopped reading" : errno_text("write to child", err);
+      ok = false;
+      break;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  return ok;
+}
+
+}  // namespace vagus::media::detail

@@ -1,0 +1,181 @@
+// RecordSink: vagusd's recorder, a TickSink that writes the live frames and the speech audio
+// into an MP4 (vagus/media/video_writer.h).
+//
+//   vagus::server::RecordOptions ro;                       // out/, 30 fps, audio on
+//   auto recorder = std::make_shared<vagus::server::RecordSink>(ro);
+//   render->set_frame_listener([recorder](const vagus::Frame& f, double t) {
+//     recorder->on_frame(f, t);                            // render thread
+//   });
+//   daemon.add_tick_sink(recorder);
+//   ...   <?vagus record start take.mp4?>  ...  <?vagus record stop?>
+//
+// Instructions:
+//   <?vagus record start PATH?>  begins a recording at the clock time it is read; answered
+//       `<?vagus record start WRITTEN?>` (relative paths under outputDir, missing folders
+//       created, the path must end in .mp4) once ffmpeg runs, or one warningFeedback.
+//   <?vagus record stop?>  ends it at the clock time it is read; answered once the file is
+//       final with `<?vagus record stop frames=N duration=S dropped=D WRITTEN?>` (D: frames
+//       lost because the encoder queue was full), or one warningFeedback.
+// One recording at a time. stop() (shutdown, SIGTERM) ends an open recording at the time
+// shutdown began and waits until the file is final, so it plays.
+//
+// Frames come from the renderer with the realizer time of the state drawn and are placed by
+// that time at a constant frame rate (VideoWriter); the audio is the speech the realizer
+// listed while the recording ran (AudioTrack), cut where it was interrupted, and ends with the
+// video. Nothing here blocks the clock thread or the render thread: on_frame() copies the
+// frame into a bounded queue (full: the frame is dropped and counted, its slot repeats the
+// frame before), and an encoder thread feeds ffmpeg, finishes files and sends the answers.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "vagus/media/audio_out.h"
+#include "vagus/media/audio_track.h"
+#include "vagus/media/video_writer.h"
+#include "vagus/renderer.h"
+#include "vagus/server/daemon.h"
+#include "vagus/server/render_options.h"
+
+namespace vagus::server {
+
+inline constexpr double kDefaultRecordFps = 30.0;
+inline constexpr int kDefaultRecordCrf = 20;
+// Live encoding shares the machine with rendering: the fastest preset that still compresses
+// a face well keeps ffmpeg from falling behind.
+inline constexpr const char* kDefaultRecordPreset = "veryfast";
+// Frames waiting for the encoder (each width * height * 4 bytes: 1.2 MB at 640x480).
+inline constexpr std::size_t kDefaultMaxQueuedFrames = 32;
+inline constexpr int kRecordEncoderNiceness = 10;  // ffmpeg, relative to vagusd
+
+struct RecordOptions {
+  std::string outputDir = kDefaultOutputDir;  // where relative recording paths go
+  int width = kDefaultRenderWidth, height = kDefaultRenderHeight;  // the renderer's frame size
+  double fps = kDefaultRecordFps;    // the file's constant frame rate
+  int crf = kDefaultRecordCrf;
+  std::string preset = kDefaultRecordPreset;
+  bool audio = true;                 // mux the speech audio (AAC); a silent track when none
+  std::string recordPath;            // vagusd --record PATH: record from the first tick
+  std::size_t maxQueuedFrames = kDefaultMaxQueuedFrames;
+  std::string ffmpeg = "ffmpeg";
+};
+
+// Readable from any thread.
+struct RecordStats {
+  bool recording = false;
+  std::string path;                   // the current or last recording
+  std::uint64_t frames = 0;           // in the current (or last) file so far
+  std::uint64_t framesDropped = 0;    // queue full, since start
+  std::uint64_t recordings = 0;       // files finished
+  std::uint64_t failed = 0;           // recordings that could not start or finish
+  std::string lastError;
+};
+
+class RecordSink : public TickSink {
+ public:
+  explicit RecordSink(RecordOptions options);
+  ~RecordSink() override;
+  RecordSink(const RecordSink&) = delete;
+  RecordSink& operator=(const RecordSink&) = delete;
+
+  void attach(LineSender send) override;
+  void start() override;  // starts the encoder thread (also done by the first instruction)
+  void tick(double time, const FaceState& state) override;
+  void shutting_down(double time, const FaceState& state) override;
+  // Finishes an open recording (at the time shutdown began), waits for the file, joins.
+  void stop() override;
+  bool instruction(ClientId client, std::string_view command, std::string_view argument,
+                   double time, const FaceState& state) override;
+  // " recording=0|1 recordFrames=N recordDropped=N"
+  std::string status() const override;
+  bool wants_speech() const override { return options_.audio; }
+  void speech(double time, const std::vector<SpeechAudio>& utterances) override;
+
+  // A rendered frame and the realizer time of the state it shows. Thread-safe (the render
+  // thread calls it); returns at once: a copy into the queue, or a drop.
+  void on_frame(const vagus::Frame& frame, double time);
+
+  RecordStats stats() const;
+  std::filesystem::path resolve_path(std::string_view path) const;
+  const RecordOptions& options() const { return options_; }
+
+ private:
+  struct Command {
+    enum class Kind { Start, Frame, Stop } kind = Kind::Frame;
+    ClientId client = 0;
+    bool answer = true;             // false: from the command line or shutdown, logged
+    std::uint64_t generation = 0;   // which recording
+    std::filesystem::path file;
+    std::string asked;
+    double time = 0.0;
+    std::vector<std::uint8_t> rgba;  // Frame
+    int width = 0, height = 0;
+    std::shared_ptr<const media::AudioTrack> audio;  // Stop
+    std::uint64_t droppedBefore = 0;  // RecordStats::framesDropped when it was queued
+  };
+
+  bool ensure_thread();
+  void encoder_main();
+  void begin(ClientId client, bool answer, std::string_view asked, double time);
+  void end(ClientId client, bool answer, double time);
+  void sync_failure();
+  void reply(ClientId client, bool answer, const std::string& line);
+  void enqueue(Command command);
+
+  RecordOptions options_;
+  LineSender send_;
+  std::thread thread_;
+
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<Command> queue_;
+  std::size_t queuedFrames_ = 0;
+  std::vector<std::vector<std::uint8_t>> spare_;  // frame buffers handed back by the encoder
+  bool quit_ = false;
+  RecordStats stats_;
+
+  // Render thread reads, clock thread writes: frames are copied only while recording.
+  std::atomic<bool> accepting_{false};
+  std::atomic<std::uint64_t> acceptGeneration_{0};
+  // The encoder marks a recording that could not start.
+  std::atomic<std::uint64_t> failedGeneration_{0};
+
+  // Clock thread only.
+  bool active_ = false;
+  std::uint64_t generation_ = 0;
+  bool pendingCommandLine_ = false;
+  bool shutdownSeen_ = false;
+  double shutdownTime_ = 0.0;
+  double lastTime_ = 0.0;
+  media::AudioTrack track_;
+};
+
+// AudioOutSink: plays the speech on the sound device while vagusd runs in real time
+// (vagus/media/audio_out.h; aplay by default). Optional: when the player cannot start, that is
+// logged once and everything else goes on. status() adds " audioOut=0|1".
+class AudioOutSink : public TickSink {
+ public:
+  explicit AudioOutSink(media::AudioOutOptions options) : out_(std::move(options)) {}
+  void tick(double /*time*/, const FaceState& /*state*/) override {}
+  bool wants_speech() const override { return true; }
+  void speech(double time, const std::vector<SpeechAudio>& utterances) override;
+  void stop() override;
+  std::string status() const override;
+  media::AudioOutStats stats() const { return out_.stats(); }
+
+ private:
+  media::AudioOut out_;
+  bool reported_ = false;  // clock thread: the start failure was logged
+};
+
+}  // namespace vagus::server

@@ -1,0 +1,401 @@
+#include "vagus/server/record_sink.h"
+
+#include "instruction_text.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <system_error>
+#include <utility>
+
+#include "vagus/feedback.h"
+
+namespace vagus::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
+
+using detail::printable_path;
+using detail::warning;
+
+bool has_mp4_extension(const fs::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".mp4";
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+constexpr const char* kUsage = "<?vagus record start PATH?> or <?vagus record stop?>";
+
+}  // namespace
+
+RecordSink::RecordSink(RecordOptions options) : options_(std::move(options)) {
+  pendingCommandLine_ = !options_.recordPath.empty();
+}
+
+RecordSink::~RecordSink() { stop(); }
+
+void RecordSink::attach(LineSender send) { send_ = std::move(send); }
+
+bool RecordSink::ensure_thread() {
+  if (thread_.joinable()) return true;
+  {
+    std::lock_guard lock(m_);
+    if (quit_) return false;  // stopped: nothing is recorded any more
+  }
+  thread_ = std::thread([this] { encoder_main(); });
+  return true;
+}
+
+void RecordSink::start() { ensure_thread(); }
+
+void RecordSink::reply(ClientId client, bool answer, const std::string& line) {
+  if (answer) {
+    if (send_) send_(client, line);
+  } else {
+    log(line);
+  }
+}
+
+void RecordSink::enqueue(Command command) {
+  {
+    std::lock_guard lock(m_);
+    queue_.push_back(std::move(command));
+  }
+  cv_.notify_one();
+}
+
+void RecordSink::sync_failure() {
+  if (active_ && failedGeneration_.load() == generation_) {
+    active_ = false;
+    accepting_ = false;
+    track_.clear();
+  }
+}
+
+fs::path RecordSink::resolve_path(std::string_view path) const {
+  fs::path p(path);
+  if (p.is_relative()) p = fs::path(options_.outputDir) / p;
+  return p.lexically_normal();
+}
+
+void RecordSink::begin(ClientId client, bool answer, std::string_view asked, double time) {
+  sync_failure();
+  auto refuse = [&](const std::string& why, bml::WarningType type) {
+    {
+      std::lock_guard lock(m_);
+      ++stats_.failed;
+      stats_.lastError = why;
+    }
+    reply(client, answer, answer ? warning(why, type) : "--record: " + why);
+  };
+  if (active_) {
+    std::string current;
+    {
+      std::lock_guard lock(m_);
+      current = stats_.path;
+    }
+    return refuse("already recording " + current + " (one recording at a time)",
+                  bml::WarningType::CannotCreateBehavior);
+  }
+  if (asked.empty()) return refuse("<?vagus record start PATH?> needs a path (an .mp4 file)",
+                                   bml::WarningType::ParsingFailure);
+  if (!printable_path(asked))
+    return refuse("recording path with control characters or '?>' refused",
+                  bml::WarningType::ParsingFailure);
+  const fs::path file = resolve_path(asked);
+  if (!has_mp4_extension(file))
+    return refuse("recording " + std::string(asked) + " not started: the path must end in .mp4",
+                  bml::WarningType::ParsingFailure);
+  if (!ensure_thread())
+    return refuse("recording " + std::string(asked) + " not started: the recorder has stopped",
+                  bml::WarningType::CannotCreateBehavior);
+  ++generation_;
+  active_ = true;
+  track_.clear();
+  Command c;
+  c.kind = Command::Kind::Start;
+  c.client = client;
+  c.answer = answer;
+  c.generation = generation_;
+  c.file = file;
+  c.asked = std::string(asked);
+  c.time = time;
+  {
+    std::lock_guard lock(m_);
+    stats_.recording = true;
+    stats_.path = file.string();
+    stats_.frames = 0;
+    c.droppedBefore = stats_.framesDropped;
+  }
+  enqueue(std::move(c));
+  // Frames are taken from now on; the Start is ahead of them in the queue.
+  acceptGeneration_ = generation_;
+  accepting_ = true;
+}
+
+void RecordSink::end(ClientId client, bool answer, double time) {
+  sync_failure();
+  if (!active_) {
+    reply(client, answer, warning("not recording (" + std::string(kUsage) + ")"));
+    return;
+  }
+  accepting_ = false;
+  active_ = false;
+  Command c;
+  c.kind = Command::Kind::Stop;
+  c.client = client;
+  c.answer = answer;
+  c.generation = generation_;
+  c.time = time;
+  if (options_.audio) c.audio = std::make_shared<const media::AudioTrack>(std::move(track_));
+  track_.clear();
+  {
+    std::lock_guard lock(m_);
+    c.droppedBefore = stats_.framesDropped;
+  }
+  enqueue(std::move(c));
+}
+
+bool RecordSink::instruction(ClientId client, std::string_view command, std::string_view argument,
+                             double time, const FaceState& /*state*/) {
+  if (command != "record") return false;
+  lastTime_ = std::max(lastTime_, time);
+  argument = trim(argument);
+  const auto space = argument.find_first_of(" \t\r\n");
+  const std::string_view verb = argument.substr(0, space);
+  const std::string_view rest =
+      space == std::string_view::npos ? std::string_view{} : trim(argument.substr(space));
+  if (verb == "start") {
+    begin(client, true, rest, time);
+  } else if (verb == "stop" && rest.empty()) {
+    end(client, true, time);
+  } else {
+    if (send_) send_(client, warning(std::string("unknown record request: ") + kUsage,
+                                     bml::WarningType::ParsingFailure));
+  }
+  return true;
+}
+
+void RecordSink::speech(double time, const std::vector<SpeechAudio>& utterances) {
+  lastTime_ = std::max(lastTime_, time);
+  if (pendingCommandLine_) {
+    pendingCommandLine_ = false;
+    begin(0, false, options_.recordPath, time);
+  }
+  sync_failure();
+  if (active_) track_.observe(time, utterances);
+}
+
+void RecordSink::tick(double time, const FaceState& /*state*/) {
+  lastTime_ = std::max(lastTime_, time);
+  if (pendingCommandLine_) {
+    pendingCommandLine_ = false;
+    begin(0, false, options_.recordPath, time);
+  }
+}
+
+void RecordSink::shutting_down(double time, const FaceState& /*state*/) {
+  shutdownSeen_ = true;
+  shutdownTime_ = time;
+}
+
+void RecordSink::stop() {
+  sync_failure();
+  if (active_) end(0, false, shutdownSeen_ ? shutdownTime_ : lastTime_);
+  {
+    std::lock_guard lock(m_);
+    quit_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();  // every queued file is finished and answered first
+}
+
+void RecordSink::on_frame(const vagus::Frame& frame, double time) {
+  if (!accepting_.load(std::memory_order_acquire)) return;
+  const std::uint64_t generation = acceptGeneration_.load();
+  std::vector<std::uint8_t> buffer;
+  {
+    std::lock_guard lock(m_);
+    if (quit_) return;
+    if (queuedFrames_ >= options_.maxQueuedFrames) {
+      ++stats_.framesDropped;  // the encoder is behind: this slot will repeat the frame before
+      return;
+    }
+    ++queuedFrames_;
+    if (!spare_.empty()) {
+      buffer = std::move(spare_.back());
+      spare_.pop_back();
+    }
+  }
+  buffer.assign(frame.rgba.begin(), frame.rgba.end());  // outside the lock: 1.2 MB at 640x480
+  Command c;
+  c.kind = Command::Kind::Frame;
+  c.generation = generation;
+  c.time = time;
+  c.width = frame.width;
+  c.height = frame.height;
+  c.rgba = std::move(buffer);
+  enqueue(std::move(c));
+}
+
+void RecordSink::encoder_main() {
+  media::VideoWriter writer;
+  struct Current {
+    bool live = false;
+    std::uint64_t generation = 0;
+    fs::path file;
+    double origin = 0.0;
+    std::uint64_t droppedAtStart = 0;
+    std::uint64_t sizeRejected = 0;
+  } cur;
+
+  std::unique_lock lock(m_);
+  while (true) {
+    cv_.wait(lock, [this] { return quit_ || !queue_.empty(); });
+    if (queue_.empty()) break;  // quit_, and everything queued before it is done
+    Command c = std::move(queue_.front());
+    queue_.pop_front();
+    if (c.kind == Command::Kind::Frame) --queuedFrames_;
+    lock.unlock();
+
+    switch (c.kind) {
+      case Command::Kind::Start: {
+        if (writer.is_open()) writer.abort();
+        std::error_code ec;
+        if (c.file.has_parent_path()) fs::create_directories(c.file.parent_path(), ec);
+        std::string error = ec ? "cannot create " + c.file.parent_path().string() + ": " + ec.message()
+                               : std::string();
+        if (error.empty()) {
+          media::VideoOptions vo;
+          vo.width = options_.width;
+          vo.height = options_.height;
+          vo.fps = options_.fps;
+          vo.crf = options_.crf;
+          vo.preset = options_.preset;
+          vo.timeOrigin = c.time;
+          vo.ffmpeg = options_.ffmpeg;
+          vo.niceness = kRecordEncoderNiceness;
+          error = writer.open(c.file, vo);
+        }
+        if (!error.empty()) {
+          failedGeneration_ = c.generation;
+          cur.live = false;
+          {
+            std::lock_guard g(m_);
+            ++stats_.failed;
+            stats_.recording = false;
+            stats_.lastError = error;
+          }
+          reply(c.client, c.answer,
+                c.answer ? warning("recording " + c.asked + " not started: " + error)
+                         : "--record " + c.asked + " not started: " + error);
+          break;
+        }
+        cur = {true, c.generation, c.file, c.time, c.droppedBefore, 0};
+        reply(c.client, c.answer,
+              c.answer ? "<?vagus record start " + c.file.string() + "?>"
+                       : "recording to " + c.file.string());
+        break;
+      }
+      case Command::Kind::Frame: {
+        if (cur.live && c.generation == cur.generation && writer.is_open()) {
+          if (c.width != options_.width || c.height != options_.height) {
+            if (cur.sizeRejected++ == 0)
+              log("recording " + cur.file.string() + ": frames of " + std::to_string(c.width) +
+                  "x" + std::to_string(c.height) + " skipped (recording " +
+                  std::to_string(options_.width) + "x" + std::to_string(options_.height) + ")");
+          } else {
+            writer.add_frame(c.rgba.data(), c.rgba.size(), c.time);
+          }
+          std::lock_guard g(m_);
+          stats_.frames = writer.frames();
+        }
+        std::lock_guard g(m_);
+        if (spare_.size() < options_.maxQueuedFrames) spare_.push_back(std::move(c.rgba));
+        break;
+      }
+      case Command::Kind::Stop: {
+        if (!cur.live || c.generation != cur.generation) {
+          // The start failed after this stop was queued; the failure was answered then.
+          reply(c.client, c.answer, warning("not recording (the recording had not started)"));
+          break;
+        }
+        if (c.audio) {
+          const int rate = c.audio->sample_rate();
+          writer.set_audio(c.audio->mix(cur.origin, c.time, rate), rate);
+        }
+        const media::VideoResult r = writer.finish(c.time);
+        cur.live = false;
+        const std::uint64_t dropped = c.droppedBefore - cur.droppedAtStart;
+        {
+          std::lock_guard g(m_);
+          stats_.recording = false;
+          stats_.frames = r.frames;
+          ++(r.ok ? stats_.recordings : stats_.failed);
+          if (!r.ok) stats_.lastError = r.error;
+        }
+        if (r.ok) {
+          char fields[128];
+          std::snprintf(fields, sizeof fields, "frames=%llu duration=%.3f dropped=%llu",
+                        static_cast<unsigned long long>(r.frames), r.duration,
+                        static_cast<unsigned long long>(dropped));
+          reply(c.client, c.answer,
+                c.answer ? "<?vagus record stop " + std::string(fields) + " " + r.path.string() + "?>"
+                         : "recorded " + r.path.string() + " (" + fields + ")");
+        } else {
+          reply(c.client, c.answer,
+                c.answer ? warning("recording " + cur.file.string() + " failed: " + r.error)
+                         : "recording " + cur.file.string() + " failed: " + r.error);
+        }
+        break;
+      }
+    }
+    lock.lock();
+  }
+  lock.unlock();
+  writer.abort();  // only reached open when no stop was queued (never: stop() queues one)
+}
+
+RecordStats RecordSink::stats() const {
+  std::lock_guard lock(m_);
+  return stats_;
+}
+
+std::string RecordSink::status() const {
+  const bool recording = active_ && failedGeneration_.load() != generation_;
+  RecordStats s = stats();
+  return std::string(" recording=") + (recording ? "1" : "0") +
+         " recordFrames=" + std::to_string(s.frames) +
+         " recordDropped=" + std::to_string(s.framesDropped);
+}
+
+void AudioOutSink::speech(double time, const std::vector<SpeechAudio>& utterances) {
+  out_.observe(time, utterances);
+  if (!reported_) {
+    reported_ = true;
+    const media::AudioOutStats s = out_.stats();
+    log(s.running ? "playing speech through " + out_.options().player
+                  : "speech is not played: " + s.error);
+  }
+}
+
+void AudioOutSink::stop() {
+  out_.stop();
+  const media::AudioOutStats s = out_.stats();
+  if (!s.error.empty() && s.samplesWritten > 0) log("speech playback ended: " + s.error);
+}
+
+std::string AudioOutSink::status() const {
+  return std::string(" audioOut=") + (out_.stats().running ? "1" : "0");
+}
+
+}  // namespace vagus::server

@@ -1,0 +1,61 @@
+# vagus-render --grid --dry-run: the manifest goes to stdout, nothing to disk; a real run
+# renders the items, and an item's own BML rendered alone gives the same PNG bytes (an item is
+# reproducible from its manifest row); a broken grid is refused with status 2 and a message
+# naming the field.
+file(REMOVE_RECURSE ${OUT})
+execute_process(COMMAND ${RENDER} --grid ${GRID} --out ${OUT} --dry-run -q
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "dry run failed (${rc}): ${err}")
+endif()
+string(REGEX MATCHALL "\n[0-9]+,happiness_100_[a-z]+_mean_front_l100_s1_[0-9a-f]+," rows "${out}")
+list(LENGTH rows n)
+if(NOT n EQUAL 2)
+  message(FATAL_ERROR "dry run listed ${n} items, want 2:\n${out}")
+endif()
+if(NOT out MATCHES ",planned,")
+  message(FATAL_ERROR "dry run rows are not 'planned':\n${out}")
+endif()
+if(EXISTS ${OUT})
+  message(FATAL_ERROR "dry run wrote ${OUT}")
+endif()
+
+execute_process(COMMAND ${RENDER} --grid ${GRID} --out ${OUT} -q RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "grid run failed (${rc}): ${err}")
+endif()
+file(GLOB bmls ${OUT}/happiness_100_consistent_*.bml)
+list(LENGTH bmls n)
+if(NOT n EQUAL 1)
+  message(FATAL_ERROR "want one happiness_100_consistent item, found ${n}")
+endif()
+string(REGEX REPLACE "\\.bml$" ".png" png "${bmls}")
+execute_process(COMMAND ${RENDER} ${bmls} --still 5 --seed 1 --size 256x256 --view front
+                        --character builtin -o ${OUT}/single.png -q
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "single render failed (${rc}): ${err}")
+endif()
+file(SHA256 ${png} a)
+file(SHA256 ${OUT}/single.png b)
+if(NOT a STREQUAL b)
+  message(FATAL_ERROR "the item's BML rendered alone differs from the grid's still")
+endif()
+file(READ ${OUT}/manifest.csv manifest)
+if(NOT manifest MATCHES ",${a},")
+  message(FATAL_ERROR "the manifest does not hold the still's SHA-256 ${a}")
+endif()
+
+file(WRITE ${OUT}/bad.json "{\"format\": \"vagus-grid\", \"version\": 1, \"emotions\": [\"glee\"]}")
+execute_process(COMMAND ${RENDER} --grid ${OUT}/bad.json --out ${OUT}/x
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "/emotions/0: unknown emotion 'glee'")
+  message(FATAL_ERROR "a bad grid gave status ${rc}: ${err}")
+endif()
+file(MAKE_DIRECTORY ${OUT}/empty)
+execute_process(COMMAND ${RENDER} --merge-manifests ${OUT}/empty
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "no manifest-<i>-of-<N>.csv")
+  message(FATAL_ERROR "merging nothing gave status ${rc}: ${err}")
+endif()
+file(REMOVE_RECURSE ${OUT})
