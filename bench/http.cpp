@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "loopback.h"
 #include "vagus/http/http_server.h"
 #include "vagus/image_io.h"
 
@@ -90,18 +91,7 @@ BENCHMARK(BM_JpegEncode)
     ->Args({640, 480, 0})
     ->Unit(benchmark::kMillisecond);
 
-int connect_to(std::uint16_t port) {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(port);
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
+using vagus::bench::connect_to;
 
 void BM_Publish(benchmark::State& state) {
   const int viewers = static_cast<int>(state.range(0));

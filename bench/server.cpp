@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "loopback.h"
 #include "vagus/server/daemon.h"
 #ifdef VAGUS_BENCH_RENDER
 #include "vagus/character_io.h"
@@ -37,29 +38,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-int connect_to(std::uint16_t port) {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  int one = 1;
-  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(port);
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
-void send_all(int fd, const std::string& s) {
-  std::size_t off = 0;
-  while (off < s.size()) {
-    ssize_t n = ::send(fd, s.data() + off, s.size() - off, MSG_NOSIGNAL);
-    if (n <= 0) return;
-    off += static_cast<std::size_t>(n);
-  }
-}
+using vagus::bench::connect_to;
+using vagus::bench::send_all;
 
 std::string attr(const std::string& line, const char* name) {
   std::string key = std::string(" ") + name + "=\"";

@@ -78,13 +78,15 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
 
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return errno_text("pipe", errno);
-  const std::vector<std::string> args = {
+  std::vector<std::string> args = {
       options.ffmpeg, "-hide_banner", "-nostats", "-loglevel", "error", "-y",
       "-f", "rawvideo", "-pix_fmt", "rgba",
       "-s", std::to_string(options.width) + "x" + std::to_string(options.height),
       "-r", number(options.fps), "-i", "-",
-      "-c:v", "libx264", "-preset", options.preset, "-crf", std::to_string(options.crf),
-      "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", videoTmp_.string()};
+      "-c:v", "libx264", "-preset", options.preset, "-crf", std::to_string(options.crf)};
+  if (options.threads > 0) args.insert(args.end(), {"-threads", std::to_string(options.threads)});
+  args.insert(args.end(), {"-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4",
+                           videoTmp_.string()});
   std::string error;
   pid_ = spawn(args, fds[0], -1, logTmp_, error);
   ::close(fds[0]);

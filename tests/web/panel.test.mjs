@@ -283,7 +283,9 @@ test('moving sliders ends no block: another client\'s and a preset play on', { s
     // Sliders up and down: an AU raised, then lowered; a tone; an effector set directly.
     await page.focus('#au4');
     await page.keyboard.press('End');
-    await page.waitForTimeout(300);
+    // The raise must have gone out before the slider comes back (changes are coalesced).
+    await waitFor('AU4 raised by a shift', async () =>
+      /<vg:faceFacsShift id="au4" au="4" side="BOTH" amount="1"/.test((await page.textContent('#log')).slice(sentBefore)));
     await page.keyboard.press('Home');
     await page.focus('#tone-sympathetic');
     await page.keyboard.press('PageUp');
@@ -297,7 +299,8 @@ test('moving sliders ends no block: another client\'s and a preset play on', { s
       const ended = await page.$$eval('#feedback li', (els, id) => els.some((e) => e.textContent.includes(`id="${id}:end"`)), last);
       return ended && { sent, ids };
     });
-    assert.ok(pose.ids.length >= 3, `several pose blocks were sent (${pose.ids.length})`);
+    // At least the raise and the lowering; the tone and effector may share a block with it.
+    assert.ok(pose.ids.length >= 2, `several pose blocks were sent (${pose.ids.length})`);
     // Neither long block got an end, nor a warning: the sliders interrupted nothing.
     assert.ok(!other.lines.some((l) => l.includes('id="other_long:end"')), other.lines.join('\n'));
     assert.ok(!other.lines.some((l) => l.startsWith('<warningFeedback')), other.lines.join('\n'));

@@ -1,15 +1,17 @@
-# vagus-render: plays a BML file in virtual time and writes a still, a PNG sequence or an MP4.
+# vagus-render: plays a BML file in virtual time and writes a still, a PNG sequence or an MP4
+# (with the speech as its audio track, through vagus_media).
 # vagus_grid: stimulus sets (grid.h, docs/STIMULI.md), shared by vagus-render, tests/grid,
 # tests/gl_grid and bench/stimuli.cpp.
 add_library(vagus_grid STATIC grid.cpp)
 target_include_directories(vagus_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vagus_grid PUBLIC vagus_realizer vagus_renderer)
+target_link_libraries(vagus_grid PUBLIC vagus_realizer vagus_renderer vagus_media)
 vagus_target_defaults(vagus_grid)
 
 add_executable(vagus_render main.cpp render_job.cpp)
 set_target_properties(vagus_render PROPERTIES OUTPUT_NAME vagus-render)
 target_include_directories(vagus_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vagus_render PRIVATE vagus_grid vagus_realizer vagus_renderer Threads::Threads)
+target_link_libraries(vagus_render PRIVATE vagus_grid vagus_media vagus_realizer vagus_renderer
+                      Threads::Threads)
 vagus_target_defaults(vagus_render)
 
 # bench/stimuli.cpp measures the grid runner; bench/ is added after this folder, so link it

@@ -26,6 +26,7 @@
 #include "vagus/character_io.h"
 #include "vagus/expressions.h"
 #include "vagus/image_io.h"
+#include "vagus/media/video_writer.h"
 #include "vagus/realizer.h"
 #include "vagus/rig.h"
 #include "vagus/sidecar.h"
@@ -1222,93 +1223,9 @@ bool item_complete(const std::filesystem::path& dir, const Grid& g, const Item& 
 namespace {
 
 std::shared_ptr<const Character> load_character(const std::string& which, std::string& log) {
-  auto ends = [&](const char* suffix) {
-    const std::string s = lower(which), x = suffix;
-    return s.size() >= x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
-  };
-  if (which.empty()) return std::make_shared<Character>(load_default_character(&log));
-  if (which == "builtin") return std::make_shared<Character>(make_builtin_head());
-  if (which == "ict") {
-    auto neutral = find_asset(kIctNeutralAsset);
-    if (!neutral) {
-      log = "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS)";
-      return nullptr;
-    }
-    auto c = load_ict_facekit_cached(neutral->parent_path(), &log);
-    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
-  }
-  if (ends(".gltf") || ends(".glb")) {
-    auto c = load_gltf(which, &log);
-    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
-  }
-  log = "unknown character '" + which + "' (ict, builtin or a .gltf/.glb file)";
-  return nullptr;
+  auto c = vagus::load_character(which, &log);
+  return c ? std::make_shared<const Character>(std::move(*c)) : nullptr;
 }
-
-// ffmpeg as a child reading raw RGBA on its stdin (no shell: paths stay literal). It writes
-// "<file>.part" as MP4 and the caller renames it once ffmpeg succeeded.
-class VideoPipe {
- public:
-  bool open(const std::string& file, int width, int height, double fps, int crf, std::string& error) {
-    int fds[2];
-    if (pipe(fds) != 0) {
-      error = std::string("pipe: ") + std::strerror(errno);
-      return false;
-    }
-    const std::string size = std::to_string(width) + "x" + std::to_string(height);
-    const std::string rate = num(fps), crfText = std::to_string(crf);
-    pid_ = fork();
-    if (pid_ < 0) {
-      error = std::string("fork: ") + std::strerror(errno);
-      close(fds[0]);
-      close(fds[1]);
-      return false;
-    }
-    if (pid_ == 0) {
-      dup2(fds[0], 0);
-      close(fds[0]);
-      close(fds[1]);
-      // One encoder thread: the same frames always give the same bytes.
-      execlp("ffmpeg", "ffmpeg", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-             "-pix_fmt", "rgba", "-s", size.c_str(), "-r", rate.c_str(), "-i", "-", "-c:v",
-             "libx264", "-preset", "medium", "-crf", crfText.c_str(), "-threads", "1", "-pix_fmt",
-             "yuv420p", "-movflags", "+faststart", "-f", "mp4", file.c_str(),
-             static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(fds[0]);
-    out_ = fdopen(fds[1], "wb");
-    if (!out_) {
-      error = "fdopen failed";
-      return false;
-    }
-    return true;
-  }
-  bool write(const Frame& frame) {
-    return out_ && std::fwrite(frame.rgba.data(), 1, frame.rgba.size(), out_) == frame.rgba.size();
-  }
-  bool close_and_wait(std::string& error) {
-    if (out_) std::fclose(out_);
-    out_ = nullptr;
-    if (pid_ <= 0) return false;
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
-    error = WIFEXITED(status) && WEXITSTATUS(status) == 127
-                ? "ffmpeg not found on PATH"
-                : "ffmpeg failed (status " + std::to_string(status) + ")";
-    return false;
-  }
-  ~VideoPipe() {
-    std::string ignored;
-    if (pid_ > 0) close_and_wait(ignored);
-  }
-
- private:
-  pid_t pid_ = -1;
-  FILE* out_ = nullptr;
-};
 
 json timeline_entry(std::uint64_t frame, const FaceState& s) {
   json j = make_sidecar(s, {});
@@ -1504,13 +1421,17 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
 
   if (g.video) {
     Realizer realizer = m.make_realizer(item, bml);
-    VideoPipe pipeOut;
-    const std::string part = (dir / files.mp4).string() + ".part";
-    if (!pipeOut.open(part, m.renderer->width(), m.renderer->height(), g.frameRate, g.crf, error)) {
+    media::VideoWriter videoOut;
+    media::VideoOptions vo;
+    vo.width = m.renderer->width();
+    vo.height = m.renderer->height();
+    vo.fps = g.frameRate;
+    vo.crf = g.crf;
+    vo.threads = 1;  // the same frames always give the same bytes
+    if (error = videoOut.open(dir / files.mp4, vo); !error.empty()) {
       result.error = error;
       return result;
     }
-    std::signal(SIGPIPE, SIG_IGN);  // a dying ffmpeg must give an error, not kill us
     json timeline = json::array();
     FaceState last;
     std::uint64_t frame = 0;
@@ -1519,26 +1440,22 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
       if (t > g.videoDuration - 1e-9) break;  // S seconds give S * fps frames
       realizer.step(t);
       last = m.finish_state(realizer, item);
-      if (!pipeOut.write(m.renderer->draw(last))) {
-        pipeOut.close_and_wait(error);
-        result.error = "writing to ffmpeg failed: " + error;
+      const Frame drawn = m.renderer->draw(last);
+      if (!videoOut.add_frame(drawn.rgba.data(), drawn.rgba.size(), t)) {
+        result.error = "writing to ffmpeg failed: " + videoOut.finish().error;
         return result;
       }
       timeline.push_back(timeline_entry(frame, last));
     }
     const std::string problems = Impl::warnings(realizer);
-    if (!pipeOut.close_and_wait(error)) {
-      result.error = error;
-      return result;
-    }
     if (!problems.empty()) {
+      videoOut.abort();
       result.error = "the generated BML was not realized cleanly: " + problems;
       return result;
     }
-    std::error_code ec;
-    fs::rename(part, dir / files.mp4, ec);
-    if (ec) {
-      result.error = "cannot rename " + part + ": " + ec.message();
+    // The file is renamed into place only once ffmpeg has finished it.
+    if (const media::VideoResult done = videoOut.finish(); !done.ok) {
+      result.error = done.error;
       return result;
     }
     result.mp4 = keep(files.mp4);

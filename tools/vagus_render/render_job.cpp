@@ -32,23 +32,8 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }
 
 std::shared_ptr<const Character> load_character(const std::string& which, std::string& log) {
-  if (which.empty()) return std::make_shared<Character>(load_default_character(&log));
-  if (which == "builtin") return std::make_shared<Character>(make_builtin_head());
-  if (which == "ict") {
-    auto neutral = find_asset(kIctNeutralAsset);
-    if (!neutral) {
-      log = "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS)";
-      return nullptr;
-    }
-    auto c = load_ict_facekit_cached(neutral->parent_path(), &log);
-    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
-  }
-  if (ends_with(which, ".gltf") || ends_with(which, ".glb")) {
-    auto c = load_gltf(which, &log);
-    return c ? std::make_shared<Character>(std::move(*c)) : nullptr;
-  }
-  log = "unknown character '" + which + "' (ict, builtin or a .gltf/.glb file)";
-  return nullptr;
+  auto c = vagus::load_character(which, &log);
+  return c ? std::make_shared<const Character>(std::move(*c)) : nullptr;
 }
 
 void apply_overrides(const Job& job, FaceState& state) {

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "vagus/character.h"
 
@@ -65,6 +66,11 @@ std::optional<Character> load_ict_facekit_cached(const std::filesystem::path& fa
 
 // ICT-FaceKit if found along the asset search path, else the built-in head.
 Character load_default_character(std::string* log);
+
+// A character by the name tools use: "" (the default above), "ict" (ICT-FaceKit, no fallback),
+// "builtin", or a .gltf/.glb file. nullopt when it cannot be loaded; `log` says why (and, on
+// success, where it came from).
+std::optional<Character> load_character(std::string_view which, std::string* log);
 
 // glTF 2.0 (.gltf with external or embedded buffers, or .glb): meshes (all primitives merged,
 // node transforms applied), materials, textures (decoded to RGBA8), morph targets (sparse

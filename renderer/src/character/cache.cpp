@@ -7,6 +7,7 @@
 // A file that is short, has another magic, version or key, or whose payload hash differs is
 // rejected; the caller then imports again and rewrites it.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -382,6 +383,39 @@ Character load_default_character(std::string* log) {
   Character c = make_builtin_head();
   if (log) *log += "character: builtin-head (generated)\n";
   return c;
+}
+
+std::optional<Character> load_character(std::string_view which, std::string* log) {
+  auto ends_with = [&](std::string_view suffix) {
+    if (which.size() < suffix.size()) return false;
+    for (std::size_t i = 0; i < suffix.size(); ++i)
+      if (std::tolower(static_cast<unsigned char>(which[which.size() - suffix.size() + i])) !=
+          suffix[i])
+        return false;
+    return true;
+  };
+  if (which.empty()) return load_default_character(log);
+  if (which == "builtin") return make_builtin_head();
+  if (which == "ict") {
+    auto neutral = find_asset(kIctNeutralAsset);
+    if (!neutral) {
+      if (log) *log += "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS)";
+      return std::nullopt;
+    }
+    std::string local;
+    auto c = load_ict_facekit_cached(neutral->parent_path(), &local);
+    if (log) *log += local;
+    return c;
+  }
+  if (ends_with(".gltf") || ends_with(".glb")) {
+    std::string error;
+    auto c = load_gltf(std::filesystem::path(std::string(which)), &error);
+    if (log) *log += error;
+    return c;
+  }
+  if (log)
+    *log += "unknown character '" + std::string(which) + "' (ict, builtin or a .gltf/.glb file)";
+  return std::nullopt;
 }
 
 }  // namespace vagus

@@ -58,6 +58,9 @@ struct VideoOptions {
   std::string preset = "medium";  // libx264 preset ("veryfast" for live recording)
   double timeOrigin = 0.0;        // realizer time of frame 0 and of audio sample 0
   std::string ffmpeg = "ffmpeg";  // the program, looked up on PATH
+  // libx264 threads; 0 lets ffmpeg choose. 1 makes the same frames give the same bytes
+  // (stimulus sets compare checksums across shards and machines).
+  int threads = 0;
   int aacRate = kDefaultAacRate;
   int aacBitrateKbps = kDefaultAacBitrateKbps;
   // ffmpeg's nice value relative to this process (0..19): a live recorder lowers it so that
