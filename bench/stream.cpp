@@ -55,7 +55,7 @@ bool fill(int fd, std::string& buf, std::size_t want, double timeout) {
     if (left.count() <= 0) return false;
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-    ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
+    ssize_t n = ::read(fd, chunk, sizeof chunk);  // read(): also the daemon's stdout pipe
     if (n <= 0) return false;
     buf.append(chunk, static_cast<std::size_t>(n));
   }
@@ -152,6 +152,7 @@ std::size_t mouth_change(const std::string& a, const std::string& b, int w, int 
 
 constexpr int kW = 640, kH = 480;
 constexpr std::size_t kChangedPixels = 300;
+constexpr int kLiveWaitMs = 10;  // a frame that took longer to arrive was drawn after we asked
 
 const char* kJawDrop = R"(<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmlext="http://www.bml-initiative.org/bml/coreextensions-1.0" id="jaw%d">
   <bmlext:faceFacs id="au26" au="26" side="BOTH" amount="1" start="0" attackPeak="0.001" relax="0.5" end="0.6"/>
@@ -174,10 +175,17 @@ void BM_BmlToStreamedFrame(benchmark::State& state) {
   std::vector<double> ms;
   int n = 0;
   for (auto _ : state) {
-    // A neutral baseline: a frame drawn after the last jaw drop has relaxed.
+    // A neutral baseline: a live frame drawn after the last jaw drop has relaxed. Frames that
+    // waited in the socket's buffers during the pause are old; one that had to be waited for
+    // is live.
     std::this_thread::sleep_for(std::chrono::milliseconds(900));
     std::string base;
-    for (int i = 0; i < 3; ++i) base = raw.next(10.0, nullptr);
+    for (int i = 0; i < 200; ++i) {
+      const auto asked = Clock::now();
+      Clock::time_point got{};
+      base = raw.next(10.0, &got);
+      if (base.empty() || got - asked > std::chrono::milliseconds(kLiveWaitMs)) break;
+    }
     if (base.size() != static_cast<std::size_t>(kW) * kH * 4) {
       state.SkipWithError("no frames");
       break;
