@@ -37,8 +37,17 @@ const char* axis_name(HeadAxis axis) {
   }
   return "yaw";
 }
+const char* eye_axis_name(EyeAxis axis) {
+  switch (axis) {
+    case EyeAxis::Pitch: return "pitch";
+    case EyeAxis::Lid: return "lid";
+    case EyeAxis::Yaw: break;
+  }
+  return "yaw";
+}
 const char* kind_name(TrackKind kind) {
   switch (kind) {
+    case TrackKind::Eye: return "eye";
     case TrackKind::Tone: return "tone";
     case TrackKind::Effector: return "effector";
     case TrackKind::Head: return "head";
@@ -48,10 +57,13 @@ const char* kind_name(TrackKind kind) {
 }
 
 // Value range of a track in file units.
-std::pair<double, double> value_range(TrackKind kind) {
-  switch (kind) {
+std::pair<double, double> value_range(const ClipTrack& track) {
+  switch (track.kind) {
     case TrackKind::Tone: return {0.0, 100.0};
     case TrackKind::Head: return {-180.0, 180.0};
+    case TrackKind::Eye:
+      if (track.eyeAxis != EyeAxis::Lid) return {-90.0, 90.0};
+      break;
     case TrackKind::ActionUnit:
     case TrackKind::Effector: break;
   }
@@ -180,6 +192,11 @@ ClipSample Clip::sample(double t, float amount) const {
                                          : out.headRoll) = rad;
         break;
       }
+      case TrackKind::Eye:
+        out.eyes[static_cast<std::size_t>(eye_channel(track.eye, track.eyeAxis))] =
+            track.eyeAxis == EyeAxis::Lid ? std::clamp(v, 0.0f, 1.0f)
+                                          : static_cast<float>(v / kDegrees);
+        break;
     }
   }
   if (!gaze.empty()) {
@@ -221,9 +238,9 @@ bool parse_handle(detail::JsonContext& ctx, const json& key, const std::string& 
 }
 
 void parse_track(detail::JsonContext& ctx, const json& object, const std::string& where,
-                 Clip& clip) {
+                 int version, Clip& clip) {
   if (!ctx.is_object(object, where)) return;
-  ctx.unknown_fields(object, where, {"type", "au", "side", "tone", "effector", "axis",
+  ctx.unknown_fields(object, where, {"type", "au", "side", "tone", "effector", "axis", "eye",
                                      "interpolation", "keys", "note"});
   ClipTrack track;
   const auto type = ctx.string(object, where, "type", true);
@@ -264,9 +281,27 @@ void parse_track(detail::JsonContext& ctx, const json& object, const std::string
       else if (s == "roll") track.axis = HeadAxis::Roll;
       else ctx.error(pointer_append(where, "axis"), "axis \"" + *axis + "\" is not yaw, pitch or roll");
     }
+  } else if (t == "eye" && version >= 2) {
+    track.kind = TrackKind::Eye;
+    if (const auto eye = ctx.string(object, where, "eye", true)) {
+      const std::string s = detail::lower(*eye);
+      if (s == "left") track.eye = Side::Left;
+      else if (s == "right") track.eye = Side::Right;
+      else ctx.error(pointer_append(where, "eye"), "eye \"" + *eye + "\" is not left or right");
+    }
+    if (const auto axis = ctx.string(object, where, "axis", true)) {
+      const std::string s = detail::lower(*axis);
+      if (s == "yaw") track.eyeAxis = EyeAxis::Yaw;
+      else if (s == "pitch") track.eyeAxis = EyeAxis::Pitch;
+      else if (s == "lid") track.eyeAxis = EyeAxis::Lid;
+      else ctx.error(pointer_append(where, "axis"), "eye axis \"" + *axis + "\" is not yaw, pitch or lid");
+    }
+  } else if (t == "eye") {
+    ctx.error(pointer_append(where, "type"), "eye tracks need \"version\": 2");
+    return;
   } else {
     ctx.error(pointer_append(where, "type"),
-              "track type \"" + *type + "\" is not au, tone, effector or head (gaze goes in /gaze)");
+              "track type \"" + *type + "\" is not au, tone, effector, head or eye (gaze goes in /gaze)");
     return;
   }
   Interpolation fallback = Interpolation::Linear;
@@ -286,7 +321,7 @@ void parse_track(detail::JsonContext& ctx, const json& object, const std::string
                           std::to_string(kMaxKeysPerTrack) + ")");
     return;
   }
-  const auto [lo, hi] = value_range(track.kind);
+  const auto [lo, hi] = value_range(track);
   for (std::size_t k = 0; k < keys->size(); ++k) {
     const std::string e = pointer_append(kwhere, k);
     const json& key = (*keys)[k];
@@ -385,7 +420,8 @@ ClipReadResult read_clip(std::string_view text, const std::string& file) {
   detail::JsonContext ctx(text, file, result.issues);
   const auto root = ctx.parse();
   if (!root || !ctx.is_object(*root, "")) return result;
-  if (!ctx.header(*root, kClipFormat, kClipVersion)) return result;
+  int version = kClipVersion;
+  if (!ctx.header(*root, kClipFormat, kClipVersion, kOldestClipVersion, &version)) return result;
   ctx.unknown_fields(*root, "", {"format", "version", "name", "description", "tracks", "gaze", "note"});
   Clip clip;
   clip.file = file;
@@ -400,7 +436,7 @@ ClipReadResult read_clip(std::string_view text, const std::string& file) {
                                std::to_string(kMaxClipTracks) + ")");
     } else {
       for (std::size_t i = 0; i < tracks->size(); ++i) {
-        parse_track(ctx, (*tracks)[i], pointer_append("/tracks", i), clip);
+        parse_track(ctx, (*tracks)[i], pointer_append("/tracks", i), version, clip);
       }
     }
   }
@@ -443,6 +479,10 @@ std::string write_clip(const Clip& clip) {
         t["effector"] = kEffectorNames[static_cast<std::size_t>(track.effector)];
         break;
       case TrackKind::Head: t["axis"] = axis_name(track.axis); break;
+      case TrackKind::Eye:
+        t["eye"] = track.eye == Side::Right ? "right" : "left";
+        t["axis"] = eye_axis_name(track.eyeAxis);
+        break;
     }
     json keys = json::array();
     for (const auto& key : track.keys) {

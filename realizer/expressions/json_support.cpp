@@ -351,19 +351,24 @@ bool JsonContext::is_object(const json& value, const std::string& pointer) {
   return false;
 }
 
-bool JsonContext::header(const json& root, std::string_view format, int version) {
+bool JsonContext::header(const json& root, std::string_view format, int version, int oldest,
+                         int* read) {
   const auto f = string(root, "", "format", true);
   if (f && *f != format) {
     error("/format", "format \"" + *f + "\" is not \"" + std::string(format) + "\"");
     return false;
   }
   const auto v = number(root, "", "version", true, 0, 1e9);
-  if (v && *v != version) {
+  if (oldest < 0) oldest = version;
+  if (v && (*v < oldest || *v > version || std::floor(*v) != *v)) {
     std::ostringstream msg;
-    msg << "version " << *v << " is not supported (this reader knows version " << version << ")";
+    msg << "version " << *v << " is not supported (this reader knows version ";
+    if (oldest == version) msg << version << ")";
+    else msg << oldest << " to " << version << ")";
     error("/version", msg.str());
     return false;
   }
+  if (v && read != nullptr) *read = static_cast<int>(*v);
   return f && v;
 }
 

@@ -63,7 +63,10 @@ class JsonContext {
                                        std::string_view key);
   bool is_object(const json& value, const std::string& pointer);
   // Header check: "format" must equal `format`, "version" must be 1.
-  bool header(const json& root, std::string_view format, int version);
+  // format must match; version must lie in oldest..version (oldest < 0: exactly version).
+  // The version read goes to *read.
+  bool header(const json& root, std::string_view format, int version, int oldest = -1,
+              int* read = nullptr);
   // Warns about every key of `object` not in `known` (typos must not pass silently).
   void unknown_fields(const json& object, const std::string& pointer,
                       std::initializer_list<std::string_view> known);

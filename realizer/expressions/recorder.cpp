@@ -58,6 +58,8 @@ void ClipRecorder::add(const FaceState& state) {
   f.effectors = state.effectors;
   f.head = state.head;
   f.gaze = state.gazeTarget;
+  f.leftEye = state.leftEye;
+  f.rightEye = state.rightEye;
   if (!times_.empty() && state.time <= times_.back()) {
     frames_.back() = f;  // same instant (or a clock that did not advance): newest wins
     return;
@@ -136,6 +138,24 @@ Clip ClipRecorder::finish(const std::string& name) const {
     scalar([](const Frame& f) { return f.head.pitch * kDeg; }, 0.0f, tol, track);
     track.axis = HeadAxis::Roll;
     scalar([](const Frame& f) { return f.head.roll * kDeg; }, 0.0f, tol, track);
+  }
+  if (options_.eyes) {
+    constexpr float kDeg = static_cast<float>(180.0 / std::numbers::pi);
+    const float angle = options_.eyeToleranceDegrees, lid = options_.lidTolerance;
+    for (Side eye : {Side::Left, Side::Right}) {
+      ClipTrack track;
+      track.kind = TrackKind::Eye;
+      track.eye = eye;
+      auto of = [eye](const Frame& f) -> const EyeState& {
+        return eye == Side::Right ? f.rightEye : f.leftEye;
+      };
+      track.eyeAxis = EyeAxis::Yaw;
+      scalar([&](const Frame& f) { return of(f).yaw * kDeg; }, 0.0f, angle, track);
+      track.eyeAxis = EyeAxis::Pitch;
+      scalar([&](const Frame& f) { return of(f).pitch * kDeg; }, 0.0f, angle, track);
+      track.eyeAxis = EyeAxis::Lid;
+      scalar([&](const Frame& f) { return of(f).lidClosure; }, 0.0f, lid, track);
+    }
   }
   if (options_.gaze) {
     const Vec3f rest = FaceState{}.gazeTarget;

@@ -773,6 +773,32 @@ struct Oculomotor::Impl {
     state.gazeTarget = to_f(fix);
     state.head = head;
     state.blinkCount = blinks;
+    apply_eye_override(targets.eyeOverride, state);
+  }
+
+  // Eyes given directly (a clip's eye tracks) move the model's output toward them by the
+  // override's weight; the model's own state (fixation, saccades, blinks) runs on beneath.
+  void apply_eye_override(const EyeOverride& e, FaceState& state) const {
+    const float w = std::isfinite(e.weight) ? std::clamp(e.weight, 0.0f, 1.0f) : 0.0f;
+    if (w <= 0.0f || !e.any()) return;
+    auto blend = [&](float& own, EyeChannel c, double lo, double hi) {
+      const float v = e.value[static_cast<std::size_t>(c)];
+      if (!std::isfinite(v)) return;
+      const float to = w >= 1.0f ? v : own + (v - own) * w;  // exact at full weight
+      own = static_cast<float>(std::clamp(static_cast<double>(to), lo, hi));
+    };
+    for (Side side : {Side::Left, Side::Right}) {
+      EyeState& eye = side == Side::Left ? state.leftEye : state.rightEye;
+      const int base = side == Side::Left ? 0 : 3;
+      blend(eye.yaw, static_cast<EyeChannel>(base), -eyeYawMax, eyeYawMax);
+      blend(eye.pitch, static_cast<EyeChannel>(base + 1), -eyeDownMax, eyeUpMax);
+      blend(eye.lidClosure, static_cast<EyeChannel>(base + 2), 0.0, 1.0);
+    }
+    if (e.fixation) {
+      Vec3f& g = state.gazeTarget;
+      const Vec3f& f = *e.fixation;
+      g = w >= 1.0f ? f : Vec3f{g.x + (f.x - g.x) * w, g.y + (f.y - g.y) * w, g.z + (f.z - g.z) * w};
+    }
   }
 };
 

@@ -551,6 +551,9 @@ struct Realizer::Impl {
     std::array<double, 3> headStart{-kInfinity, -kInfinity, -kInfinity};
     std::array<float, 3> headValue{};
     std::array<float, 3> headWeight{};
+    // Eye tracks of running clips: the clip started last wins.
+    double eyeStart = -kInfinity;
+    out.eyeOverride = EyeOverride{};
     auto intensity = [&](int au, Side side, float value, float w) {
       if (au <= 0 || au >= kMaxActionUnit) return;
       if (side != Side::Right) {
@@ -632,9 +635,20 @@ struct Realizer::Impl {
               headValue[k] = *axes[k];
               headWeight[k] = w;
             }
+            std::optional<Vec3f> clipGaze;
+            if (s.gaze) clipGaze = s.gaze->position ? s.gaze->position : find_target(s.gaze->target);
+            const bool eyes = std::any_of(s.eyes.begin(), s.eyes.end(),
+                                          [](float v) { return !std::isnan(v); });
+            if (eyes && b.start() >= eyeStart) {
+              // The recorded eyes themselves, over what the oculomotor system makes of the
+              // gaze keys (it still plans from them, so the eyes carry on after the clip).
+              eyeStart = b.start();
+              out.eyeOverride.value = s.eyes;
+              out.eyeOverride.weight = w;
+              out.eyeOverride.fixation = clipGaze;
+            }
             if (s.gaze && b.start() >= gazeStart) {
-              std::optional<Vec3f> p = s.gaze->position;
-              if (!p) p = find_target(s.gaze->target);
+              const std::optional<Vec3f>& p = clipGaze;
               if (p) {
                 gazeStart = b.start();
                 gaze = GazeRequest{*p, s.gaze->target, GazeInfluence::Eyes, 0.0f, "", b.start(),
@@ -788,6 +802,7 @@ double Realizer::next_event_time() const { return impl_->next_event_time(); }
 const FaceState& Realizer::state() const { return impl_->state; }
 const ChannelTargets& Realizer::channel_targets() const { return impl_->targetsNow; }
 std::size_t Realizer::active_blocks() const { return impl_->blocks.size(); }
+void Realizer::add_clip(Clip clip) { impl_->clips.add(std::move(clip)); }
 double Realizer::now() const { return impl_->now; }
 std::vector<SpeechAudio> Realizer::speech_audio() const { return impl_->speech_audio(); }
 

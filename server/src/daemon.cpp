@@ -8,9 +8,13 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cctype>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <unordered_map>
@@ -21,6 +25,7 @@
 
 #include <asio.hpp>
 
+#include "vagus/clip.h"
 #include "vagus/feedback.h"
 
 namespace vagus::server {
@@ -133,6 +138,18 @@ struct Daemon::Impl {
   // Instructions taken by a TickSink and not yet answered, per client: like a live block,
   // an owed answer keeps a half-closed connection open.
   std::unordered_map<ClientId, std::size_t> owedReplies;
+  // A performance being recorded as a clip (<?vagus clip start PATH?>): every state the
+  // realizer produces, ticks and events alike, until <?vagus clip stop?> or shutdown.
+  struct ClipTake {
+    ClientId client = 0;
+    std::filesystem::path file;
+    std::string asked;       // the path as the client wrote it
+    double start = 0.0;
+    ClipRecorder recorder;
+    bool full = false;       // maxClipSeconds reached: no more frames
+  };
+  std::optional<ClipTake> clipTake;
+  std::thread clipWriter;    // writes the last finished take's file off the clock thread
 
   // ---- any thread ---------------------------------------------------------------------------
   std::atomic<std::size_t> clients{0}, activeBlocks{0};
@@ -502,6 +519,7 @@ struct Daemon::Impl {
       lastStep = next;
       collect(batch);
       report_speech();
+      record_clip(batch);
       if (tick <= next) {
         ++tickIndex;
         ++ticks;
@@ -515,8 +533,100 @@ struct Daemon::Impl {
       realizer.step(target);
       lastStep = target;
       report_speech();
+      record_clip(batch);
     }
     collect(batch);
+  }
+
+  // ---- clip recording ----
+  void record_clip(std::vector<Output>& batch) {
+    if (!clipTake || clipTake->full) return;
+    if (lastStep - clipTake->start > opt.maxClipSeconds) {
+      clipTake->full = true;
+      reply(clipTake->client,
+            warning_line("", bml::WarningType::CannotCreateBehavior,
+                         "clip " + clipTake->asked + " is full: max-clip-seconds=" +
+                             format_time(opt.maxClipSeconds) +
+                             " reached, later frames are not recorded"),
+            batch);
+      return;
+    }
+    clipTake->recorder.add(realizer.state());
+  }
+
+  void clip_instruction(ClientId client, std::string_view argument, std::vector<Output>& batch) {
+    auto refuse = [&](const std::string& why) {
+      reply(client, warning_line("", bml::WarningType::ParsingFailure, why), batch);
+    };
+    std::istringstream words{std::string(argument)};
+    std::string verb;
+    words >> verb;
+    std::string path;
+    std::getline(words >> std::ws, path);
+    while (!path.empty() && std::isspace(static_cast<unsigned char>(path.back()))) path.pop_back();
+    if (verb == "start") {
+      if (clipTake) return refuse("a clip is already being recorded (" + clipTake->asked + ")");
+      if (path.empty()) return refuse("<?vagus clip start PATH?> needs a path (a .json file)");
+      if (printable(path) != path) return refuse("clip path with control characters refused");
+      std::filesystem::path file(path);
+      if (file.extension() != ".json")
+        return refuse("clip " + path + " not recorded: the path must end in .json");
+      if (file.is_relative()) file = std::filesystem::path(opt.outputDir) / file;
+      file = file.lexically_normal();
+      clipTake.emplace();
+      clipTake->client = client;
+      clipTake->file = file;
+      clipTake->asked = path;
+      clipTake->start = lastStep;
+      clipTake->recorder.add(realizer.state());
+      reply(client, "<?vagus clip start " + file.string() + "?>", batch);
+    } else if (verb == "stop") {
+      if (!clipTake) return refuse("<?vagus clip stop?> with no clip being recorded");
+      finish_clip(client);
+    } else {
+      refuse("<?vagus clip " + printable(argument) + "?>: expected clip start PATH or clip stop");
+    }
+  }
+
+  // Ends the take now: the clip is playable by vg:animation at once (named after the file),
+  // and its file is written off the clock thread; the answer goes to `client` then.
+  void finish_clip(ClientId client) {
+    ClipTake take = std::move(*clipTake);
+    clipTake.reset();
+    if (!take.full) take.recorder.add(realizer.state());
+    Clip clip = take.recorder.finish(take.file.stem().string());
+    std::size_t keys = clip.gaze.size();
+    for (const auto& track : clip.tracks) keys += track.keys.size();
+    const std::string summary = "frames=" + std::to_string(take.recorder.frames()) +
+                                " tracks=" + std::to_string(clip.tracks.size()) +
+                                " keys=" + std::to_string(keys) +
+                                " duration=" + format_time(lastStep - take.start) +
+                                " name=" + clip.name + (take.full ? " full=1" : "");
+    std::string text = write_clip(clip);
+    realizer.add_clip(std::move(clip));
+    if (clipWriter.joinable()) clipWriter.join();
+    ++owedReplies[client];
+    clipWriter = std::thread([this, client, file = take.file, text = std::move(text), summary] {
+      // Written beside its final name and renamed into place: a clip is never seen half written.
+      std::error_code ec;
+      if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
+      const std::filesystem::path part = file.string() + ".part";
+      bool ok = false;
+      {
+        std::ofstream out(part, std::ios::binary | std::ios::trunc);
+        out << text;
+        ok = static_cast<bool>(out.flush());
+      }
+      if (ok) std::filesystem::rename(part, file, ec);
+      if (!ok || ec) {
+        std::filesystem::remove(part, ec);
+        sink_reply(client, warning_line("", bml::WarningType::CannotCreateBehavior,
+                                        "clip " + file.string() + " not written (" + summary +
+                                            "): cannot write the file"));
+        return;
+      }
+      sink_reply(client, "<?vagus clip stop " + summary + " " + file.string() + "?>");
+    });
   }
 
   void report_speech() {
@@ -591,6 +701,10 @@ struct Daemon::Impl {
       for (const auto& sink : sinks) s += sink->status();
       s += "?>";
       reply(in.client, std::move(s), batch);
+    } else if (command == "clip") {
+      std::string argument;
+      std::getline(words >> std::ws, argument);
+      clip_instruction(in.client, argument, batch);
     } else {
       std::string argument;
       std::getline(words >> std::ws, argument);
@@ -603,7 +717,7 @@ struct Daemon::Impl {
       std::string why = command == "still" || command == "record"
                             ? "<?vagus " + command + " ...?> needs live rendering, which is off here"
                             : "unknown instruction <?vagus " + printable(in.text) +
-                                  "?> (known: advance S, time, status, still PATH, record start PATH, record stop)";
+                                  "?> (known: advance S, time, status, clip start PATH, clip stop, still PATH, record start PATH, record stop)";
       reply(in.client, warning_line("", bml::WarningType::ParsingFailure, std::move(why)), batch);
     }
   }
@@ -663,6 +777,7 @@ struct Daemon::Impl {
             double now = std::max(current_time(), lastStep);
             advance_to(now, batch);
             for (auto& sink : sinks) sink->shutting_down(now, realizer.state());
+            if (clipTake) finish_clip(clipTake->client);  // an open take is kept, like a recording
             realizer.end_all(now);
             collect(batch);
             running = false;
@@ -694,6 +809,7 @@ struct Daemon::Impl {
       }
     }
     for (auto& sink : sinks) sink->stop();
+    if (clipWriter.joinable()) clipWriter.join();
     // stop() has answered everything its sink had taken (a sink finishes its work there):
     // those answers go out with the final flush. Anything else left in the inbox arrived
     // after shutdown began and is not performed.

@@ -65,6 +65,12 @@ std::string daemon_usage() {
          num(d.maxAdvance) + ")\n"
          "  --shutdown-timeout S         time clients get to read final feedback (" +
          num(d.shutdownTimeout) + ")\n"
+         "expressions and clips (docs/EXPRESSIONS.md):\n"
+         "  --expressions DIR            user expression bundles (vg:emotion); repeatable,\n"
+         "                               a later directory wins a name\n"
+         "  --clips DIR                  key-frame clips (vg:animation); repeatable\n"
+         "  --max-clip-seconds S         longest <?vagus clip start PATH?> take (" +
+         num(d.maxClipSeconds) + ")\n"
          "live rendering (the default character, drawn at the rate below):\n"
          "  --no-render                  no character, no GL; stills are refused\n"
          "  --render-size WxH            frame size (" + std::to_string(r.width) + "x" +
@@ -72,7 +78,7 @@ std::string daemon_usage() {
          "  --render-fps FPS             frames per second, 0: no rendering (" + num(r.fps) +
          ")\n"
          "  --window                     draw into a GLFW window instead of offscreen\n"
-         "  --output-dir DIR             where relative <?vagus still PATH?> paths go (" +
+         "  --output-dir DIR             where relative still, record and clip paths go (" +
          r.outputDir + ")\n"
          "  --still-on-exit PATH         a still (PNG + JSON sidecar) of the face at shutdown\n"
          "  --max-pending-stills N       stills queued at once before refusing (" +
@@ -209,7 +215,14 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
     } else if (arg == "--output-dir") {
       ok = need();
       r.outputDir = value;
+      d.outputDir = value;
       if (ok && value.empty()) ok = false, out.message = "--output-dir needs a directory";
+    } else if (arg == "--clips" || arg == "--expressions") {
+      ok = need();
+      if (ok && value.empty()) ok = false, out.message = arg + " needs a directory";
+      if (ok) (arg == "--clips" ? d.realizer.clipDirectories : d.realizer.expressionDirectories).push_back(value);
+    } else if (arg == "--max-clip-seconds") {
+      ok = seconds(d.maxClipSeconds, 1.0, 86400.0);
     } else if (arg == "--still-on-exit") {
       ok = need();
       r.stillOnExit = value;

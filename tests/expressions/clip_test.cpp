@@ -281,7 +281,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadClip{"\"tracks\": [{\"type\": \"tone\", \"tone\": \"vagal\", \"keys\": [{\"time\": 0, \"value\": 1}]}]",
                 2, "/tracks/0/tone", "not sympathetic or parasympathetic"},
         BadClip{"\"tracks\": [\n{\"type\": \"wiggle\", \"keys\": []}]", 3, "/tracks/0/type",
-                "not au, tone, effector or head"},
+                "not au, tone, effector, head or eye"},
         BadClip{"\"tracks\": [{\"type\": \"au\", \"au\": 4, \"keys\": [\n {\"time\": 0, \"value\": 0,"
                 " \"interpolation\": \"bezier\", \"out\": {\"dt\": -0.1, \"dv\": 0}},\n"
                 " {\"time\": 1, \"value\": 1}]}]",
@@ -308,8 +308,13 @@ TEST(ClipFile, HeaderErrors) {
     EXPECT_FALSE(r.clip.has_value());
     return r.issues.empty() ? std::string() : r.issues[0].to_string();
   };
-  EXPECT_EQ(first_error("{\"format\": \"vagus-clip\", \"version\": 2, \"tracks\": []}"),
-            "h.json:1: /version: version 2 is not supported (this reader knows version 1)");
+  EXPECT_EQ(first_error("{\"format\": \"vagus-clip\", \"version\": 3, \"tracks\": []}"),
+            "h.json:1: /version: version 3 is not supported (this reader knows version 1 to 2)");
+  EXPECT_EQ(first_error("{\"format\": \"vagus-clip\", \"version\": 1.5, \"tracks\": []}"),
+            "h.json:1: /version: version 1.5 is not supported (this reader knows version 1 to 2)");
+  EXPECT_EQ(first_error("{\"format\": \"vagus-clip\", \"version\": 1, \"tracks\": [\n"
+                        "{\"type\": \"eye\", \"eye\": \"left\", \"axis\": \"yaw\", \"keys\": [{\"time\": 0, \"value\": 1}]}]}"),
+            "h.json:2: /tracks/0/type: eye tracks need \"version\": 2");
   EXPECT_EQ(first_error("{\"version\": 1}"), "h.json:1: missing required field \"format\"");
   EXPECT_NE(first_error("{\"format\": \"vagus-clip\",\n\"version\": 1,\n\"tracks\": [}")
                 .find("h.json:3: not valid JSON"),

@@ -1,6 +1,6 @@
 // Replay: a live performance recorded with ClipRecorder and played back through vg:animation
 // in a fresh Realizer gives the same FaceState channels, within the recorder's tolerances, at
-// every recorded frame (the gaze outside saccades, see below).
+// every recorded frame: AUs, tones, effectors, head, fixation point, eye angles and lids.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -96,10 +96,11 @@ TEST(Replay, RecordedPerformanceReplaysThroughVgAnimation) {
   std::ofstream(dir / "take1.json") << write_clip(clip);
 
   // A fresh realizer plays the clip at full weight from the first instant to the last
-  // (attackPeak at start, relax at end: no envelope ramps). The lids are not a clip channel:
-  // blinks are the oculomotor system's own, in the replay as in the performance.
+  // (attackPeak at start, relax at end: no envelope ramps). The replay runs with another seed:
+  // its own blinks, microsaccades and drift would differ, so every match below comes from the
+  // clip's eye tracks.
   RealizerOptions options;
-  options.seed = 7;
+  options.seed = 8;
   options.synthesizeSpeech = false;
   options.clipDirectories = {dir.string()};
   Realizer replay(options);
@@ -111,7 +112,6 @@ TEST(Replay, RecordedPerformanceReplaysThroughVgAnimation) {
   const double kPi = std::numbers::pi;
   const float slack = 1e-4f;  // float rounding through the file and the blend
   std::size_t compared = 0;
-  std::vector<double> gazeOff;  // times where the replayed fixation point is out of tolerance
   for (const auto& want : live) {
     replay.step(want.time);
     for (const auto& ev : replay.take_feedback())
@@ -134,31 +134,29 @@ TEST(Replay, RecordedPerformanceReplaysThroughVgAnimation) {
     ASSERT_NEAR(got.head.roll, want.head.roll, head) << at;
     const float dx = got.gazeTarget.x - want.gazeTarget.x, dy = got.gazeTarget.y - want.gazeTarget.y,
                 dz = got.gazeTarget.z - want.gazeTarget.z;
-    if (std::sqrt(dx * dx + dy * dy + dz * dz) > tol.gazeToleranceMetres + slack) gazeOff.push_back(want.time);
+    ASSERT_LE(std::sqrt(dx * dx + dy * dy + dz * dz), tol.gazeToleranceMetres + slack) << "gaze " << at;
+    // The eyes themselves: the recorded saccades, microsaccades, drift and blinks.
+    const double angle = tol.eyeToleranceDegrees * kPi / 180.0 + 1e-5;
+    const std::pair<const EyeState*, const EyeState*> eyes[2] = {{&got.leftEye, &want.leftEye},
+                                                                 {&got.rightEye, &want.rightEye}};
+    for (const auto& [g, w] : eyes) {
+      ASSERT_NEAR(g->yaw, w->yaw, angle) << "eye yaw " << at;
+      ASSERT_NEAR(g->pitch, w->pitch, angle) << "eye pitch " << at;
+      ASSERT_NEAR(g->lidClosure, w->lidClosure, tol.lidTolerance + slack) << "lid " << at;
+    }
     ++compared;
   }
   EXPECT_EQ(compared, live.size());
 
-  // Gaze: the clip holds the fixation point the live eyes had, and vg:animation hands each
-  // keyed change to the oculomotor system as a new gaze request, so the replayed eyes plan
-  // their own saccade (190 ms latency, then the main sequence) and arrive that much after
-  // the recorded ones. Outside those transits the fixation point is within tolerance; inside
-  // them it lags by at most the latency plus the saccade.
-  std::vector<double> transits;
-  for (std::size_t i = 1; i < live.size(); ++i) {
-    const Vec3f a = live[i - 1].gazeTarget, b = live[i].gazeTarget;
-    if (std::abs(a.x - b.x) + std::abs(a.y - b.y) + std::abs(a.z - b.z) > tol.gazeToleranceMetres)
-      transits.push_back(live[i].time);
+  // The check can fail: seed 8's own performance blinks and moves its eyes elsewhere.
+  const auto other = live_performance(8);
+  float lidApart = 0.0f, yawApart = 0.0f;
+  for (std::size_t i = 0; i < live.size(); ++i) {
+    lidApart = std::max(lidApart, std::abs(other[i].leftEye.lidClosure - live[i].leftEye.lidClosure));
+    yawApart = std::max(yawApart, std::abs(other[i].leftEye.yaw - live[i].leftEye.yaw));
   }
-  ASSERT_FALSE(transits.empty());  // the performance does shift its gaze
-  constexpr double kReplanLag = 0.19 + 0.15;  // saccade latency + a generous saccade duration
-  for (double t : gazeOff) {
-    bool inTransit = false;
-    for (double s : transits) inTransit = inTransit || (t >= s - 1.0 / kFps - 1e-9 && t <= s + kReplanLag);
-    EXPECT_TRUE(inTransit) << "gaze off at t = " << t << " outside any saccade of the recording";
-  }
-  EXPECT_LE(gazeOff.size(), static_cast<std::size_t>(kReplanLag * kFps + 1) * transits.size());
-  EXPECT_LT(gazeOff.size(), live.size() / 10);
+  EXPECT_GT(lidApart, 0.5f);
+  EXPECT_GT(yawApart, static_cast<float>(3 * tol.eyeToleranceDegrees * kPi / 180.0));
   fs::remove_all(dir);
 }
 

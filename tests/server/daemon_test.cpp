@@ -248,3 +248,22 @@ TEST(DaemonLibrary, SinkInstructionsAreAnsweredLaterAndKeepTheConnectionOpen) {
   daemon.request_shutdown();
   io.join();
 }
+
+TEST(DaemonOptions, LibrariesAndClipRecording) {
+  CommandLine cl;
+  ASSERT_EQ(parse({"--clips", "a", "--clips=b", "--expressions", "e", "--output-dir", "o",
+                   "--max-clip-seconds", "60"},
+                  cl),
+            CommandLineResult::Run)
+      << cl.message;
+  EXPECT_EQ(cl.daemon.realizer.clipDirectories, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(cl.daemon.realizer.expressionDirectories, (std::vector<std::string>{"e"}));
+  EXPECT_EQ(cl.daemon.outputDir, "o");
+  EXPECT_EQ(cl.render.outputDir, "o");
+  EXPECT_EQ(cl.daemon.maxClipSeconds, 60.0);
+  for (std::vector<const char*> bad : {std::vector<const char*>{"--clips", ""}, {"--clips"},
+                                       {"--max-clip-seconds", "0"}}) {
+    CommandLine c2;
+    EXPECT_EQ(parse(bad, c2), CommandLineResult::Error) << bad[0];
+  }
+}

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -38,6 +39,21 @@ struct HeadGesture {
          relax = 0.0, end = 0.0;
 };
 
+// Eye angles (radians) and lid closures (0..1) given directly, e.g. by a clip recorded from a
+// live performance: the oculomotor system still runs (so the eyes continue from there when
+// it ends), and its output is moved toward these values by `weight`. NaN: not given.
+struct EyeOverride {
+  std::array<float, kEyeChannelCount> value{kNoOverride, kNoOverride, kNoOverride,
+                                            kNoOverride, kNoOverride, kNoOverride};
+  float weight = 0.0f;            // 0..1
+  std::optional<Vec3f> fixation;  // the fixation point that goes with the angles, if known
+  bool any() const {
+    for (float v : value)
+      if (!std::isnan(v)) return true;
+    return false;
+  }
+};
+
 struct ChannelTargets {
   ActionUnits actionUnits;    // AUs from face, faceLexeme, faceFacs, vg:emotion (blended)
   float sympathetic = 0.0f;   // tone targets, 0..100
@@ -55,6 +71,7 @@ struct ChannelTargets {
   float blinkRatePerMinute = kNoOverride;  // blinks per minute (17 rest, 26 conversation)
   float fixationPercentage = kNoOverride;  // 0..1 share of time on the gaze target
   float eyeSpeed = kNoOverride;            // saccade velocity factor, 0.25..4
+  EyeOverride eyeOverride;                 // direct eye angles and lids (vg:animation)
 };
 
 }  // namespace vagus

@@ -11,14 +11,15 @@
 //   for (const FaceState& f : frames) recorder.add(f);
 //   std::string json = vagus::write_clip(recorder.finish("take1"));
 //
-// File format "vagus-clip" version 1 (docs/EXPRESSIONS.md). Units in the file: AU 0..1,
-// tones 0..100, effectors 0..1, head angles in DEGREES, gaze positions in metres in character
-// space; times in seconds from the clip's start. ClipSample carries FaceState units (head in
-// radians). Pure data and functions: no clock, no GL.
+// File format "vagus-clip" version 2 (docs/EXPRESSIONS.md; version 1, without eye tracks, is
+// still read). Units in the file: AU 0..1, tones 0..100, effectors 0..1, head and eye angles
+// in DEGREES, lid closure 0..1, gaze positions in metres in character space; times in seconds
+// from the clip's start. ClipSample carries FaceState units (angles in radians). Pure data and functions: no clock, no GL.
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -33,7 +34,8 @@
 namespace vagus {
 
 inline constexpr const char* kClipFormat = "vagus-clip";
-inline constexpr int kClipVersion = 1;
+inline constexpr int kClipVersion = 2;        // written; eye tracks are new in 2
+inline constexpr int kOldestClipVersion = 1;  // oldest read
 inline constexpr std::size_t kMaxClipTracks = 512;       // more: the file is refused
 inline constexpr std::size_t kMaxKeysPerTrack = 100000;  // more: the file is refused
 
@@ -58,9 +60,15 @@ struct ClipKey {
   std::optional<BezierHandle> in, out;
 };
 
-enum class TrackKind { ActionUnit, Tone, Effector, Head };
+enum class TrackKind { ActionUnit, Tone, Effector, Head, Eye };
 enum class Tone { Sympathetic, Parasympathetic };
 enum class HeadAxis { Yaw, Pitch, Roll };
+enum class EyeAxis { Yaw, Pitch, Lid };  // Fick angles in the head frame; lid closure 0..1
+
+// Where an eye track's value goes in ClipSample::eyes (Side::Right: the right eye, else left).
+inline EyeChannel eye_channel(Side eye, EyeAxis axis) {
+  return static_cast<EyeChannel>((eye == Side::Right ? 3 : 0) + static_cast<int>(axis));
+}
 
 // One animated scalar.
 struct ClipTrack {
@@ -70,6 +78,8 @@ struct ClipTrack {
   Tone tone = Tone::Sympathetic;     // Tone
   Effector effector = Effector::SkinTone;  // Effector
   HeadAxis axis = HeadAxis::Yaw;     // Head
+  Side eye = Side::Left;             // Eye: Left or Right
+  EyeAxis eyeAxis = EyeAxis::Yaw;    // Eye
   std::vector<ClipKey> keys;         // time strictly increasing, at least one
 
   // The track's value at clip time t (held before the first key and after the last).
@@ -104,6 +114,8 @@ struct ClipSample {
   std::array<float, kEffectorCount> effectors{kUnset, kUnset, kUnset, kUnset, kUnset};
   std::optional<float> headYaw, headPitch, headRoll;            // radians
   std::optional<GazeSample> gaze;
+  // Eye tracks, indexed by EyeChannel: angles in radians, lids 0..1; kUnset where not animated.
+  std::array<float, kEyeChannelCount> eyes{kUnset, kUnset, kUnset, kUnset, kUnset, kUnset};
 
   static constexpr float kUnset = std::numeric_limits<float>::quiet_NaN();  // effector not animated
 };
@@ -119,8 +131,9 @@ struct Clip {
 
   // Contributions at clip time t (seconds from the clip's start; the caller applies speed).
   // `amount` (0..1, clamped) scales AUs, tones and head angles, and effectors about their
-  // neutral value (skin tone, pupil and sclera 0.5; sweat and tear line 0). Gaze is not
-  // scaled. Values are clamped to their channel's range.
+  // neutral value (skin tone, pupil and sclera 0.5; sweat and tear line 0). Gaze and eye
+  // tracks (a record of where the eyes were) are not scaled. Values are clamped to their
+  // channel's range.
   ClipSample sample(double t, float amount = 1.0f) const;
 };
 
@@ -152,7 +165,9 @@ class ClipLibrary {
   const std::vector<DataIssue>& issues() const { return issues_; }
 
  private:
-  std::vector<Clip> clips_;
+  // A deque: adding a clip never moves the others, so the Clip* of scheduled vg:animation
+  // behaviours stay valid (a replaced clip is kept for them too).
+  std::deque<Clip> clips_;
   std::map<std::string, std::size_t, std::less<>> index_;
   std::map<std::string, std::string, std::less<>> failed_;  // file stem -> first error
   std::vector<DataIssue> issues_;
@@ -192,9 +207,13 @@ struct RecorderOptions {
   float effectorTolerance = 0.005f;    // 0..1
   float headToleranceDegrees = 0.1f;
   float gazeToleranceMetres = 0.002f;
+  float eyeToleranceDegrees = 0.05f;   // eye yaw and pitch
+  float lidTolerance = 0.005f;         // lid closure (0..1)
   // Channels whose value never leaves its rest value by more than the tolerance are not
-  // written (an AU that stayed 0, a head that never moved).
-  bool actionUnits = true, tones = true, effectors = true, head = true, gaze = true;
+  // written (an AU that stayed 0, a head that never moved). `eyes`: the eye angles and lids
+  // as tracks, so that a replay shows the recorded saccades, drift and blinks themselves
+  // rather than the replaying oculomotor system's own.
+  bool actionUnits = true, tones = true, effectors = true, head = true, gaze = true, eyes = true;
 };
 
 // Turns the FaceState sequence the realizer produced into a clip with linear keys. Times are
@@ -218,6 +237,7 @@ class ClipRecorder {
     Effectors effectors;
     HeadPose head;
     Vec3f gaze;
+    EyeState leftEye, rightEye;
   };
   RecorderOptions options_;
   std::vector<double> times_;

@@ -79,6 +79,11 @@ struct EyeState {
   float lidClosure = 0.0f;   // 0 open .. 1 closed (blinks and AU43/45/46 merged)
 };
 
+// The six scalars of the two eyes, in this order: the eye tracks of a clip and direct eye
+// control (ChannelTargets::eyeOverride) index them so.
+enum class EyeChannel : std::uint8_t { LeftYaw, LeftPitch, LeftLid, RightYaw, RightPitch, RightLid };
+inline constexpr int kEyeChannelCount = 6;
+
 struct HeadPose {
   float yaw = 0.0f, pitch = 0.0f, roll = 0.0f;  // radians
 };

@@ -127,7 +127,8 @@ class Oculomotor {
   // Advances to time t (non-decreasing; an earlier t is treated as the last one). Reads
   // gaze, head gestures, head direction and the run-time settings from `targets` and the lid
   // AUs (43/45/46) from state.actionUnits; writes leftEye, rightEye, gazeTarget, head and
-  // blinkCount.
+  // blinkCount. targets.eyeOverride, where given, moves the eyes' output toward its values
+  // (its weight) without stopping the model beneath.
   void step(double t, const ChannelTargets& targets, FaceState& state);
 
   // Run-time settings (the options' values until changed). ChannelTargets fields with the

@@ -27,6 +27,7 @@ namespace vagus {
 namespace speech {
 struct SpeechUtterance;
 }
+struct Clip;
 
 struct RealizerOptions {
   std::string characterId = "vagus";
@@ -91,6 +92,11 @@ class Realizer {
   // Synthesised speech of every block scheduled or running (not yet ended or interrupted),
   // by start time. The utterances are shared with the timeline: nothing is re-synthesised.
   std::vector<SpeechAudio> speech_audio() const;
+
+  // Makes a clip playable by vg:animation name="clip.name" from the next document on (e.g. a
+  // performance just recorded); it wins over a clip of the same name from the directories.
+  // Blocks already scheduled keep the clip they resolved.
+  void add_clip(Clip clip);
 
  private:
   struct Impl;

@@ -37,6 +37,8 @@ inline constexpr std::uint16_t kDefaultBmlPort = 7500;
 inline constexpr std::size_t kDefaultMaxClients = 64;
 inline constexpr std::size_t kDefaultMaxOutputQueueBytes = std::size_t{4} << 20;  // 4 MiB
 inline constexpr double kDefaultTickRate = 60.0;         // Hz
+inline constexpr const char* kDefaultClipOutputDir = "out";
+inline constexpr double kDefaultMaxClipSeconds = 1800.0;  // 30 min: ~110 MB at 60 Hz
 inline constexpr double kDefaultShutdownTimeout = 2.0;   // seconds
 inline constexpr double kDefaultMaxAdvance = 3600.0;     // seconds of virtual time per command
 inline constexpr int kShutdownHookDelayMs = 200;  // in-process answers' grace before their servers stop
@@ -63,6 +65,11 @@ struct DaemonOptions {
   double shutdownTimeout = kDefaultShutdownTimeout;
   bool handleSignals = true;  // SIGINT and SIGTERM shut down cleanly (vagusd); off in tests
   bool logConnections = false;  // one stderr line per connect / disconnect
+  // Clip recording (<?vagus clip start PATH?>): relative paths go under outputDir; a take
+  // keeps at most maxClipSeconds of performance (every realizer step is one frame, about
+  // 1 KB), then stops growing and says so.
+  std::string outputDir = kDefaultClipOutputDir;
+  double maxClipSeconds = kDefaultMaxClipSeconds;
   RealizerOptions realizer;     // characterId, seed, maxBehavioursPerBlock, maxActiveBlocks
 };
 
