@@ -21,7 +21,8 @@
 //
 // Recording and frames: --record PATH sends <?vagus record start PATH?> before the documents
 // and <?vagus record stop?> once every block has ended, and waits for the finished file's
-// answer; --frame PATH fetches the daemon's latest frame over HTTP (GET /frame.png, or
+// answer; --clip PATH does the same with <?vagus clip start|stop?>, recording the performance
+// as a key-frame clip (docs/EXPRESSIONS.md); --frame PATH fetches the daemon's latest frame over HTTP (GET /frame.png, or
 // /frame.jpg for a .jpg PATH, from --http-port) at the end and writes it to PATH.
 //
 // Exit status: 0 done; 1 --strict and a warningFeedback arrived; 2 --timeout passed;
@@ -65,6 +66,7 @@ struct Args {
   std::vector<std::string> stillsAtEnd;                          // --still PATH
   std::vector<std::pair<std::string, std::string>> stillsAt;     // --still-at SYNC=PATH
   std::string record;      // --record PATH
+  std::string clip;        // --clip PATH
   std::string frame;       // --frame PATH
   std::string httpPort = "7580";
 };
@@ -87,6 +89,7 @@ void usage(std::FILE* to) {
       "                  (e.g. demo:joy:attackPeak=peak.png); repeatable\n"
       "  --record PATH   record an MP4 (video + speech audio) from before the first document\n"
       "                  until every block has ended; waits until the file is final\n"
+      "  --clip PATH     the same as a key-frame clip (.json; replay with vg:animation)\n"
       "  --frame PATH    at the end, fetch the latest frame over HTTP (.png or .jpg)\n"
       "  --http-port P   the daemon's HTTP port for --frame (7580)\n"
       "  -               read BML from stdin (the default without files)\n",
@@ -145,6 +148,8 @@ bool parse_args(int argc, char** argv, Args& a) {
       a.stillsAt.emplace_back(v.substr(0, eq), v.substr(eq + 1));
     } else if (key == "--record") {
       if (!value(a.record) || a.record.empty()) return false;
+    } else if (key == "--clip") {
+      if (!value(a.clip) || a.clip.empty()) return false;
     } else if (key == "--frame") {
       if (!value(a.frame) || a.frame.empty()) return false;
     } else if (key == "--http-port") {
@@ -224,7 +229,8 @@ Line classify(const std::string& text) {
     l.kind = Line::Kind::Time;
     return l;
   }
-  if (text.starts_with("<?vagus still") || text.starts_with("<?vagus record")) {
+  if (text.starts_with("<?vagus still") || text.starts_with("<?vagus record") ||
+      text.starts_with("<?vagus clip")) {
     l.kind = Line::Kind::Still;
     return l;
   }
@@ -243,10 +249,11 @@ Line classify(const std::string& text) {
     l.kind = what == "end" ? Line::Kind::BlockEnd : Line::Kind::BlockStart;
   } else if (name == "warningFeedback") {
     l.kind = Line::Kind::Warning;
-    // The daemon's still and record warnings carry no id and say which they answer.
+    // The daemon's still, record and clip warnings carry no id and say which they answer.
     std::string said = root.child_value();
     l.stillAnswer = id.empty() && (said.find("still") != std::string::npos ||
-                                   said.find("record") != std::string::npos);
+                                   said.find("record") != std::string::npos ||
+                                   said.find("clip") != std::string::npos);
     auto c = id.find(':');
     l.block = id.substr(0, c);
     l.blockLevel = c == std::string::npos;
@@ -326,6 +333,10 @@ int main(int argc, char** argv) {
     request += "<?vagus record start " + args.record + "?>\n";
     ++stillsOwed;
   }
+  if (!args.clip.empty()) {
+    request += "<?vagus clip start " + args.clip + "?>\n";
+    ++stillsOwed;
+  }
   for (std::size_t i = 0; i < documents.size(); ++i) {
     request += documents[i];
     request += "\n<?vagus time?>\n";
@@ -346,7 +357,7 @@ int main(int argc, char** argv) {
     return n;
   };
 
-  bool endStillsSent = args.stillsAtEnd.empty() && args.record.empty();
+  bool endStillsSent = args.stillsAtEnd.empty() && args.record.empty() && args.clip.empty();
   auto ask_still = [&](const std::string& path) {
     std::string ask = "<?vagus still " + path + "?>\n";
     asio::write(socket, asio::buffer(ask), ec);
@@ -361,6 +372,10 @@ int main(int argc, char** argv) {
       for (const auto& path : args.stillsAtEnd) ask_still(path);
       if (!args.record.empty()) {
         asio::write(socket, asio::buffer(std::string("<?vagus record stop?>\n")), ec);
+        if (!ec) ++stillsOwed;
+      }
+      if (!args.clip.empty()) {
+        asio::write(socket, asio::buffer(std::string("<?vagus clip stop?>\n")), ec);
         if (!ec) ++stillsOwed;
       }
       endStillsSent = true;

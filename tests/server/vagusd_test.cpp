@@ -5,6 +5,8 @@
 #include <cmath>
 #include <atomic>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <string>
@@ -12,6 +14,7 @@
 #include <vector>
 
 #include "daemon_process.h"
+#include "temp_dir.h"
 
 using vagus::testing::Clock;
 using vagus::testing::Connection;
@@ -434,6 +437,35 @@ TEST(VagusSend, PlaysAFileAndWaitsForEveryBlockEnd) {
             0);
   for (const char* id : {"seq1:end", "seq2:end", "seq3:end", "nod1:end"})
     EXPECT_NE(out.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
+}
+
+// A model-driven session recorded as a clip by one vagusd, replayed by another from --clips.
+TEST(VagusSend, RecordsAClipThatASecondDaemonReplays) {
+  const std::string dir = vagus::test::unique_temp_dir("vagus_send_clip").string();
+  std::string out;
+  std::string ex = std::string(VAGUS_EXAMPLES_DIR);
+  {
+    DaemonProcess daemon({"--virtual-time", "--output-dir", dir});
+    EXPECT_EQ(run_send("--port " + std::to_string(daemon.port()) +
+                           " --advance 0.5 --strict --clip session.json " + ex + "/sequence.bml",
+                       &out),
+              0)
+        << out;
+    EXPECT_NE(out.find("<?vagus clip stop frames="), std::string::npos) << out;
+    EXPECT_NE(out.find("name=session"), std::string::npos) << out;
+  }
+  ASSERT_TRUE(std::filesystem::exists(dir + "/session.json"));
+  DaemonProcess replay({"--virtual-time", "--clips", dir});
+  const std::string bml = dir + "/replay.bml";
+  {
+    std::ofstream f(bml);
+    f << "<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" xmlns:vg=\"urn:vagus:bml:1.0\""
+         " id=\"again\"><vg:animation id=\"take\" name=\"session\" start=\"0\"/></bml>\n";
+  }
+  EXPECT_EQ(run_send("--port " + std::to_string(replay.port()) + " --advance 0.5 --strict " + bml, &out), 0)
+      << out;
+  EXPECT_NE(out.find("again:end"), std::string::npos) << out;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(VagusSend, StrictFailsOnWarningsButStillWaits) {
