@@ -9,6 +9,7 @@
 
 #include "vagus/appraisal.h"
 #include "vagus/clip.h"
+#include "vagus/realizer.h"
 #include "vagus/expressions.h"
 
 namespace {
@@ -159,6 +160,45 @@ void BM_RecorderFinish(benchmark::State& state) {
   state.counters["keys"] = static_cast<double>(keys);
 }
 BENCHMARK(BM_RecorderFinish)->Unit(benchmark::kMicrosecond);
+
+// A minute of what the realizer really produces at 60 Hz (an emotion, gaze shifts, the eyes'
+// own blinks, saccades, microsaccades and drift): finishing the take as a clip, eye tracks
+// included, and the size of its file. What <?vagus clip stop?> costs vagusd.
+void BM_RecorderFinishLive(benchmark::State& state) {
+  RealizerOptions options;
+  options.synthesizeSpeech = false;
+  Realizer realizer(options);
+  realizer.perform(R"(<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:vg="urn:vagus:bml:1.0" id="b">
+    <vg:target id="l" name="left" position="0.4 0.1 1.2" start="0"/>
+    <vg:emotion id="joy" name="happiness" amount="0.7" start="1" attackPeak="2" relax="20" end="25"/>
+    <gazeShift id="g1" target="left" start="5" end="5.3"/>
+    <gazeShift id="g2" target="camera" start="15" end="15.3"/>
+    <gazeShift id="g3" target="left" start="40" end="40.3"/>
+  </bml>)", 1, 0.0);
+  ClipRecorder recorder;
+  for (int i = 0; i <= 60 * 60; ++i) {
+    realizer.step(i / 60.0);
+    recorder.add(realizer.state());
+  }
+  std::size_t keys = 0, bytes = 0, eyeKeys = 0;
+  for (auto _ : state) {
+    Clip clip = recorder.finish("take");
+    keys = eyeKeys = 0;
+    for (const auto& t : clip.tracks) {
+      keys += t.keys.size();
+      if (t.kind == TrackKind::Eye) eyeKeys += t.keys.size();
+    }
+    benchmark::DoNotOptimize(clip);
+    state.PauseTiming();
+    bytes = write_clip(clip).size();
+    state.ResumeTiming();
+  }
+  state.counters["frames"] = static_cast<double>(recorder.frames());
+  state.counters["keys"] = static_cast<double>(keys);
+  state.counters["eye_keys"] = static_cast<double>(eyeKeys);
+  state.counters["file_kB"] = static_cast<double>(bytes) / 1024.0;
+}
+BENCHMARK(BM_RecorderFinishLive)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
