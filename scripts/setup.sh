@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libgtest-dev libgmock-dev libbenchmark-dev
-  libpugixml-dev libasio-dev nlohmann-json3-dev libglm-dev
+  libpugixml-dev libasio-dev nlohmann-json3-dev libglm-dev libyaml-cpp-dev
   libglfw3-dev libtinygltf-dev libstb-dev
   libegl-dev libgl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libgbm1 mesa-utils-bin
   glslang-tools

@@ -1,4 +1,4 @@
-// Stimulus sets ("grids"): a JSON file crossing emotions, intensities, autonomic conditions,
+// Stimulus sets ("grids"): a JSON or YAML file crossing emotions, intensities, autonomic conditions,
 // identities, camera views, lights and seeds; every combination is one item with a stable id
 // and a generated BML document, rendered with one reused renderer into stills and/or videos,
 // sidecars and a manifest (docs/STIMULI.md).
@@ -116,13 +116,35 @@ struct Grid {
 
 struct GridReadResult {
   std::optional<Grid> grid;
-  std::vector<std::string> errors;  // "file:line: /pointer: message"; empty when grid is set
+  // "file: /pointer: message" (JSON), "file:line: /pointer: message" (YAML), "file:line: not
+  // JSON|YAML: ..." for syntax errors; empty when grid is set.
+  std::vector<std::string> errors;
 };
+
+// The syntax a grid file is written in. YAML is converted into the same JSON tree and then
+// read by the same validator, so a grid means the same in either syntax.
+enum class GridSyntax {
+  Auto,  // by the file name: Yaml for ".yaml" / ".yml" (any case), else Json
+  Json,
+  Yaml,
+};
+// Json or Yaml for a file name (never Auto).
+GridSyntax grid_syntax_of(const std::string& file);
+
+// Limits of a YAML grid beyond kMaxGridFileBytes. yaml-cpp keeps an alias as a second reference
+// to the anchored node, and reading the tree expands it into a copy: a few lines of nested
+// aliases (an "alias bomb") would expand to billions of nodes. Counted as expanded, so the
+// limit bounds the time and memory of reading whatever the file holds.
+inline constexpr std::size_t kMaxYamlNodes = 1u << 20;  // keys and values, aliases expanded
+inline constexpr int kMaxYamlDepth = 64;                // nested collections (a grid needs 4)
 
 // Reads a grid (format "vagus-grid", version 1). Every problem is collected, never thrown:
 // unknown fields, wrong types, out-of-range values, unknown emotions (the known names are
-// listed), empty axes, too many items.
-GridReadResult parse_grid(std::string_view text, const std::string& file = "grid.json");
+// listed), empty axes, too many items; for YAML also syntax errors, duplicate keys,
+// unsupported tags and the limits above. YAML errors carry the line of the node concerned.
+GridReadResult parse_grid(std::string_view text, const std::string& file = "grid.json",
+                          GridSyntax syntax = GridSyntax::Auto);
+// Reads the file in the syntax its name says (grid_syntax_of).
 GridReadResult load_grid(const std::filesystem::path& file);
 
 struct Item {

@@ -19,6 +19,9 @@ void usage() {
       "      --fps N           frame rate (default 30)\n"
       "      --size WxH        frame size (default 1280x720; at most 3840x2160)\n"
       "      --seed N          seed of every stochastic process (default 1)\n"
+      "      --clips DIR       key-frame clips for vg:animation (e.g. a recorded session);\n"
+      "                        repeatable, a later directory wins a name\n"
+      "      --expressions DIR expression bundles for vg:emotion; repeatable\n"
       "      --view V          front | three-quarter | profile (default front)\n"
       "      --character C     ict | builtin | file.gltf/.glb (default: ICT-FaceKit\n"
       "                        if found, else the built-in head)\n"
@@ -79,7 +82,7 @@ int main(int argc, char** argv) {
       return d;
     };
     // Settings of a single job; a grid file holds its own.
-    for (const char* o : {"--still", "--duration", "--fps", "--size", "--seed", "--view", "--character",
+    for (const char* o : {"--still", "--duration", "--fps", "--size", "--seed", "--clips", "--expressions", "--view", "--character",
                           "--au", "--effector", "--melanin", "--samples", "--zoom", "--target",
                           "--no-fxaa", "--debug-view", "--crf", "--no-sidecar"})
       if (a == o) jobOptions += (jobOptions.empty() ? "" : " ") + a;
@@ -118,6 +121,10 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--seed") {
       job.seed = static_cast<std::uint64_t>(number("--seed", 0.0, 1.8e19));
+    } else if (a == "--clips") {
+      job.clipDirectories.emplace_back(value("--clips"));
+    } else if (a == "--expressions") {
+      job.expressionDirectories.emplace_back(value("--expressions"));
     } else if (a == "--view") {
       if (!vagus::parse_camera_view(value("--view"), job.renderer.view)) {
         std::fprintf(stderr, "vagus-render: --view is front, three-quarter or profile\n");

@@ -173,6 +173,8 @@ int run(const Job& job) {
   RealizerOptions options;
   options.characterId = character->name;
   options.seed = job.seed;
+  options.clipDirectories = job.clipDirectories;
+  options.expressionDirectories = job.expressionDirectories;
   Realizer realizer(options);
   if (!bml.empty()) realizer.perform(bml, 1, 0.0);
   auto report_feedback = [&] {

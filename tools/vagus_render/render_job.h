@@ -28,6 +28,8 @@ struct Job {
   double duration = 0.0;          // 0: until nothing is scheduled, plus kDefaultTail
   double frameRate = 30.0;
   std::uint64_t seed = 1;
+  // User clip and expression-bundle directories (vg:animation, vg:emotion), after the built-in.
+  std::vector<std::string> clipDirectories, expressionDirectories;
   std::string character;          // empty: the default (ICT-FaceKit, else the built-in head)
   RendererDesc renderer;
   std::vector<AuOverride> actionUnits;                 // applied after the realizer
