@@ -530,8 +530,9 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     r.error("", syntax == GridSyntax::Yaml ? "a grid is a YAML mapping" : "a grid is a JSON object");
     return result;
   }
-  r.only(root, "", {"format", "version", "name", "description", "emotions", "intensities",
-                    "autonomic", "identities", "views", "lights", "seed", "output", "performance"});
+  r.only(root, "", {"format", "version", "name", "description", "expressions", "emotions",
+                    "intensities", "autonomic", "identities", "views", "lights", "seed", "output",
+                    "performance"});
   if (!root.contains("format") || root["format"] != kGridFormat)
     r.error("/format", std::string("must be \"") + kGridFormat + "\"");
   if (!root.contains("version") || root["version"] != kGridVersion)
@@ -546,9 +547,32 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     else r.error("/description", "wants a string");
   }
 
+  // User bundles first: the emotions axis may name them.
+  ExpressionLibrary library = ExpressionLibrary::with_builtin();
+  const ExpressionLibrary builtin = library;
+  if (root.contains("expressions")) {
+    const json& dirs = root["expressions"];
+    if (!dirs.is_array()) {
+      r.error("/expressions", "wants an array of directories");
+    } else {
+      for (std::size_t i = 0; i < dirs.size(); ++i) {
+        const std::string p = "/expressions/" + std::to_string(i);
+        auto d = r.string(dirs[i], p);
+        if (!d) continue;
+        fs::path dir(*d);
+        if (dir.is_relative()) dir = fs::path(file).parent_path() / dir;
+        std::error_code ec;
+        if (!fs::is_directory(dir, ec)) {
+          r.error(p, "'" + dir.string() + "' is not a directory");
+          continue;
+        }
+        g.expressionDirectories.push_back(dir.lexically_normal().string());
+        library.add_directory(dir);
+      }
+    }
+  }
   if (root.contains("emotions")) {
     g.emotions.clear();
-    const ExpressionLibrary library = ExpressionLibrary::with_builtin();
     r.axis(root["emotions"], "/emotions", [&](const json& v, const std::string& p) {
       auto s = r.string(v, p);
       if (!s) return;
@@ -561,6 +585,8 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
           return;
         }
         g.emotions.push_back(b->name);  // aliases resolve to the bundle's own name
+        const ExpressionBundle* same = builtin.find(b->name);
+        if (!same || same->file != b->file) g.userBundles.push_back(*b);
         return;
       }
       g.emotions.push_back(name);
@@ -919,6 +945,17 @@ std::string item_parameters(const Grid& g, const Item& item) {
                 {"exposure", num(item.light.exposure)},
                 {"keyIntensity", num(item.light.keyIntensity)},
                 {"sceneExposure", item.light.sceneExposure}};
+  for (const auto& b : g.userBundles) {
+    if (b.name != item.emotion) continue;
+    // What the bundle is, not only its name: an edited bundle gives new ids.
+    json aus = json::array();
+    for (const auto& a : b.actionUnits)
+      aus.push_back({a.au, a.side == Side::Left ? "LEFT" : a.side == Side::Right ? "RIGHT" : "BOTH",
+                     num(a.weight)});
+    j["bundle"] = {{"actionUnits", aus},
+                   {"sympathetic", num(b.sympathetic)},
+                   {"parasympathetic", num(b.parasympathetic)}};
+  }
   j["seed"] = item.seed;
   j["output"] = {{"still", g.still ? json(num(g.stillTime)) : json(false)},
                  {"video", g.video ? json(num(g.videoDuration)) : json(false)},
@@ -1107,7 +1144,11 @@ ManifestRow manifest_row(const Grid& g, std::size_t gridItems, const Item& item,
     static const ExpressionLibrary library = ExpressionLibrary::with_builtin();
     const AnsMode mode = item.autonomic.kind == Autonomic::Kind::Consistent ? AnsMode::Consistent
                                                                              : AnsMode::Inconsistent;
-    if (auto v = library.evaluate(item.emotion, item.intensity, mode)) {
+    std::optional<ExpressionValue> v;
+    for (const auto& b : g.userBundles)
+      if (b.name == item.emotion) v = evaluate_bundle(b, item.intensity, mode);
+    if (!v) v = library.evaluate(item.emotion, item.intensity, mode);
+    if (v) {
       s = num(v->sympathetic);
       p = num(v->parasympathetic);
     }
@@ -1584,6 +1625,7 @@ struct StimulusRenderer::Impl {
     options.characterId = character->name;
     options.seed = item.seed;
     options.synthesizeSpeech = false;  // stimuli hold no speech
+    options.expressionDirectories = grid.expressionDirectories;
     Realizer realizer(options);
     realizer.perform(bml, 1, 0.0);
     return realizer;

@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "vagus/expressions.h"
 #include "vagus/renderer.h"
 
 namespace vagus::grid {
@@ -86,6 +87,13 @@ struct Grid {
   std::string name = "grid";
   std::string description;
   std::string file;                // where it was read from
+
+  // User expression-bundle directories ("expressions", relative to the grid file), read
+  // after the built-in bundles; a later one wins a name.
+  std::vector<std::string> expressionDirectories;
+  // The user bundles the emotions axis names (not the built-in ones), as read: their AUs and
+  // tones are part of each item's parameters, so editing a bundle changes its items' ids.
+  std::vector<ExpressionBundle> userBundles;
 
   // The axes, crossed in this order (the last varies fastest).
   std::vector<std::string> emotions{"neutral"};  // bundle names, or "neutral"
