@@ -6,14 +6,18 @@ import subprocess
 import threading
 import unittest
 
-from vagus import Client, Feedback, Instruction, bml_document
+import json
+import shutil
+import tempfile
+
+from vagus import Client, Feedback, Instruction, InstructionRefused, bml_document
 from vagus.client import block_id_of, parse_line
 
 VAGUSD = os.environ.get("VAGUSD")
 
 
-def start_daemon():
-    args = [VAGUSD, "--virtual-time", "--bml-port", "0", "--no-render", "--no-http"]
+def start_daemon(*extra):
+    args = [VAGUSD, "--virtual-time", "--bml-port", "0", "--no-render", "--no-http", *extra]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     for line in proc.stdout:
         if line.startswith("bml-port="):
@@ -92,6 +96,42 @@ class DaemonTest(unittest.TestCase):
         block = self.client.send(bml_document("long", '<head id="h" lexeme="NOD" end="100"/>'))
         with self.assertRaises(TimeoutError):
             self.client.wait(block, timeout=0.3)  # no advance: the virtual clock stands still
+
+
+@unittest.skipUnless(VAGUSD, "VAGUSD is not set")
+class ClipTest(unittest.TestCase):
+    """clip_start / clip_stop: a session kept as a key-frame clip, and refusals raised."""
+
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="vagus_py_clip_")
+        self.proc, self.port = start_daemon("--output-dir", self.dir)
+        self.client = Client("127.0.0.1", self.port)
+
+    def tearDown(self):
+        self.client.close()
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+        self.proc.stdout.close()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def test_a_take_is_written_and_refusals_raise(self):
+        with self.assertRaises(InstructionRefused) as refused:
+            self.client.clip_stop()
+        self.assertIn("no clip being recorded", str(refused.exception))
+        path = self.client.clip_start("take.json")
+        self.assertEqual(path, os.path.join(self.dir, "take.json"))
+        block = self.client.send(bml_document("n", NOD))
+        self.client.advance(1.5)
+        self.client.wait(block, timeout=5)
+        answer = self.client.clip_stop()
+        self.assertEqual(answer.fields["name"], "take")
+        self.assertGreater(int(answer.fields["frames"]), 60)
+        with open(path) as f:
+            clip = json.load(f)
+        self.assertEqual(clip["version"], 2)
+        self.assertTrue(any(t["type"] == "head" and t["axis"] == "pitch" for t in clip["tracks"]))
+        with self.assertRaises(InstructionRefused):
+            self.client.clip_start("take.mp4")
 
 
 class FrameTest(unittest.TestCase):

@@ -8,6 +8,8 @@
             print(fb.kind, fb.id)
 """
 
-from .client import BML_NS, VAGUS_NS, Client, Feedback, Instruction, bml_document
+from .client import (BML_NS, VAGUS_NS, Client, Feedback, Instruction, InstructionRefused,
+                     bml_document)
 
-__all__ = ["BML_NS", "VAGUS_NS", "Client", "Feedback", "Instruction", "bml_document"]
+__all__ = ["BML_NS", "VAGUS_NS", "Client", "Feedback", "Instruction", "InstructionRefused",
+           "bml_document"]

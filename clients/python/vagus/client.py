@@ -60,6 +60,14 @@ class Instruction:
 Item = Union[Feedback, Instruction]
 
 
+class InstructionRefused(RuntimeError):
+    """The daemon answered a control instruction with a warningFeedback (its text says why)."""
+
+    def __init__(self, text: str, feedback: "Feedback"):
+        super().__init__(text)
+        self.feedback = feedback
+
+
 def _local(tag: str) -> str:
     return tag.rsplit("}", 1)[-1]
 
@@ -198,7 +206,10 @@ class Client:
         finally:
             self._backlog.extend(others)
 
-    def _answer(self, text: str, name: str, timeout: Optional[float]) -> Instruction:
+    def _answer(self, text: str, name: str, timeout: Optional[float],
+                refusable: bool = False) -> Instruction:
+        """Sends an instruction and waits for its answer. `refusable`: a warningFeedback
+        without an id (how the daemon refuses an instruction) raises InstructionRefused."""
         self.instruction(text)
         deadline = None if timeout is None else time.monotonic() + timeout
         others: List[Item] = []
@@ -209,6 +220,9 @@ class Client:
                     raise ConnectionError("the daemon closed the connection")
                 if isinstance(item, Instruction) and item.name == name:
                     return item
+                if (refusable and isinstance(item, Feedback) and item.kind == "warningFeedback"
+                        and not item.id):
+                    raise InstructionRefused("".join(item.element.itertext()).strip(), item)
                 others.append(item)
         finally:
             self._backlog.extend(others)
@@ -223,6 +237,17 @@ class Client:
 
     def status(self, timeout: Optional[float] = 30.0) -> Dict[str, str]:
         return self._answer("status", "status", timeout).fields
+
+    # -- recording a performance as a key-frame clip (docs/EXPRESSIONS.md) ------------------
+    def clip_start(self, path: str, timeout: Optional[float] = 30.0) -> str:
+        """Starts recording what the realizer produces; returns the path the clip will have
+        (relative paths go under the daemon's --output-dir). Raises InstructionRefused."""
+        return self._answer(f"clip start {path}", "clip", timeout, refusable=True).text.split(" ", 1)[1]
+
+    def clip_stop(self, timeout: Optional[float] = 30.0) -> Instruction:
+        """Ends the take once its file is written; the answer's fields hold frames, tracks,
+        keys, duration and name (playable at once as <vg:animation name="NAME">)."""
+        return self._answer("clip stop", "clip", timeout, refusable=True)
 
     # -- frames ----------------------------------------------------------------------------
     def frame(self, http_port: int, fmt: str = "png", timeout: float = 10.0) -> bytes:
