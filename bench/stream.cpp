@@ -6,10 +6,13 @@
 //    change, detected in the pixels. Reports p50 and max in ms against one frame period.
 //    (The raw RGBA stream has no encode; the MJPEG stream adds one JPEG encode, measured in
 //    bench_http.)
-//  BM_RenderRateWithViewers/N: the renderer's frames per second (from /status, over a few
-//    seconds) while N MJPEG viewers read /stream.mjpg. Reports fps and the ratio to the rate
-//    with no viewer measured just before (target: 8 viewers cost 10 % or less).
+//  BM_RenderRateWithViewers/N/raw: the renderer's frames per second (from /status, over a few
+//    seconds) while N viewers read /stream.mjpg (raw 0) or /stream.raw?format=rgba (raw 1).
+//    Reports fps and the ratio to the rate with no viewer measured just before (target: 8
+//    viewers cost 10 % or less), and vagusd's CPU time per drawn frame (user + system, from
+//    /proc) alone and watched: the rate is capped at 30 fps, the CPU time shows the cost.
 //
+// VAGUSD=/path/to/vagusd runs another build of the daemon (a before/after comparison).
 // The machine is usually shared: run it on an idle one for figures to quote.
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -25,6 +28,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -73,7 +77,9 @@ class Vagusd {
       ::dup2(out[1], 1);
       ::close(out[0]);
       ::close(out[1]);
-      ::execl(VAGUSD_PATH, VAGUSD_PATH, "--bml-port", "0", "--http-port", "0", "--render-size",
+      const char* env = std::getenv("VAGUSD");
+      const char* path = env && *env ? env : VAGUSD_PATH;
+      ::execl(path, path, "--bml-port", "0", "--http-port", "0", "--render-size",
               "640x480", "--render-fps", "30", "--output-dir", "/tmp", nullptr);
       std::_Exit(127);
     }
@@ -94,6 +100,7 @@ class Vagusd {
     }
   }
   bool ok() const { return bml > 0 && http > 0; }
+  pid_t pid() const { return pid_; }
   int bml = 0, http = 0;
 
  private:
@@ -220,20 +227,57 @@ void BM_BmlToStreamedFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_BmlToStreamedFrame)->UseManualTime()->Iterations(12)->Unit(benchmark::kMillisecond);
 
-double render_fps(int httpPort) {
+struct RenderStatus {
+  double fps = 0.0;
+  double framesDrawn = 0.0;
+};
+
+RenderStatus render_status(int httpPort) {
   int fd = connect_to(httpPort);
-  if (fd < 0) return 0.0;
+  if (fd < 0) return {};
   send_all(fd, "GET /status HTTP/1.1\r\nHost: bench\r\nConnection: close\r\n\r\n");
   std::string all;
   while (fill(fd, all, all.size() + 1, 5.0)) {
   }
   ::close(fd);
   auto p = all.find("\r\n\r\n");
-  if (p == std::string::npos) return 0.0;
+  if (p == std::string::npos) return {};
   auto j = nlohmann::json::parse(all.substr(p + 4), nullptr, false);
-  if (j.is_discarded() || !j["daemon"]["render"].is_object()) return 0.0;
-  return j["daemon"]["render"]["fps"].get<double>();
+  if (j.is_discarded() || !j["daemon"]["render"].is_object()) return {};
+  const auto& r = j["daemon"]["render"];
+  return {r["fps"].get<double>(), r["framesDrawn"].get<double>()};
 }
+
+// User + system CPU seconds of a process so far (/proc/PID/stat fields 14 and 15).
+double process_cpu_seconds(pid_t pid) {
+  std::FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/stat").c_str(), "r");
+  if (!f) return 0.0;
+  char line[2048] = {};
+  const std::size_t n = std::fread(line, 1, sizeof line - 1, f);
+  std::fclose(f);
+  line[n] = '\0';
+  const char* p = std::strrchr(line, ')');  // the command name may hold spaces
+  if (!p) return 0.0;
+  unsigned long long utime = 0, stime = 0;
+  // After ") ": state, then fields 4..13, then utime (14) and stime (15).
+  if (std::sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime,
+                  &stime) != 2)
+    return 0.0;
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// The daemon's CPU milliseconds per frame drawn over a window.
+struct CpuWindow {
+  double cpu0 = 0.0, frames0 = 0.0;
+  void begin(pid_t pid, int httpPort) {
+    cpu0 = process_cpu_seconds(pid);
+    frames0 = render_status(httpPort).framesDrawn;
+  }
+  double ms_per_frame(pid_t pid, int httpPort) const {
+    const double frames = render_status(httpPort).framesDrawn - frames0;
+    return frames > 0 ? 1000.0 * (process_cpu_seconds(pid) - cpu0) / frames : 0.0;
+  }
+};
 
 // Mean of the renderer's own 1 s fps figure, sampled every 0.5 s for `seconds`.
 double mean_fps(int httpPort, double seconds) {
@@ -243,7 +287,7 @@ double mean_fps(int httpPort, double seconds) {
                                 std::chrono::duration<double>(seconds));
   while (Clock::now() < end) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    sum += render_fps(httpPort);
+    sum += render_status(httpPort).fps;
     ++samples;
   }
   return samples ? sum / samples : 0.0;
@@ -251,22 +295,27 @@ double mean_fps(int httpPort, double seconds) {
 
 void BM_RenderRateWithViewers(benchmark::State& state) {
   const int viewers = static_cast<int>(state.range(0));
+  const bool raw = state.range(1) != 0;
+  const std::string path = raw ? "/stream.raw?format=rgba" : "/stream.mjpg";
   Vagusd d;
   if (!d.ok()) {
     state.SkipWithError("vagusd did not start");
     return;
   }
   std::this_thread::sleep_for(std::chrono::seconds(2));  // past the first frames
-  double alone = 0.0, watched = 0.0;
+  double alone = 0.0, watched = 0.0, cpu_alone = 0.0, cpu_watched = 0.0;
   for (auto _ : state) {
+    CpuWindow window;
+    window.begin(d.pid(), d.http);
     alone = mean_fps(d.http, 6.0);
+    cpu_alone = window.ms_per_frame(d.pid(), d.http);
     std::atomic<bool> quit{false};
     std::vector<std::thread> readers;
     std::atomic<long long> bytes{0};
     for (int v = 0; v < viewers; ++v)
       readers.emplace_back([&] {
         std::string rest;
-        int fd = open_stream(d.http, "/stream.mjpg", rest);
+        int fd = open_stream(d.http, path, rest);
         if (fd < 0) return;
         char chunk[1 << 16];
         while (!quit) {
@@ -279,7 +328,9 @@ void BM_RenderRateWithViewers(benchmark::State& state) {
         ::close(fd);
       });
     std::this_thread::sleep_for(std::chrono::seconds(1));
+    window.begin(d.pid(), d.http);
     watched = mean_fps(d.http, 6.0);
+    cpu_watched = window.ms_per_frame(d.pid(), d.http);
     quit = true;
     for (auto& t : readers) t.join();
     state.counters["stream_MB"] = static_cast<double>(bytes.load()) / 1e6;
@@ -287,8 +338,17 @@ void BM_RenderRateWithViewers(benchmark::State& state) {
   state.counters["fps_alone"] = alone;
   state.counters["fps_watched"] = watched;
   state.counters["ratio"] = alone > 0 ? watched / alone : 0.0;
+  state.counters["cpu_ms_per_frame_alone"] = cpu_alone;
+  state.counters["cpu_ms_per_frame_watched"] = cpu_watched;
 }
-BENCHMARK(BM_RenderRateWithViewers)->Arg(1)->Arg(8)->Iterations(1)->Unit(benchmark::kSecond)
+BENCHMARK(BM_RenderRateWithViewers)
+    ->ArgNames({"viewers", "raw"})
+    ->Args({1, 0})
+    ->Args({8, 0})
+    ->Args({1, 1})
+    ->Args({8, 1})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
     ->UseRealTime();
 
 }  // namespace

@@ -5,7 +5,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <string>
 
@@ -13,6 +12,7 @@
 
 #include "vagus/character_io.h"
 #include "vagus/http/http_server.h"
+#include "vagus/http/live_frame.h"
 #include "vagus/server/daemon.h"
 #include "vagus/server/options.h"
 #include "vagus/server/record_sink.h"
@@ -33,23 +33,6 @@ std::string web_root(const vagus::server::HttpCommandLine& http) {
   if (const char* env = std::getenv("VAGUS_WEB_ROOT"); env && *env) return env;
   return VAGUS_DEFAULT_WEB_ROOT;
 }
-
-// The latest live frame, shared between the render thread (writer) and the HTTP side.
-class FrameSlot {
- public:
-  void set(std::shared_ptr<const vagus::http::HttpFrame> frame) {
-    std::lock_guard lock(m_);
-    frame_ = std::move(frame);
-  }
-  std::shared_ptr<const vagus::http::HttpFrame> get() const {
-    std::lock_guard lock(m_);
-    return frame_;
-  }
-
- private:
-  mutable std::mutex m_;
-  std::shared_ptr<const vagus::http::HttpFrame> frame_;
-};
 
 }  // namespace
 
@@ -105,7 +88,7 @@ int main(int argc, char** argv) {
 
   vagus::server::Daemon daemon(cl.daemon);
   daemon.add_tick_sink(stateTap);
-  FrameSlot latestFrame;
+  vagus::http::LatestFrame latestFrame;  // GET /frame.png and /frame.jpg
   std::unique_ptr<vagus::http::HttpServer> http;
   if (cl.http.enabled) {
     vagus::http::HttpHooks hooks;
@@ -168,17 +151,15 @@ int main(int argc, char** argv) {
   }
 
   if (sink) {
-    sink->set_frame_listener([&latestFrame, &http, recorder](const vagus::Frame& frame,
-                                                             double time) {
+    // One frame, one buffer: the recorder's queue, the viewers' queues, the JPEG encoder and
+    // the latest-frame slot all hold the renderer's read-back itself (docs/HTTP.md).
+    sink->set_frame_listener([&latestFrame, &http, recorder](
+                                 const std::shared_ptr<const vagus::Frame>& frame, double time) {
       if (recorder) recorder->on_frame(frame, time);
-      auto f = std::make_shared<vagus::http::HttpFrame>();
-      f->width = frame.width;
-      f->height = frame.height;
-      f->rgba = frame.rgba;
-      f->sequence = frame.sequence;
-      f->time = time;
-      if (http) http->publish(*f);
-      latestFrame.set(std::move(f));
+      if (!http) return;  // without HTTP nobody asks for the latest frame
+      auto shared = vagus::http::share_frame(frame, time);
+      http->publish(*shared);
+      latestFrame.set(std::move(shared));
     });
     sink->open();  // a renderer that cannot start is logged; feedback is served regardless
     daemon.add_tick_sink(sink);

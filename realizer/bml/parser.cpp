@@ -401,8 +401,14 @@ class Parser {
     switch (spec.kind) {
       case voc::ValueKind::Number:
       case voc::ValueKind::Integer: {
+        for (std::string_view word : spec.words) {
+          if (lexical::iequals(word, text)) return std::string(word);
+        }
         const std::optional<double> number = lexical::parse_number(text);
-        if (!number) return bad("is not a number");
+        if (!number) {
+          return bad(spec.words.empty() ? "is not a number"
+                                        : "is not a number or one of " + join(spec.words));
+        }
         double value = *number;
         if (spec.kind == voc::ValueKind::Integer && value != std::floor(value)) {
           return bad("is not a whole number");
@@ -584,6 +590,7 @@ class Parser {
     behaviour.timing.reserve(attributes.size());
     behaviour.id = id;
     behaviour.type = spec.type;
+    behaviour.element = std::string(spec.element);
     behaviour.required = required;
     behaviour.line = line;
     bool sound = true;

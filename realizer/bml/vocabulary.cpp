@@ -39,6 +39,8 @@ constexpr SV kHandModes[] = {"LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"};
 constexpr SV kStances[] = {"STANDING", "SITTING", "CROUCHING", "LYING"};
 constexpr SV kEffectors[] = {"skinTone", "pupil", "scleraRedness", "sweat", "tearLine"};
 constexpr SV kAnsCoupling[] = {"consistent", "inconsistent", "none"};
+// vg:effectorShift value="release": hand the effector back to the tones (the synergy model).
+constexpr SV kEffectorShiftWords[] = {"release"};
 
 constexpr AttributeSpec amount() { return {"amount", V::Number, false, 0.0, 1.0}; }
 
@@ -80,8 +82,15 @@ constexpr AttributeSpec kAnsAttrs[] = {{"sympathetic", V::Number, false, 0.0, 10
 constexpr SV kAnsOneOf[] = {"sympathetic", "parasympathetic"};
 constexpr AttributeSpec kEffectorAttrs[] = {{"name", V::Enum, true, 0, 0, true, kEffectors},
                                             {"value", V::Number, true, 0.0, 1.0}};
+constexpr AttributeSpec kEffectorShiftAttrs[] = {
+    {"name", V::Enum, true, 0, 0, true, kEffectors},
+    {"value", V::Number, true, 0.0, 1.0, true, {}, kEffectorShiftWords}};
 constexpr AttributeSpec kTearsAttrs[] = {{"frequency", V::Number, false, 0.0, kMaxTearFrequency},
                                          {"side", V::Enum, false, 0, 0, true, kSides}};
+// A tears shift needs the frequency it moves to (0 stops the tears).
+constexpr AttributeSpec kTearsShiftAttrs[] = {
+    {"frequency", V::Number, true, 0.0, kMaxTearFrequency},
+    {"side", V::Enum, false, 0, 0, true, kSides}};
 // Any bundle name: which bundles exist is the ExpressionLibrary's business (user bundles).
 constexpr AttributeSpec kEmotionAttrs[] = {{"name", V::Text, true},
                                            amount(),
@@ -135,17 +144,21 @@ const BehaviourSpec kBehaviours[] = {
     {T::Ans, "ans", N::Vagus, kFaceSyncs, kAnsAttrs, kAnsOneOf},
     {T::AnsShift, "ansShift", N::Vagus, kStartEnd, kAnsAttrs, kAnsOneOf},
     {T::Effector, "effector", N::Vagus, kFaceSyncs, kEffectorAttrs},
-    {T::EffectorShift, "effectorShift", N::Vagus, kStartEnd, kEffectorAttrs},
+    {T::EffectorShift, "effectorShift", N::Vagus, kStartEnd, kEffectorShiftAttrs},
     {T::Tears, "tears", N::Vagus, kFaceSyncs, kTearsAttrs},
     {T::Emotion, "emotion", N::Vagus, kFaceSyncs, kEmotionAttrs},
     {T::Light, "light", N::Vagus, kFaceSyncs, kLightAttrs},
     {T::Appraisal, "appraisal", N::Vagus, kFaceSyncs, kAppraisalAttrs, kAppraisalOneOf},
     {T::Animation, "animation", N::Vagus, kFaceSyncs, kAnimationAttrs},
     {T::Target, "target", N::Vagus, kStartEnd, kTargetAttrs},
+    // Persistent light and tears: the value moves over start..end and then stays, so a
+    // client can hold them without a REPLACE (which would end every other client's blocks).
+    {T::LightShift, "lightShift", N::Vagus, kStartEnd, kLightAttrs},
+    {T::TearsShift, "tearsShift", N::Vagus, kStartEnd, kTearsShiftAttrs},
 };
 
 static_assert(sizeof(kBehaviours) / sizeof(kBehaviours[0]) ==
-              static_cast<std::size_t>(BehaviourType::Target) + 1);
+              static_cast<std::size_t>(BehaviourType::TearsShift) + 1);
 
 // Further elements that parse into an existing behaviour type (spec_of() gives the type's own
 // element above). vg:faceFacsShift is faceShift by Action Unit number: BML 1.0's faceShift

@@ -30,6 +30,9 @@ struct AttributeSpec {
   double max = 0.0;
   bool clamp = true;
   std::span<const std::string_view> values = {};
+  // Number and Integer: words accepted besides a number (vg:effectorShift value="release"),
+  // matched case-insensitively and stored as spelled here.
+  std::span<const std::string_view> words = {};
 };
 
 struct BehaviourSpec {

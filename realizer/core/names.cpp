@@ -44,6 +44,8 @@ const char* behaviour_type_name(BehaviourType type) {
     case BehaviourType::Appraisal: return "appraisal";
     case BehaviourType::Animation: return "animation";
     case BehaviourType::Target: return "target";
+    case BehaviourType::LightShift: return "lightShift";
+    case BehaviourType::TearsShift: return "tearsShift";
   }
   return "wait";
 }

@@ -178,6 +178,8 @@ SyncLayout default_layout(const bml::Behaviour& b) {
     case BehaviourType::Appraisal: return appraisal_layout(0.0);
     case BehaviourType::Animation: return face_like(1.0);
     case BehaviourType::Target: return start_end(0.0);
+    case BehaviourType::LightShift: return start_end(1.0);
+    case BehaviourType::TearsShift: return start_end(1.0);
   }
   return start_end(1.0);
 }

@@ -2,13 +2,17 @@
 // step() fires its sync points in time order and evaluates every channel at t.
 //
 // Channel rules (docs/TIMING.md):
-//  - Intensity channels (AU per side, sympathetic and parasympathetic tone, tear frequency):
-//    each running behaviour asks for lerp(persistent value, its value, envelope); the channel
-//    takes the largest request, or its persistent value when nothing runs on it.
+//  - Intensity channels (AU per side, sympathetic and parasympathetic tone): each running
+//    behaviour asks for lerp(persistent value, its value, envelope); the channel takes the
+//    largest request, or its persistent value when nothing runs on it. Tear frequency: the
+//    largest of frequency * envelope and the persistent (vg:tearsShift) frequency.
 //  - Value channels (luminance, effector overrides, gaze, head direction): the behaviour that
 //    started last wins.
-//  - Shifts (faceShift, vg:ansShift, vg:effectorShift, gazeShift, headDirectionShift) move the
-//    persistent value from what it was at their start to theirs, smoothly, and it stays.
+//  - Shifts (faceShift, vg:ansShift, vg:effectorShift, vg:lightShift, vg:tearsShift,
+//    gazeShift, headDirectionShift) move the persistent value from what it was at their start
+//    to theirs, smoothly, and it stays. A transient behaviour on the same channel blends over
+//    the persistent value by its envelope. vg:effectorShift value="release" moves the held
+//    effector to its tone-driven value and then stops overriding it.
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -59,6 +63,9 @@ struct Ramp {
   double start = 0.0, end = 0.0;
   std::uint64_t owner = 0;  // block sequence number that set it (0: none)
   bool set = false;
+  // vg:effectorShift value="release": `to` is kept at the effector's tone-driven value (each
+  // tick), and from `end` on the effector is no longer overridden.
+  bool release = false;
   float value(double t) const {
     if (!set) return 0.0f;
     if (t >= end || end <= start) return t >= start ? to : from;
@@ -69,6 +76,7 @@ struct Ramp {
     const float v = value(t);
     from = to = v;
     start = end = t;
+    release = false;  // an interrupted release holds where it got to
   }
 };
 
@@ -78,6 +86,7 @@ struct Effect {
   float sympathetic = -1.0f, parasympathetic = -1.0f;  // < 0: not set
   int effector = -1;
   float effectorValue = 0.0f;
+  bool effectorRelease = false;  // vg:effectorShift value="release"
   float tearFrequency = 0.0f;
   Side tearSide = Side::Both;
   float luminance = -1.0f;
@@ -141,6 +150,14 @@ struct Realizer::Impl {
   Ramp sympathetic, parasympathetic;
   std::array<Ramp, kEffectorCount> effector{};
   Ramp headYaw, headPitch, headRoll;
+  // Scene light and tears (vg:lightShift, vg:tearsShift). The light rests at the default
+  // luminance and the tears at 0 until a shift moves them.
+  Ramp luminance{kDefaultLuminance, kDefaultLuminance, 0.0, 0.0, 0, true};
+  Ramp tearFrequency;
+  Side tearSide = Side::Both;
+  // Each effector's value as the tones, light and tears drive it (no override), as of the
+  // last evaluation: what a released effector moves to.
+  Effectors toneDriven;
   std::optional<GazeRequest> gazeShift;
   std::uint64_t gazeShiftOwner = 0;
   // Oculomotor settings made persistent by a gazeShift (NaN: never set).
@@ -323,8 +340,9 @@ struct Realizer::Impl {
       case BehaviourType::Face:
       case BehaviourType::FaceLexeme:
       case BehaviourType::FaceShift: {
-        const std::string lex = attr_text(b, "lexeme");
-        if (tb.expression) add_expression(e, *tb.expression);
+        // vg:faceFacsShift names an AU: a stray lexeme (the parser warned) is not played.
+        const std::string lex = b.element == "faceFacsShift" ? std::string() : attr_text(b, "lexeme");
+        if (tb.expression && b.element != "faceFacsShift") add_expression(e, *tb.expression);
         else if (!lex.empty()) add_aus(lexeme_action_units(lex), amount);
         else if (b.attributes.count("au"))
           add_aus({{static_cast<int>(attr_float(b, "au", 0.0f)), parse_side(attr_text(b, "side")), 1.0f}}, amount);
@@ -345,14 +363,17 @@ struct Realizer::Impl {
         const std::string n = attr_text(b, "name");
         for (int i = 0; i < kEffectorCount; ++i)
           if (n == kEffectorNames[i]) e.effector = i;
+        e.effectorRelease = b.type == BehaviourType::EffectorShift && attr_text(b, "value") == "release";
         e.effectorValue = std::clamp(attr_float(b, "value", 0.5f), 0.0f, 1.0f);
         break;
       }
       case BehaviourType::Tears:
+      case BehaviourType::TearsShift:
         e.tearFrequency = std::max(0.0f, attr_float(b, "frequency", 0.5f));
         e.tearSide = parse_side(attr_text(b, "side"));
         break;
       case BehaviourType::Light:
+      case BehaviourType::LightShift:
         e.luminance = std::max(0.0f, attr_float(b, "luminance", kDefaultLuminance));
         break;
       case BehaviourType::Gaze:
@@ -466,15 +487,26 @@ struct Realizer::Impl {
         break;
       case BehaviourType::EffectorShift:
         if (e.effector >= 0) {
+          const float held = held_effector(e.effector, t);
+          // Releasing an effector the tones already drive changes nothing.
+          if (e.effectorRelease && std::isnan(held)) break;
           Ramp& r = effector[e.effector];
-          shift(r, e.effectorValue, r.set ? r.value(t) : state.effectors[static_cast<Effector>(e.effector)]);
+          const float to = e.effectorRelease ? toneDriven[static_cast<Effector>(e.effector)] : e.effectorValue;
+          shift(r, to, effector_base(e.effector, t));
+          r.release = e.effectorRelease;
         }
         break;
       case BehaviourType::Effector:
-        if (e.effector >= 0) {
-          const Ramp& r = effector[e.effector];
-          rb.captured[i] = r.set ? r.value(t) : state.effectors[static_cast<Effector>(e.effector)];
-        }
+        if (e.effector >= 0) rb.captured[i] = effector_base(e.effector, t);
+        break;
+      case BehaviourType::LightShift:
+        shift(luminance, e.luminance, luminance.value(t));
+        break;
+      case BehaviourType::TearsShift:
+        // Tears fading out (frequency 0) keep their side; otherwise the new side holds from
+        // the shift's start.
+        if (e.tearFrequency > 0.0f || b.source.attributes.count("side") != 0) tearSide = e.tearSide;
+        shift(tearFrequency, e.tearFrequency, tearFrequency.value(t));
         break;
       case BehaviourType::GazeShift:
         if (auto p = find_target(e.target)) {
@@ -522,8 +554,39 @@ struct Realizer::Impl {
     for (auto& r : auLeft) v.push_back(&r);
     for (auto& r : auRight) v.push_back(&r);
     for (auto& r : effector) v.push_back(&r);
-    for (Ramp* r : {&sympathetic, &parasympathetic, &headYaw, &headPitch, &headRoll}) v.push_back(r);
+    for (Ramp* r : {&sympathetic, &parasympathetic, &headYaw, &headPitch, &headRoll,
+                    &luminance, &tearFrequency}) {
+      v.push_back(r);
+    }
     return v;
+  }
+
+  // The value a vg:effectorShift holds effector k at, or NaN where the tones drive it (never
+  // shifted, or released).
+  float held_effector(int k, double t) const {
+    const Ramp& r = effector[static_cast<std::size_t>(k)];
+    if (!r.set || (r.release && t >= r.end)) return kNoOverride;
+    return r.value(t);
+  }
+  // What a behaviour on effector k starts from: the held value, else the current one.
+  float effector_base(int k, double t) const {
+    const float held = held_effector(k, t);
+    return std::isnan(held) ? state.effectors[static_cast<Effector>(k)] : held;
+  }
+
+  // The effectors as physiology drives them from the tones, light and tears when nothing
+  // overrides them (its synergy model and pupil formula). The pupil's light term is taken at
+  // its steady state for the luminance: exact once the light reflex has settled.
+  Effectors tone_driven(const ChannelTargets& c) const {
+    Effectors e = synergy(c.sympathetic, c.parasympathetic);
+    e.tearLine = c.tearFrequency > 0.0f ? 1.0f : 0.0f;
+    const PupilOptions& po = physiology.options().pupil;
+    auto diameter = [&](float l) {
+      return std::clamp(PupillaryLightReflex::steady_diameter_mm(l), po.minDiameterMm, po.maxDiameterMm);
+    };
+    const float light = diameter(std::max(c.luminance, 0.0f)) - diameter(po.referenceLuminance);
+    e.pupil = std::clamp(e.pupil + light / (po.maxDiameterMm - po.minDiameterMm), 0.0f, 1.0f);
+    return e;
   }
 
   // --- evaluation -------------------------------------------------------------------------
@@ -538,9 +601,11 @@ struct Realizer::Impl {
     std::fill(std::begin(effStart), std::end(effStart), -kInfinity);
     std::array<float, kEffectorCount> effValue{};
     double lightStart = -kInfinity;
-    float light = kDefaultLuminance;
-    float tears = 0.0f;
-    Side tearSide = Side::Both;
+    const float lightBase = luminance.value(t);
+    float light = lightBase;
+    // Transient tears take the largest frequency * envelope, the persistent tears the floor.
+    float tears = tearFrequency.value(t);
+    Side tearSideNow = tearSide;
     double gazeStart = -kInfinity;
     std::optional<GazeRequest> gaze;
     out.headGestures.clear();
@@ -599,13 +664,13 @@ struct Realizer::Impl {
           case BehaviourType::Tears:
             if (e.tearFrequency * w > tears) {
               tears = e.tearFrequency * w;
-              tearSide = e.tearSide;
+              tearSideNow = e.tearSide;
             }
             break;
           case BehaviourType::Light:
             if (b.start() >= lightStart) {
               lightStart = b.start();
-              light = kDefaultLuminance + (e.luminance - kDefaultLuminance) * w;
+              light = lightBase + (e.luminance - lightBase) * w;
             }
             break;
           case BehaviourType::Animation: {
@@ -623,8 +688,7 @@ struct Realizer::Impl {
             }
             for (int k = 0; k < kEffectorCount; ++k) {
               if (std::isnan(s.effectors[k]) || b.start() < effStart[k] || t >= b.end()) continue;
-              const Ramp& r = effector[k];
-              const float base = r.set ? r.value(t) : state.effectors[static_cast<Effector>(k)];
+              const float base = effector_base(k, t);
               effStart[k] = b.start();
               effValue[k] = base + (s.effectors[k] - base) * w;
             }
@@ -692,14 +756,21 @@ struct Realizer::Impl {
     speak(t, out.actionUnits);
     out.sympathetic = std::clamp(reqS >= 0 ? reqS : sympathetic.value(t), 0.0f, 100.0f);
     out.parasympathetic = std::clamp(reqP >= 0 ? reqP : parasympathetic.value(t), 0.0f, 100.0f);
-    for (int i = 0; i < kEffectorCount; ++i) {
-      const Ramp& r = effector[i];
-      if (effStart[i] > -kInfinity && (!r.set || effStart[i] >= r.start)) out.effectorOverride[i] = effValue[i];
-      else out.effectorOverride[i] = r.set ? r.value(t) : kNoOverride;
-    }
     out.luminance = light;
     out.tearFrequency = tears;
-    out.tearSide = tearSide;
+    out.tearSide = tearSideNow;
+    toneDriven = tone_driven(out);
+    for (int i = 0; i < kEffectorCount; ++i) {
+      Ramp& r = effector[i];
+      if (r.set && r.release) {
+        // A release follows the tone-driven value; at its end the override is gone.
+        if (t >= r.end) r = Ramp{};
+        else r.to = toneDriven[static_cast<Effector>(i)];
+      }
+      const float held = held_effector(i, t);
+      if (effStart[i] > -kInfinity && (std::isnan(held) || effStart[i] >= r.start)) out.effectorOverride[i] = effValue[i];
+      else out.effectorOverride[i] = held;
+    }
     if (gazeShift && (!gaze || gazeShift->start >= gazeStart)) out.gaze = gazeShift;
     else out.gaze = gaze;
     out.headDirection = {headYaw.value(t), headPitch.value(t), headRoll.value(t)};

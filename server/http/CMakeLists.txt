@@ -3,7 +3,10 @@
 vagus_glob_sources(HTTP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(vagus_http STATIC ${HTTP_SOURCES})
 target_include_directories(vagus_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
-target_link_libraries(vagus_http PUBLIC Threads::Threads PRIVATE vagus_renderer nlohmann_json::nlohmann_json)
+# vagus_renderer is public: vagus/http/live_frame.h wraps its Frame, and its image_io encodes
+# stills and streams straight from the shared pixels (the span overloads).
+target_link_libraries(vagus_http PUBLIC Threads::Threads vagus_renderer
+                      PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(vagus_http PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
 vagus_target_defaults(vagus_http)
 

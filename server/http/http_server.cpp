@@ -18,9 +18,9 @@
 #include <nlohmann/json.hpp>
 
 #include "vagus/http/audio_chunk.h"
+#include "vagus/image_io.h"
 #include "vagus/http/raw_frame.h"
 #include "vagus/http/websocket.h"
-#include "vagus/image_io.h"
 
 namespace vagus::http {
 namespace {
@@ -235,15 +235,22 @@ const char* reason(int status) {
   }
 }
 
-Bytes response(int status, std::string_view type, std::string_view body,
-               std::string_view extra_headers = {}) {
+// Status line and headers of an answer whose body of `length` bytes follows.
+std::string response_head(int status, std::string_view type, std::size_t length,
+                          std::string_view extra_headers = {}) {
   std::string out = "HTTP/1.1 " + std::to_string(status) + " " + reason(status) + "\r\n";
   out += "Content-Type: ";
   out += type;
-  out += "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  out += "\r\nContent-Length: " + std::to_string(length) + "\r\n";
   out += "Cache-Control: no-store\r\nConnection: close\r\n";
   out += extra_headers;
   out += "\r\n";
+  return out;
+}
+
+Bytes response(int status, std::string_view type, std::string_view body,
+               std::string_view extra_headers = {}) {
+  std::string out = response_head(status, type, body.size(), extra_headers);
   out += body;
   return std::make_shared<const std::string>(std::move(out));
 }
@@ -253,14 +260,13 @@ Bytes error_response(int status, std::string_view extra_headers = {}) {
                   std::to_string(status) + " " + reason(status) + "\n", extra_headers);
 }
 
-Frame to_frame(const HttpFrame& f) {
-  Frame frame;
-  frame.width = f.width;
-  frame.height = f.height;
-  frame.rgba = f.rgba;
-  frame.sequence = f.sequence;
-  return frame;
-}
+// An encoded still and the pixel buffer it was made from. The buffer is immutable and kept
+// alive here, so pointer equality means the same pixels (no address reuse while cached).
+struct EncodedStill {
+  std::shared_ptr<const std::vector<std::uint8_t>> source;
+  Blob data;
+  bool of(const HttpFrame& frame) const { return data && source && source == frame.rgba; }
+};
 
 std::string format_time(double t) {
   char buf[64];
@@ -334,8 +340,11 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   std::unordered_map<std::uint64_t, std::weak_ptr<Connection>> connections;
   std::map<std::uint64_t, std::weak_ptr<Connection>> viewers;  // take frames or audio
   std::map<std::uint64_t, std::weak_ptr<Connection>> websockets;
-  std::uint64_t png_sequence = 0, jpeg_sequence = 0;  // what the still caches hold
-  Bytes png_cache, jpeg_cache;
+  EncodedStill png_still;  // the last /frame.png answer's image
+  // The last JPEG made, by publish() (render thread) or /frame.jpg (I/O thread): a frame is
+  // encoded once whether streams, stills or both want it.
+  mutable std::mutex jpeg_still_mutex;
+  EncodedStill jpeg_still;
   std::string last_state_in;                 // the state hook's last answer
   std::optional<std::string> last_state_out;  // and the message made of it
 
@@ -348,6 +357,16 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
 
   void start_accept();
   void on_publish(const PublishedFrame& frame);
+  // The JPEG of `frame` if the last one made is of its pixels, else null. Any thread.
+  Blob cached_jpeg(const HttpFrame& frame) const {
+    std::lock_guard lock(jpeg_still_mutex);
+    return jpeg_still.of(frame) ? jpeg_still.data : nullptr;
+  }
+  void keep_jpeg(const HttpFrame& frame, Blob jpeg) {
+    EncodedStill replaced{frame.rgba, std::move(jpeg)};
+    std::lock_guard lock(jpeg_still_mutex);
+    std::swap(jpeg_still, replaced);  // the old pixels are released after the lock
+  }
   void on_audio(const PublishedAudio& audio);
   nlohmann::json status_object();
   std::string status_body() { return status_object().dump(); }
@@ -619,24 +638,35 @@ class Connection : public std::enable_shared_from_this<Connection> {
     reply_and_close(response(200, f.type, f.body, "X-Content-Type-Options: nosniff\r\n"));
   }
 
+  // Encoded at most once per frame, however many stills are asked for, straight from the
+  // shared pixels; the answer's body is the cached image itself, not a copy.
   void serve_still(bool png) {
     auto frame = server_->hooks.latest_frame ? server_->hooks.latest_frame() : nullptr;
     if (!frame) return reply_and_close(error_response(503));
-    Bytes& cache = png ? server_->png_cache : server_->jpeg_cache;
-    std::uint64_t& cached = png ? server_->png_sequence : server_->jpeg_sequence;
-    // Encoded at most once per frame, however many stills are asked for.
-    if (!cache || cached != frame->sequence || frame->sequence == 0) {
-      std::string error;
-      const Frame f = to_frame(*frame);
-      auto data = png ? encode_png(f, &error, server_->options.png_compression)
-                      : encode_jpeg(f, server_->options.jpeg_quality, &error);
-      if (data.empty()) return reply_and_close(error_response(500));
-      cache = std::make_shared<const std::string>(data.begin(), data.end());
-      cached = frame->sequence;
+    Blob image;
+    if (png) {
+      if (!server_->png_still.of(*frame)) {
+        auto data = vagus::encode_png(frame->pixels(), frame->width, frame->height, nullptr,
+                                      server_->options.png_compression);
+        if (data.empty()) return reply_and_close(error_response(500));
+        server_->png_still = {frame->rgba, blob(std::move(data))};
+      }
+      image = server_->png_still.data;
+    } else {
+      image = server_->cached_jpeg(*frame);
+      if (!image) {
+        auto data = vagus::encode_jpeg(frame->pixels(), frame->width, frame->height,
+                                       server_->options.jpeg_quality, nullptr);
+        if (data.empty()) return reply_and_close(error_response(500));
+        image = blob(std::move(data));
+        server_->keep_jpeg(*frame, image);
+      }
     }
     const std::string headers = "X-Vagus-Sequence: " + std::to_string(frame->sequence) +
                                 "\r\nX-Vagus-Time: " + format_time(frame->time) + "\r\n";
-    reply_and_close(response(200, png ? "image/png" : "image/jpeg", *cache, headers));
+    reply_and_close({piece(std::make_shared<const std::string>(response_head(
+                         200, png ? "image/png" : "image/jpeg", image->size(), headers))),
+                     piece(std::move(image))});
   }
 
   void start_raw_stream() {
@@ -909,13 +939,15 @@ class Connection : public std::enable_shared_from_this<Connection> {
     reply_and_close(std::make_shared<const std::string>(frame.begin(), frame.end()));
   }
 
-  void reply_and_close(Bytes data) {
+  void reply_and_close(Bytes data) { reply_and_close(std::vector<Piece>{piece(std::move(data))}); }
+
+  void reply_and_close(std::vector<Piece> pieces) {
     if (state_ == State::Closed || state_ == State::Closing) return;
     state_ = State::Closing;
     timer_.cancel();
     state_timer_.cancel();
     unsubscribe();  // nothing more is offered to a closing connection
-    send(Pending{{piece(std::move(data))}, Sends::Other});
+    send(Pending{std::move(pieces), Sends::Other});
   }
 
   void send(Pending p) {
@@ -1125,9 +1157,7 @@ void HttpServer::publish(const HttpFrame& frame) {
   const bool jpeg = mjpeg || impl.jpeg_takers.load() > 0;
   const bool rgba = impl.rgba_takers.load() > 0;
   if (!jpeg && !rgba) return;
-  if (frame.width <= 0 || frame.height <= 0 ||
-      frame.rgba.size() != static_cast<std::size_t>(frame.width) * frame.height * 4)
-    return;
+  if (!vagus::valid_rgba(frame.pixels(), frame.width, frame.height, nullptr)) return;
   if (impl.publish_backlog.load() >= kPublishBacklogFrames) {
     std::lock_guard lock(impl.stats_mutex);
     ++impl.stats_.framesSkipped;
@@ -1144,15 +1174,20 @@ void HttpServer::publish(const HttpFrame& frame) {
   };
   auto out = std::make_shared<PublishedFrame>();
   if (jpeg) {
-    std::string error;
-    auto data = encode_jpeg(to_frame(frame), impl.options.jpeg_quality, &error);
-    if (!data.empty()) {
-      {
+    // A /frame.jpg of this very frame may have been asked for already.
+    out->jpeg = impl.cached_jpeg(frame);
+    if (!out->jpeg) {
+      auto data = vagus::encode_jpeg(frame.pixels(), frame.width, frame.height,
+                                     impl.options.jpeg_quality, nullptr);
+      if (!data.empty()) {
+        out->jpeg = blob(std::move(data));
+        impl.keep_jpeg(frame, out->jpeg);
         std::lock_guard lock(impl.stats_mutex);
         ++impl.stats_.framesEncoded;
       }
-      const std::size_t size = data.size();
-      out->jpeg = blob(std::move(data));
+    }
+    if (out->jpeg) {
+      const std::size_t size = out->jpeg->size();
       if (mjpeg)
         out->mjpeg_head = std::make_shared<const std::string>(
             "--" + std::string(kBoundary) + "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
@@ -1162,8 +1197,8 @@ void HttpServer::publish(const HttpFrame& frame) {
     }
   }
   if (rgba) {
-    out->rgba = blob(frame.rgba);
-    heads(RawFrameFormat::Rgba8, frame.rgba.size(), out->raw_rgba_head, out->ws_rgba_head);
+    out->rgba = frame.rgba;  // the shared pixels themselves
+    heads(RawFrameFormat::Rgba8, out->rgba->size(), out->raw_rgba_head, out->ws_rgba_head);
   }
   if (!out->jpeg && !out->rgba) return;
   impl.publish_backlog.fetch_add(1);

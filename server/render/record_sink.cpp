@@ -219,31 +219,38 @@ void RecordSink::stop() {
   if (thread_.joinable()) thread_.join();  // every queued file is finished and answered first
 }
 
-void RecordSink::on_frame(const vagus::Frame& frame, double time) {
-  if (!accepting_.load(std::memory_order_acquire)) return;
-  const std::uint64_t generation = acceptGeneration_.load();
-  std::vector<std::uint8_t> buffer;
-  {
-    std::lock_guard lock(m_);
-    if (quit_) return;
-    if (queuedFrames_ >= options_.maxQueuedFrames) {
-      ++stats_.framesDropped;  // the encoder is behind: this slot will repeat the frame before
-      return;
-    }
-    ++queuedFrames_;
-    if (!spare_.empty()) {
-      buffer = std::move(spare_.back());
-      spare_.pop_back();
-    }
+bool RecordSink::admit_frame(std::uint64_t& generation) {
+  if (!accepting_.load(std::memory_order_acquire)) return false;
+  generation = acceptGeneration_.load();
+  std::lock_guard lock(m_);
+  if (quit_) return false;
+  if (queuedFrames_ >= options_.maxQueuedFrames) {
+    ++stats_.framesDropped;  // the encoder is behind: this slot will repeat the frame before
+    return false;
   }
-  buffer.assign(frame.rgba.begin(), frame.rgba.end());  // outside the lock: 1.2 MB at 640x480
+  ++queuedFrames_;
+  return true;
+}
+
+void RecordSink::on_frame(std::shared_ptr<const vagus::Frame> frame, double time) {
+  std::uint64_t generation = 0;
+  if (!frame || !admit_frame(generation)) return;
   Command c;
   c.kind = Command::Kind::Frame;
   c.generation = generation;
   c.time = time;
-  c.width = frame.width;
-  c.height = frame.height;
-  c.rgba = std::move(buffer);
+  c.frame = std::move(frame);
+  enqueue(std::move(c));
+}
+
+void RecordSink::on_frame(const vagus::Frame& frame, double time) {
+  std::uint64_t generation = 0;
+  if (!admit_frame(generation)) return;
+  Command c;
+  c.kind = Command::Kind::Frame;
+  c.generation = generation;
+  c.time = time;
+  c.frame = std::make_shared<const vagus::Frame>(frame);  // outside the lock: 1.2 MB at 640x480
   enqueue(std::move(c));
 }
 
@@ -308,19 +315,18 @@ void RecordSink::encoder_main() {
       }
       case Command::Kind::Frame: {
         if (cur.live && c.generation == cur.generation && writer.is_open()) {
-          if (c.width != options_.width || c.height != options_.height) {
+          const vagus::Frame& f = *c.frame;
+          if (f.width != options_.width || f.height != options_.height) {
             if (cur.sizeRejected++ == 0)
-              log("recording " + cur.file.string() + ": frames of " + std::to_string(c.width) +
-                  "x" + std::to_string(c.height) + " skipped (recording " +
+              log("recording " + cur.file.string() + ": frames of " + std::to_string(f.width) +
+                  "x" + std::to_string(f.height) + " skipped (recording " +
                   std::to_string(options_.width) + "x" + std::to_string(options_.height) + ")");
           } else {
-            writer.add_frame(c.rgba.data(), c.rgba.size(), c.time);
+            writer.add_frame(f.rgba.data(), f.rgba.size(), c.time);
           }
           std::lock_guard g(m_);
           stats_.frames = writer.frames();
         }
-        std::lock_guard g(m_);
-        if (spare_.size() < options_.maxQueuedFrames) spare_.push_back(std::move(c.rgba));
         break;
       }
       case Command::Kind::Stop: {

@@ -173,7 +173,8 @@ void RenderSink::render_main() {
       if (nextFrame <= now) nextFrame = now + period;
       lock.unlock();
       auto t0 = Clock::now();
-      vagus::Frame frame = renderer->draw(state);
+      // The read-back's buffer becomes the one shared frame: moved, never copied.
+      auto frame = std::make_shared<const vagus::Frame>(renderer->draw(state));
       auto t1 = Clock::now();
       if (listener_) listener_(frame, state.time);
       lock.lock();
@@ -339,7 +340,7 @@ std::string RenderSink::status() const {
          " character=" + status_word(s.character);
 }
 
-vagus::Frame RenderSink::latest_frame() const {
+std::shared_ptr<const vagus::Frame> RenderSink::latest_frame() const {
   std::lock_guard lock(m_);
   return latest_;
 }

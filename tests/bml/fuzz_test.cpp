@@ -189,7 +189,7 @@ TEST(SchemaExamples, EveryBehaviourTypeHasAnExample) {
     if (!r.block) continue;
     for (const Behaviour& b : r.block->behaviours) seen.insert(b.type);
   }
-  for (int t = 0; t <= static_cast<int>(BehaviourType::Target); ++t) {
+  for (int t = 0; t <= static_cast<int>(kLastBehaviourType); ++t) {
     EXPECT_EQ(seen.count(static_cast<BehaviourType>(t)), 1u)
         << behaviour_type_name(static_cast<BehaviourType>(t));
   }

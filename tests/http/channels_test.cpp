@@ -228,8 +228,8 @@ TEST_F(ChannelsTest, WsRgbaFramesAreExact) {
   const RawFrame f = parse_raw_frame(next_binary(c));
   EXPECT_EQ(f.header.format, RawFrameFormat::Rgba8);
   EXPECT_EQ(f.header.sequence, 9u);
-  ASSERT_EQ(f.payload.size(), frame->rgba.size());
-  EXPECT_TRUE(std::equal(frame->rgba.begin(), frame->rgba.end(),
+  ASSERT_EQ(f.payload.size(), frame->rgba->size());
+  EXPECT_TRUE(std::equal(frame->rgba->begin(), frame->rgba->end(),
                          reinterpret_cast<const std::uint8_t*>(f.payload.data())));
   EXPECT_EQ(server_->stats().framesEncoded, 0u);  // RGBA needs no encoding
 }
@@ -354,7 +354,7 @@ TEST_F(ChannelsTest, RawStreamRgbaIsExactAndDefaultFormatIsJpeg) {
   EXPECT_EQ(f.header.format, RawFrameFormat::Rgba8);
   EXPECT_EQ(f.header.width, 20u);
   EXPECT_EQ(f.header.height, 10u);
-  EXPECT_EQ(f.payload, std::string(frame->rgba.begin(), frame->rgba.end()));
+  EXPECT_EQ(f.payload, std::string(frame->rgba->begin(), frame->rgba->end()));
   EXPECT_EQ(read_raw_frame(plain).header.format, RawFrameFormat::Jpeg);
 }
 

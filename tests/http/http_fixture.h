@@ -27,12 +27,13 @@ inline std::shared_ptr<HttpFrame> make_frame(int w, int h, std::uint64_t seq, bo
   f->height = h;
   f->sequence = seq;
   f->time = 0.5 * static_cast<double>(seq);
-  f->rgba.resize(static_cast<std::size_t>(w) * h * 4);
+  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
   std::uint32_t state = 12345u + static_cast<std::uint32_t>(seq);
-  for (std::size_t i = 0; i < f->rgba.size(); ++i) {
+  for (std::size_t i = 0; i < rgba.size(); ++i) {
     state = state * 1664525u + 1013904223u;
-    f->rgba[i] = noise ? static_cast<std::uint8_t>(state >> 24) : static_cast<std::uint8_t>(i);
+    rgba[i] = noise ? static_cast<std::uint8_t>(state >> 24) : static_cast<std::uint8_t>(i);
   }
+  f->rgba = share_pixels(std::move(rgba));
   return f;
 }
 

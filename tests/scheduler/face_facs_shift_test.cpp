@@ -14,30 +14,11 @@ using test::at;
 using test::block_xml;
 using test::kTol;
 using test::progress_ids;
+using test::has;
+using ShiftRun = test::Timeline;
 
 constexpr float kEps = 1e-4f;
 
-bool has(const std::vector<std::string>& ids, const std::string& id) {
-  return std::find(ids.begin(), ids.end(), id) != ids.end();
-}
-
-// A Realizer stepped by hand; feedback is collected across steps.
-struct ShiftRun {
-  Realizer r;
-  std::vector<std::string> ids;
-  void perform(std::string_view body, std::string_view id, double t) {
-    r.perform(block_xml(body, id), 1, t);
-    collect();
-  }
-  const ChannelTargets& at(double t) {
-    r.step(t);
-    collect();
-    return r.channel_targets();
-  }
-  void collect() {
-    for (auto& id : progress_ids(r.take_feedback())) ids.push_back(id);
-  }
-};
 
 TEST(FaceFacsShiftTiming, DefaultDurationIsFaceShifts) {
   const ScheduleResult r = test::schedule(R"(<vg:faceFacsShift id="s" au="12" amount="1"/>)");

@@ -1,11 +1,13 @@
 // Shared helpers of the scheduler tests: parse + schedule, feedback filters.
 #pragma once
 
-#include <gtest/gtest.h>
-
+#include <algorithm>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "vagus/bml/ast.h"
 #include "vagus/realizer.h"
@@ -87,5 +89,44 @@ inline int count_warnings(const std::vector<FeedbackEvent>& events, bml::Warning
     if (auto* w = std::get_if<bml::Warning>(&e.feedback); w && w->type == type) ++n;
   return n;
 }
+
+inline bool has(const std::vector<std::string>& ids, const std::string& id) {
+  return std::find(ids.begin(), ids.end(), id) != ids.end();
+}
+
+// A Realizer stepped by hand; progress feedback and warnings are collected across steps.
+struct Timeline {
+  Realizer r;
+  std::vector<std::string> ids;
+  std::vector<bml::Warning> warnings;
+  explicit Timeline(RealizerOptions o = {}) : r(std::move(o)) {}
+  void perform(std::string_view body, std::string_view id, double t,
+               std::string_view composition = "MERGE") {
+    r.perform(block_xml(body, id, composition), 1, t);
+    collect();
+  }
+  const ChannelTargets& at(double t) {
+    r.step(t);
+    collect();
+    return r.channel_targets();
+  }
+  void collect() {
+    const std::vector<FeedbackEvent> events = r.take_feedback();
+    for (auto& id : progress_ids(events)) ids.push_back(id);
+    for (const auto& e : events)
+      if (auto* w = std::get_if<bml::Warning>(&e.feedback)) warnings.push_back(*w);
+  }
+  // True when a warning of `type` about `id` says `text`.
+  bool warned(bml::WarningType type, std::string_view id, std::string_view text) const {
+    return std::any_of(warnings.begin(), warnings.end(), [&](const bml::Warning& w) {
+      return w.type == type && w.id == id && w.description.find(text) != std::string::npos;
+    });
+  }
+  std::string dump() const {
+    std::string out;
+    for (const auto& w : warnings) out += w.id + ": " + w.description + "\n";
+    return out;
+  }
+};
 
 }  // namespace vagus::test

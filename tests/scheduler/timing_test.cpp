@@ -568,7 +568,7 @@ TEST(Layout, SyllableEstimate) {
 }
 
 TEST(Layout, EverySyncLayoutIsOrderedAndNormalised) {
-  for (int t = 0; t <= static_cast<int>(bml::BehaviourType::Target); ++t) {
+  for (int t = 0; t <= static_cast<int>(bml::kLastBehaviourType); ++t) {
     bml::Behaviour b;
     b.type = static_cast<bml::BehaviourType>(t);
     const SyncLayout l = default_layout(b);

@@ -265,7 +265,7 @@ test('a preset plays: its block starts and ends in the feedback', { skip }, asyn
   assert.equal(await page.$eval('button[data-emotion="happiness"][data-ans="inconsistent"]', (b) => b.classList.contains('playing')), false);
 });
 
-test('moving sliders ends no block: another client\'s and a preset play on', { skip }, async () => {
+test('moving sliders, light and tears included, ends no block: another client\'s and a preset play on', { skip }, async () => {
   // Another client's long block, on a connection that stays open for its feedback.
   const other = await openClient(daemon.ports['bml-port']);
   try {
@@ -291,10 +291,15 @@ test('moving sliders ends no block: another client\'s and a preset play on', { s
     await page.keyboard.press('PageUp');
     await page.focus('#effector-pupil');
     await page.keyboard.press('End');
+    // The light and the tears: shifts in MERGE blocks like the rest of the pose.
+    await page.focus('#luminance');
+    await page.keyboard.press('PageUp');
+    await page.focus('#tears');
+    await page.keyboard.press('PageUp');
     const pose = await waitFor('the last pose block ended', async () => {
       const sent = (await page.textContent('#log')).slice(sentBefore);
       const ids = [...sent.matchAll(/<bml [^>]*id="(panel\w+_pose_\d+)"/g)].map((m) => m[1]);
-      if (!/effector_pupil/.test(sent) || !ids.length) return false;
+      if (!/effector_pupil/.test(sent) || !/vg:lightShift/.test(sent) || !/vg:tearsShift/.test(sent) || !ids.length) return false;
       const last = ids[ids.length - 1];
       const ended = await page.$$eval('#feedback li', (els, id) => els.some((e) => e.textContent.includes(`id="${id}:end"`)), last);
       return ended && { sent, ids };
@@ -308,7 +313,9 @@ test('moving sliders ends no block: another client\'s and a preset play on', { s
     assert.ok(!panelLines.some((l) => l.includes(`id="${preset}:end"`)), `${preset} still runs`);
     assert.ok(!panelLines.some((l) => l.startsWith('<warningFeedback') && /_pose_/.test(l)), 'no warning for a pose');
     assert.equal(await page.$eval('button[data-emotion="sadness"][data-ans="consistent"]', (b) => b.classList.contains('playing')), true);
-    assert.doesNotMatch(pose.sent, /REPLACE|ext:faceFacs/, 'the poses are shifts only');
+    assert.doesNotMatch(pose.sent, /REPLACE|ext:faceFacs|<vg:light |<vg:tears /, 'the poses are shifts only');
+    assert.match(pose.sent, /<vg:lightShift id="light" luminance="[\d.]+" start="0" end="0.1"\/>/, 'the light as a shift');
+    assert.match(pose.sent, /<vg:tearsShift id="tears" frequency="[\d.]+" side="BOTH" start="0" end="0.1"\/>/, 'the tears as a shift');
     assert.match(pose.sent, /<vg:faceFacsShift id="au4" au="4" side="BOTH" amount="0"/, 'AU4 lowered back by a shift');
   } finally {
     other.socket.destroy();

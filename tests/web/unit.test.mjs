@@ -58,8 +58,10 @@ test('the pose block is a MERGE of shifts: AUs per side, tones, effectors set', 
   assert.match(xml, /<vg:ansShift id="tones" sympathetic="70" parasympathetic="0" start="0" end="0.3"\/>/);
   assert.match(xml, /<vg:effectorShift id="effector_sweat" name="sweat" value="0.4" start="0" end="0.1"\/>/);
   assert.doesNotMatch(xml, /effector_pupil/);
-  // Nothing timed, nothing that replaces: light and tears are the environment block's.
-  assert.doesNotMatch(xml, /REPLACE|ext:faceFacs|vg:effector |vg:light|vg:tears|attackPeak|relax/);
+  assert.match(xml, /<vg:lightShift id="light" luminance="5" start="0" end="0.1"\/>/);
+  assert.match(xml, /<vg:tearsShift id="tears" frequency="0.5" side="LEFT" start="0" end="0.1"\/>/);
+  // Nothing timed, nothing that replaces.
+  assert.doesNotMatch(xml, /REPLACE|ext:faceFacs|vg:effector |vg:light |vg:tears |attackPeak|relax/);
   // An untouched pose carries only the tones.
   const plain = bml.poseBlock('p_pose_2', bml.emptyPose());
   assert.doesNotMatch(plain, /faceFacsShift|vg:light|vg:effector|vg:tears/);
@@ -98,27 +100,37 @@ test('a later pose block sends only what changed, lowering and releasing include
   assert.equal(previous.aus.get(12).left, 0.8);
 });
 
-test('light and tears go in a REPLACE environment block, only when they change', () => {
+test('light and tears are MERGE shifts, sent only when they change', () => {
   const pose = bml.emptyPose();
-  assert.equal(bml.environmentBlock('p_env_1', pose), null, 'defaults: nothing to hold');
-  pose.luminance = 5;
+  const untouched = bml.poseBlock('p_env_1', pose);
+  assert.doesNotMatch(untouched, /vg:lightShift|vg:tearsShift/, 'defaults: another client\'s light stays');
+  pose.luminance = 2000;
   pose.tears = { frequency: 0.5, side: 'LEFT' };
-  const xml = bml.environmentBlock('p_env_2', pose);
-  assertWellFormed(xml);
-  assert.match(xml, /<bml [^>]*id="p_env_2"[^>]*composition="REPLACE"/);
-  assert.match(xml, /<vg:light id="light" luminance="5" start="0" attackPeak="0" relax="86400" end="86400"\/>/);
-  assert.match(xml, /<vg:tears id="tears" frequency="0.5" side="LEFT"/);
-  assert.doesNotMatch(xml, /faceFacs|ansShift|effector/);
   const previous = bml.copyPose(pose);
   pose.aus.set(12, { left: 1, right: 1 });
-  assert.equal(bml.environmentBlock('p_env_3', pose, { previous }), null, 'an AU is no environment change');
-  // Back to the defaults: an empty REPLACE ends the held light and tears.
+  assert.doesNotMatch(bml.poseBlock('p_env_2', pose, { previous }), /lightShift|tearsShift/,
+    'an AU is no light or tears change');
+  // Brighter, and the tears move to the other eye.
+  pose.luminance = 1e6;  // beyond the parser's limit: clamped here
+  pose.tears = { frequency: 0.5, side: 'RIGHT' };
+  const xml = bml.poseBlock('p_env_3', pose, { previous });
+  assertWellFormed(xml);
+  assert.match(xml, /<bml [^>]*id="p_env_3"[^>]*composition="MERGE"/);
+  assert.match(xml, /<vg:lightShift id="light" luminance="100000" start="0" end="0.1"\/>/);
+  assert.match(xml, /<vg:tearsShift id="tears" frequency="0.5" side="RIGHT" start="0" end="0.1"\/>/);
+  assert.doesNotMatch(xml, /REPLACE|vg:light |vg:tears |attackPeak/);
+  // Back to the defaults: shifts to 100 cd/m2 and to no tears (frequency 0 stops them, on
+  // the side they had); a side change without tears is nothing to send.
+  const before = bml.copyPose(pose);
   pose.luminance = bml.kDefaultLuminance;
-  pose.tears = { frequency: 0, side: 'LEFT' };
-  const back = bml.environmentBlock('p_env_4', pose, { previous });
+  pose.tears = { frequency: 0, side: 'RIGHT' };
+  const back = bml.poseBlock('p_env_4', pose, { previous: before });
   assertWellFormed(back);
-  assert.match(back, /composition="REPLACE"/);
-  assert.doesNotMatch(back, /vg:light|vg:tears/);
+  assert.match(back, /<vg:lightShift id="light" luminance="100" start="0" end="0.1"\/>/);
+  assert.match(back, /<vg:tearsShift id="tears" frequency="0" start="0" end="0.1"\/>/);
+  const off = bml.copyPose(pose);
+  pose.tears.side = 'LEFT';
+  assert.equal(bml.poseBlock('p_env_5', pose, { previous: off }), null);
 });
 
 test('presets: consistent, inconsistent, AUs only; unknown names refused', () => {

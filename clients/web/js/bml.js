@@ -8,14 +8,10 @@ export const NS_CORE = 'http://www.bml-initiative.org/bml/bml-1.0';
 export const NS_EXT = 'http://www.bml-initiative.org/bml/coreextensions-1.0';
 export const NS_VG = 'urn:vagus:bml:1.0';
 
-// Light and tears have no shift form in BML or its Vagus extension, so they are timed
-// behaviours held this long (seconds) until the next environment block replaces them; a day
-// outlasts any session.
-export const kPoseHoldSeconds = 86400;
 // Transition of the tones to a new slider value (vg:ansShift), seconds.
 export const kToneShiftSeconds = 0.3;
-// Transition of an AU or a directly set effector to a new slider value (vg:faceFacsShift,
-// vg:effectorShift), seconds: the pose interval of a dragged slider (main.js kPoseIntervalMs),
+// Transition of an AU, a directly set effector, the light or the tears to a new slider value
+// (vg:faceFacsShift, vg:effectorShift, vg:lightShift, vg:tearsShift), seconds: the pose interval of a dragged slider (main.js kPoseIntervalMs),
 // so that the shifts sent while dragging follow on from one another.
 export const kPoseShiftSeconds = 0.1;
 // A gaze pad click turns the eyes with a gazeShift to a point this far in front of the face
@@ -119,18 +115,20 @@ export function copyPose(pose) {
 const kNoAu = { left: 0, right: 0 };
 
 // The sliders as one MERGE block of shifts: vg:faceFacsShift per AU side, vg:ansShift for the
-// tones, vg:effectorShift for effectors set directly. Shifts hold their value after their
-// block ends and a later shift moves it again, up or down, so a slider change ends no block:
-// presets, clips and other clients' blocks play on and combine with the pose (the larger
-// request wins, docs/TIMING.md). Only what changed since `previous` (the pose last sent) is in
-// the block: a shift of an unchanged value would pull it back from wherever another client
-// has shifted it since, and the log stays small. previous = null (first pose, reconnect) or
-// whole = true (after an environment block, whose REPLACE stops shifts in flight): every AU
-// of both poses, both tones, every effector set. Returns null when nothing is to be sent.
+// tones, vg:effectorShift for effectors set directly, vg:lightShift for the light and
+// vg:tearsShift for the tears. Shifts hold their value after their block ends and a later
+// shift moves it again, up or down, so no control of the pose ends a block: presets, clips
+// and other clients' blocks play on and combine with the pose (the larger request wins, a
+// transient light blends over the shifted one, docs/TIMING.md). Only what changed since
+// `previous` (the pose last sent) is in the block: a shift of an unchanged value would pull it
+// back from wherever another client has shifted it since, and the log stays small.
+// previous = null (first pose, reconnect) or whole = true (a resend of the whole pose): every
+// AU of both poses, both tones, every effector set; the light and the tears when they differ
+// from the defaults (an untouched control leaves another client's light and tears alone).
+// Returns null when nothing is to be sent.
 //
-// Not shifts: light and tears (environmentBlock), and releasing an effector to the tones: an
-// effector shift persists and nothing in the BML vocabulary releases it, so unticking "set"
-// leaves the effector where it was last set.
+// Not sent: releasing an effector to the tones; unticking "set" leaves the effector where it
+// was last set.
 export function poseBlock(id, pose, { previous = null, whole = false, characterId } = {}) {
   const b = [];
   const shift = { start: 0, end: kPoseShiftSeconds };
@@ -162,29 +160,18 @@ export function poseBlock(id, pose, { previous = null, whole = false, characterI
     if (previous && !whole && previous.effectors[name] === v) continue;
     b.push(element('vg:effectorShift', { id: `effector_${name}`, name, value: clamp01(v), ...shift }));
   }
-  return b.length ? block(id, b, { characterId }) : null;
-}
-
-// Light and tears, which have no shift form: held behaviours in a REPLACE block, sent only
-// when one of them changed since `previous` (null: when either differs from the default). The
-// REPLACE ends every running block (the one exception to "a slider ends no block"); shifts
-// persist through it, and main.js sends the whole shift pose again right after it, so
-// nothing of the pose stops halfway. Returns null when neither changed.
-export function environmentBlock(id, pose, { previous = null, characterId } = {}) {
-  const base = previous ?? { luminance: kDefaultLuminance, tears: { frequency: 0, side: 'BOTH' } };
-  const lightChanged = pose.luminance !== base.luminance;
-  const tearsChanged = pose.tears.frequency !== base.tears.frequency ||
-    (pose.tears.frequency > 0 && pose.tears.side !== base.tears.side);
-  if (!lightChanged && !tearsChanged) return null;
-  const hold = { start: 0, attackPeak: 0, relax: kPoseHoldSeconds, end: kPoseHoldSeconds };
-  const b = [];
-  if (pose.luminance !== kDefaultLuminance)
-    b.push(element('vg:light', { id: 'light', luminance: clamp(pose.luminance, 0, kMaxLuminance), ...hold }));
-  if (pose.tears.frequency > 0)
-    b.push(element('vg:tears', {
-      id: 'tears', frequency: clamp(pose.tears.frequency, 0, kMaxTearFrequency), side: pose.tears.side, ...hold,
+  const base = previous && !whole ? previous : { luminance: kDefaultLuminance, tears: { frequency: 0, side: 'BOTH' } };
+  const luminance = clamp(pose.luminance, 0, kMaxLuminance);
+  if (luminance !== clamp(base.luminance, 0, kMaxLuminance))
+    b.push(element('vg:lightShift', { id: 'light', luminance, ...shift }));
+  // The side matters only while there are tears; frequency 0 stops them.
+  const frequency = clamp(pose.tears.frequency, 0, kMaxTearFrequency);
+  if (frequency !== clamp(base.tears.frequency, 0, kMaxTearFrequency) ||
+      (frequency > 0 && pose.tears.side !== base.tears.side))
+    b.push(element('vg:tearsShift', {
+      id: 'tears', frequency, side: frequency > 0 ? pose.tears.side : undefined, ...shift,
     }));
-  return block(id, b, { composition: 'REPLACE', characterId });
+  return b.length ? block(id, b, { characterId }) : null;
 }
 
 // An emotion preset: the EMFACS bundle with consistent, inconsistent (S and P swapped) or

@@ -172,11 +172,8 @@ function poseChanged() {
 function sendPose() {
   poseDirty = false;
   lastPoseSent = performance.now();
-  // Light and tears first: their REPLACE would stop shifts in flight, so after one the whole
-  // shift pose goes again. Then the changes as shifts (MERGE, ends nothing).
-  const environment = bml.environmentBlock(nextId('environment'), pose, { previous: lastSentPose });
-  if (environment) send(environment);
-  const shifts = bml.poseBlock(nextId('pose'), pose, { previous: lastSentPose, whole: !!environment });
+  // The changes as one block of shifts, light and tears included (MERGE: ends nothing).
+  const shifts = bml.poseBlock(nextId('pose'), pose, { previous: lastSentPose });
   if (shifts) send(shifts);
   lastSentPose = bml.copyPose(pose);
 }

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -35,5 +36,13 @@ std::optional<Frame> decode_jpeg(const std::vector<std::uint8_t>& data, std::str
 
 // Whether a frame's size and buffer are consistent and within the limits.
 bool valid_frame(const Frame& frame, std::string* error);
+
+// The same encoders on pixels held elsewhere (a shared buffer, a mapped file): `rgba` is
+// width * height * 4 bytes, top row first. The Frame overloads above call these.
+bool valid_rgba(std::span<const std::uint8_t> rgba, int width, int height, std::string* error);
+std::vector<std::uint8_t> encode_png(std::span<const std::uint8_t> rgba, int width, int height,
+                                     std::string* error, int compression = 6);
+std::vector<std::uint8_t> encode_jpeg(std::span<const std::uint8_t> rgba, int width, int height,
+                                      int quality, std::string* error);
 
 }  // namespace vagus

@@ -28,8 +28,8 @@ void png_write_to_vector(png_structp png, png_bytep data, png_size_t length) {
 void png_flush_nothing(png_structp) {}
 
 // libpng reports errors by longjmp; keep everything with destructors outside these frames.
-bool png_encode_raw(const Frame& frame, int compression, std::vector<std::uint8_t>& out,
-                    std::string& message) {
+bool png_encode_raw(const std::uint8_t* rgba, int width, int height, int compression,
+                    std::vector<std::uint8_t>& out, std::string& message) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   if (!png) {
     message = "libpng: cannot create write struct";
@@ -42,10 +42,10 @@ bool png_encode_raw(const Frame& frame, int compression, std::vector<std::uint8_
     return false;
   }
   PngWriteState state{&out};
-  std::vector<png_bytep> rows(static_cast<std::size_t>(frame.height));
-  for (int y = 0; y < frame.height; ++y)
+  std::vector<png_bytep> rows(static_cast<std::size_t>(height));
+  for (int y = 0; y < height; ++y)
     rows[static_cast<std::size_t>(y)] = const_cast<png_bytep>(
-        frame.rgba.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(frame.width) * 4);
+        rgba + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * 4);
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
     message = "libpng: encoding failed";
@@ -53,8 +53,8 @@ bool png_encode_raw(const Frame& frame, int compression, std::vector<std::uint8_
   }
   png_set_write_fn(png, &state, png_write_to_vector, png_flush_nothing);
   png_set_compression_level(png, std::clamp(compression, 0, 9));
-  png_set_IHDR(png, info, static_cast<png_uint_32>(frame.width),
-               static_cast<png_uint_32>(frame.height), 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width),
+               static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   png_set_rows(png, info, rows.data());
@@ -148,32 +148,40 @@ PngReadResult png_decode_raw(FILE* fp, std::vector<std::uint8_t>& rgba, std::str
 
 }  // namespace
 
-bool valid_frame(const Frame& frame, std::string* error) {
-  if (frame.width < 1 || frame.height < 1 || frame.width > kMaxFrameWidth ||
-      frame.height > kMaxFrameHeight) {
-    set_error(error, "frame size " + std::to_string(frame.width) + "x" +
-                         std::to_string(frame.height) + " outside 1x1 .. " +
-                         std::to_string(kMaxFrameWidth) + "x" + std::to_string(kMaxFrameHeight));
+bool valid_rgba(std::span<const std::uint8_t> rgba, int width, int height, std::string* error) {
+  if (width < 1 || height < 1 || width > kMaxFrameWidth || height > kMaxFrameHeight) {
+    set_error(error, "frame size " + std::to_string(width) + "x" + std::to_string(height) +
+                         " outside 1x1 .. " + std::to_string(kMaxFrameWidth) + "x" +
+                         std::to_string(kMaxFrameHeight));
     return false;
   }
-  if (frame.rgba.size() != static_cast<std::size_t>(frame.width) * frame.height * 4) {
-    set_error(error, "frame buffer holds " + std::to_string(frame.rgba.size()) +
+  if (rgba.size() != static_cast<std::size_t>(width) * height * 4) {
+    set_error(error, "frame buffer holds " + std::to_string(rgba.size()) +
                          " bytes, width * height * 4 is " +
-                         std::to_string(static_cast<std::size_t>(frame.width) * frame.height * 4));
+                         std::to_string(static_cast<std::size_t>(width) * height * 4));
     return false;
   }
   return true;
 }
 
-std::vector<std::uint8_t> encode_png(const Frame& frame, std::string* error, int compression) {
+bool valid_frame(const Frame& frame, std::string* error) {
+  return valid_rgba(frame.rgba, frame.width, frame.height, error);
+}
+
+std::vector<std::uint8_t> encode_png(std::span<const std::uint8_t> rgba, int width, int height,
+                                     std::string* error, int compression) {
   std::vector<std::uint8_t> out;
-  if (!valid_frame(frame, error)) return out;
+  if (!valid_rgba(rgba, width, height, error)) return out;
   std::string message;
-  if (!png_encode_raw(frame, compression, out, message)) {
+  if (!png_encode_raw(rgba.data(), width, height, compression, out, message)) {
     set_error(error, message);
     out.clear();
   }
   return out;
+}
+
+std::vector<std::uint8_t> encode_png(const Frame& frame, std::string* error, int compression) {
+  return encode_png(frame.rgba, frame.width, frame.height, error, compression);
 }
 
 bool write_png(const std::filesystem::path& file, const Frame& frame, std::string* error,
@@ -213,9 +221,10 @@ std::optional<Frame> read_png(const std::filesystem::path& file, std::string* er
   return frame;
 }
 
-std::vector<std::uint8_t> encode_jpeg(const Frame& frame, int quality, std::string* error) {
+std::vector<std::uint8_t> encode_jpeg(std::span<const std::uint8_t> rgba, int width, int height,
+                                      int quality, std::string* error) {
   std::vector<std::uint8_t> out;
-  if (!valid_frame(frame, error)) return out;
+  if (!valid_rgba(rgba, width, height, error)) return out;
   tjhandle handle = tjInitCompress();
   if (!handle) {
     set_error(error, "turbojpeg: cannot initialise the compressor");
@@ -223,9 +232,8 @@ std::vector<std::uint8_t> encode_jpeg(const Frame& frame, int quality, std::stri
   }
   unsigned char* buffer = nullptr;
   unsigned long size = 0;
-  const int rc = tjCompress2(handle, frame.rgba.data(), frame.width, frame.width * 4,
-                             frame.height, TJPF_RGBA, &buffer, &size, TJSAMP_420,
-                             std::clamp(quality, 1, 100), TJFLAG_FASTDCT);
+  const int rc = tjCompress2(handle, rgba.data(), width, width * 4, height, TJPF_RGBA, &buffer,
+                             &size, TJSAMP_420, std::clamp(quality, 1, 100), TJFLAG_FASTDCT);
   if (rc != 0) {
     set_error(error, std::string("turbojpeg: ") + tjGetErrorStr2(handle));
   } else {
@@ -234,6 +242,10 @@ std::vector<std::uint8_t> encode_jpeg(const Frame& frame, int quality, std::stri
   tjFree(buffer);
   tjDestroy(handle);
   return out;
+}
+
+std::vector<std::uint8_t> encode_jpeg(const Frame& frame, int quality, std::string* error) {
+  return encode_jpeg(frame.rgba, frame.width, frame.height, quality, error);
 }
 
 bool write_jpeg(const std::filesystem::path& file, const Frame& frame, int quality,

@@ -320,9 +320,11 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
       o, std::make_shared<const vagus::Character>(vagus::make_builtin_head()));
   std::mutex m;
   std::vector<std::pair<int, int>> sizes;
-  sink->set_frame_listener([&](const vagus::Frame& f, double) {
+  std::shared_ptr<const vagus::Frame> last;
+  sink->set_frame_listener([&](const std::shared_ptr<const vagus::Frame>& f, double) {
     std::lock_guard lock(m);
-    sizes.emplace_back(f.width, f.height);
+    sizes.emplace_back(f->width, f->height);
+    last = f;
   });
   ASSERT_EQ(sink->open(), "");
   EXPECT_EQ(sink->stats().character, "builtin-head");
@@ -335,8 +337,13 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
   sink->stop();
   auto stats = sink->stats();
   EXPECT_GE(stats.framesDrawn, 3u);
-  EXPECT_EQ(sink->latest_frame().width, 64);
+  const auto latest = sink->latest_frame();
+  ASSERT_TRUE(latest);
+  EXPECT_EQ(latest->width, 64);
   std::lock_guard lock(m);
+  // One frame, one buffer: the listener was handed the very frame the sink keeps as latest.
+  EXPECT_EQ(latest, last);
+  EXPECT_EQ(latest->rgba.size(), 64u * 48u * 4u);
   ASSERT_EQ(sizes.size(), stats.framesDrawn);
   EXPECT_EQ(sizes.front(), std::make_pair(64, 48));
 }

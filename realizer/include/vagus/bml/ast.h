@@ -28,7 +28,11 @@ enum class BehaviourType {
   // Vagus extension (urn:vagus:bml:1.0)
   Ans, AnsShift, Effector, EffectorShift, Tears, Emotion, Light, Appraisal, Animation,
   Target,  // vg:target: registers a named gaze target in character space
+  // Persistent forms of vg:light and vg:tears (after Target: the order above is kept).
+  LightShift, TearsShift,
 };
+// The last BehaviourType, for code and tests that visit every type: move it with the enum.
+inline constexpr BehaviourType kLastBehaviourType = BehaviourType::TearsShift;
 
 // Element name as written in BML ("faceLexeme", "ansShift", ...), without prefix.
 const char* behaviour_type_name(BehaviourType type);
@@ -69,6 +73,8 @@ struct Behaviour {
   std::vector<SpeechToken> speech;               // speech only: <text> with its <sync> markers
   bool required = false;                         // inside <required>
   int line = 0;                                  // source position, for messages
+  std::string element;                           // local name as read ("faceFacsShift" for a
+                                                 // faceShift by AU); empty when built in code
 };
 
 struct Constraint {

@@ -10,7 +10,7 @@
 //   hooks.perform_bml = [&](std::string xml, vagus::http::FeedbackCallback cb) { ... };
 //   hooks.status_json = [&] { return std::string("{}"); };
 //   vagus::http::HttpServer http(io, hooks, {.port = 0});
-//   http.publish(frame);                       // from the clock or render thread
+//   http.publish(frame);                       // from the clock or render thread (HttpFrame)
 //   http.publish_audio(chunk);                 // from whoever produces speech audio
 //
 // The server knows no realizer and no GL: everything reaches it through the hooks. It binds
@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -28,13 +29,25 @@
 
 namespace vagus::http {
 
-// One picture as the server sees it: RGBA8, sRGB, top row first (as vagus::Frame).
+// One picture as the server sees it: RGBA8, sRGB, top row first (as vagus::Frame). The pixels
+// are one immutable shared buffer: the latest-frame slot, the JPEG and PNG encoders and every
+// viewer's queue hold the same bytes, never a copy (vagus/http/live_frame.h makes one from the
+// renderer's Frame without copying it).
 struct HttpFrame {
   int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
+  std::shared_ptr<const std::vector<std::uint8_t>> rgba;  // width * height * 4 bytes, or null
   std::uint64_t sequence = 0;
   double time = 0.0;  // seconds on the realizer clock
+
+  std::span<const std::uint8_t> pixels() const {
+    return rgba ? std::span<const std::uint8_t>(*rgba) : std::span<const std::uint8_t>();
+  }
 };
+
+// Wraps pixels in the shared buffer an HttpFrame holds (the vector is moved, not copied).
+inline std::shared_ptr<const std::vector<std::uint8_t>> share_pixels(std::vector<std::uint8_t> rgba) {
+  return std::make_shared<const std::vector<std::uint8_t>>(std::move(rgba));
+}
 
 // Called with feedback lines (each a complete element or <?vagus ...?> answer, no '\n') as
 // they happen, from any thread, any number of times; the last call has done = true (the
@@ -115,7 +128,9 @@ struct HttpStats {
   std::uint64_t requests = 0;      // served since start
   std::uint64_t refused = 0;       // over max_connections
   std::uint64_t framesPublished = 0;
-  std::uint64_t framesEncoded = 0;  // JPEG encodes for the streams (0 while nobody watches)
+  // JPEG encodes by publish() for the streams (0 while nobody watches; none for a frame whose
+  // /frame.jpg was made already: that JPEG is reused).
+  std::uint64_t framesEncoded = 0;
   std::vector<ViewerStats> viewers;
   std::uint64_t websockets = 0;    // open now
   std::uint64_t framesSkipped = 0;  // publish() calls dropped: kPublishBacklogFrames waiting
@@ -133,8 +148,10 @@ class HttpServer {
 
   std::uint16_t port() const;
 
-  // Thread-safe. Encodes the frame to JPEG once (only while someone watches /stream.mjpg) on
-  // the calling thread and hands it to every viewer's queue on the I/O thread.
+  // Thread-safe. Encodes the frame to JPEG once (only while a viewer takes JPEG: /stream.mjpg,
+  // /stream.raw?format=jpeg, /ws?frames=jpeg) on the calling thread and hands it, and the
+  // shared RGBA buffer for RGBA viewers, to every viewer's queue on the I/O thread; no pixel
+  // is copied. That JPEG also answers /frame.jpg while the frame is the latest one.
   void publish(const HttpFrame& frame);
 
   // Thread-safe. Hands one chunk of speech audio to every audio listener (/stream.audio,

@@ -3,8 +3,9 @@
 //
 //   vagus::server::RecordOptions ro;                       // out/, 30 fps, audio on
 //   auto recorder = std::make_shared<vagus::server::RecordSink>(ro);
-//   render->set_frame_listener([recorder](const vagus::Frame& f, double t) {
-//     recorder->on_frame(f, t);                            // render thread
+//   render->set_frame_listener([recorder](const std::shared_ptr<const vagus::Frame>& f,
+//                                         double t) {
+//     recorder->on_frame(f, t);                            // render thread, no copy
 //   });
 //   daemon.add_tick_sink(recorder);
 //   ...   <?vagus record start take.mp4?>  ...  <?vagus record stop?>
@@ -22,9 +23,10 @@
 // Frames come from the renderer with the realizer time of the state drawn and are placed by
 // that time at a constant frame rate (VideoWriter); the audio is the speech the realizer
 // listed while the recording ran (AudioTrack), cut where it was interrupted, and ends with the
-// video. Nothing here blocks the clock thread or the render thread: on_frame() copies the
-// frame into a bounded queue (full: the frame is dropped and counted, its slot repeats the
-// frame before), and an encoder thread feeds ffmpeg, finishes files and sends the answers.
+// video. Nothing here blocks the clock thread or the render thread: on_frame() puts the shared
+// frame (a pointer, not the pixels) into a bounded queue (full: the frame is dropped and
+// counted, its slot repeats the frame before), and an encoder thread feeds ffmpeg from it,
+// finishes files and sends the answers.
 #pragma once
 
 #include <atomic>
@@ -54,7 +56,8 @@ inline constexpr int kDefaultRecordCrf = 20;
 // Live encoding shares the machine with rendering: the fastest preset that still compresses
 // a face well keeps ffmpeg from falling behind.
 inline constexpr const char* kDefaultRecordPreset = "veryfast";
-// Frames waiting for the encoder (each width * height * 4 bytes: 1.2 MB at 640x480).
+// Frames waiting for the encoder (each width * height * 4 bytes: 1.2 MB at 640x480, held
+// until written; the renderer's buffers, shared with the HTTP side, not copies).
 inline constexpr std::size_t kDefaultMaxQueuedFrames = 32;
 inline constexpr int kRecordEncoderNiceness = 10;  // ffmpeg, relative to vagusd
 
@@ -102,7 +105,10 @@ class RecordSink : public TickSink {
   void speech(double time, const std::vector<SpeechAudio>& utterances) override;
 
   // A rendered frame and the realizer time of the state it shows. Thread-safe (the render
-  // thread calls it); returns at once: a copy into the queue, or a drop.
+  // thread calls it); returns at once: the shared frame joins the queue (no copy), or is
+  // dropped. The frame must not change afterwards (it is const for everyone who holds it).
+  void on_frame(std::shared_ptr<const vagus::Frame> frame, double time);
+  // The same for a frame the caller keeps: copied, only while recording and not dropped.
   void on_frame(const vagus::Frame& frame, double time);
 
   RecordStats stats() const;
@@ -118,13 +124,14 @@ class RecordSink : public TickSink {
     std::filesystem::path file;
     std::string asked;
     double time = 0.0;
-    std::vector<std::uint8_t> rgba;  // Frame
-    int width = 0, height = 0;
+    std::shared_ptr<const vagus::Frame> frame;  // Frame
     std::shared_ptr<const media::AudioTrack> audio;  // Stop
     std::uint64_t droppedBefore = 0;  // RecordStats::framesDropped when it was queued
   };
 
   bool ensure_thread();
+  // Takes a queue slot for a frame: false (counted when the queue is full) if it is refused.
+  bool admit_frame(std::uint64_t& generation);
   void encoder_main();
   void begin(ClientId client, bool answer, std::string_view asked, double time);
   void end(ClientId client, bool answer, double time);
@@ -140,11 +147,10 @@ class RecordSink : public TickSink {
   std::condition_variable cv_;
   std::deque<Command> queue_;
   std::size_t queuedFrames_ = 0;
-  std::vector<std::vector<std::uint8_t>> spare_;  // frame buffers handed back by the encoder
   bool quit_ = false;
   RecordStats stats_;
 
-  // Render thread reads, clock thread writes: frames are copied only while recording.
+  // Render thread reads, clock thread writes: frames are queued only while recording.
   std::atomic<bool> accepting_{false};
   std::atomic<std::uint64_t> acceptGeneration_{0};
   // The encoder marks a recording that could not start.

@@ -73,8 +73,11 @@ class RenderSink : public TickSink {
 
   // Called on the render thread with every live frame, right after it is drawn (a video or
   // MJPEG publisher, a recorder). Set before open(); it must be quick, as it holds up the
-  // next frame, never the feedback. `time` is the realizer clock of the state drawn.
-  using FrameListener = std::function<void(const vagus::Frame& frame, double time)>;
+  // next frame, never the feedback. `time` is the realizer clock of the state drawn. The
+  // frame is the renderer's own, moved (not copied) into one immutable shared buffer: keep
+  // the pointer to hold on to it, everyone shares the same pixels.
+  using FrameListener =
+      std::function<void(const std::shared_ptr<const vagus::Frame>& frame, double time)>;
   void set_frame_listener(FrameListener listener) { listener_ = std::move(listener); }
 
   void attach(LineSender send) override;
@@ -89,8 +92,8 @@ class RenderSink : public TickSink {
   std::string status() const override;
 
   RenderStats stats() const;
-  // The latest live frame (empty before the first one).
-  vagus::Frame latest_frame() const;
+  // The latest live frame, shared (null before the first one).
+  std::shared_ptr<const vagus::Frame> latest_frame() const;
   // Where a still path given by a client ends up: relative ones under outputDir.
   std::filesystem::path resolve_still_path(std::string_view path) const;
   const LiveRenderOptions& options() const { return options_; }
@@ -121,7 +124,7 @@ class RenderSink : public TickSink {
   std::optional<FaceState> mailbox_;
   std::deque<Still> stills_;
   RenderStats stats_;
-  vagus::Frame latest_;  // vagus::Frame, not the framer's server::Frame
+  std::shared_ptr<const vagus::Frame> latest_;  // vagus::Frame, not the framer's server::Frame
   mutable std::deque<std::chrono::steady_clock::time_point> recent_;  // live frames of the last second
 
 };
