@@ -1,15 +1,21 @@
 #include "process.h"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 extern char** environ;
 
@@ -67,8 +73,24 @@ pid_t spawn(const std::vector<std::string>& args, int stdinFd, int stdoutFd,
   return pid;
 }
 
-int wait_child(pid_t pid) {
+int wait_child(pid_t pid, double timeoutSeconds, bool* timedOut) {
   int status = 0;
+  if (timedOut) *timedOut = false;
+  if (std::isfinite(timeoutSeconds)) {
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(std::max(0.0, timeoutSeconds)));
+    for (;;) {
+      const pid_t r = waitpid(pid, &status, WNOHANG);
+      if (r == pid) return status;
+      if (r < 0 && errno != EINTR) return -1;
+      if (std::chrono::steady_clock::now() >= deadline) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    // Still running: it will not finish by itself in any useful time.
+    ::kill(pid, SIGKILL);
+    if (timedOut) *timedOut = true;
+  }
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) return -1;
   }
@@ -103,7 +125,8 @@ bool exited_ok(int status) { return status >= 0 && WIFEXITED(status) && WEXITSTA
 
 // A SIGPIPE made pending by this write is consumed before the mask is restored; one that was
 // pending before is left alone.
-bool write_all(int fd, const std::uint8_t* data, std::size_t size, std::string& error) {
+bool write_all(int fd, const std::uint8_t* data, std::size_t size, std::string& error,
+               double stallSeconds) {
   sigset_t pipeSet, old, pending;
   sigemptyset(&pipeSet);
   sigaddset(&pipeSet, SIGPIPE);
@@ -113,6 +136,23 @@ bool write_all(int fd, const std::uint8_t* data, std::size_t size, std::string& 
   bool ok = true;
   while (size > 0) {
     const ssize_t n = ::write(fd, data, size);
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      // The pipe is full: wait for the reader to take something, but not for ever.
+      const int ms = std::isfinite(stallSeconds)
+                         ? static_cast<int>(std::clamp(stallSeconds * 1e3, 0.0, 2.0e9))
+                         : -1;
+      pollfd p{fd, POLLOUT, 0};
+      const int ready = ::poll(&p, 1, ms);
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready == 0) {
+        char seconds[32];
+        std::snprintf(seconds, sizeof seconds, "%g", stallSeconds);
+        error = std::string("the child read nothing for ") + seconds + " s (stalled)";
+        ok = false;
+        break;
+      }
+      continue;  // writable, or an error condition the next write reports
+    }
     if (n < 0) {
       if (errno == EINTR) continue;
       const int err = errno;

@@ -96,6 +96,8 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
     return error;
   }
   fd_ = fds[1];
+  // Non-blocking, so a write can give up on an ffmpeg that has stopped reading (write_all).
+  ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
   if (options.niceness > 0) {
     // Best effort: a lower priority is only a courtesy to the rest of the process.
     errno = 0;
@@ -109,7 +111,7 @@ bool VideoWriter::write_frame(const std::uint8_t* rgba) {
   if (!error_.empty()) return false;
   const std::size_t bytes =
       static_cast<std::size_t>(options_.width) * static_cast<std::size_t>(options_.height) * 4;
-  if (!write_all(fd_, rgba, bytes, error_)) return false;
+  if (!write_all(fd_, rgba, bytes, error_, options_.stallTimeout)) return false;
   ++next_;
   return true;
 }
@@ -167,7 +169,9 @@ VideoResult VideoWriter::finish(double endTime) {
   }
   ::close(fd_);
   fd_ = -1;
-  const int status = wait_child(pid_);
+  bool hung = false;
+  const int status =
+      wait_child(pid_, error_.empty() ? options_.finishTimeout : std::min(5.0, options_.stallTimeout), &hung);
   pid_ = -1;
   r.frames = next_;
   r.duration = static_cast<double>(next_) / options_.fps;
@@ -178,8 +182,15 @@ VideoResult VideoWriter::finish(double endTime) {
     return r;
   }
   if (!error_.empty() || !exited_ok(status)) {
-    // ffmpeg's own message says more than a broken pipe.
-    r.error = exited_ok(status) ? error_ : exit_text(options_.ffmpeg, status, logTmp_);
+    // ffmpeg's own message says more than a broken pipe; a hang says itself.
+    const bool stalled = error_.find("stalled") != std::string::npos;
+    if (hung && error_.empty())
+      r.error = options_.ffmpeg + " did not finish within " + number(options_.finishTimeout) +
+                " s of its last frame and was stopped";
+    else if (stalled)
+      r.error = options_.ffmpeg + ": " + error_ + "; it was stopped";
+    else
+      r.error = exited_ok(status) ? error_ : exit_text(options_.ffmpeg, status, logTmp_);
     cleanup();
     return r;
   }
@@ -209,9 +220,12 @@ VideoResult VideoWriter::finish(double endTime) {
       cleanup();
       return r;
     }
-    const int muxStatus = wait_child(mux);
+    bool muxHung = false;
+    const int muxStatus = wait_child(mux, options_.finishTimeout, &muxHung);
     if (!exited_ok(muxStatus)) {
-      r.error = "muxing the audio: " + exit_text(options_.ffmpeg, muxStatus, logTmp_);
+      r.error = "muxing the audio: " + (muxHung ? options_.ffmpeg + " did not finish within " +
+                                                      number(options_.finishTimeout) + " s"
+                                                : exit_text(options_.ffmpeg, muxStatus, logTmp_));
       cleanup();
       return r;
     }
@@ -233,7 +247,7 @@ void VideoWriter::abort() {
   }
   if (pid_ > 0) {
     ::kill(pid_, SIGTERM);
-    wait_child(pid_);
+    wait_child(pid_, 5.0);  // then SIGKILL: an abandoned file is not worth a hang
     pid_ = -1;
   }
   if (!path_.empty()) cleanup();

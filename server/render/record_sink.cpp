@@ -291,6 +291,8 @@ void RecordSink::encoder_main() {
           vo.timeOrigin = c.time;
           vo.ffmpeg = options_.ffmpeg;
           vo.niceness = kRecordEncoderNiceness;
+          vo.stallTimeout = kRecordStallTimeout;
+          vo.finishTimeout = kRecordFinishTimeout;
           error = writer.open(c.file, vo);
         }
         if (!error.empty()) {

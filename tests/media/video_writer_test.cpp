@@ -2,7 +2,9 @@
 // ffmpeg and ffprobe read the files back.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <fstream>
 #include <filesystem>
 #include <vector>
 
@@ -181,6 +183,53 @@ TEST_F(VideoWriterTest, AnEncoderThatDiesIsAnErrorNotASignal) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error, "");
   EXPECT_FALSE(fs::exists(dir_ / "dead.mp4"));
+}
+
+// Encoders that hang: one that never reads, one that reads everything and never exits. Both
+// are stopped after their timeout and the file fails with a message that says so; neither
+// add_frame() nor finish() blocks for ever.
+TEST_F(VideoWriterTest, AHungEncoderIsStoppedAfterItsTimeout) {
+  auto script = [&](const std::string& name, const std::string& body) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << "#!/bin/sh\n" << body << "\n";
+    fs::permissions(p, fs::perms::owner_all);
+    return p.string();
+  };
+  using Clock = std::chrono::steady_clock;
+  {
+    VideoWriter w;
+    VideoOptions o = options();
+    o.ffmpeg = script("deaf.sh", "exec sleep 60");  // never reads its input
+    o.stallTimeout = 0.3;
+    ASSERT_EQ(w.open(dir_ / "deaf.mp4", o), "");
+    const auto t0 = Clock::now();
+    bool failed = false;
+    for (int k = 0; k < 200 && !failed; ++k) failed = !add(w, 50, k * 0.1);  // the pipe fills
+    EXPECT_TRUE(failed);
+    const VideoResult r = w.finish();
+    const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("stalled"), std::string::npos) << r.error;
+    EXPECT_LT(took, 10.0);
+    EXPECT_FALSE(fs::exists(dir_ / "deaf.mp4"));
+  }
+  {
+    VideoWriter w;
+    VideoOptions o = options();
+    o.ffmpeg = script("stuck.sh", "cat >/dev/null\nexec sleep 60");  // reads, never exits
+    o.finishTimeout = 0.5;
+    ASSERT_EQ(w.open(dir_ / "stuck.mp4", o), "");
+    for (int k = 0; k < 5; ++k) ASSERT_TRUE(add(w, 50, k * 0.1));
+    const auto t0 = Clock::now();
+    const VideoResult r = w.finish();
+    const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.error.find("did not finish within 0.5 s"), std::string::npos) << r.error;
+    EXPECT_GE(took, 0.4);
+    EXPECT_LT(took, 10.0);
+    EXPECT_FALSE(fs::exists(dir_ / "stuck.mp4"));
+  }
+  expect_no_temporaries();
 }
 
 TEST_F(VideoWriterTest, AnAbandonedWriterLeavesNothing) {

@@ -50,6 +50,8 @@ inline constexpr int kMaxVideoSide = 8192;    // pixels, each of width and heigh
 inline constexpr double kMaxVideoDuration = 4.0 * 3600.0;
 inline constexpr int kDefaultAacRate = 48000;       // the MP4's audio rate (ffmpeg resamples)
 inline constexpr int kDefaultAacBitrateKbps = 128;
+inline constexpr double kDefaultStallTimeout = 60.0;    // s without ffmpeg reading
+inline constexpr double kDefaultFinishTimeout = 600.0;  // s for ffmpeg to finish
 
 struct VideoOptions {
   int width = 0, height = 0;     // every frame must be this size; both even (yuv420p)
@@ -66,6 +68,13 @@ struct VideoOptions {
   // ffmpeg's nice value relative to this process (0..19): a live recorder lowers it so that
   // encoding never wins a busy core from the threads that carry feedback.
   int niceness = 0;
+  // An ffmpeg that takes no bytes of a frame for stallTimeout seconds, or has not finished
+  // finishTimeout seconds after its input ended, has hung (stopped, deadlocked, a disk that
+  // does not answer): it is killed and the file fails with a message, so neither add_frame()
+  // nor finish() can block for ever. Generous by default (a 4K medium-preset tail takes tens
+  // of seconds on two cores).
+  double stallTimeout = kDefaultStallTimeout;
+  double finishTimeout = kDefaultFinishTimeout;
 };
 
 struct VideoResult {

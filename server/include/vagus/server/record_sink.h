@@ -60,6 +60,10 @@ inline constexpr const char* kDefaultRecordPreset = "veryfast";
 // until written; the renderer's buffers, shared with the HTTP side, not copies).
 inline constexpr std::size_t kDefaultMaxQueuedFrames = 32;
 inline constexpr int kRecordEncoderNiceness = 10;  // ffmpeg, relative to vagusd
+// A hung live encoder is killed after these (media::VideoOptions): a live-size tail takes
+// well under a second, and shutdown must not wait for ever.
+inline constexpr double kRecordStallTimeout = 10.0;   // s without ffmpeg reading a frame
+inline constexpr double kRecordFinishTimeout = 60.0;  // s for ffmpeg to finish the file
 
 struct RecordOptions {
   std::string outputDir = kDefaultOutputDir;  // where relative recording paths go
