@@ -376,6 +376,27 @@ test('record start and stop go through BML; the buttons follow the answers', { s
   assert.ok(existsSync(path.join(tmp, 'out', 'panel', 'test_recording.mp4')), stopped);
 });
 
+test('a take is recorded as a clip and becomes the stored clip to play', { skip }, async () => {
+  await page.fill('#take-path', 'panel/test_take.json');
+  await page.$eval('#instruction-answer', (e) => { e.textContent = ''; });
+  await page.click('#take-start');
+  await waitFor('the clip start answer', async () => /^<\?vagus clip start .*test_take\.json\?>$/.test(await page.textContent('#instruction-answer')));
+  assert.equal(await page.isDisabled('#take-stop'), false);
+  await page.waitForTimeout(500);
+  await page.$eval('#instruction-answer', (e) => { e.textContent = ''; });
+  await page.click('#take-stop');
+  const stopped = await waitFor('the clip stop answer', async () => {
+    const a = await page.textContent('#instruction-answer');
+    return /^<\?vagus clip stop /.test(a) && a;
+  });
+  assert.match(stopped, /name=test_take /);
+  assert.equal(await page.inputValue('#clip-name'), 'test_take');
+  assert.equal(await page.isDisabled('#take-start'), false);
+  const file = path.join(tmp, 'out', 'panel', 'test_take.json');
+  assert.ok(existsSync(file), stopped);
+  assert.equal(JSON.parse(readFileSync(file, 'utf8')).version, 2);
+});
+
 test('without a WebSocket the panel sends through POST /bml', { skip }, async () => {
   // A second Connection that never opens its WebSocket takes the fallback path.
   const lines = await page.evaluate(async () => {

@@ -158,6 +158,10 @@ test('instructions', () => {
   assert.equal(bml.recordStart(' rec/one.mp4 '), '<?vagus record start rec/one.mp4?>');
   assert.throws(() => bml.recordStart(''));
   assert.equal(bml.recordStop(), '<?vagus record stop?>');
+  assert.equal(bml.clipStart(' takes/one.json '), '<?vagus clip start takes/one.json?>');
+  assert.throws(() => bml.clipStart(''));
+  assert.throws(() => bml.clipStart('take.mp4'));
+  assert.equal(bml.clipStop(), '<?vagus clip stop?>');
   assert.equal(bml.advance(0.05), '<?vagus advance 0.05?>');
   assert.throws(() => bml.instruction('x ?> y'));
 });

@@ -86,6 +86,14 @@ export function recordStart(path) {
   return instruction(`record start ${path.trim()}`);
 }
 export const recordStop = () => instruction('record stop');
+// The performance as a key-frame clip (docs/EXPRESSIONS.md): playable at once by its name.
+export function clipStart(path) {
+  const p = path.trim();
+  if (!p) throw new RangeError('a clip recording needs a path');
+  if (!/\.json$/i.test(p)) throw new RangeError('a clip recording is a .json file');
+  return instruction(`clip start ${p}`);
+}
+export const clipStop = () => instruction('clip stop');
 
 // ---- the manual pose -------------------------------------------------------------------
 

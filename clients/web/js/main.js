@@ -70,6 +70,7 @@ function receiveLine(line) {
     } else {
       showAnswer(line);
       if (fb.name === 'record') updateRecordButtons(fb.value);
+      if (fb.name === 'clip') updateTakeButtons(fb.value);
     }
   } else if (fb.kind === 'warningFeedback' && bml.feedbackBlock(fb) === '') {
     showAnswer(`${fb.type}: ${fb.text}`);
@@ -407,6 +408,20 @@ function updateRecordButtons(answer) {
   const recording = /^start\b/.test(answer);
   $('#record-start').disabled = recording;
   $('#record-stop').disabled = !recording;
+}
+
+// A take: the daemon records what it performs as a clip. Once stopped, the clip is playable
+// by name at once, so the stored-clip field takes its name.
+$('#take-start').addEventListener('click', () => {
+  try { send(bml.clipStart($('#take-path').value)); } catch (e) { showAnswer(e.message); }
+});
+$('#take-stop').addEventListener('click', () => send(bml.clipStop()));
+function updateTakeButtons(answer) {
+  const recording = /^start\b/.test(answer);
+  $('#take-start').disabled = recording;
+  $('#take-stop').disabled = !recording;
+  const name = /\bname=(\S+)/.exec(answer);
+  if (!recording && name) $('#clip-name').value = name[1];
 }
 
 // ---- log pane --------------------------------------------------------------------------------
