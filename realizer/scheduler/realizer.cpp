@@ -155,9 +155,6 @@ struct Realizer::Impl {
   Ramp luminance{kDefaultLuminance, kDefaultLuminance, 0.0, 0.0, 0, true};
   Ramp tearFrequency;
   Side tearSide = Side::Both;
-  // Each effector's value as the tones, light and tears drive it (no override), as of the
-  // last evaluation: what a released effector moves to.
-  Effectors toneDriven;
   std::optional<GazeRequest> gazeShift;
   std::uint64_t gazeShiftOwner = 0;
   // Oculomotor settings made persistent by a gazeShift (NaN: never set).
@@ -491,7 +488,9 @@ struct Realizer::Impl {
           // Releasing an effector the tones already drive changes nothing.
           if (e.effectorRelease && std::isnan(held)) break;
           Ramp& r = effector[e.effector];
-          const float to = e.effectorRelease ? toneDriven[static_cast<Effector>(e.effector)] : e.effectorValue;
+          // A release starts toward the value the tones gave at the last evaluation.
+          const float to = e.effectorRelease ? tone_driven(targetsNow)[static_cast<Effector>(e.effector)]
+                                             : e.effectorValue;
           shift(r, to, effector_base(e.effector, t));
           r.release = e.effectorRelease;
         }
@@ -701,15 +700,12 @@ struct Realizer::Impl {
             }
             std::optional<Vec3f> clipGaze;
             if (s.gaze) clipGaze = s.gaze->position ? s.gaze->position : find_target(s.gaze->target);
-            const bool eyes = std::any_of(s.eyes.begin(), s.eyes.end(),
-                                          [](float v) { return !std::isnan(v); });
-            if (eyes && b.start() >= eyeStart) {
+            const EyeOverride eyes{s.eyes, w, clipGaze};
+            if (eyes.any() && b.start() >= eyeStart) {
               // The recorded eyes themselves, over what the oculomotor system makes of the
               // gaze keys (it still plans from them, so the eyes carry on after the clip).
               eyeStart = b.start();
-              out.eyeOverride.value = s.eyes;
-              out.eyeOverride.weight = w;
-              out.eyeOverride.fixation = clipGaze;
+              out.eyeOverride = eyes;
             }
             if (s.gaze && b.start() >= gazeStart) {
               const std::optional<Vec3f>& p = clipGaze;
@@ -759,7 +755,10 @@ struct Realizer::Impl {
     out.luminance = light;
     out.tearFrequency = tears;
     out.tearSide = tearSideNow;
-    toneDriven = tone_driven(out);
+    // Only a release in progress needs the tone-driven values.
+    const bool releasing = std::any_of(effector.begin(), effector.end(),
+                                       [](const Ramp& r) { return r.set && r.release; });
+    const Effectors toneDriven = releasing ? tone_driven(out) : Effectors{};
     for (int i = 0; i < kEffectorCount; ++i) {
       Ramp& r = effector[i];
       if (r.set && r.release) {

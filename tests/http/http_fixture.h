@@ -207,18 +207,9 @@ inline std::string ws_connect(Client& c, const std::string& query) {
 }
 
 inline std::string read_ws_text(Client& c) {
-  const std::string head = c.read_exactly(2);
-  EXPECT_EQ(static_cast<std::uint8_t>(head[0]), 0x81);
-  std::size_t n = static_cast<std::uint8_t>(head[1]) & 0x7F;
-  if (n == 126) {
-    const std::string ext = c.read_exactly(2);
-    n = static_cast<std::uint8_t>(ext[0]) << 8 | static_cast<std::uint8_t>(ext[1]);
-  } else if (n == 127) {
-    const std::string ext = c.read_exactly(8);
-    n = 0;
-    for (char ch : ext) n = n << 8 | static_cast<std::uint8_t>(ch);
-  }
-  return c.read_exactly(n);
+  WsMessage m = read_ws_message(c);
+  EXPECT_EQ(m.opcode, 0x1) << "a text frame";
+  return std::move(m.payload);
 }
 
 }  // namespace vagus::http::test

@@ -29,10 +29,14 @@ def start_daemon(*extra):
 NOD = '<head id="nod" lexeme="NOD" start="0.2" end="1.2"/>'
 
 
-@unittest.skipUnless(VAGUSD, "VAGUSD is not set")
-class DaemonTest(unittest.TestCase):
+class _WithDaemon(unittest.TestCase):
+    """A vagusd per test (extra_args() on its command line) and a client connected to it."""
+
+    def extra_args(self):
+        return ()
+
     def setUp(self):
-        self.proc, self.port = start_daemon()
+        self.proc, self.port = start_daemon(*self.extra_args())
         self.client = Client("127.0.0.1", self.port)
 
     def tearDown(self):
@@ -40,6 +44,10 @@ class DaemonTest(unittest.TestCase):
         self.proc.terminate()
         self.proc.wait(timeout=10)
         self.proc.stdout.close()
+
+
+@unittest.skipUnless(VAGUSD, "VAGUSD is not set")
+class DaemonTest(_WithDaemon):
 
     def test_send_returns_the_block_id(self):
         self.assertEqual(self.client.send(bml_document("b1", NOD)), "b1")
@@ -99,19 +107,15 @@ class DaemonTest(unittest.TestCase):
 
 
 @unittest.skipUnless(VAGUSD, "VAGUSD is not set")
-class ClipTest(unittest.TestCase):
+class ClipTest(_WithDaemon):
     """clip_start / clip_stop: a session kept as a key-frame clip, and refusals raised."""
 
-    def setUp(self):
+    def extra_args(self):
         self.dir = tempfile.mkdtemp(prefix="vagus_py_clip_")
-        self.proc, self.port = start_daemon("--output-dir", self.dir)
-        self.client = Client("127.0.0.1", self.port)
+        return ("--output-dir", self.dir)
 
     def tearDown(self):
-        self.client.close()
-        self.proc.terminate()
-        self.proc.wait(timeout=10)
-        self.proc.stdout.close()
+        super().tearDown()
         shutil.rmtree(self.dir, ignore_errors=True)
 
     def test_a_take_is_written_and_refusals_raise(self):
