@@ -75,6 +75,7 @@ TEST(DeferredSkin, DefaultIsDeferredSingleSampledAndForwardWithMsaa) {
 // warm (red >= green >= blue, so not the sky's blue-grey) and brighter than the gums and
 // tongue.
 TEST(Teeth, IvoryNotGrey) {
+  VAGUS_SKIP_WITHOUT_ICT(*test::shared_character());
   auto r = make(SkinShading::Default);
   ASSERT_TRUE(r);
   const Character& c = *test::shared_character();
@@ -109,6 +110,7 @@ TEST(Teeth, IvoryNotGrey) {
 // occluder: the jaw's shadow edge on the neck, centimetres below the jaw, is much more
 // gradual than under a point light with the same blur, while the lit side stays as bright.
 TEST(KeyShadow, PenumbraOnTheNeckWidensWithDistance) {
+  VAGUS_SKIP_WITHOUT_ICT(*test::shared_character());
   auto r = make(SkinShading::Default);
   ASSERT_TRUE(r);
   const Character& c = *test::shared_character();

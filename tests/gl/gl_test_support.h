@@ -23,6 +23,14 @@ inline std::shared_ptr<const Character> shared_character() {
   return c;
 }
 
+// Tests whose regions (teeth, forehead, inner eye corners, the neck) or thresholds are the
+// ICT-FaceKit head's skip, with the reason, when the asset search path has no ICT head and
+// the built-in head was loaded instead.
+#define VAGUS_SKIP_WITHOUT_ICT(character)                                              \
+  if ((character).name != "ict-facekit")                                               \
+  GTEST_SKIP() << "ICT-FaceKit not found along the asset search path (loaded "         \
+               << (character).name << ")"
+
 // A mask of the pixels whose MaterialId colour is `kind`.
 inline std::vector<bool> mask_of(const Frame& ids, MaterialKind kind) {
   const auto want = material_id_colour(kind);

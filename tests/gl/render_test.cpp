@@ -108,6 +108,7 @@ TEST_F(GlRender, Au12ChangesTheMouthCornersNotTheForehead) {
 }
 
 TEST_F(GlRender, Au45ClosesTheEyes) {
+  VAGUS_SKIP_WITHOUT_ICT(*test::shared_character());
   FaceState open = test::neutral_state(*character_), closed = open;
   closed.actionUnits.set(45, Side::Both, 1.0f);
   const std::size_t irisOpen = count(mask_of(draw(open, DebugView::MaterialId), MaterialKind::Iris));

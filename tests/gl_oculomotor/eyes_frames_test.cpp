@@ -95,6 +95,7 @@ TEST_F(EyesInFrames, IrisesTurnTowardTheGazeTarget) {
 }
 
 TEST_F(EyesInFrames, LidsCloseAtASpontaneousBlink) {
+  VAGUS_SKIP_WITHOUT_ICT(*character_);
   OculomotorOptions o = quiet_eyes();
   o.blinkRatePerMinute = 60.0f;
   Oculomotor eyes(o);

@@ -164,6 +164,7 @@ TEST_F(AutonomicFrames, SkinRednessFollowsARunningPhysiologyAfterItsLatency) {
 }
 
 TEST_F(AutonomicFrames, SweatFromPhysiologyRaisesHighlightEnergyOnTheForehead) {
+  VAGUS_SKIP_WITHOUT_ICT(*character_);
   close_up(face_point(0.0f, 0.75f), 2.5f);
   const FaceState wet = physiology(tones(100, 0), 20.0);
   ASSERT_EQ(wet.sweatTear.rg.size(), std::size_t(wet.sweatTear.width) * wet.sweatTear.height * 2);
@@ -249,6 +250,7 @@ void AutonomicFrames::expect_tears_below_inner_corners(const FaceState& wet, con
 }
 
 TEST_F(AutonomicFrames, TearsFromTheLacrimalSystemAppearBelowTheInnerEyeCorner) {
+  VAGUS_SKIP_WITHOUT_ICT(*character_);
   // Open lids, no blinks: every tear wells up at the caruncle.
   ChannelTargets targets;
   targets.tearFrequency = 1.0f;
@@ -257,6 +259,7 @@ TEST_F(AutonomicFrames, TearsFromTheLacrimalSystemAppearBelowTheInnerEyeCorner) 
 }
 
 TEST_F(AutonomicFrames, VgTearsThroughTheRealizerAppearBelowTheEyes) {
+  VAGUS_SKIP_WITHOUT_ICT(*character_);
   // The same through BML: vg:tears at one tear per second, with the oculomotor system's
   // blinks (tears then drop from the lower lid as well as from the caruncle).
   const char* xml =
