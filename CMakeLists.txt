@@ -21,6 +21,7 @@ include(cmake/VagusWarnings.cmake)
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Asio and Beast, header-only
 find_package(pugixml REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(glm REQUIRED)

@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libgtest-dev libgmock-dev libbenchmark-dev
-  libpugixml-dev libasio-dev nlohmann-json3-dev libglm-dev libyaml-cpp-dev
+  libpugixml-dev libboost1.74-dev libssl-dev nlohmann-json3-dev libglm-dev libyaml-cpp-dev
   libglfw3-dev libtinygltf-dev libstb-dev
   libegl-dev libgl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libgbm1 mesa-utils-bin
   glslang-tools
@@ -15,7 +15,8 @@ PACKAGES=(
   libxml2-utils
   xvfb xauth chromium
   libespeak-ng-dev espeak-ng-data
-  python3 curl
+  python3 curl ccache
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

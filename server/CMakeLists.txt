@@ -3,9 +3,9 @@
 vagus_glob_sources(SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src)
 add_library(vagus_server STATIC ${SERVER_SOURCES})
 target_include_directories(vagus_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vagus_server PUBLIC vagus_realizer Threads::Threads)
-# Standalone asio (libasio-dev), no Boost.
-target_compile_definitions(vagus_server PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_link_libraries(vagus_server PUBLIC vagus_realizer Boost::headers Threads::Threads)
+# Boost.Asio (libboost1.74-dev), header-only; vagus/server/asio.h.
+target_compile_definitions(vagus_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 vagus_target_defaults(vagus_server)
 
 # vagus_http: the HTTP side (frames, MJPEG, status, POST /bml, WebSocket); docs/HTTP.md.

@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include <asio.hpp>
+#include "vagus/server/asio.h"
 #include <pugixml.hpp>
 
 #include "vagus/server/framer.h"
@@ -178,7 +178,7 @@ bool http_get(const std::string& host, const std::string& port, const std::strin
     asio::write(s, asio::buffer(request));
     std::string all;
     char buf[65536];
-    asio::error_code ec;
+    boost::system::error_code ec;
     while (true) {
       std::size_t n = s.read_some(asio::buffer(buf), ec);
       all.append(buf, n);
@@ -343,7 +343,7 @@ int main(int argc, char** argv) {
     ++barriersOwed;
     if (!ids[i].empty()) sent.insert(ids[i]);
   }
-  asio::error_code ec;
+  boost::system::error_code ec;
   asio::write(socket, asio::buffer(request), ec);
   if (ec) {
     std::fprintf(stderr, "vagus-send: write failed: %s\n", ec.message().c_str());

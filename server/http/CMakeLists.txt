@@ -5,9 +5,9 @@ add_library(vagus_http STATIC ${HTTP_SOURCES})
 target_include_directories(vagus_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 # vagus_renderer is public: vagus/http/live_frame.h wraps its Frame, and its image_io encodes
 # stills and streams straight from the shared pixels (the span overloads).
-target_link_libraries(vagus_http PUBLIC Threads::Threads vagus_renderer
+target_link_libraries(vagus_http PUBLIC Boost::headers Threads::Threads vagus_renderer
                       PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(vagus_http PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_compile_definitions(vagus_http PUBLIC BOOST_ASIO_NO_DEPRECATED)
 vagus_target_defaults(vagus_http)
 
 # bench/http.cpp measures this library; bench/ is configured after server/, so the link is

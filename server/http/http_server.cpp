@@ -395,7 +395,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     });
     auto self = shared_from_this();
     read_pending_ = true;
-    asio::async_read_until(socket_, inbuf_, "\r\n\r\n", [self](std::error_code ec, std::size_t n) {
+    asio::async_read_until(socket_, inbuf_, "\r\n\r\n", [self](boost::system::error_code ec, std::size_t n) {
       if (self->read_done(ec)) self->on_head(ec, n);
     });
   }
@@ -406,7 +406,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     timer_.cancel();
     state_timer_.cancel();
     auto keep = std::move(self_);  // released when close() returns
-    std::error_code ignored;
+    boost::system::error_code ignored;
     socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
     socket_.close(ignored);
     unsubscribe();
@@ -498,7 +498,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   void wait_timer(asio::steady_timer& timer, void (*fire)(Connection&)) {
     std::weak_ptr<Connection> weak = shared_from_this();
-    timer.async_wait([weak, fire](std::error_code ec) {
+    timer.async_wait([weak, fire](boost::system::error_code ec) {
       if (ec) return;
       if (auto c = weak.lock()) fire(*c);
     });
@@ -506,7 +506,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   // Every read handler starts here: false when the connection is closing or closed (a closing
   // one goes on draining), true when the handler should go on.
-  bool read_done(std::error_code ec) {
+  bool read_done(boost::system::error_code ec) {
     read_pending_ = false;
     if (state_ == State::Closed) return false;
     if (state_ == State::Closing) {
@@ -525,7 +525,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     inbuf_.consume(inbuf_.size());
     read_pending_ = true;
     auto self = shared_from_this();
-    socket_.async_read_some(asio::buffer(scratch_), [self](std::error_code ec, std::size_t) {
+    socket_.async_read_some(asio::buffer(scratch_), [self](boost::system::error_code ec, std::size_t) {
       self->read_pending_ = false;
       if (self->state_ == State::Closed) return;
       if (ec) return self->peer_gone();
@@ -542,13 +542,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   void linger_close() {
     if (peer_gone_) return close();
-    std::error_code ignored;
+    boost::system::error_code ignored;
     socket_.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
     arm_timer(timer_, kLingerSeconds, [](Connection& c) { c.close(); });
     drain();
   }
 
-  void on_head(std::error_code ec, std::size_t n) {
+  void on_head(boost::system::error_code ec, std::size_t n) {
     if (ec == asio::error::not_found) return reply_and_close(error_response(431));
     if (ec) return close();
     std::string head(asio::buffers_begin(inbuf_.data()), asio::buffers_begin(inbuf_.data()) + n);
@@ -578,7 +578,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     auto self = shared_from_this();
     read_pending_ = true;
     asio::async_read(socket_, asio::buffer(body_buf_),
-                     [self, length](std::error_code e, std::size_t) {
+                     [self, length](boost::system::error_code e, std::size_t) {
                        if (!self->read_done(e)) return;
                        if (e) return self->close();
                        self->on_body(length);
@@ -706,7 +706,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     stats_.format = format_name(format);
     stats_.audio = audio;
     if (format != FrameFormat::None && server_->options.viewer_send_buffer_bytes > 0) {
-      std::error_code ignored;
+      boost::system::error_code ignored;
       socket_.set_option(asio::socket_base::send_buffer_size(
                              static_cast<int>(server_->options.viewer_send_buffer_bytes)),
                          ignored);
@@ -736,7 +736,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void watch_for_close() {
     auto self = shared_from_this();
     read_pending_ = true;
-    socket_.async_read_some(asio::buffer(scratch_), [self](std::error_code ec, std::size_t) {
+    socket_.async_read_some(asio::buffer(scratch_), [self](boost::system::error_code ec, std::size_t) {
       if (!self->read_done(ec)) return;
       // A POST /bml client may half-close after its body; its answer is still due.
       // With no read pending nothing else holds the connection: it holds itself until closed.
@@ -885,7 +885,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (!ws_process()) return;
     auto self = shared_from_this();
     read_pending_ = true;
-    socket_.async_read_some(asio::buffer(scratch_), [self](std::error_code ec, std::size_t n) {
+    socket_.async_read_some(asio::buffer(scratch_), [self](boost::system::error_code ec, std::size_t n) {
       if (!self->read_done(ec)) return;
       if (ec) return self->close();
       self->ws_in_.insert(self->ws_in_.end(), self->scratch_.begin(), self->scratch_.begin() + n);
@@ -961,7 +961,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::vector<asio::const_buffer> buffers;
     buffers.reserve(out_.front().pieces.size());
     for (const auto& p : out_.front().pieces) buffers.push_back(p.buffer);
-    asio::async_write(socket_, buffers, [self](std::error_code ec, std::size_t) {
+    asio::async_write(socket_, buffers, [self](boost::system::error_code ec, std::size_t) {
       if (self->state_ == State::Closed) return;
       if (ec) return self->close();
       switch (self->out_.front().kind) {
@@ -1017,7 +1017,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
 void HttpServer::Impl::start_accept() {
   auto self = shared_from_this();
-  acceptor.async_accept([self](std::error_code ec, asio::ip::tcp::socket socket) {
+  acceptor.async_accept([self](boost::system::error_code ec, asio::ip::tcp::socket socket) {
     if (self->stopped) return;
     if (!ec) {
       bool refuse = false;
@@ -1029,7 +1029,7 @@ void HttpServer::Impl::start_accept() {
       }
       if (refuse) {
         // Answered with a blocking write: the 503 is small and the socket is fresh.
-        std::error_code ignored;
+        boost::system::error_code ignored;
         const Bytes busy = error_response(503);
         asio::write(socket, asio::buffer(*busy), ignored);
         socket.close(ignored);
@@ -1245,7 +1245,7 @@ HttpStats HttpServer::stats() const {
 void HttpServer::stop() {
   if (impl_->stopped) return;
   impl_->stopped = true;
-  std::error_code ignored;
+  boost::system::error_code ignored;
   impl_->acceptor.close(ignored);
   std::vector<std::shared_ptr<Connection>> open;
   for (auto& [id, weak] : impl_->connections)

@@ -23,7 +23,7 @@
 #include <variant>
 #include <vector>
 
-#include <asio.hpp>
+#include "vagus/server/asio.h"
 
 #include "vagus/clip.h"
 #include "vagus/feedback.h"
@@ -162,7 +162,7 @@ struct Daemon::Impl {
   // ===== I/O thread ==========================================================================
 
   std::string listen() {
-    asio::error_code ec;
+    boost::system::error_code ec;
     auto address = asio::ip::make_address(opt.bindAddress, ec);
     if (ec) return "bad bind address '" + opt.bindAddress + "': " + ec.message();
     tcp::endpoint endpoint(address, opt.bmlPort);
@@ -172,7 +172,7 @@ struct Daemon::Impl {
     if (!ec) acceptor.bind(endpoint, ec);
     if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
     if (ec) {
-      asio::error_code ignored;
+      boost::system::error_code ignored;
       acceptor.close(ignored);
       return "cannot listen on " + opt.bindAddress + ":" + std::to_string(opt.bmlPort) + ": " +
              ec.message();
@@ -182,7 +182,7 @@ struct Daemon::Impl {
   }
 
   void accept() {
-    acceptor.async_accept([this](asio::error_code ec, tcp::socket socket) {
+    acceptor.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
       if (stopping || ec == asio::error::operation_aborted) return;
       if (ec) {  // e.g. out of file descriptors: report, keep serving the others
         log("accept failed: " + ec.message());
@@ -190,7 +190,7 @@ struct Daemon::Impl {
         return;
       }
       ++connections;
-      asio::error_code ignored;
+      boost::system::error_code ignored;
       socket.set_option(tcp::no_delay(true), ignored);
       if (sessions.size() >= opt.maxClients) {
         refuse(std::move(socket));
@@ -215,8 +215,8 @@ struct Daemon::Impl {
                          "): connection closed") +
         "\n");
     if (opt.logConnections) log("connection refused: max-clients reached");
-    asio::async_write(*sock, asio::buffer(*line), [sock, line](asio::error_code, std::size_t) {
-      asio::error_code ignored;
+    asio::async_write(*sock, asio::buffer(*line), [sock, line](boost::system::error_code, std::size_t) {
+      boost::system::error_code ignored;
       sock->shutdown(tcp::socket::shutdown_both, ignored);
       sock->close(ignored);
     });
@@ -224,7 +224,7 @@ struct Daemon::Impl {
 
   void read(const std::shared_ptr<Session>& s) {
     s->socket.async_read_some(
-        asio::buffer(s->readBuf), [this, s](asio::error_code ec, std::size_t n) {
+        asio::buffer(s->readBuf), [this, s](boost::system::error_code ec, std::size_t n) {
           if (s->closed) return;
           if (ec) {
             end_of_input(s, ec);
@@ -275,7 +275,7 @@ struct Daemon::Impl {
   // The peer closed its sending side (or the connection broke). What it sent in full is
   // performed; an unfinished document is dropped. A clean half-close keeps the session for
   // the feedback of its blocks; an error closes it now.
-  void end_of_input(const std::shared_ptr<Session>& s, asio::error_code ec) {
+  void end_of_input(const std::shared_ptr<Session>& s, boost::system::error_code ec) {
     if (s->inputEnded) return;
     s->inputEnded = true;
     frames.clear();
@@ -298,7 +298,7 @@ struct Daemon::Impl {
   void close_session(const std::shared_ptr<Session>& s) {
     if (s->closed) return;
     s->closed = true;
-    asio::error_code ignored;
+    boost::system::error_code ignored;
     s->socket.shutdown(tcp::socket::shutdown_both, ignored);
     s->socket.close(ignored);
     sessions.erase(s->id);
@@ -398,7 +398,7 @@ struct Daemon::Impl {
     s->pending.clear();
     s->writing = true;
     asio::async_write(s->socket, asio::buffer(s->inFlight),
-                      [this, s](asio::error_code ec, std::size_t) {
+                      [this, s](boost::system::error_code ec, std::size_t) {
                         s->writing = false;
                         s->inFlight.clear();
                         if (s->closed) return;
@@ -413,7 +413,7 @@ struct Daemon::Impl {
   void begin_shutdown() {
     if (stopping) return;
     stopping = true;
-    asio::error_code ignored;
+    boost::system::error_code ignored;
     acceptor.close(ignored);
     signals.cancel(ignored);
     {
@@ -439,7 +439,7 @@ struct Daemon::Impl {
     }
     shutdownTimer.expires_after(std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(opt.shutdownTimeout)));
-    shutdownTimer.async_wait([this](asio::error_code ec) {
+    shutdownTimer.async_wait([this](boost::system::error_code ec) {
       if (ec) return;
       log(std::to_string(sessions.size()) + " client(s) did not take their final feedback within " +
           "shutdown-timeout: closed");
@@ -458,7 +458,7 @@ struct Daemon::Impl {
     // Answers just handed to in-process clients (HTTP) get a moment to be written before
     // their servers close.
     hookTimer.expires_after(std::chrono::milliseconds(kShutdownHookDelayMs));
-    hookTimer.async_wait([this](asio::error_code) {
+    hookTimer.async_wait([this](boost::system::error_code) {
       auto hooks = std::move(shutdownHooks);
       shutdownHooks.clear();
       for (auto& hook : hooks) hook();
@@ -836,7 +836,7 @@ struct Daemon::Impl {
     if (opt.handleSignals) {
       signals.add(SIGINT);
       signals.add(SIGTERM);
-      signals.async_wait([this](asio::error_code ec, int) {
+      signals.async_wait([this](boost::system::error_code ec, int) {
         if (!ec) begin_shutdown();
       });
     }

@@ -48,7 +48,7 @@ class Client {
   void write(std::string_view data) { asio::write(socket_, asio::buffer(data)); }
   // Everything until the server closes.
   std::string read_all() {
-    std::error_code ec;
+    boost::system::error_code ec;
     asio::read(socket_, buf_, asio::transfer_all(), ec);
     std::string out(asio::buffers_begin(buf_.data()), asio::buffers_end(buf_.data()));
     buf_.consume(buf_.size());

@@ -114,7 +114,7 @@ TEST_F(HttpServerTest, OversizedBodyStillSendingGets413NotReset) {
   Client c(server_->port());
   const std::string body(200000, 'x');
   c.write("POST /bml HTTP/1.1\r\nContent-Length: 200000\r\n\r\n");
-  std::error_code ec;
+  boost::system::error_code ec;
   asio::write(c.socket(), asio::buffer(body), ec);  // the server may stop reading; fine
   c.socket().shutdown(tcp::socket::shutdown_send, ec);
   EXPECT_EQ(status_of(c.read_all()), 413);

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include <asio.hpp>
+#include "vagus/server/asio.h"
 
 namespace vagus::http {
 
@@ -140,7 +140,7 @@ struct HttpStats {
 
 class HttpServer {
  public:
-  // Binds and starts accepting on `io` (throws asio::system_error when it cannot bind).
+  // Binds and starts accepting on `io` (throws boost::system::system_error when it cannot bind).
   HttpServer(asio::io_context& io, HttpHooks hooks, HttpOptions options = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;

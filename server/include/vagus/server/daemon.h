@@ -25,7 +25,7 @@
 #include <string_view>
 #include <vector>
 
-#include <asio.hpp>
+#include "vagus/server/asio.h"
 
 #include "vagus/face_state.h"
 #include "vagus/realizer.h"
