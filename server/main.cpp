@@ -93,9 +93,14 @@ int main(int argc, char** argv) {
   if (cl.http.enabled) {
     vagus::http::HttpHooks hooks;
     hooks.latest_frame = [&latestFrame] { return latestFrame.get(); };
-    hooks.perform_bml = [&daemon](std::string xml, vagus::http::FeedbackCallback cb) {
-      daemon.submit(std::move(xml), [cb = std::move(cb)](std::vector<std::string> lines,
-                                                         bool done) { cb(std::move(lines), done); });
+    hooks.perform_bml = [&daemon](std::string xml, std::string owner,
+                                  vagus::http::FeedbackCallback cb) {
+      daemon.submit(
+          std::move(xml),
+          [cb = std::move(cb)](std::vector<std::string> lines, bool done) {
+            cb(std::move(lines), done);
+          },
+          std::move(owner));
     };
     hooks.status_json = [&daemon, &sink, &character] {
       auto d = daemon.stats();

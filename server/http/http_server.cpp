@@ -757,7 +757,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     arm_timer(timer_, server_->options.bml_timeout_s, [](Connection& c) {
       if (c.state_ == State::Waiting) c.finish_bml(504);
     });
-    server_->hooks.perform_bml(std::move(body), feedback_callback(false));
+    server_->hooks.perform_bml(std::move(body), "http:" + std::to_string(id_),
+                               feedback_callback(false));
     watch_for_close();  // keeps the connection alive while the block runs; notices a hang-up
   }
 
@@ -924,7 +925,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
           // One message is one submission, passed unchanged (BML or <?vagus ...?>).
           if (frame->fin) {
             if (server_->hooks.perform_bml && !ws_message_.empty())
-              server_->hooks.perform_bml(std::move(ws_message_), feedback_callback(true));
+              server_->hooks.perform_bml(std::move(ws_message_), "ws:" + std::to_string(id_),
+                                         feedback_callback(true));
             ws_message_.clear();
           }
           break;

@@ -165,7 +165,7 @@ void RecordSink::end(ClientId client, bool answer, double time) {
   enqueue(std::move(c));
 }
 
-bool RecordSink::instruction(ClientId client, std::string_view command, std::string_view argument,
+bool RecordSink::instruction(ClientId client, std::string_view /*owner*/, std::string_view command, std::string_view argument,
                              double time, const FaceState& /*state*/) {
   if (command != "record") return false;
   lastTime_ = std::max(lastTime_, time);

@@ -210,7 +210,7 @@ std::filesystem::path RenderSink::resolve_still_path(std::string_view path) cons
   return p.lexically_normal();
 }
 
-bool RenderSink::instruction(ClientId client, std::string_view command, std::string_view argument,
+bool RenderSink::instruction(ClientId client, std::string_view /*owner*/, std::string_view command, std::string_view argument,
                              double time, const FaceState& state) {
   if (command != "still") return false;
   auto refuse = [&](const std::string& why) {

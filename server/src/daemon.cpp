@@ -66,9 +66,12 @@ struct Input {
     SinkReply,    // a TickSink's late answer to an instruction it took
     Shutdown,
   };
-  Kind kind = Kind::Document;
-  ClientId client = 0;
+  Input(Kind k, ClientId c, std::string t = {}, std::string o = {})
+      : kind(k), client(c), text(std::move(t)), owner(std::move(o)) {}
+  Kind kind;
+  ClientId client;
   std::string text;
+  std::string owner;  // Instruction: who sent it ("tcp:N", or what submit() was given)
 };
 
 // What the clock thread hands back: a line for a client, or "close once flushed".
@@ -80,9 +83,10 @@ struct Output {
 
 struct Session {
   Session(tcp::socket s, ClientId i, FramerOptions framing)
-      : socket(std::move(s)), id(i), framer(framing) {}
+      : socket(std::move(s)), id(i), owner("tcp:" + std::to_string(i)), framer(framing) {}
   tcp::socket socket;
   ClientId id;
+  std::string owner;
   BmlFramer framer;
   std::array<char, kReadChunk> readBuf{};
   std::string pending;   // lines not yet handed to the socket
@@ -233,13 +237,13 @@ struct Daemon::Impl {
           if (!stopping) {
             frames.clear();
             s->framer.feed(std::string_view(s->readBuf.data(), n), frames);
-            hand_over(s->id, frames);
+            hand_over(s->id, frames, s->owner);
           }
           read(s);
         });
   }
 
-  void hand_over(ClientId client, std::vector<Frame>& list) {
+  void hand_over(ClientId client, std::vector<Frame>& list, const std::string& owner) {
     if (list.empty()) return;
     {
       std::lock_guard lock(inMutex);
@@ -249,7 +253,7 @@ struct Daemon::Impl {
             inbox.push_back({Input::Kind::Document, client, std::move(f.text)});
             break;
           case Frame::Kind::Instruction:
-            inbox.push_back({Input::Kind::Instruction, client, std::move(f.text)});
+            inbox.push_back({Input::Kind::Instruction, client, std::move(f.text), owner});
             break;
           case Frame::Kind::Oversize:
             inbox.push_back(
@@ -280,7 +284,7 @@ struct Daemon::Impl {
     s->inputEnded = true;
     frames.clear();
     std::size_t dropped = s->framer.finish(frames);
-    if (!stopping) hand_over(s->id, frames);
+    if (!stopping) hand_over(s->id, frames, s->owner);
     if (dropped > 0 && opt.logConnections)
       log("client " + std::to_string(s->id) + " left mid-document (" + std::to_string(dropped) +
           " bytes dropped)");
@@ -308,7 +312,7 @@ struct Daemon::Impl {
   }
 
   // Performs a document or instruction for an in-process client (Daemon::submit).
-  void submit(std::string text, ExternalCallback done) {
+  void submit(std::string text, ExternalCallback done, std::string owner) {
     if (stopping) {
       done({warning_line("", bml::WarningType::CannotCreateBehavior,
                          "the daemon is shutting down: not performed")},
@@ -316,12 +320,13 @@ struct Daemon::Impl {
       return;
     }
     ClientId id = nextClient++;
+    if (owner.empty()) owner = "local:" + std::to_string(id);
     externals.emplace(id, std::move(done));
     BmlFramer framer(FramerOptions{.maxDocumentBytes = opt.maxDocumentBytes});
     frames.clear();
     framer.feed(text, frames);
     std::size_t dropped = framer.finish(frames);
-    hand_over(id, frames);
+    hand_over(id, frames, owner);
     {
       std::lock_guard lock(inMutex);
       if (dropped > 0)
@@ -709,7 +714,8 @@ struct Daemon::Impl {
       std::string argument;
       std::getline(words >> std::ws, argument);
       for (auto& sink : sinks) {
-        if (sink->instruction(in.client, command, argument, lastStep, realizer.state())) {
+        if (sink->instruction(in.client, in.owner, command, argument, lastStep,
+                              realizer.state())) {
           ++owedReplies[in.client];
           return;
         }
@@ -876,10 +882,10 @@ asio::io_context& Daemon::io_context() { return impl_->io; }
 void Daemon::on_shutdown(std::function<void()> hook) {
   impl_->shutdownHooks.push_back(std::move(hook));
 }
-void Daemon::submit(std::string text, ExternalCallback callback) {
+void Daemon::submit(std::string text, ExternalCallback callback, std::string owner) {
   asio::post(impl_->io, [impl = impl_.get(), text = std::move(text),
-                         callback = std::move(callback)]() mutable {
-    impl->submit(std::move(text), std::move(callback));
+                         callback = std::move(callback), owner = std::move(owner)]() mutable {
+    impl->submit(std::move(text), std::move(callback), std::move(owner));
   });
 }
 void Daemon::request_shutdown() {

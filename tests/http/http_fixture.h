@@ -105,7 +105,7 @@ class HttpServerTest : public ::testing::Test {
              R"(,"tones":{"sympathetic":40}})";
     };
     if (!state_hook_) hooks_.state_json = nullptr;
-    hooks_.perform_bml = [this](std::string xml, FeedbackCallback cb) {
+    hooks_.perform_bml = [this](std::string xml, std::string /*owner*/, FeedbackCallback cb) {
       performed_.push_back(xml);
       if (never_end_) return cb({"<blockProgress id=\"b1:start\" globalTime=\"0.000000\"/>"}, false);
       // The realizer answers from its own thread, in several calls.

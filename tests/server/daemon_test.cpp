@@ -208,7 +208,7 @@ class InstructionSink : public vagus::server::TickSink {
  public:
   void attach(vagus::server::LineSender s) override { send = std::move(s); }
   void tick(double, const vagus::FaceState&) override {}
-  bool instruction(vagus::ClientId client, std::string_view command, std::string_view argument,
+  bool instruction(vagus::ClientId client, std::string_view /*owner*/, std::string_view command, std::string_view argument,
                    double time, const vagus::FaceState&) override {
     if (command != "echo") return false;
     // Answered later from another thread, as a renderer would.

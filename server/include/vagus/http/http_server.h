@@ -7,7 +7,7 @@
 //   asio::io_context io;                       // the daemon's I/O thread runs it
 //   vagus::http::HttpHooks hooks;
 //   hooks.latest_frame = [&] { return last_frame; };
-//   hooks.perform_bml = [&](std::string xml, vagus::http::FeedbackCallback cb) { ... };
+//   hooks.perform_bml = [&](std::string xml, std::string owner, vagus::http::FeedbackCallback cb) { ... };
 //   hooks.status_json = [&] { return std::string("{}"); };
 //   vagus::http::HttpServer http(io, hooks, {.port = 0});
 //   http.publish(frame);                       // from the clock or render thread (HttpFrame)
@@ -59,7 +59,9 @@ struct HttpHooks {
   std::function<std::shared_ptr<const HttpFrame>()> latest_frame;
   // Performs what a client sent, unchanged: BML documents and <?vagus ...?> instructions as a
   // TCP client would send them; feedback flows to the callback. Null: POST /bml answers 503.
-  std::function<void(std::string xml, FeedbackCallback)> perform_bml;
+  // `owner` names who sent it, for the ownership of takes: "ws:N" for the Nth WebSocket
+  // (all of its messages), "http:N" for the Nth POST connection.
+  std::function<void(std::string xml, std::string owner, FeedbackCallback)> perform_bml;
   // The daemon's status as a JSON object; null or invalid JSON is reported as null.
   std::function<std::string()> status_json;
   // The face's state now (tones, effectors, AUs, gaze, head, time) as a JSON object, for /ws

@@ -102,9 +102,11 @@ class TickSink {
   // A <?vagus COMMAND ARGUMENT?> the daemon does not serve itself, with the state at the
   // clock time it was read. true: taken, and the sink sends exactly one line for it through
   // the LineSender (its answer or a warningFeedback). Clock thread; must not block.
-  virtual bool instruction(ClientId /*client*/, std::string_view /*command*/,
-                           std::string_view /*argument*/, double /*time*/,
-                           const FaceState& /*state*/) {
+  // `owner` names the sender for the ownership of takes: "tcp:N" for BML connection N, or
+  // what an in-process client gave Daemon::submit.
+  virtual bool instruction(ClientId /*client*/, std::string_view /*owner*/,
+                           std::string_view /*command*/, std::string_view /*argument*/,
+                           double /*time*/, const FaceState& /*state*/) {
     return false;
   }
   // Fields appended to the <?vagus status ...?> answer: " key=value" pairs. Clock thread.
@@ -150,7 +152,9 @@ class Daemon {
   // feedback line they cause reaches `callback` (on the I/O thread, in order, a batch at a
   // time); the last call has done = true, once every block it started has ended and every
   // instruction was answered (or at shutdown). Thread-safe.
-  void submit(std::string text, ExternalCallback callback);
+  // `owner` names the sender across submits (one WebSocket), for the ownership of takes;
+  // empty: this submit alone ("local:N").
+  void submit(std::string text, ExternalCallback callback, std::string owner = {});
 
   // The I/O thread's context, for servers that share it (vagus::http::HttpServer); run()
   // runs it. Hooks added by on_shutdown() run on it after the final feedback has gone out,

@@ -101,7 +101,7 @@ class RecordSink : public TickSink {
   void shutting_down(double time, const FaceState& state) override;
   // Finishes an open recording (at the time shutdown began), waits for the file, joins.
   void stop() override;
-  bool instruction(ClientId client, std::string_view command, std::string_view argument,
+  bool instruction(ClientId client, std::string_view owner, std::string_view command, std::string_view argument,
                    double time, const FaceState& state) override;
   // " recording=0|1 recordFrames=N recordDropped=N"
   std::string status() const override;

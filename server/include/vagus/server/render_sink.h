@@ -86,7 +86,7 @@ class RenderSink : public TickSink {
   void shutting_down(double time, const FaceState& state) override;
   // Writes the still-on-exit, finishes every queued still (answering each), joins the thread.
   void stop() override;
-  bool instruction(ClientId client, std::string_view command, std::string_view argument,
+  bool instruction(ClientId client, std::string_view owner, std::string_view command, std::string_view argument,
                    double time, const FaceState& state) override;
   // " renderFps=.. framesDrawn=.. framesDropped=.. stills=.. character=.."
   std::string status() const override;
