@@ -4,9 +4,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <bit>
 #include <cerrno>
 #include <cmath>
+#include <exception>
 
 #include "process.h"
 
@@ -80,6 +82,19 @@ void AudioOut::observe(double time, const std::vector<SpeechAudio>& utterances) 
 }
 
 void AudioOut::writer_main() {
+  // Playback is a courtesy: whatever escapes (out of memory) stops it, said once, and never
+  // ends the process.
+  try {
+    writer_loop();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vagus: speech playback stopped: %s\n", e.what());
+    std::lock_guard lock(m_);
+    stats_.running = false;
+    stats_.error = std::string("speech playback stopped: ") + e.what();
+  }
+}
+
+void AudioOut::writer_loop() {
   const int rate = options_.sampleRate;
   const auto blockSamples = std::max<std::int64_t>(1, std::llround(options_.block * rate));
   std::vector<std::int32_t> acc;

@@ -32,13 +32,16 @@ constexpr std::size_t kMaxQuotedLogBytes = 600;
 std::string errno_text(const char* what, int err) { return std::string(what) + ": " + std::strerror(err); }
 
 pid_t spawn(const std::vector<std::string>& args, int stdinFd, int stdoutFd,
-            const fs::path& stderrFile, std::string& error) {
+            const fs::path& stderrFile, std::string& error, int keepFd) {
   std::vector<char*> argv;
   argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
+  // First, so that a stderr file named through /proc/self/fd/N is opened in the child.
+  // dup2 onto itself clears close-on-exec (POSIX 2017, glibc 2.29).
+  if (keepFd > 2) posix_spawn_file_actions_adddup2(&actions, keepFd, keepFd);
   if (stdinFd >= 0) {
     posix_spawn_file_actions_adddup2(&actions, stdinFd, 0);
   } else {

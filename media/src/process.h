@@ -20,8 +20,10 @@ std::string errno_text(const char* what, int err);
 // A child with stdin from `stdinFd` (-1: /dev/null), stdout to `stdoutFd` (-1: /dev/null)
 // and stderr to `stderrFile` (empty: /dev/null); default dispositions for SIGPIPE, SIGINT,
 // SIGTERM and SIGHUP and an empty signal mask. -1 and `error` when it could not start.
+// `keepFd` (>= 3) stays open in the child under the same number (a folder it reaches as
+// /proc/self/fd/N); every other descriptor of this process is close-on-exec.
 pid_t spawn(const std::vector<std::string>& args, int stdinFd, int stdoutFd,
-            const std::filesystem::path& stderrFile, std::string& error);
+            const std::filesystem::path& stderrFile, std::string& error, int keepFd = -1);
 
 // waitpid, retried on EINTR; -1 when the child was lost. With a finite `timeoutSeconds`, a
 // child still running then is killed (SIGKILL) and reaped, and *timedOut is set.

@@ -40,12 +40,7 @@ fs::path with_suffix(const fs::path& p, const char* suffix) {
   return out;
 }
 
-}  // namespace
-
-VideoWriter::~VideoWriter() { abort(); }
-
-std::string VideoWriter::open(const fs::path& path, const VideoOptions& options) {
-  if (is_open()) return "already open";
+std::string check(const VideoOptions& options) {
   if (options.width < 2 || options.height < 2 || options.width > kMaxVideoSide ||
       options.height > kMaxVideoSide)
     return "frame size " + std::to_string(options.width) + "x" + std::to_string(options.height) +
@@ -56,6 +51,16 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
     return "frame rate must be in (0, " + number(kMaxVideoFps) + "]";
   if (options.crf < 0 || options.crf > kMaxCrf) return "crf must be in 0..51";
   if (!std::isfinite(options.timeOrigin)) return "time origin must be finite";
+  return {};
+}
+
+}  // namespace
+
+VideoWriter::~VideoWriter() { abort(); }
+
+std::string VideoWriter::open(const fs::path& path, const VideoOptions& options) {
+  if (is_open()) return "already open";
+  if (std::string e = check(options); !e.empty()) return e;
   if (path.empty()) return "no output path";
   {
     // ffmpeg's log goes beside the output: a missing folder would otherwise look like a
@@ -64,14 +69,33 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
     const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
     if (!fs::is_directory(folder, ec)) return "folder " + folder.string() + " does not exist";
   }
-  options_ = options;
+  folder_ = -1;
   path_ = path;
   videoTmp_ = with_suffix(path, ".part.mp4");
   audioTmp_ = with_suffix(path, ".part.wav");
   muxTmp_ = with_suffix(path, ".part2.mp4");
   logTmp_ = with_suffix(path, ".part.log");
+  return start(options);
+}
+
+std::string VideoWriter::open_in(int folder, const VideoOptions& options) {
+  if (is_open()) return "already open";
+  if (folder < 0) return "no output folder";
+  if (std::string e = check(options); !e.empty()) return e;
+  folder_ = folder;
+  const fs::path base = "/proc/self/fd/" + std::to_string(folder);
+  path_ = base / kFinishedVideoName;
+  videoTmp_ = base / "video.mp4";
+  audioTmp_ = base / "audio.wav";
+  muxTmp_ = base / "muxed.mp4";
+  logTmp_ = base / "ffmpeg.log";
+  return start(options);
+}
+
+std::string VideoWriter::start(const VideoOptions& options) {
+  options_ = options;
   result_ = {};
-  result_.path = path;
+  result_.path = path_;
   error_.clear();
   next_ = 0;
   last_.clear();
@@ -88,7 +112,7 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
   args.insert(args.end(), {"-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4",
                            videoTmp_.string()});
   std::string error;
-  pid_ = spawn(args, fds[0], -1, logTmp_, error);
+  pid_ = spawn(args, fds[0], -1, logTmp_, error, folder_);
   ::close(fds[0]);
   if (pid_ < 0) {
     ::close(fds[1]);
@@ -214,7 +238,7 @@ VideoResult VideoWriter::finish(double endTime) {
         "-ar", std::to_string(options_.aacRate), "-movflags", "+faststart",
         "-f", "mp4", muxTmp_.string()};
     std::string error;
-    const pid_t mux = spawn(args, -1, -1, logTmp_, error);
+    const pid_t mux = spawn(args, -1, -1, logTmp_, error, folder_);
     if (mux < 0) {
       r.error = error;
       cleanup();

@@ -512,7 +512,7 @@ std::string write_clip(const Clip& clip) {
     }
     root["gaze"] = std::move(gaze);
   }
-  return root.dump(2) + "\n";
+  return root.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 // ---- Library ----

@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <exception>
 #include <system_error>
 #include <utility>
 
 #include "vagus/feedback.h"
+#include "vagus/server/output_path.h"
+#include "vagus/server/take_owner.h"
 
 namespace vagus::server {
 namespace {
@@ -17,7 +20,6 @@ namespace fs = std::filesystem;
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
-using detail::printable_path;
 using detail::warning;
 
 bool has_mp4_extension(const fs::path& file) {
@@ -32,6 +34,9 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
   return s;
 }
+
+// The owner of a --record recording: the operator; no client connection is named so.
+constexpr const char* kCommandLineOwner = "operator (--record)";
 
 constexpr const char* kUsage = "<?vagus record start PATH?> or <?vagus record stop?>";
 
@@ -87,7 +92,8 @@ fs::path RecordSink::resolve_path(std::string_view path) const {
   return p.lexically_normal();
 }
 
-void RecordSink::begin(ClientId client, bool answer, std::string_view asked, double time) {
+void RecordSink::begin(ClientId client, std::string_view owner, bool answer,
+                       std::string_view asked, double time) {
   sync_failure();
   auto refuse = [&](const std::string& why, bml::WarningType type) {
     {
@@ -108,8 +114,8 @@ void RecordSink::begin(ClientId client, bool answer, std::string_view asked, dou
   }
   if (asked.empty()) return refuse("<?vagus record start PATH?> needs a path (an .mp4 file)",
                                    bml::WarningType::ParsingFailure);
-  if (!printable_path(asked))
-    return refuse("recording path with control characters or '?>' refused",
+  if (std::string rule = check_output_path(asked); !rule.empty())
+    return refuse("recording " + quote_output_path(asked) + " not started: " + rule,
                   bml::WarningType::ParsingFailure);
   const fs::path file = resolve_path(asked);
   if (!has_mp4_extension(file))
@@ -120,6 +126,7 @@ void RecordSink::begin(ClientId client, bool answer, std::string_view asked, dou
                   bml::WarningType::CannotCreateBehavior);
   ++generation_;
   active_ = true;
+  owner_ = std::string(owner);
   track_.clear();
   Command c;
   c.kind = Command::Kind::Start;
@@ -142,11 +149,24 @@ void RecordSink::begin(ClientId client, bool answer, std::string_view asked, dou
   accepting_ = true;
 }
 
-void RecordSink::end(ClientId client, bool answer, double time) {
+void RecordSink::end(ClientId client, std::string_view asker, bool answer, double time) {
   sync_failure();
   if (!active_) {
     reply(client, answer, warning("not recording (" + std::string(kUsage) + ")"));
     return;
+  }
+  if (answer) {
+    std::string current;
+    {
+      std::lock_guard lock(m_);
+      current = stats_.path;
+    }
+    if (std::string why = foreign_stop_refusal("recording " + current, owner_, asker,
+                                               options_.allowForeignStop);
+        !why.empty()) {
+      reply(client, answer, warning(why));
+      return;
+    }
   }
   accepting_ = false;
   active_ = false;
@@ -165,8 +185,8 @@ void RecordSink::end(ClientId client, bool answer, double time) {
   enqueue(std::move(c));
 }
 
-bool RecordSink::instruction(ClientId client, std::string_view /*owner*/, std::string_view command, std::string_view argument,
-                             double time, const FaceState& /*state*/) {
+bool RecordSink::instruction(ClientId client, std::string_view owner, std::string_view command,
+                             std::string_view argument, double time, const FaceState& /*state*/) {
   if (command != "record") return false;
   lastTime_ = std::max(lastTime_, time);
   argument = trim(argument);
@@ -175,9 +195,9 @@ bool RecordSink::instruction(ClientId client, std::string_view /*owner*/, std::s
   const std::string_view rest =
       space == std::string_view::npos ? std::string_view{} : trim(argument.substr(space));
   if (verb == "start") {
-    begin(client, true, rest, time);
+    begin(client, owner, true, rest, time);
   } else if (verb == "stop" && rest.empty()) {
-    end(client, true, time);
+    end(client, owner, true, time);
   } else {
     if (send_) send_(client, warning(std::string("unknown record request: ") + kUsage,
                                      bml::WarningType::ParsingFailure));
@@ -189,7 +209,7 @@ void RecordSink::speech(double time, const std::vector<SpeechAudio>& utterances)
   lastTime_ = std::max(lastTime_, time);
   if (pendingCommandLine_) {
     pendingCommandLine_ = false;
-    begin(0, false, options_.recordPath, time);
+    begin(0, kCommandLineOwner, false, options_.recordPath, time);
   }
   sync_failure();
   if (active_) track_.observe(time, utterances);
@@ -199,7 +219,7 @@ void RecordSink::tick(double time, const FaceState& /*state*/) {
   lastTime_ = std::max(lastTime_, time);
   if (pendingCommandLine_) {
     pendingCommandLine_ = false;
-    begin(0, false, options_.recordPath, time);
+    begin(0, kCommandLineOwner, false, options_.recordPath, time);
   }
 }
 
@@ -210,7 +230,7 @@ void RecordSink::shutting_down(double time, const FaceState& /*state*/) {
 
 void RecordSink::stop() {
   sync_failure();
-  if (active_) end(0, false, shutdownSeen_ ? shutdownTime_ : lastTime_);
+  if (active_) end(0, {}, false, shutdownSeen_ ? shutdownTime_ : lastTime_);
   {
     std::lock_guard lock(m_);
     quit_ = true;
@@ -255,6 +275,30 @@ void RecordSink::on_frame(const vagus::Frame& frame, double time) {
 }
 
 void RecordSink::encoder_main() {
+  // Nothing a client sends may end this thread: what escapes is logged, the recording fails
+  // with a warning to whoever is waiting, and the encoder keeps serving the queue.
+  std::unique_ptr<OutputDir> output;
+  while (true) {
+    ClientId waiting = 0;
+    bool answer = false;
+    try {
+      if (encoder_loop(output, waiting, answer)) return;
+    } catch (const std::exception& e) {
+      log(std::string("recorder: ") + e.what());
+      {
+        std::lock_guard g(m_);
+        ++stats_.failed;
+        stats_.recording = false;
+        stats_.lastError = e.what();
+      }
+      failedGeneration_ = generation_seen_.load();
+      reply(waiting, answer, warning(std::string("recording failed: ") + e.what()));
+    }
+  }
+}
+
+bool RecordSink::encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& waiting,
+                              bool& answer) {
   media::VideoWriter writer;
   struct Current {
     bool live = false;
@@ -263,7 +307,23 @@ void RecordSink::encoder_main() {
     double origin = 0.0;
     std::uint64_t droppedAtStart = 0;
     std::uint64_t sizeRejected = 0;
+    OutputPlace place;
+    WorkFolder work;
   } cur;
+  // An unfinished recording leaves nothing behind but what was there before.
+  struct Discard {
+    Current& c;
+    media::VideoWriter& w;
+    ~Discard() {
+      if (w.is_open()) w.abort();
+      if (c.place.folder) OutputDir::remove_work_folder(c.place.folder.get(), c.work);
+    }
+  } discard{cur, writer};
+  auto release = [&cur] {
+    if (cur.place.folder) OutputDir::remove_work_folder(cur.place.folder.get(), cur.work);
+    cur.work = {};
+    cur.place = {};
+  };
 
   std::unique_lock lock(m_);
   while (true) {
@@ -273,14 +333,26 @@ void RecordSink::encoder_main() {
     queue_.pop_front();
     if (c.kind == Command::Kind::Frame) --queuedFrames_;
     lock.unlock();
+    if (c.kind != Command::Kind::Frame) {
+      waiting = c.client;
+      answer = c.answer;
+      generation_seen_ = c.generation;
+    }
 
     switch (c.kind) {
       case Command::Kind::Start: {
         if (writer.is_open()) writer.abort();
-        std::error_code ec;
-        if (c.file.has_parent_path()) fs::create_directories(c.file.parent_path(), ec);
-        std::string error = ec ? "cannot create " + c.file.parent_path().string() + ": " + ec.message()
-                               : std::string();
+        release();
+        if (!output) output = std::make_unique<OutputDir>(options_.outputDir);
+        // Confined: the folders on the way opened without following symlinks, and ffmpeg's
+        // temporaries in a fresh private folder beside the destination.
+        OutputPlace place = output->place(c.asked);
+        std::string error = place.error;
+        WorkFolder work;
+        if (error.empty()) {
+          work = OutputDir::make_work_folder(place);
+          error = work.error;
+        }
         if (error.empty()) {
           media::VideoOptions vo;
           vo.width = options_.width;
@@ -293,8 +365,9 @@ void RecordSink::encoder_main() {
           vo.niceness = kRecordEncoderNiceness;
           vo.stallTimeout = kRecordStallTimeout;
           vo.finishTimeout = kRecordFinishTimeout;
-          error = writer.open(c.file, vo);
+          error = writer.open_in(work.folder.get(), vo);
         }
+        if (!error.empty() && place.folder) OutputDir::remove_work_folder(place.folder.get(), work);
         if (!error.empty()) {
           failedGeneration_ = c.generation;
           cur.live = false;
@@ -309,7 +382,8 @@ void RecordSink::encoder_main() {
                          : "--record " + c.asked + " not started: " + error);
           break;
         }
-        cur = {true, c.generation, c.file, c.time, c.droppedBefore, 0};
+        cur = {true, c.generation, c.file, c.time, c.droppedBefore, 0, std::move(place),
+               std::move(work)};
         reply(c.client, c.answer,
               c.answer ? "<?vagus record start " + c.file.string() + "?>"
                        : "recording to " + c.file.string());
@@ -341,8 +415,16 @@ void RecordSink::encoder_main() {
           const int rate = c.audio->sample_rate();
           writer.set_audio(c.audio->mix(cur.origin, c.time, rate), rate);
         }
-        const media::VideoResult r = writer.finish(c.time);
+        media::VideoResult r = writer.finish(c.time);
         cur.live = false;
+        if (r.ok) {
+          // Replaces an earlier recording of that name only when it is a regular file.
+          r.error = OutputDir::commit(cur.work.folder.get(), media::kFinishedVideoName,
+                                      cur.place.folder.get(), cur.place.name);
+          r.ok = r.error.empty();
+          r.path = cur.file;
+        }
+        release();
         const std::uint64_t dropped = c.droppedBefore - cur.droppedAtStart;
         {
           std::lock_guard g(m_);
@@ -367,10 +449,12 @@ void RecordSink::encoder_main() {
         break;
       }
     }
+    waiting = 0;  // answered: an exception from here on is only logged
+    answer = false;
     lock.lock();
   }
   lock.unlock();
-  writer.abort();  // only reached open when no stop was queued (never: stop() queues one)
+  return true;  // Discard: only open when no stop was queued (never: stop() queues one)
 }
 
 RecordStats RecordSink::stats() const {

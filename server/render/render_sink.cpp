@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <exception>
 #include <system_error>
 #include <utility>
 
@@ -29,7 +30,6 @@ constexpr auto kWindowPoll = std::chrono::milliseconds(50);
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
-using detail::printable_path;
 using detail::warning;
 
 bool has_png_extension(const std::filesystem::path& file) {
@@ -96,7 +96,11 @@ void RenderSink::render_main() {
   desc.windowTitle = "Vagus - " + (character_ ? character_->name : std::string("no character"));
   CreateResult made;
   if (character_) {
-    made = create_renderer(desc, character_);
+    try {
+      made = create_renderer(desc, character_);
+    } catch (const std::exception& e) {
+      made.error = std::string("cannot create the renderer: ") + e.what();
+    }
   } else {
     made.error = "no character";
   }
@@ -112,7 +116,21 @@ void RenderSink::render_main() {
     }
   }
   cv_.notify_all();
-  Renderer* renderer = made.renderer.get();
+  output_ = std::make_unique<OutputDir>(options_.outputDir);
+  if (!output_->error().empty()) log("stills cannot be written: " + output_->error());
+  while (true) {
+    try {
+      render_loop(made.renderer.get(), made.error);
+      break;
+    } catch (const std::exception& e) {
+      // Stills and frames catch their own; this is the loop itself (out of memory).
+      log(std::string("render thread: ") + e.what() + " (rendering goes on)");
+    }
+  }
+  made.renderer.reset();  // the GL context goes with the thread that made it
+}
+
+void RenderSink::render_loop(Renderer* renderer, const std::string& renderError) {
   bool windowClosed = false;
 
   // Live frames are paced here: the mailbox always holds the newest state (tick() replaces
@@ -151,11 +169,22 @@ void RenderSink::render_main() {
       Still still = std::move(stills_.front());
       stills_.pop_front();
       lock.unlock();
-      if (renderer) {
-        write_still(*renderer, still);
-      } else {
-        answer(still, warning("still " + still.asked + " not written: rendering is off (" +
-                              made.error + ")"));
+      // Nothing a client asked for may end this thread: it is answered instead.
+      try {
+        if (renderer) {
+          write_still(*renderer, still);
+        } else {
+          answer(still, warning("still " + still.asked + " not written: rendering is off (" +
+                                renderError + ")"));
+        }
+      } catch (const std::exception& e) {
+        log("still " + quote_output_path(still.asked) + ": " + e.what());
+        {
+          std::lock_guard g(m_);
+          ++stats_.stillsFailed;
+        }
+        answer(still, warning("still " + quote_output_path(still.asked) + " not written: " +
+                              e.what()));
       }
       lock.lock();
       continue;
@@ -173,10 +202,17 @@ void RenderSink::render_main() {
       if (nextFrame <= now) nextFrame = now + period;
       lock.unlock();
       auto t0 = Clock::now();
-      // The read-back's buffer becomes the one shared frame: moved, never copied.
-      auto frame = std::make_shared<const vagus::Frame>(renderer->draw(state));
+      std::shared_ptr<const vagus::Frame> frame;
+      try {
+        // The read-back's buffer becomes the one shared frame: moved, never copied.
+        frame = std::make_shared<const vagus::Frame>(renderer->draw(state));
+        if (listener_) listener_(frame, state.time);
+      } catch (const std::exception& e) {
+        log(std::string("live frame not drawn: ") + e.what());  // the next one may be
+        lock.lock();
+        continue;
+      }
       auto t1 = Clock::now();
-      if (listener_) listener_(frame, state.time);
       lock.lock();
       latest_ = std::move(frame);
       ++stats_.framesDrawn;
@@ -187,8 +223,6 @@ void RenderSink::render_main() {
     }
     if (quit_) break;
   }
-  lock.unlock();
-  made.renderer.reset();  // the GL context goes with the thread that made it
 }
 
 void RenderSink::tick(double /*time*/, const FaceState& state) {
@@ -224,7 +258,8 @@ bool RenderSink::instruction(ClientId client, std::string_view /*owner*/, std::s
   while (!argument.empty() && std::isspace(static_cast<unsigned char>(argument.back())))
     argument.remove_suffix(1);
   if (argument.empty()) return refuse("<?vagus still PATH?> needs a path (a .png file)");
-  if (!printable_path(argument)) return refuse("still path with control characters or '?>' refused");
+  if (std::string rule = check_output_path(argument); !rule.empty())
+    return refuse("still " + quote_output_path(argument) + " not written: " + rule);
   std::filesystem::path file = resolve_still_path(argument);
   if (!has_png_extension(file))
     return refuse("still " + std::string(argument) + " not written: the path must end in .png");
@@ -253,7 +288,11 @@ bool RenderSink::instruction(ClientId client, std::string_view /*owner*/, std::s
 }
 
 void RenderSink::shutting_down(double time, const FaceState& state) {
-  if (options_.stillOnExit.empty() || !printable_path(options_.stillOnExit)) return;
+  if (options_.stillOnExit.empty()) return;
+  if (std::string rule = check_output_path(options_.stillOnExit); !rule.empty()) {
+    log("--still-on-exit " + quote_output_path(options_.stillOnExit) + " not written: " + rule);
+    return;
+  }
   Still still{0, false, resolve_still_path(options_.stillOnExit), options_.stillOnExit, time, state};
   if (!has_png_extension(still.file)) {
     log("--still-on-exit " + options_.stillOnExit + " not written: the path must end in .png");
@@ -285,16 +324,23 @@ void RenderSink::answer(const Still& still, const std::string& line) {
   }
 }
 
+namespace {
+// The sidecar of a still: its path with .json for .png.
+std::string sidecar_path(const std::string& asked) {
+  return asked.substr(0, asked.size() - std::string_view(".png").size()) + ".json";
+}
+}  // namespace
+
 void RenderSink::write_still(Renderer& renderer, const Still& still) {
   vagus::Frame frame = renderer.draw(still.state);
   std::string error;
-  std::error_code ec;
-  if (still.file.has_parent_path()) std::filesystem::create_directories(still.file.parent_path(), ec);
-  std::filesystem::path json = still.file;
-  json.replace_extension(".json");
-  bool ok = !ec;
-  if (ec) error = "cannot create " + still.file.parent_path().string() + ": " + ec.message();
-  if (ok) ok = write_png(still.file, frame, &error);
+  const std::vector<std::uint8_t> png = encode_png(frame, &error);
+  bool ok = !png.empty();
+  if (ok) {
+    error = output_->write_file(
+        still.asked, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+    ok = error.empty();
+  }
   if (ok) {
     SidecarInfo info;
     info.renderer = renderer.info();
@@ -307,7 +353,9 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
                                : "vagusd --still-on-exit at t=" + std::to_string(still.time);
     info.camera = renderer.camera();
     info.view = kCameraViewNames[0];
-    ok = write_sidecar(json, make_sidecar(still.state, info), &error);
+    error = output_->write_file(sidecar_path(still.asked),
+                                sidecar_text(make_sidecar(still.state, info)));
+    ok = error.empty();
   }
   {
     std::lock_guard lock(m_);

@@ -27,6 +27,8 @@
 
 #include "vagus/clip.h"
 #include "vagus/feedback.h"
+#include "vagus/server/output_path.h"
+#include "vagus/server/take_owner.h"
 
 namespace vagus::server {
 namespace {
@@ -146,14 +148,16 @@ struct Daemon::Impl {
   // realizer produces, ticks and events alike, until <?vagus clip stop?> or shutdown.
   struct ClipTake {
     ClientId client = 0;
+    std::string owner;       // who may stop it (take_owner.h)
     std::filesystem::path file;
-    std::string asked;       // the path as the client wrote it
+    std::string asked;       // the path as the client wrote it, confined under outputDir
     double start = 0.0;
     ClipRecorder recorder;
     bool full = false;       // maxClipSeconds reached: no more frames
   };
   std::optional<ClipTake> clipTake;
   std::thread clipWriter;    // writes the last finished take's file off the clock thread
+  std::shared_ptr<const OutputDir> clipOutput;  // opened at the first take
 
   // ---- any thread ---------------------------------------------------------------------------
   std::atomic<std::size_t> clients{0}, activeBlocks{0};
@@ -559,9 +563,11 @@ struct Daemon::Impl {
     clipTake->recorder.add(realizer.state());
   }
 
-  void clip_instruction(ClientId client, std::string_view argument, std::vector<Output>& batch) {
-    auto refuse = [&](const std::string& why) {
-      reply(client, warning_line("", bml::WarningType::ParsingFailure, why), batch);
+  void clip_instruction(ClientId client, const std::string& owner, std::string_view argument,
+                        std::vector<Output>& batch) {
+    auto refuse = [&](const std::string& why,
+                      bml::WarningType type = bml::WarningType::ParsingFailure) {
+      reply(client, warning_line("", type, why), batch);
     };
     std::istringstream words{std::string(argument)};
     std::string verb;
@@ -570,16 +576,22 @@ struct Daemon::Impl {
     std::getline(words >> std::ws, path);
     while (!path.empty() && std::isspace(static_cast<unsigned char>(path.back()))) path.pop_back();
     if (verb == "start") {
-      if (clipTake) return refuse("a clip is already being recorded (" + clipTake->asked + ")");
+      if (clipTake)
+        return refuse("a clip is already being recorded (" + clipTake->asked + ")");
       if (path.empty()) return refuse("<?vagus clip start PATH?> needs a path (a .json file)");
-      if (printable(path) != path) return refuse("clip path with control characters refused");
+      if (std::string rule = check_output_path(path); !rule.empty())
+        return refuse("clip " + quote_output_path(path) + " not recorded: " + rule);
       std::filesystem::path file(path);
       if (file.extension() != ".json")
         return refuse("clip " + path + " not recorded: the path must end in .json");
-      if (file.is_relative()) file = std::filesystem::path(opt.outputDir) / file;
-      file = file.lexically_normal();
+      if (!clipOutput) clipOutput = std::make_shared<const OutputDir>(opt.outputDir);
+      if (!clipOutput->error().empty())
+        return refuse("clip " + path + " not recorded: " + clipOutput->error(),
+                      bml::WarningType::CannotCreateBehavior);
+      file = (std::filesystem::path(opt.outputDir) / file).lexically_normal();
       clipTake.emplace();
       clipTake->client = client;
+      clipTake->owner = owner;
       clipTake->file = file;
       clipTake->asked = path;
       clipTake->start = lastStep;
@@ -587,6 +599,10 @@ struct Daemon::Impl {
       reply(client, "<?vagus clip start " + file.string() + "?>", batch);
     } else if (verb == "stop") {
       if (!clipTake) return refuse("<?vagus clip stop?> with no clip being recorded");
+      if (std::string why = foreign_stop_refusal("clip take " + clipTake->asked, clipTake->owner,
+                                                 owner, opt.allowForeignStop);
+          !why.empty())
+        return refuse(why, bml::WarningType::CannotCreateBehavior);
       finish_clip(client);
     } else {
       refuse("<?vagus clip " + printable(argument) + "?>: expected clip start PATH or clip stop");
@@ -611,23 +627,21 @@ struct Daemon::Impl {
     realizer.add_clip(std::move(clip));
     if (clipWriter.joinable()) clipWriter.join();
     ++owedReplies[client];
-    clipWriter = std::thread([this, client, file = take.file, text = std::move(text), summary] {
-      // Written beside its final name and renamed into place: a clip is never seen half written.
-      std::error_code ec;
-      if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
-      const std::filesystem::path part = file.string() + ".part";
-      bool ok = false;
-      {
-        std::ofstream out(part, std::ios::binary | std::ios::trunc);
-        out << text;
-        ok = static_cast<bool>(out.flush());
+    clipWriter = std::thread([this, client, output = clipOutput, asked = take.asked,
+                              file = take.file, text = std::move(text), summary] {
+      // Confined and atomic (output_path.h): a clip is never seen half written, and never
+      // written through a symlink. Nothing may end this thread: the client gets a warning.
+      std::string error;
+      try {
+        error = output->write_file(asked, text);
+      } catch (const std::exception& e) {
+        error = e.what();
+        log("clip " + file.string() + ": " + error);
       }
-      if (ok) std::filesystem::rename(part, file, ec);
-      if (!ok || ec) {
-        std::filesystem::remove(part, ec);
+      if (!error.empty()) {
         sink_reply(client, warning_line("", bml::WarningType::CannotCreateBehavior,
                                         "clip " + file.string() + " not written (" + summary +
-                                            "): cannot write the file"));
+                                            "): " + error));
         return;
       }
       sink_reply(client, "<?vagus clip stop " + summary + " " + file.string() + "?>");
@@ -709,7 +723,7 @@ struct Daemon::Impl {
     } else if (command == "clip") {
       std::string argument;
       std::getline(words >> std::ws, argument);
-      clip_instruction(in.client, argument, batch);
+      clip_instruction(in.client, in.owner, argument, batch);
     } else {
       std::string argument;
       std::getline(words >> std::ws, argument);

@@ -102,7 +102,7 @@ TEST_F(RecordSinkTest, RecordsVideoAndSpeechThatEndTogether) {
   bool started = false, spoke = false;
   for (; t < stopAt - 1e-9; t = (++k) * kTick) {
     if (!started && t >= recordAt - 1e-9) {
-      EXPECT_TRUE(sink.instruction(1, "record", "start take/one.mp4", t, realizer.state()));
+      EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start take/one.mp4", t, realizer.state()));
       started = true;
     }
     if (!spoke && t >= speakAt - 1e-9) {
@@ -112,7 +112,7 @@ TEST_F(RecordSinkTest, RecordsVideoAndSpeechThatEndTogether) {
     step(sink, realizer, t, k);
   }
   EXPECT_NE(sink.status().find("recording=1"), std::string::npos) << sink.status();
-  EXPECT_TRUE(sink.instruction(1, "record", "stop", t, realizer.state()));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", t, realizer.state()));
   const fs::path file = dir_ / "out" / "take" / "one.mp4";
   EXPECT_EQ(answers.wait(0), "<?vagus record start " + file.lexically_normal().string() + "?>");
   const std::string stop = answers.wait(1);
@@ -149,7 +149,7 @@ TEST_F(RecordSinkTest, InterruptedSpeechIsSilentInTheRecordingAfterTheInterrupti
   sink.attach(answers.sender());
   sink.start();
   Realizer realizer;
-  ASSERT_TRUE(sink.instruction(1, "record", "start cut.mp4", 0.0, realizer.state()));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "start cut.mp4", 0.0, realizer.state()));
   realizer.perform(speech_block("talk", "This sentence is long enough to be interrupted well "
                                         "before its natural end arrives."), 1, 0.0);
   const double cutAt = 1.0, stopAt = 3.0;
@@ -161,7 +161,7 @@ TEST_F(RecordSinkTest, InterruptedSpeechIsSilentInTheRecordingAfterTheInterrupti
                        1, t);
     step(sink, realizer, t, k);
   }
-  ASSERT_TRUE(sink.instruction(1, "record", "stop", stopAt, realizer.state()));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", stopAt, realizer.state()));
   answers.wait(1);
   const media::WavAudio audio = test::decoded_audio(dir_ / "out" / "cut.mp4", 22050, dir_);
   ASSERT_GT(audio.samples.size(), 0u);
@@ -196,13 +196,13 @@ TEST_F(RecordSinkTest, BadRequestsAreAnsweredWithWarnings) {
   sink.attach(answers.sender());
   sink.start();
   FaceState state;
-  EXPECT_FALSE(sink.instruction(1, "still", "x.png", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "stop", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "start clip.avi", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "start", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "pause", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "start a.mp4", 0.0, state));
-  EXPECT_TRUE(sink.instruction(1, "record", "start b.mp4", 0.1, state));  // one at a time
+  EXPECT_FALSE(sink.instruction(1, "tcp:1", "still", "x.png", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start clip.avi", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "pause", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start a.mp4", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start b.mp4", 0.1, state));  // one at a time
   for (std::size_t i : {0u, 1u, 2u, 3u})
     EXPECT_NE(answers.wait(i).find("warningFeedback"), std::string::npos) << answers.wait(i);
   EXPECT_NE(answers.wait(1).find(".mp4"), std::string::npos);
@@ -213,7 +213,7 @@ TEST_F(RecordSinkTest, BadRequestsAreAnsweredWithWarnings) {
   EXPECT_EQ(rest[0].rfind("<?vagus record start ", 0), 0u) << rest[0];
   EXPECT_NE(rest[1].find("already recording"), std::string::npos) << rest[1];
   sink.on_frame(frame_of(100), 0.05);
-  EXPECT_TRUE(sink.instruction(1, "record", "stop", 0.52, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", 0.52, state));
   EXPECT_EQ(answers.wait(6).rfind("<?vagus record stop frames=13 ", 0), 0u) << answers.wait(6);
 }
 
@@ -225,14 +225,14 @@ TEST_F(RecordSinkTest, AMissingEncoderIsAWarningAndRecordingStaysOff) {
   sink.attach(answers.sender());
   sink.start();
   FaceState state;
-  EXPECT_TRUE(sink.instruction(1, "record", "start x.mp4", 0.0, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start x.mp4", 0.0, state));
   const std::string answer = answers.wait(0);
   EXPECT_NE(answer.find("warningFeedback"), std::string::npos) << answer;
   EXPECT_NE(answer.find("not found"), std::string::npos) << answer;
   sink.tick(0.1, state);
   EXPECT_NE(sink.status().find("recording=0"), std::string::npos) << sink.status();
   // A later start is not refused as "already recording".
-  EXPECT_TRUE(sink.instruction(1, "record", "start y.mp4", 0.2, state));
+  EXPECT_TRUE(sink.instruction(1, "tcp:1", "record", "start y.mp4", 0.2, state));
   EXPECT_EQ(answers.wait(1).find("already recording"), std::string::npos) << answers.wait(1);
   EXPECT_EQ(sink.stats().failed, 2u);
 }
@@ -246,10 +246,10 @@ TEST_F(RecordSinkTest, AFullQueueDropsFramesButKeepsTheDuration) {
   sink.attach(answers.sender());
   sink.start();
   FaceState state;
-  ASSERT_TRUE(sink.instruction(1, "record", "start flood.mp4", 0.0, state));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "start flood.mp4", 0.0, state));
   // 100 frames in a burst: the encoder cannot take them as fast as they come.
   for (int k = 0; k < 100; ++k) sink.on_frame(frame_of(static_cast<std::uint8_t>(k * 2)), k / 25.0);
-  ASSERT_TRUE(sink.instruction(1, "record", "stop", 4.0, state));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", 4.0, state));
   const std::string stop = answers.wait(1);
   ASSERT_EQ(stop.rfind("<?vagus record stop frames=100 duration=4.000 dropped=", 0), 0u) << stop;
   EXPECT_EQ(stop.find("dropped=0 "), std::string::npos) << stop;

@@ -967,7 +967,7 @@ std::string item_parameters(const Grid& g, const Item& item) {
                  {"character", g.character}};
   j["performance"] = {{"attack", num(g.attack)}, {"blinks", g.blinks}, {"gaze", g.gaze}};
   j["format"] = std::string(kGridFormat) + "/" + std::to_string(kGridVersion);
-  return j.dump();  // nlohmann::json sorts object keys: canonical
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // nlohmann::json sorts object keys: canonical
 }
 
 std::vector<Item> expand(const Grid& g) {
@@ -1849,7 +1849,7 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
   rec["parameters"] = json::parse(item_parameters(g, item));
   rec["files"] = json::array();
   for (const auto& f : written) rec["files"].push_back({{"name", f.name}, {"bytes", f.bytes}, {"sha256", f.sha256}});
-  if (!write_text_atomic(dir / files.record, rec.dump(2) + "\n", error)) {
+  if (!write_text_atomic(dir / files.record, rec.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", error)) {
     result.error = error;
     return result;
   }

@@ -45,5 +45,8 @@ struct SidecarInfo {
 nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info);
 bool write_sidecar(const std::filesystem::path& file, const nlohmann::json& sidecar,
                    std::string* error);
+// The sidecar's text as write_sidecar() writes it. Never throws on text from a client (a
+// still's path): malformed UTF-8 is replaced by U+FFFD.
+std::string sidecar_text(const nlohmann::json& sidecar);
 
 }  // namespace vagus

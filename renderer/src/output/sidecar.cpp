@@ -90,6 +90,10 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
   return j;
 }
 
+std::string sidecar_text(const nlohmann::json& sidecar) {
+  return sidecar.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
 bool write_sidecar(const std::filesystem::path& file, const nlohmann::json& sidecar,
                    std::string* error) {
   std::filesystem::path tmp = file;
@@ -100,7 +104,7 @@ bool write_sidecar(const std::filesystem::path& file, const nlohmann::json& side
       if (error) *error = "cannot open " + tmp.string() + " for writing";
       return false;
     }
-    out << sidecar.dump(2) << '\n';
+    out << sidecar_text(sidecar);
     if (!out) {
       if (error) *error = "cannot write " + tmp.string();
       return false;

@@ -66,7 +66,7 @@ TEST(RecordSinkSharedFrames, QueuesTheRenderersFrameAndReleasesItOnceWritten) {
   sink.on_frame(idle, 0.0);
   EXPECT_EQ(idle.use_count(), 1);
 
-  ASSERT_TRUE(sink.instruction(1, "record", "start shared.mp4", 0.0, state));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "start shared.mp4", 0.0, state));
   ASSERT_EQ(answers.wait(0).rfind("<?vagus record start ", 0), 0u) << answers.wait(0);
   std::vector<std::weak_ptr<const vagus::Frame>> sent;
   for (int k = 0; k < 10; ++k) {
@@ -75,7 +75,7 @@ TEST(RecordSinkSharedFrames, QueuesTheRenderersFrameAndReleasesItOnceWritten) {
     sink.on_frame(std::move(f), k / 25.0);  // the caller keeps nothing: the queue holds it
   }
   sink.on_frame(nullptr, 0.5);  // nothing, not a crash
-  ASSERT_TRUE(sink.instruction(1, "record", "stop", 0.4, state));
+  ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "stop", 0.4, state));
   const std::string stop = answers.wait(1);
   EXPECT_EQ(stop.rfind("<?vagus record stop frames=10 duration=0.400 dropped=0 ", 0), 0u) << stop;
   for (const auto& w : sent) EXPECT_TRUE(w.expired());  // written and released

@@ -73,6 +73,7 @@ class AudioOut {
 
  private:
   void writer_main();
+  void writer_loop();
   double now_locked() const;  // realizer time now, from the last observation
 
   AudioOutOptions options_;

@@ -52,6 +52,8 @@ inline constexpr int kDefaultAacRate = 48000;       // the MP4's audio rate (ffm
 inline constexpr int kDefaultAacBitrateKbps = 128;
 inline constexpr double kDefaultStallTimeout = 60.0;    // s without ffmpeg reading
 inline constexpr double kDefaultFinishTimeout = 600.0;  // s for ffmpeg to finish
+// The finished file's name in the folder given to VideoWriter::open_in().
+inline constexpr const char* kFinishedVideoName = "take.mp4";
 
 struct VideoOptions {
   int width = 0, height = 0;     // every frame must be this size; both even (yuv420p)
@@ -101,6 +103,11 @@ class VideoWriter {
   // Starts ffmpeg writing to a temporary file beside `path` (its folder must exist).
   // "" or why not (bad options, no ffmpeg on PATH, cannot spawn).
   std::string open(const std::filesystem::path& path, const VideoOptions& options);
+  // The same into `folder`: a private, empty folder the caller made and keeps open until
+  // finish() or abort() (vagusd's confined output paths). ffmpeg reaches it through the
+  // inherited descriptor (/proc/self/fd/N), so no path component is resolved again, and
+  // finish() leaves the finished file there as kFinishedVideoName for the caller to move.
+  std::string open_in(int folder, const VideoOptions& options);
   bool is_open() const { return pid_ > 0; }
   const VideoOptions& options() const { return options_; }
 
@@ -127,6 +134,10 @@ class VideoWriter {
  private:
   bool write_frame(const std::uint8_t* rgba);
   void cleanup();
+  std::string start(const VideoOptions& options);
+
+  // open_in(): the caller's folder, kept open in ffmpeg too; -1 for open(path).
+  int folder_ = -1;
 
   VideoOptions options_;
   std::filesystem::path path_, videoTmp_, audioTmp_, muxTmp_, logTmp_;

@@ -70,6 +70,9 @@ struct DaemonOptions {
   // 1 KB), then stops growing and says so.
   std::string outputDir = kDefaultClipOutputDir;
   double maxClipSeconds = kDefaultMaxClipSeconds;
+  // vagusd --allow-foreign-stop: any client may stop a clip take or a recording, not only the
+  // one that started it (vagus/server/take_owner.h).
+  bool allowForeignStop = false;
   RealizerOptions realizer;     // characterId, seed, maxBehavioursPerBlock, maxActiveBlocks
 };
 

@@ -12,9 +12,11 @@
 //
 // Instructions:
 //   <?vagus record start PATH?>  begins a recording at the clock time it is read; answered
-//       `<?vagus record start WRITTEN?>` (relative paths under outputDir, missing folders
-//       created, the path must end in .mp4) once ffmpeg runs, or one warningFeedback.
-//   <?vagus record stop?>  ends it at the clock time it is read; answered once the file is
+//       `<?vagus record start WRITTEN?>` (paths confined under outputDir by
+//       vagus/server/output_path.h, missing folders created, the path must end in .mp4)
+//       once ffmpeg runs, or one warningFeedback naming the rule the path broke.
+//   <?vagus record stop?>  ends it at the clock time it is read, when asked by the client
+//       that started it (vagus/server/take_owner.h); answered once the file is
 //       final with `<?vagus record stop frames=N duration=S dropped=D WRITTEN?>` (D: frames
 //       lost because the encoder queue was full), or one warningFeedback.
 // One recording at a time. stop() (shutdown, SIGTERM) ends an open recording at the time
@@ -47,6 +49,7 @@
 #include "vagus/media/video_writer.h"
 #include "vagus/renderer.h"
 #include "vagus/server/daemon.h"
+#include "vagus/server/output_path.h"
 #include "vagus/server/render_options.h"
 
 namespace vagus::server {
@@ -75,6 +78,9 @@ struct RecordOptions {
   std::string recordPath;            // vagusd --record PATH: record from the first tick
   std::size_t maxQueuedFrames = kDefaultMaxQueuedFrames;
   std::string ffmpeg = "ffmpeg";
+  // vagusd --allow-foreign-stop: any client may stop a recording, not only the one that
+  // started it (vagus/server/take_owner.h).
+  bool allowForeignStop = false;
 };
 
 // Readable from any thread.
@@ -137,8 +143,11 @@ class RecordSink : public TickSink {
   // Takes a queue slot for a frame: false (counted when the queue is full) if it is refused.
   bool admit_frame(std::uint64_t& generation);
   void encoder_main();
-  void begin(ClientId client, bool answer, std::string_view asked, double time);
-  void end(ClientId client, bool answer, double time);
+  // One run of the encoder until quit (true); throws what escapes, with the client waiting.
+  bool encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& waiting, bool& answer);
+  void begin(ClientId client, std::string_view owner, bool answer, std::string_view asked,
+             double time);
+  void end(ClientId client, std::string_view asker, bool answer, double time);
   void sync_failure();
   void reply(ClientId client, bool answer, const std::string& line);
   void enqueue(Command command);
@@ -159,11 +168,14 @@ class RecordSink : public TickSink {
   std::atomic<std::uint64_t> acceptGeneration_{0};
   // The encoder marks a recording that could not start.
   std::atomic<std::uint64_t> failedGeneration_{0};
+  // The encoder's current Start or Stop: a recording lost to an exception is marked failed.
+  std::atomic<std::uint64_t> generation_seen_{0};
 
   // Clock thread only.
   bool active_ = false;
   std::uint64_t generation_ = 0;
   bool pendingCommandLine_ = false;
+  std::string owner_;  // who started the current recording ("" for --record)
   bool shutdownSeen_ = false;
   double shutdownTime_ = 0.0;
   double lastTime_ = 0.0;

@@ -17,9 +17,11 @@
 // draw the exact state of the moment they were asked for, so the same BML, seed and clock
 // give the same still whatever the machine's load.
 //
-// Stills: `<?vagus still PATH?>` writes PATH (a .png; relative paths go under outputDir,
-// folders are created) and its JSON sidecar (PATH with .json, vagus/sidecar.h), then answers
-// `<?vagus still PATH?>` with the path written, or a warningFeedback line saying why not.
+// Stills: `<?vagus still PATH?>` writes PATH (a .png, confined under outputDir by
+// vagus/server/output_path.h, missing folders created) and its JSON sidecar (PATH with .json,
+// vagus/sidecar.h), each atomically, then answers `<?vagus still PATH?>` with the path
+// written, or a warningFeedback line saying why not (for a refused path, the rule it broke).
+// Nothing a client sends ends the render thread: an exception is logged and answered.
 #pragma once
 
 #include <chrono>
@@ -39,6 +41,7 @@
 #include "vagus/face_state.h"
 #include "vagus/renderer.h"
 #include "vagus/server/daemon.h"
+#include "vagus/server/output_path.h"
 #include "vagus/server/render_options.h"
 
 namespace vagus::server {
@@ -109,6 +112,7 @@ class RenderSink : public TickSink {
   };
 
   void render_main();
+  void render_loop(Renderer* renderer, const std::string& renderError);
   void write_still(Renderer& renderer, const Still& still);
   void answer(const Still& still, const std::string& line);
 
@@ -117,6 +121,7 @@ class RenderSink : public TickSink {
   LineSender send_;
   FrameListener listener_;
   std::thread thread_;
+  std::unique_ptr<OutputDir> output_;  // render thread: opened once, before the first still
 
   mutable std::mutex m_;
   std::condition_variable cv_;
