@@ -86,7 +86,7 @@ std::string check_output_path(std::string_view asked) {
            " bytes refused (max output path length)";
   if (!valid_utf8(asked)) return "output path that is not valid UTF-8 refused";
   if (has_control_characters(asked)) return "output path with control characters refused";
-  if (asked.find("?>") != std::string_view::npos) return "output path containing '?>' refused";
+  if (asked.find("?>") != std::string_view::npos) return "output path containing ?> refused";
   if (asked.front() == '/')
     return "absolute output path refused: paths are relative to --output-dir";
   const auto parts = components(asked);
@@ -95,9 +95,9 @@ std::string check_output_path(std::string_view asked) {
            " components refused (max output path depth)";
   for (std::string_view part : parts) {
     if (part.empty())
-      return "output path with an empty component ('//' or a trailing '/') refused";
-    if (part == "..") return "output path with a '..' component refused: paths stay under --output-dir";
-    if (part == ".") return "output path with a '.' component refused";
+      return "output path with an empty component (// or a trailing /) refused";
+    if (part == "..") return "output path with a parent (..) component refused: paths stay under --output-dir";
+    if (part == ".") return "output path with a current-folder (.) component refused";
     if (part.size() > kMaxOutputNameBytes)
       return "output path component longer than " + std::to_string(kMaxOutputNameBytes) +
              " bytes refused";

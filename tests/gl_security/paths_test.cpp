@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 
@@ -96,7 +97,7 @@ TEST(GlSecurityPaths, StillPathsAreConfined) {
   fs::create_symlink(dir / "victim", dir / "out/planted.json.part");
   DaemonProcess d(args(dir, {"--virtual-time"}), Rendering::On);
   Connection c(d.port());
-  expect_refused(ask(c, "still ../escape.png", "still"), "'..'");
+  expect_refused(ask(c, "still ../escape.png", "still"), "(..)");
   expect_refused(ask(c, "still " + (dir / "abs.png").string(), "still"), "absolute");
   expect_refused(ask(c, "still link/x.png", "still"), "symlink");
   expect_refused(ask(c, "still dest.png", "still"), "symlink");
@@ -116,6 +117,8 @@ TEST(GlSecurityPaths, StillOnExitFollowsTheSameRules) {
   fs::create_symlink(dir / "victim", dir / "out/bye.png");
   {
     DaemonProcess d(args(dir, {"--virtual-time", "--still-on-exit", "bye.png"}), Rendering::On);
+    Connection c(d.port());
+    c.status();  // serving: SIGTERM is handled from here on
     d.signal(SIGTERM);
     EXPECT_EQ(d.wait_exit(60.0), 0);
   }
@@ -132,7 +135,7 @@ TEST(GlSecurityPaths, RecordingPathsAreConfined) {
   fs::create_symlink(dir / "victim", dir / "out/dest.mp4");
   DaemonProcess d(args(dir), Rendering::On);
   Connection c(d.port());
-  expect_refused(ask(c, "record start ../escape.mp4", "record start"), "'..'");
+  expect_refused(ask(c, "record start ../escape.mp4", "record start"), "(..)");
   expect_refused(ask(c, "record start " + (dir / "abs.mp4").string(), "record start"), "absolute");
   expect_refused(ask(c, "record start \xfe.mp4", "record start"), "UTF-8");
 
@@ -149,9 +152,10 @@ TEST(GlSecurityPaths, RecordingPathsAreConfined) {
   expect_refused(ask(c, "record stop", "record stop", 120.0), "symlink");
   EXPECT_EQ(slurp(dir / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(dir / "out/dest.mp4"));
-  // Only what was there before: no work folder left behind.
+  // Only what was there before and the recording: no work folder (NAME.part.<random>) left.
+  const std::regex work(R"(.*\.part\.[0-9a-f]{16})");
   for (const auto& e : fs::directory_iterator(dir / "out"))
-    EXPECT_EQ(e.path().filename().string().find(".part."), std::string::npos) << e.path();
+    EXPECT_FALSE(std::regex_match(e.path().filename().string(), work)) << e.path();
   EXPECT_FALSE(fs::exists(dir / "escape.mp4"));
   EXPECT_FALSE(fs::exists(dir / "abs.mp4"));
 }

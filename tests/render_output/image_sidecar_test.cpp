@@ -169,3 +169,31 @@ TEST(Sidecar, NonFiniteValuesBecomeNullAndTheFileParses) {
 
 }  // namespace
 }  // namespace vagus
+
+namespace vagus {
+namespace {
+
+// A still's path comes from a client: a sidecar holding malformed UTF-8 is written with
+// U+FFFD instead of throwing (it aborted the daemon's render thread).
+TEST(Sidecar, MalformedUtf8IsReplacedNotThrown) {
+  SidecarInfo info;
+  info.width = 2;
+  info.height = 2;
+  info.imageFile = "\xff.png";
+  info.source = "vagusd <?vagus still \xc3(?> at t=0";
+  const nlohmann::json j = make_sidecar(FaceState{}, info);
+  std::string text;
+  ASSERT_NO_THROW(text = sidecar_text(j));
+  EXPECT_NE(text.find("\xef\xbf\xbd.png"), std::string::npos) << text;
+  EXPECT_EQ(text.back(), '\n');
+  const fs::path file = temp_file("bad_utf8.json");
+  std::string error;
+  ASSERT_TRUE(write_sidecar(file, j, &error)) << error;
+  nlohmann::json back;
+  EXPECT_NO_THROW(back = nlohmann::json::parse(std::ifstream(file)));
+  EXPECT_EQ(back["image"]["file"], "\xef\xbf\xbd.png");
+  fs::remove(file);
+}
+
+}  // namespace
+}  // namespace vagus

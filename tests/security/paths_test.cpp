@@ -76,10 +76,10 @@ TEST(SecurityPaths, ClipPathsOutsideTheOutputDirAreRefused) {
   const fs::path dir = scratch("outside");
   DaemonProcess d(daemon_args(dir));
   Connection c(d.port());
-  expect_refused(ask(c, "clip start ../escape.json", "clip start"), "'..'");
-  expect_refused(ask(c, "clip start a/../../escape.json", "clip start"), "'..'");
+  expect_refused(ask(c, "clip start ../escape.json", "clip start"), "(..)");
+  expect_refused(ask(c, "clip start a/../../escape.json", "clip start"), "(..)");
   expect_refused(ask(c, "clip start " + (dir / "abs.json").string(), "clip start"), "absolute");
-  expect_refused(ask(c, "clip start ./x.json", "clip start"), "'.'");
+  expect_refused(ask(c, "clip start ./x.json", "clip start"), "(.)");
   expect_refused(ask(c, "clip start a//x.json", "clip start"), "empty component");
   expect_refused(ask(c, "clip start " + std::string(2000, 'a') + ".json", "clip start"), "longer");
   std::string deep;

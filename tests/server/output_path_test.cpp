@@ -59,10 +59,10 @@ TEST(OutputPath, RelativePathsInsideTheOutputDirPass) {
 
 TEST(OutputPath, EachBrokenRuleIsNamed) {
   EXPECT_TRUE(mentions(check_output_path("/etc/passwd"), "absolute"));
-  EXPECT_TRUE(mentions(check_output_path("../x.json"), "'..'"));
-  EXPECT_TRUE(mentions(check_output_path("a/../../x.json"), "'..'"));
-  EXPECT_TRUE(mentions(check_output_path("a/.."), "'..'"));
-  EXPECT_TRUE(mentions(check_output_path("./x.png"), "'.'"));
+  EXPECT_TRUE(mentions(check_output_path("../x.json"), "(..)"));
+  EXPECT_TRUE(mentions(check_output_path("a/../../x.json"), "(..)"));
+  EXPECT_TRUE(mentions(check_output_path("a/.."), "(..)"));
+  EXPECT_TRUE(mentions(check_output_path("./x.png"), "(.)"));
   EXPECT_TRUE(mentions(check_output_path("a//x.png"), "empty component"));
   EXPECT_TRUE(mentions(check_output_path("a/"), "empty component"));
   EXPECT_TRUE(mentions(check_output_path("\xff.png"), "UTF-8"));
@@ -101,7 +101,7 @@ TEST(OutputPath, MissingFoldersAreCreatedInside) {
 TEST(OutputPath, RefusedPathsWriteNothing) {
   const fs::path root = scratch("refused");
   OutputDir out(root / "out");
-  EXPECT_TRUE(mentions(out.write_file("../escape.json", "x"), "'..'"));
+  EXPECT_TRUE(mentions(out.write_file("../escape.json", "x"), "(..)"));
   EXPECT_TRUE(mentions(out.write_file((root / "abs.json").string(), "x"), "absolute"));
   EXPECT_TRUE(mentions(out.write_file("\xff.json", "x"), "UTF-8"));
   EXPECT_FALSE(fs::exists(root / "escape.json"));
