@@ -576,8 +576,7 @@ struct Daemon::Impl {
     std::getline(words >> std::ws, path);
     while (!path.empty() && std::isspace(static_cast<unsigned char>(path.back()))) path.pop_back();
     if (verb == "start") {
-      if (clipTake)
-        return refuse("a clip is already being recorded (" + clipTake->asked + ")");
+      if (clipTake) return refuse("a clip is already being recorded (" + clipTake->asked + ")");
       if (path.empty()) return refuse("<?vagus clip start PATH?> needs a path (a .json file)");
       if (std::string rule = check_output_path(path); !rule.empty())
         return refuse("clip " + quote_output_path(path) + " not recorded: " + rule);

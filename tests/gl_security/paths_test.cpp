@@ -11,29 +11,22 @@
 #include <string>
 
 #include "daemon_process.h"
+#include "scratch.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using vagus::test::file_text;
 using vagus::testing::Connection;
 using vagus::testing::DaemonProcess;
 using vagus::testing::Feedback;
 using vagus::testing::Rendering;
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() /
-                 ("vagus_gl_security_paths_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = vagus::test::fresh_temp_dir("vagus_gl_security_paths_" + name);
   fs::create_directories(dir / "out");
   std::ofstream(dir / "victim") << "precious";
   return dir;
-}
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 std::vector<std::string> args(const fs::path& dir, std::vector<std::string> more = {}) {
@@ -60,7 +53,7 @@ void expect_refused(const Feedback& f, const std::string& rule) {
 }
 
 bool plays(const fs::path& mp4) {
-  const std::string bytes = slurp(mp4);
+  const std::string bytes = file_text(mp4);
   return bytes.size() > 1000 && bytes.compare(4, 4, "ftyp") == 0;
 }
 
@@ -104,7 +97,7 @@ TEST(GlSecurityPaths, StillPathsAreConfined) {
   expect_refused(ask(c, "still side.png", "still"), "symlink");
   Feedback planted = ask(c, "still planted.png", "still");
   ASSERT_EQ(planted.element, "?") << planted.raw;
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_FALSE(fs::exists(dir / "escape.png"));
   EXPECT_FALSE(fs::exists(dir / "abs.png"));
   EXPECT_TRUE(fs::is_empty(dir / "elsewhere"));
@@ -122,7 +115,7 @@ TEST(GlSecurityPaths, StillOnExitFollowsTheSameRules) {
     d.signal(SIGTERM);
     EXPECT_EQ(d.wait_exit(60.0), 0);
   }
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(dir / "out/bye.png"));
 }
 
@@ -144,13 +137,13 @@ TEST(GlSecurityPaths, RecordingPathsAreConfined) {
   Feedback stopped = ask(c, "record stop", "record stop", 120.0);
   ASSERT_EQ(stopped.element, "?") << stopped.raw;
   EXPECT_TRUE(plays(dir / "out/take.mp4"));
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
 
   // A destination that is a symlink: the recording fails at the end, the link is left alone.
   ASSERT_EQ(ask(c, "record start dest.mp4", "record start").element, "?");
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
   expect_refused(ask(c, "record stop", "record stop", 120.0), "symlink");
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(dir / "out/dest.mp4"));
   // Only what was there before and the recording: no work folder (NAME.part.<random>) left.
   const std::regex work(R"(.*\.part\.[0-9a-f]{16})");

@@ -16,27 +16,20 @@
 
 #include "daemon_process.h"
 #include "vagus/server/daemon.h"
+#include "scratch.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using vagus::test::file_text;
 using vagus::testing::Connection;
 using vagus::testing::DaemonProcess;
 using vagus::testing::Feedback;
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() /
-                 ("vagus_security_paths_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = vagus::test::fresh_temp_dir("vagus_security_paths_" + name);
   fs::create_directories(dir / "out");
   return dir;
-}
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 bool answered(const Feedback& f, const std::string& prefix) {
@@ -124,9 +117,9 @@ TEST(SecurityPaths, PlantedPartSymlinkRedirectsNothing) {
   Connection c(d.port());
   Feedback stopped = take(c, "take.json");
   ASSERT_EQ(stopped.element, "?") << stopped.raw;
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_FALSE(fs::is_symlink(dir / "out/take.json"));
-  EXPECT_NE(slurp(dir / "out/take.json").find("\"tracks\""), std::string::npos);
+  EXPECT_NE(file_text(dir / "out/take.json").find("\"tracks\""), std::string::npos);
 }
 
 TEST(SecurityPaths, SymlinkOrFolderDestinationIsRefusedAndLeftAlone) {
@@ -138,7 +131,7 @@ TEST(SecurityPaths, SymlinkOrFolderDestinationIsRefusedAndLeftAlone) {
   Connection c(d.port());
   expect_refused(take(c, "link.json"), "symlink");
   expect_refused(take(c, "folder.json"), "folder");
-  EXPECT_EQ(slurp(dir / "victim"), "precious");
+  EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(dir / "out/link.json"));
   EXPECT_TRUE(fs::is_directory(dir / "out/folder.json"));
 }

@@ -12,25 +12,17 @@
 #include <sstream>
 #include <string>
 
+#include "scratch.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+using vagus::test::file_text;
 using vagus::server::check_output_path;
 using vagus::server::OutputDir;
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() /
-                 ("vagus_output_path_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return vagus::test::fresh_temp_dir("vagus_output_path_" + name);
 }
 
 void spit(const fs::path& file, const std::string& text) {
@@ -93,7 +85,7 @@ TEST(OutputPath, MissingFoldersAreCreatedInside) {
   OutputDir out(root / "out");
   ASSERT_EQ(out.error(), "");
   ASSERT_EQ(out.write_file("a/b/c.json", "{}\n"), "");
-  EXPECT_EQ(slurp(root / "out/a/b/c.json"), "{}\n");
+  EXPECT_EQ(file_text(root / "out/a/b/c.json"), "{}\n");
   EXPECT_EQ(others(root / "out/a/b", "c.json"), 0u) << "no temporary left behind";
   EXPECT_EQ(out.root(), fs::canonical(root / "out"));
 }
@@ -129,8 +121,8 @@ TEST(OutputPath, PlantedPartSymlinkRedirectsNothing) {
   for (const char* planted : {"x.json.part", "x.json.part.0000000000000000", "x.json.tmp"})
     fs::create_symlink(root / "victim", root / "out" / planted);
   ASSERT_EQ(out.write_file("x.json", "new"), "");
-  EXPECT_EQ(slurp(root / "victim"), "precious");
-  EXPECT_EQ(slurp(root / "out/x.json"), "new");
+  EXPECT_EQ(file_text(root / "victim"), "precious");
+  EXPECT_EQ(file_text(root / "out/x.json"), "new");
   EXPECT_TRUE(fs::is_symlink(root / "out/x.json.part")) << "the planted link is left alone";
   EXPECT_FALSE(fs::is_symlink(root / "out/x.json"));
 }
@@ -142,7 +134,7 @@ TEST(OutputPath, SymlinkDestinationIsRefused) {
   fs::create_symlink(root / "victim", root / "out/d.png");
   const std::string why = out.write_file("d.png", "new");
   EXPECT_TRUE(mentions(why, "symlink")) << why;
-  EXPECT_EQ(slurp(root / "victim"), "precious");
+  EXPECT_EQ(file_text(root / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(root / "out/d.png"));
   EXPECT_EQ(others(root / "out", "d.png"), 0u);
   // A dangling link is refused too (it would create its target).
@@ -174,14 +166,14 @@ TEST(OutputPath, ExistingRegularFileIsReplacedAtomically) {
   std::stringstream old;
   old << reader.rdbuf();
   EXPECT_EQ(old.str(), "old");
-  EXPECT_EQ(slurp(root / "out/panel.png"), "new and longer");
+  EXPECT_EQ(file_text(root / "out/panel.png"), "new and longer");
   struct stat after{};
   ASSERT_EQ(::stat((root / "out/panel.png").c_str(), &after), 0);
   EXPECT_NE(before.st_ino, after.st_ino);
   EXPECT_EQ(others(root / "out", "panel.png"), 0u);
   // The demo and the panel reuse their names: again and again.
   for (int i = 0; i < 3; ++i) ASSERT_EQ(out.write_file("panel.png", std::to_string(i)), "");
-  EXPECT_EQ(slurp(root / "out/panel.png"), "2");
+  EXPECT_EQ(file_text(root / "out/panel.png"), "2");
 }
 
 TEST(OutputPath, HardLinkedDestinationOnlyLosesItsName) {
@@ -190,8 +182,8 @@ TEST(OutputPath, HardLinkedDestinationOnlyLosesItsName) {
   OutputDir out(root / "out");
   fs::create_hard_link(root / "victim", root / "out/h.json");
   ASSERT_EQ(out.write_file("h.json", "new"), "");
-  EXPECT_EQ(slurp(root / "victim"), "precious");
-  EXPECT_EQ(slurp(root / "out/h.json"), "new");
+  EXPECT_EQ(file_text(root / "victim"), "precious");
+  EXPECT_EQ(file_text(root / "out/h.json"), "new");
 }
 
 TEST(OutputPath, WorkFolderIsPrivateAndRemoved) {
@@ -206,9 +198,9 @@ TEST(OutputPath, WorkFolderIsPrivateAndRemoved) {
   EXPECT_EQ(work.name.rfind("take.mp4.part.", 0), 0u) << work.name;
   EXPECT_EQ(fs::status(folder).permissions() & fs::perms::all, fs::perms::owner_all);
   spit(OutputDir::fd_path(work.folder.get()) + "/video.mp4", "frames");
-  EXPECT_EQ(slurp(folder / "video.mp4"), "frames");
+  EXPECT_EQ(file_text(folder / "video.mp4"), "frames");
   ASSERT_EQ(OutputDir::commit(work.folder.get(), "video.mp4", place.folder.get(), place.name), "");
-  EXPECT_EQ(slurp(root / "out/rec/take.mp4"), "frames");
+  EXPECT_EQ(file_text(root / "out/rec/take.mp4"), "frames");
   OutputDir::remove_work_folder(place.folder.get(), work);
   EXPECT_FALSE(fs::exists(folder));
   EXPECT_EQ(others(root / "out/rec", "take.mp4"), 0u);
