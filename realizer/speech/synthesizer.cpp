@@ -30,6 +30,8 @@ struct SynthRun {
   std::vector<RawEvent> events;
   const std::function<void(const PcmChunk&)>* onChunk = nullptr;
   int sampleRate = 0;
+  std::size_t maxSamples = 0;  // kMaxUtteranceSeconds of audio
+  bool cut = false;            // synthesis stopped at maxSamples
 };
 
 // espeak-ng 1.51 keeps wave-generator state (pitch flutter phase, gain control) across
@@ -48,6 +50,7 @@ struct Library {
   std::string currentVoice;  // voice last set, to skip reloading it
   SynthRun* run = nullptr;
   std::list<CacheEntry> cache;  // most recently used first, at most kUtteranceCacheSize
+  std::size_t cacheBytes = 0;   // their samples, at most kUtteranceCacheBytes
 };
 
 Library& library() {
@@ -58,10 +61,16 @@ Library& library() {
 int synth_callback(short* wav, int count, espeak_EVENT* events) {
   SynthRun* run = library().run;
   if (run == nullptr) return 1;  // not ours: abort
+  if (run->cut) return 1;
   if (wav != nullptr && count > 0) {
     const std::size_t first = run->samples.size();
+    if (first + static_cast<std::size_t>(count) > run->maxSamples) {
+      // Stop here: returning 1 makes espeak-ng abandon the rest of the text.
+      count = static_cast<int>(run->maxSamples - std::min(first, run->maxSamples));
+      run->cut = true;
+    }
     run->samples.insert(run->samples.end(), wav, wav + count);
-    if (run->onChunk != nullptr && *run->onChunk) {
+    if (count > 0 && run->onChunk != nullptr && *run->onChunk) {
       PcmChunk chunk;
       chunk.firstSample = first;
       chunk.start = static_cast<double>(first) / run->sampleRate;
@@ -84,7 +93,7 @@ int synth_callback(short* wav, int count, espeak_EVENT* events) {
     }
     run->events.push_back(std::move(r));
   }
-  return 0;
+  return run->cut ? 1 : 0;
 }
 
 void initialise(Library& lib) {
@@ -418,6 +427,7 @@ SpeechUtterance SpeechSynthesizer::synthesize(
   SynthRun run;
   run.sampleRate = u.sampleRate;
   run.onChunk = &on_chunk;
+  run.maxSamples = static_cast<std::size_t>(kMaxUtteranceSeconds * u.sampleRate);
   lib.run = &run;
   const espeak_ERROR err =
       espeak_Synth(ssml.text.c_str(), ssml.text.size() + 1, 0, POS_CHARACTER, 0,
@@ -427,14 +437,24 @@ SpeechUtterance SpeechSynthesizer::synthesize(
     u.warnings.push_back("espeak-ng synthesis failed (error " + std::to_string(err) + ")");
     run = SynthRun{};
   }
+  if (run.cut) {
+    u.warnings.push_back("speech longer than " +
+                         std::to_string(static_cast<int>(kMaxUtteranceSeconds)) +
+                         " s of audio (kMaxUtteranceSeconds): the rest is not spoken");
+  }
   u.samples = std::move(run.samples);
   u.duration = u.sampleRate > 0 ? static_cast<double>(u.samples.size()) / u.sampleRate : 0.0;
   interpret(ssml, request, run.events, u);
-  if (err == EE_OK) {
+  const std::size_t bytes = u.samples.size() * sizeof(std::int16_t);
+  if (err == EE_OK && bytes <= kUtteranceCacheBytes) {
     CacheEntry entry{std::move(key), u};
     entry.utterance.warnings.clear();
     lib.cache.push_front(std::move(entry));
-    if (lib.cache.size() > kUtteranceCacheSize) lib.cache.pop_back();
+    lib.cacheBytes += bytes;
+    while (lib.cache.size() > kUtteranceCacheSize || lib.cacheBytes > kUtteranceCacheBytes) {
+      lib.cacheBytes -= lib.cache.back().utterance.samples.size() * sizeof(std::int16_t);
+      lib.cache.pop_back();
+    }
   }
   return u;
 }
@@ -443,6 +463,7 @@ void SpeechSynthesizer::clear_cache() {
   Library& lib = library();
   std::lock_guard<std::mutex> lock(lib.mutex);
   lib.cache.clear();
+  lib.cacheBytes = 0;
 }
 
 }  // namespace vagus::speech

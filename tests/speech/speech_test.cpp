@@ -267,6 +267,40 @@ TEST(SpeechSynthesizer, StreamsChunksThatMakeTheWholeAudio) {
   EXPECT_GT(chunks, 5u);
 }
 
+TEST(SpeechSynthesizer, AudioIsCappedAtTheUtteranceLimit) {
+  // 4,096 words at the slowest rate would be about 50 minutes of audio (150 MB of samples).
+  std::string text;
+  for (int i = 0; i < 4096; ++i) text += i % 2 ? "tomorrow " : "morning ";
+  SpeechRequest r;
+  r.tokens = tokens_from_text(text);
+  r.rateWpm = kMinRateWpm;
+  std::size_t streamed = 0;
+  const SpeechUtterance u = SpeechSynthesizer().synthesize(r, [&](const PcmChunk& c) {
+    streamed += c.samples.size();
+  });
+  EXPECT_LE(u.duration, kMaxUtteranceSeconds);
+  EXPECT_GT(u.duration, kMaxUtteranceSeconds - 1.0);
+  EXPECT_EQ(streamed, u.samples.size());
+  EXPECT_LE(u.samples.size(), static_cast<std::size_t>(kMaxUtteranceSeconds * u.sampleRate));
+  bool warned = false;
+  for (const auto& w : u.warnings) warned = warned || w.find("kMaxUtteranceSeconds") != std::string::npos;
+  EXPECT_TRUE(warned);
+  ASSERT_FALSE(u.words.empty());
+  EXPECT_LE(u.words.back().end, u.duration);
+  // The words that fit are spoken and timed; the rest are not.
+  EXPECT_GT(u.words[100].end, u.words[100].start);
+
+  // The synthesiser is not left in the stopped state: the next text is spoken whole.
+  SpeechRequest next;
+  next.tokens = tokens_from_text("after the cut a short sentence");
+  const SpeechUtterance after = SpeechSynthesizer().synthesize(next);
+  EXPECT_GT(after.duration, 1.0);
+  EXPECT_LT(after.duration, 5.0);
+  EXPECT_TRUE(after.warnings.empty());
+  ASSERT_EQ(after.words.size(), 6u);
+  EXPECT_GT(after.words.back().end, after.words.back().start);
+}
+
 TEST(SsmlText, LimitsAndRanges) {
   std::vector<bml::SpeechToken> many(kMaxSpeechTokens + 10, {bml::SpeechToken::Kind::Word, "la"});
   const SsmlText big = build_ssml(many);

@@ -33,6 +33,14 @@ inline constexpr int kDefaultPitch = 50;
 inline constexpr const char* kDefaultVoice = "en";
 inline constexpr int kSynthBufferMs = 40;  // espeak-ng audio buffer: the streaming granularity
 inline constexpr std::size_t kUtteranceCacheSize = 32;  // recent utterances kept for reuse
+// Audio of one utterance: synthesis stops there (the rest is not spoken, with a warning), so
+// that one long text can neither take gigabytes (PCM16 at 22050 Hz: 2.6 MB a minute, and its
+// phoneme events) nor hold the synthesiser for long. Two minutes is a long paragraph; longer
+// speech goes in several blocks.
+inline constexpr double kMaxUtteranceSeconds = 120.0;
+// Audio samples the utterance cache may hold in all (bytes); an utterance alone above it is
+// not kept. 32 long utterances would otherwise stay in memory for good.
+inline constexpr std::size_t kUtteranceCacheBytes = 32u << 20;
 
 // ---- Visemes ---------------------------------------------------------------------------
 // The 15-viseme set common to real-time lip-sync (MPEG-4 / Oculus style).
