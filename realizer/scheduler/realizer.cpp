@@ -133,6 +133,16 @@ OculomotorOptions oculomotor_options(const RealizerOptions& options) {
 
 }  // namespace
 
+struct PreparedDocument::Data {
+  bml::ParseResult parsed;
+  std::optional<SpeechUtterances> speech;  // nullopt: not synthesised (off, or refused)
+};
+
+PreparedDocument::PreparedDocument() = default;
+PreparedDocument::~PreparedDocument() = default;
+PreparedDocument::PreparedDocument(PreparedDocument&&) noexcept = default;
+PreparedDocument& PreparedDocument::operator=(PreparedDocument&&) noexcept = default;
+
 struct Realizer::Impl {
   RealizerOptions options;
   Physiology physiology;
@@ -164,8 +174,9 @@ struct Realizer::Impl {
   ExpressionLibrary expressions;
   ClipLibrary clips;
   AppraisalTable::Loaded appraisal;
-  // Times <speech> and gives it audio and a mouth; null: the text estimate, no mouth.
-  std::unique_ptr<speech::SpeechSynthesizer> synthesizer;
+  // Times <speech> and gives it audio and a mouth; null: the text estimate, no mouth. Set at
+  // construction only: prepare() reads it from other threads.
+  std::unique_ptr<const speech::SpeechSynthesizer> synthesizer;
 
   explicit Impl(RealizerOptions o)
       : options(std::move(o)),
@@ -195,23 +206,41 @@ struct Realizer::Impl {
   // The clock never runs backwards, and a time that is not a number is the current one.
   double clamp_time(double at) const { return std::isfinite(at) ? std::max(at, now) : now; }
 
-  void perform(std::string_view xml, ClientId client, double at) {
+  // What a realizer refuses whatever its state, so that prepare() need not synthesise it.
+  std::optional<bml::Warning> refusal(const bml::Block& block) const {
+    if (block.id.empty())
+      return bml::Warning{"", WarningType::ParsingFailure, "block without id: not performed"};
+    if (block.behaviours.size() > options.maxBehavioursPerBlock)
+      return bml::Warning{block.id, WarningType::ParsingFailure,
+                          "block has " + std::to_string(block.behaviours.size()) +
+                              " behaviours, more than maxBehavioursPerBlock (" +
+                              std::to_string(options.maxBehavioursPerBlock) +
+                              "): block refused"};
+    return std::nullopt;
+  }
+
+  // Reads only options and synthesizer, both fixed at construction: any thread.
+  PreparedDocument prepare(std::string_view xml) const {
+    PreparedDocument out;
+    out.data_ = std::make_unique<PreparedDocument::Data>();
+    out.data_->parsed = bml::parse_block(xml);
+    const auto& block = out.data_->parsed.block;
+    if (block && synthesizer && !refusal(*block))
+      out.data_->speech = synthesize_speech(*block, *synthesizer);
+    return out;
+  }
+
+  // `speech`: the block's utterances made by prepare(); nullopt: synthesised here, once the
+  // block has passed every check (when synthesis is on).
+  void perform(bml::ParseResult parsed, const std::optional<SpeechUtterances>& prepared,
+               ClientId client, double at) {
     const double t = clamp_time(at);
     advance_events(t);
-    bml::ParseResult parsed = bml::parse_block(xml);
     for (auto& w : parsed.warnings) emit(client, std::move(w));
     if (!parsed.block) return;
     bml::Block& block = *parsed.block;
-    if (block.id.empty()) {
-      emit(client, bml::Warning{"", WarningType::ParsingFailure, "block without id: not performed"});
-      return;
-    }
-    if (block.behaviours.size() > options.maxBehavioursPerBlock) {
-      emit(client, bml::Warning{block.id, WarningType::ParsingFailure,
-                                "block has " + std::to_string(block.behaviours.size()) +
-                                    " behaviours, more than maxBehavioursPerBlock (" +
-                                    std::to_string(options.maxBehavioursPerBlock) +
-                                    "): block refused"});
+    if (auto refused = refusal(block)) {
+      emit(client, std::move(*refused));
       return;
     }
     for (const auto& b : blocks) {
@@ -228,6 +257,12 @@ struct Realizer::Impl {
                                     "block refused"});
       return;
     }
+    std::optional<SpeechUtterances> synthesised;
+    const SpeechUtterances* speech = prepared ? &*prepared : nullptr;
+    if (!prepared && synthesizer) {
+      synthesised = synthesize_speech(block, *synthesizer);
+      speech = &*synthesised;
+    }
     if (block.composition == bml::Composition::Replace) interrupt_all(t);
     double start = t;
     if (block.composition == bml::Composition::Append)
@@ -242,7 +277,7 @@ struct Realizer::Impl {
     ctx.appraisal = appraisal.table ? &*appraisal.table : nullptr;
     ctx.gazeFrom = state.gazeTarget;
     ctx.oculomotor = oculomotor.options();
-    ctx.synthesizer = synthesizer.get();
+    ctx.speech = speech;
     ctx.external = [this](std::string_view blk, std::string_view beh,
                           std::string_view sync) -> std::optional<double> {
       for (const auto& b : blocks) {
@@ -854,7 +889,14 @@ Realizer::Realizer(Realizer&&) noexcept = default;
 Realizer& Realizer::operator=(Realizer&&) noexcept = default;
 
 void Realizer::perform(std::string_view xml, ClientId client, double now) {
-  impl_->perform(xml, client, now);
+  impl_->perform(bml::parse_block(xml), std::nullopt, client, now);
+}
+PreparedDocument Realizer::prepare(std::string_view xml) const { return impl_->prepare(xml); }
+void Realizer::perform(PreparedDocument document, ClientId client, double now) {
+  if (!document.data_) return;
+  PreparedDocument::Data& d = *document.data_;
+  // A document refused before synthesis is refused again here, with its warning.
+  impl_->perform(std::move(d.parsed), d.speech, client, now);
 }
 void Realizer::step(double t) { impl_->step(t); }
 void Realizer::end_all(double t) {

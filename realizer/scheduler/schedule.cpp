@@ -901,6 +901,19 @@ speech::SpeechRequest speech_request(const bml::Behaviour& behaviour) {
   return r;
 }
 
+SpeechUtterances synthesize_speech(const bml::Block& block,
+                                   const speech::SpeechSynthesizer& synthesizer) {
+  SpeechUtterances out;
+  for (const auto& b : block.behaviours) {
+    if (b.type != BehaviourType::Speech) continue;
+    auto& slot = out.byId[b.id];
+    if (synthesizer.available())
+      slot = std::make_shared<const speech::SpeechUtterance>(
+          synthesizer.synthesize(speech_request(b)));
+  }
+  return out;
+}
+
 ScheduleResult schedule_block(const bml::Block& block, const ScheduleContext& context) {
   const Resources res = resources_of(context);
   const bool needsExtras = std::any_of(block.behaviours.begin(), block.behaviours.end(),
@@ -908,7 +921,7 @@ ScheduleResult schedule_block(const bml::Block& block, const ScheduleContext& co
                                          return b.type == BehaviourType::Appraisal ||
                                                 b.type == BehaviourType::Animation ||
                                                 (b.type == BehaviourType::Speech &&
-                                                 context.synthesizer != nullptr);
+                                                 context.speech != nullptr);
                                        });
   if (!needsExtras) return Scheduler(block, context, res, {}).run();
 
@@ -974,24 +987,23 @@ ScheduleResult schedule_block(const bml::Block& block, const ScheduleContext& co
       extras.animations.back() = request;
       extras.repeats.back() = repeat;
       extras.unsupported.back() = !request;
-    } else if (b.type == BehaviourType::Speech && context.synthesizer) {
-      const speech::SpeechSynthesizer& synth = *context.synthesizer;
-      const std::string id = block.id + ":" + b.id;
-      if (!synth.available()) {
-        extras.warnings.push_back({id, WarningType::CannotCreateBehavior,
+    } else if (b.type == BehaviourType::Speech && context.speech) {
+      const auto found = context.speech->byId.find(b.id);
+      if (found == context.speech->byId.end() || !found->second) {
+        extras.warnings.push_back({block.id + ":" + b.id, WarningType::CannotCreateBehavior,
                                    "speech synthesis is unavailable: timed by the text "
                                    "estimate, no audio and no mouth movement"});
         push(b, std::nullopt);
         continue;
       }
-      auto utterance = std::make_shared<const speech::SpeechUtterance>(
-          synth.synthesize(speech_request(b)));
+      const std::shared_ptr<const speech::SpeechUtterance>& utterance = found->second;
       for (const auto& text : utterance->warnings)
-        extras.warnings.push_back({id, WarningType::CustomAttributeNotSupported, text});
+        extras.warnings.push_back(
+            {block.id + ":" + b.id, WarningType::CustomAttributeNotSupported, text});
       std::vector<double> offsets;
       SyncLayout layout = utterance_layout(*utterance, offsets);
       push(b, std::move(layout));
-      extras.utterances.back() = std::move(utterance);
+      extras.utterances.back() = utterance;
       extras.offsets.back() = std::move(offsets);
     } else {
       push(b, std::nullopt);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <optional>
 #include <string>
 #include <variant>
@@ -113,7 +114,8 @@ TEST(SpeechWiring, ScheduleUsesTheSynthesiserMarkTimes) {
   const bml::Block block = parse(block_xml(kMarkedSpeech));
   ScheduleContext ctx;
   ctx.blockStart = 2.0;
-  ctx.synthesizer = &synth;
+  const SpeechUtterances speech = synthesize_speech(block, synth);
+  ctx.speech = &speech;
   const ScheduleResult r = schedule_block(block, ctx);
   EXPECT_TRUE(r.warnings.empty());
   const TimedBehaviour* s = find(r, "s");
@@ -179,7 +181,8 @@ TEST(SpeechWiring, AlignedBehaviourMovesWithTheSpeech) {
     std::snprintf(buf, sizeof buf, body, rate);
     const bml::Block block = parse(block_xml(buf));
     ScheduleContext ctx;
-    ctx.synthesizer = &synth;
+    const SpeechUtterances speech = synthesize_speech(block, synth);
+    ctx.speech = &speech;
     const ScheduleResult r = schedule_block(block, ctx);
     const speech::SpeechUtterance u = synthesize(behaviour(block, "s"));
     const TimedBehaviour* f = find(r, "f");
@@ -200,11 +203,12 @@ TEST(SpeechWiring, AlignedBehaviourMovesWithTheSpeech) {
 
 TEST(SpeechWiring, SpeechIsNotTimeStretched) {
   speech::SpeechSynthesizer synth;
-  ScheduleContext ctx;
-  ctx.synthesizer = &synth;
   // start and end given: the start places the audio, end is the audio end, with a warning.
   const bml::Block block =
       parse(block_xml(R"(<speech id="s" start="1" end="9"><text>Hello <sync id="m1"/> world</text></speech>)"));
+  const SpeechUtterances speech = synthesize_speech(block, synth);
+  ScheduleContext ctx;
+  ctx.speech = &speech;
   const speech::SpeechUtterance u = synthesize(behaviour(block, "s"));
   ScheduleResult r = schedule_block(block, ctx);
   const TimedBehaviour* s = find(r, "s");
@@ -388,6 +392,145 @@ TEST(SpeechWiring, SameBmlTwiceGivesIdenticalStates) {
     moved = moved || a[i].get(25) > 0.3f;
   }
   EXPECT_TRUE(moved);
+}
+
+// Everything a run of documents gives: feedback lines, the face and the audio, per frame.
+struct DocumentRun {
+  std::vector<std::string> feedback;
+  std::vector<ActionUnits> faces;
+  std::vector<std::vector<std::int16_t>> audio;
+};
+
+// The documents performed at 0, 0.5, 1.0 ... s (each through `perform`), stepped at 60 Hz.
+template <class Perform>
+DocumentRun run_documents(const std::vector<std::string>& docs, Perform perform) {
+  Realizer r;
+  DocumentRun out;
+  int next = 0;
+  for (int i = 0; i < 60 * 6; ++i) {
+    const double t = i / 60.0;
+    if (next < static_cast<int>(docs.size()) && t >= next * 0.5) {
+      perform(r, docs[static_cast<std::size_t>(next)], t);
+      ++next;
+    }
+    r.step(t);
+    out.faces.push_back(r.state().actionUnits);
+    for (const auto& ev : r.take_feedback()) out.feedback.push_back(to_xml(ev.feedback));
+  }
+  for (const auto& a : r.speech_audio()) out.audio.push_back(a.utterance->samples);
+  return out;
+}
+
+const std::vector<std::string>& mixed_documents() {
+  static const std::vector<std::string> docs = {
+      block_xml(R"(<speech id="s"><text>Tomorrow <sync id="m"/> we meet at the old mill.</text></speech>
+                   <faceLexeme id="f" lexeme="RAISE_MOUTH_CORNERS" start="s:m" end="s:end"/>)"),
+      block_xml(R"(<faceLexeme id="g" lexeme="RAISE_BROWS" start="0" end="0.4"/>)", "bml2"),
+      block_xml(R"(<speech id="t"><text>Bob may map a papa bomb.</text></speech>)", "bml3", "APPEND"),
+      block_xml(R"(<speech id="u"><text>Refused: bml2's id is still running.</text></speech>)", "bml1"),
+      block_xml(R"(<speech id="v"><text>And now, <sync id="n"/> all at once.</text></speech>)", "bml4",
+                "REPLACE"),
+  };
+  return docs;
+}
+
+TEST(SpeechWiring, PrepareThenPerformEqualsPerform) {
+  const DocumentRun direct = run_documents(mixed_documents(), [](Realizer& r, const std::string& xml, double t) {
+    r.perform(xml, 1, t);
+  });
+  const DocumentRun twoPhase = run_documents(mixed_documents(), [](Realizer& r, const std::string& xml, double t) {
+    r.perform(r.prepare(xml), 1, t);
+  });
+  EXPECT_EQ(direct.feedback, twoPhase.feedback);
+  ASSERT_EQ(direct.faces.size(), twoPhase.faces.size());
+  bool spoke = false;
+  for (std::size_t i = 0; i < direct.faces.size(); ++i) {
+    EXPECT_EQ(direct.faces[i].left, twoPhase.faces[i].left) << "frame " << i;
+    EXPECT_EQ(direct.faces[i].right, twoPhase.faces[i].right) << "frame " << i;
+    spoke = spoke || direct.faces[i].get(25) > 0.3f;
+  }
+  EXPECT_TRUE(spoke);
+  EXPECT_EQ(direct.audio, twoPhase.audio);
+  // The run really had speech, a refusal and a replacement in it.
+  auto has = [&](const std::string& part) {
+    return std::any_of(direct.feedback.begin(), direct.feedback.end(),
+                       [&](const std::string& l) { return l.find(part) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("bml1:s:m"));
+  EXPECT_TRUE(has("still scheduled or running"));
+  EXPECT_TRUE(has("bml4:v:n"));
+}
+
+TEST(SpeechWiring, PrepareRunsOnAnotherThread) {
+  // Prepared on other threads, ahead of time, while the realizer steps: the same run.
+  const DocumentRun direct = run_documents(mixed_documents(), [](Realizer& r, const std::string& xml, double t) {
+    r.perform(xml, 1, t);
+  });
+  Realizer* current = nullptr;
+  std::vector<std::future<PreparedDocument>> pending;
+  std::size_t used = 0;
+  const DocumentRun early = run_documents(mixed_documents(), [&](Realizer& r, const std::string&, double t) {
+    if (current != &r) {
+      current = &r;
+      for (const auto& xml : mixed_documents())
+        pending.push_back(std::async(std::launch::async, [&r, xml] { return r.prepare(xml); }));
+    }
+    r.perform(pending[used++].get(), 1, t);
+  });
+  EXPECT_EQ(direct.feedback, early.feedback);
+  ASSERT_EQ(direct.faces.size(), early.faces.size());
+  for (std::size_t i = 0; i < direct.faces.size(); ++i)
+    EXPECT_EQ(direct.faces[i].left, early.faces[i].left) << "frame " << i;
+  EXPECT_EQ(direct.audio, early.audio);
+}
+
+TEST(SpeechWiring, EmptyPreparedDocumentPerformsNothing) {
+  Realizer r;
+  r.perform(PreparedDocument{}, 1, 0.0);
+  EXPECT_TRUE(r.take_feedback().empty());
+  EXPECT_EQ(r.active_blocks(), 0u);
+  // A document refused whatever the state is refused with its warning when performed.
+  RealizerOptions o;
+  o.maxBehavioursPerBlock = 1;
+  Realizer small(o);
+  small.perform(small.prepare(block_xml(R"(<speech id="s"><text>one</text></speech>
+                                           <speech id="t"><text>two</text></speech>)")),
+                1, 0.0);
+  const auto warnings = of_type<bml::Warning>(small.take_feedback());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].description.find("maxBehavioursPerBlock"), std::string::npos)
+      << warnings[0].description;
+  EXPECT_EQ(small.active_blocks(), 0u);
+}
+
+TEST(SpeechWiring, ScheduleTimesSpeechByTheGivenUtterance) {
+  // schedule_block synthesises nothing: it times the speech by the utterance it is given.
+  const bml::Block block = parse(block_xml(kMarkedSpeech));
+  auto u = std::make_shared<speech::SpeechUtterance>();
+  u->sampleRate = 22050;
+  u->duration = 7.25;
+  u->marks = {{"m1", 1.5}, {"m2", 4.0}};
+  SpeechUtterances given;
+  given.byId["s"] = u;
+  ScheduleContext ctx;
+  ctx.blockStart = 1.0;
+  ctx.speech = &given;
+  ScheduleResult r = schedule_block(block, ctx);
+  EXPECT_TRUE(r.warnings.empty());
+  const TimedBehaviour* s = find(r, "s");
+  ASSERT_NE(s, nullptr);
+  EXPECT_EQ(s->utterance.get(), u.get());
+  EXPECT_NEAR(*s->sync("m1"), 2.5, kExact);
+  EXPECT_NEAR(*s->sync("m2"), 5.0, kExact);
+  EXPECT_NEAR(s->end(), 8.25, kExact);
+  // Synthesis unavailable for it: the estimate, with a warning that says so.
+  SpeechUtterances none;
+  none.byId["s"] = nullptr;
+  ctx.speech = &none;
+  r = schedule_block(block, ctx);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].description.find("unavailable"), std::string::npos);
+  EXPECT_EQ(find(r, "s")->utterance, nullptr);
 }
 
 TEST(SpeechWiring, DisabledSynthesisFallsBackToTheEstimate) {

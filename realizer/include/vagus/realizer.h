@@ -1,10 +1,13 @@
 // Realizer: BML in, feedback and FaceState out, on an explicit clock.
 //
 //   vagus::Realizer realizer({.characterId = "ict"});
-//   realizer.perform(xml, client, now);   // queue a block (parse + schedule)
+//   realizer.perform(xml, client, now);   // queue a block (parse + synthesise + schedule)
 //   realizer.step(now);                   // advance the timeline, fire sync points
 //   for (auto& ev : realizer.take_feedback()) send(ev.client, vagus::to_xml(ev.feedback));
 //   renderer.draw(realizer.state());
+//
+// A caller that must not wait for speech synthesis (the daemon's clock thread) splits perform
+// in two: prepare() (parse and synthesise, on any thread) and perform(prepared, ...) (quick).
 //
 // No wall clock, no sleeps, no sockets, no threads: the caller owns time. The same BML
 // performed at the same times with the same seed gives the same FaceState sequence.
@@ -59,6 +62,21 @@ struct SpeechAudio {
   std::shared_ptr<const speech::SpeechUtterance> utterance;
 };
 
+// A document parsed, with its <speech> synthesised: Realizer::prepare()'s answer, to be
+// performed once. Move-only; empty (default-constructed) performs nothing.
+class PreparedDocument {
+ public:
+  PreparedDocument();
+  ~PreparedDocument();
+  PreparedDocument(PreparedDocument&&) noexcept;
+  PreparedDocument& operator=(PreparedDocument&&) noexcept;
+
+ private:
+  friend class Realizer;
+  struct Data;
+  std::unique_ptr<Data> data_;
+};
+
 class Realizer {
  public:
   explicit Realizer(RealizerOptions options = {});
@@ -68,7 +86,20 @@ class Realizer {
 
   // Parses and schedules one BML document sent by `client` at global time `now`. Feedback
   // (warnings, prediction, block start when it is due) is queued, never thrown.
+  // The same as perform(prepare(xml), client, now), except that a block refused for the
+  // realizer's state (its id still running, maxActiveBlocks) is refused before synthesis.
   void perform(std::string_view xml, ClientId client, double now);
+
+  // The slow half of perform(xml): parses the document and synthesises its <speech> (seconds
+  // for a long text). It reads only what is fixed at construction (the options and the
+  // synthesiser), never the timeline, so it may run on any thread while this realizer is
+  // used on another; syntheses are serialised process-wide (vagus/speech.h). A document the
+  // realizer will refuse whatever its state (no block, no id, more than
+  // maxBehavioursPerBlock) is not synthesised.
+  PreparedDocument prepare(std::string_view xml) const;
+  // The quick half: checks and schedules the prepared block at `now` with the utterances
+  // made by prepare() (nothing is synthesised here). Feedback as for perform(xml).
+  void perform(PreparedDocument document, ClientId client, double now);
 
   // Advances the clock to t (non-decreasing): fires sync points, starts and ends blocks,
   // evaluates every channel and steps physiology and the oculomotor system.

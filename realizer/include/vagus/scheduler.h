@@ -12,6 +12,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -75,6 +76,18 @@ using TargetLookup = std::function<std::optional<Vec3f>(std::string_view name)>;
 using ExternalSyncLookup = std::function<std::optional<double>(
     std::string_view block, std::string_view behaviour, std::string_view sync)>;
 
+// The synthesised <speech> of one block, by behaviour id (null: synthesis unavailable).
+// Made before scheduling, so that schedule_block() stays pure and quick and the synthesis (the
+// slow part, seconds for a long text) can run on another thread.
+struct SpeechUtterances {
+  std::map<std::string, std::shared_ptr<const speech::SpeechUtterance>, std::less<>> byId;
+};
+
+// Synthesises every <speech> of the block, in document order. Thread-safe: the synthesiser
+// serialises syntheses process-wide (vagus/speech.h).
+SpeechUtterances synthesize_speech(const bml::Block& block,
+                                   const speech::SpeechSynthesizer& synthesizer);
+
 struct ScheduleContext {
   double blockStart = 0.0;     // global time the block starts (composition already applied)
   bool headOnly = true;        // the character has no body: see docs/TIMING.md
@@ -89,9 +102,12 @@ struct ScheduleContext {
   // first gaze shift, whose arrival (gaze ready, gazeShift end) is predicted from it.
   Vec3f gazeFrom{0.0f, 0.0f, 1.0f};
   OculomotorOptions oculomotor;  // the character's eyes, for the same prediction
-  // Times <speech> from the synthesiser (duration = the audio, <sync> = its mark events);
-  // null: the text estimate (docs/TIMING.md). Must outlive the call only.
-  const speech::SpeechSynthesizer* synthesizer = nullptr;
+  // The block's <speech> already synthesised (synthesize_speech()): each is timed by its
+  // audio (duration = the audio, <sync> = its mark events). null: every speech is timed by the
+  // text estimate (docs/TIMING.md). A speech missing from it, or null there, is timed by the
+  // estimate with a warning (synthesis unavailable). Must outlive the call only: the
+  // TimedBlock shares the utterances.
+  const SpeechUtterances* speech = nullptr;
 };
 
 struct ScheduleResult {
@@ -119,7 +135,7 @@ SyncLayout default_layout(const bml::Behaviour& behaviour);
 speech::SpeechRequest speech_request(const bml::Behaviour& behaviour);
 
 // Estimated spoken duration of one word (seconds), used when speech is not synthesised
-// (ScheduleContext::synthesizer null, or synthesis failed): see docs/TIMING.md.
+// (ScheduleContext::speech null, or synthesis unavailable): see docs/TIMING.md.
 double estimate_word_duration(std::string_view word);
 int estimate_syllables(std::string_view word);
 
