@@ -6,6 +6,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
+#include <deque>
 #include <cstdio>
 #include <cstdlib>
 #include <cctype>
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "vagus/server/asio.h"
+#include "vagus/server/speech_pool.h"
 
 #include "vagus/clip.h"
 #include "vagus/feedback.h"
@@ -56,6 +58,23 @@ std::string format_time(double t) {
   return b;
 }
 
+// Whether a document may hold <speech>, and so goes to the speech pool: a cheap over-estimate
+// (element names are literal in XML, so every <speech> passes).
+bool mentions_speech(std::string_view xml) { return xml.find("speech") != std::string_view::npos; }
+
+// The id of a document's root element, for a warning about a document that is not parsed
+// (the framer reads it on the way).
+std::string root_id(std::string_view xml) {
+  BmlFramer framer;
+  std::vector<Frame> frames;
+  framer.feed(xml, frames);
+  framer.finish(frames);
+  for (const Frame& f : frames)
+    if (f.kind == Frame::Kind::Document || f.kind == Frame::Kind::Oversize)
+      return printable(f.blockId);
+  return {};
+}
+
 // What the I/O thread hands to the clock thread, in stream order per client.
 struct Input {
   enum class Kind {
@@ -65,6 +84,7 @@ struct Input {
     EndOfInput,   // the client will send nothing more (it may still read)
     SinkReply,    // a TickSink's late answer to an instruction it took
     Shutdown,
+    Prepared,     // the speech pool has finished a document (Impl::speechDone)
   };
   Input(Kind k, ClientId c, std::string t = {}, std::string o = {})
       : kind(k), client(c), text(std::move(t)), owner(std::move(o)) {}
@@ -100,7 +120,9 @@ struct Session {
 }  // namespace
 
 struct Daemon::Impl {
-  explicit Impl(DaemonOptions o) : opt(std::move(o)), realizer(opt.realizer) {}
+  explicit Impl(DaemonOptions o) : opt(std::move(o)), realizer(opt.realizer) {
+    if (opt.realizer.synthesizeSpeech) start_speech_pool();
+  }
 
   DaemonOptions opt;
 
@@ -160,6 +182,26 @@ struct Daemon::Impl {
   std::atomic<std::uint64_t> connections{0}, refused{0}, documents{0}, feedbackLines{0},
       droppedLines{0}, slowClients{0}, ticks{0};
   std::atomic<double> clockTime{0.0};
+
+  // ---- speech synthesis off the clock thread (speech_pool.h) -------------------------------
+  // Documents the pool has prepared, guarded by inMutex; an Input::Kind::Prepared in the inbox
+  // wakes the clock thread for them.
+  std::deque<SpeechPool::Result> speechDone;
+  // Clock thread: a client with a document in the pool, and its later inputs held behind it
+  // so that they are performed in the order it sent them.
+  struct SpeechWait {
+    bool synthesising = false;
+    std::size_t documentBytes = 0;  // of the document in the pool
+    std::size_t pendingBytes = 0;   // of it and of the held documents that mention speech
+    std::deque<Input> held;
+    std::size_t heldBytes = 0;      // at most kMaxHeldInputBytesPerClient
+    std::size_t dropped = 0;        // inputs that did not fit, told once the wait ends
+  };
+  std::unordered_map<ClientId, SpeechWait> speechWaits;
+  std::size_t synthesising = 0;  // documents in the pool, all clients together
+  bool settling = false;         // settle_speech() is running (it does not nest)
+  // Last member: its workers are stopped before anything they hand results to goes.
+  std::unique_ptr<SpeechPool> speechPool;
 
   void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
@@ -686,6 +728,7 @@ struct Daemon::Impl {
               batch);
         return;
       }
+      settle_speech(batch);
       virtualNow += dt;
       advance_to(virtualNow, batch);
       reply(in.client, "<?vagus time " + format_time(virtualNow) + "?>", batch);
@@ -728,6 +771,207 @@ struct Daemon::Impl {
     }
   }
 
+  // ---- speech off the clock thread ----
+  // A document that holds <speech> is prepared (parsed, synthesised) by the speech pool, and
+  // performed when it comes back, at the time it comes back: a block with speech starts after
+  // its synthesis. Until then that client's later inputs are held, so that its documents keep
+  // their order (composition, APPEND and REPLACE depend on it); other clients are not held.
+
+  void start_speech_pool() {
+    speechPool = std::make_unique<SpeechPool>(
+        SpeechPoolOptions{},
+        [this](std::string_view xml) { return realizer.prepare(xml); },
+        [this](SpeechPool::Result result) {
+          {
+            std::lock_guard lock(inMutex);
+            speechDone.push_back(std::move(result));
+            inbox.push_back({Input::Kind::Prepared, 0, {}});
+          }
+          inCv.notify_one();
+        });
+  }
+
+  // Performs a document at the current time; `prepared`: its speech already synthesised.
+  void perform_document(ClientId client, std::string_view xml, PreparedDocument* prepared,
+                        std::vector<Output>& batch) {
+    double now = std::max(current_time(), lastStep);
+    advance_to(now, batch);
+    try {
+      if (prepared) realizer.perform(std::move(*prepared), client, now);
+      else realizer.perform(xml, client, now);
+    } catch (const std::exception& e) {
+      // The realizer answers bad BML with feedback; should anything still escape
+      // (out of memory), only this document fails, not the daemon.
+      batch.push_back({client,
+                       warning_line("", bml::WarningType::CannotCreateBehavior,
+                                    std::string("document not performed: ") + e.what()),
+                       false});
+    }
+    advance_to(now, batch);
+  }
+
+  // An input of a client whose document is being synthesised waits behind it.
+  bool hold_for_speech(Input& in) {
+    if (in.kind != Input::Kind::Instruction && in.kind != Input::Kind::Line &&
+        in.kind != Input::Kind::EndOfInput)
+      return false;
+    auto it = speechWaits.find(in.client);
+    if (it == speechWaits.end()) return false;
+    hold(it->second, std::move(in));
+    return true;
+  }
+
+  // Held input is taken out of the inbox, so it is bounded here: what does not fit is dropped
+  // (and counted); the end of input always fits, so that the client is still closed.
+  static void hold(SpeechWait& wait, Input in) {
+    const std::size_t bytes = in.text.size() + kHeldInputOverheadBytes;
+    if (in.kind != Input::Kind::EndOfInput &&
+        wait.heldBytes + bytes > kMaxHeldInputBytesPerClient) {
+      ++wait.dropped;
+      return;
+    }
+    wait.heldBytes += bytes;
+    wait.held.push_back(std::move(in));
+  }
+
+  void document(Input& in, std::vector<Output>& batch) {
+    if (!speechPool || !mentions_speech(in.text)) {
+      auto it = speechWaits.find(in.client);
+      if (it != speechWaits.end()) hold(it->second, std::move(in));
+      else perform_document(in.client, in.text, nullptr, batch);
+      return;
+    }
+    auto it = speechWaits.find(in.client);
+    const std::size_t pending = it == speechWaits.end() ? 0 : it->second.pendingBytes;
+    if (pending + in.text.size() > kMaxPendingSpeechBytesPerClient) {
+      Input refusal{Input::Kind::Line, in.client,
+                    warning_line(root_id(in.text), bml::WarningType::CannotCreateBehavior,
+                                 "document with speech refused: " + std::to_string(pending) +
+                                     " bytes of this client's speech documents are waiting "
+                                     "for synthesis, and this one (" +
+                                     std::to_string(in.text.size()) +
+                                     " bytes) would pass max-pending-speech-bytes=" +
+                                     std::to_string(kMaxPendingSpeechBytesPerClient))};
+      if (it != speechWaits.end()) hold(it->second, std::move(refusal));
+      else batch.push_back({in.client, std::move(refusal.text), false});
+      return;
+    }
+    if (it != speechWaits.end()) {
+      const std::size_t before = it->second.held.size();
+      const std::size_t bytes = in.text.size();
+      hold(it->second, std::move(in));
+      if (it->second.held.size() > before) it->second.pendingBytes += bytes;
+      return;
+    }
+    synthesise(in, batch);
+  }
+
+  // Hands a document to the pool; the client's inputs are held until it is back.
+  void synthesise(Input& in, std::vector<Output>& batch) {
+    const std::size_t bytes = in.text.size();
+    const std::string id = speechPool->queued() >= kMaxQueuedSpeechDocuments ? root_id(in.text) : "";
+    if (!speechPool->submit(in.client, std::move(in.text))) {
+      batch.push_back({in.client,
+                       warning_line(id, bml::WarningType::CannotCreateBehavior,
+                                    "document with speech refused: " +
+                                        std::to_string(kMaxQueuedSpeechDocuments) +
+                                        " documents of all clients are waiting for synthesis "
+                                        "(kMaxQueuedSpeechDocuments)"),
+                       false});
+      return;
+    }
+    ++synthesising;
+    SpeechWait& wait = speechWaits[in.client];
+    wait.synthesising = true;
+    wait.documentBytes = bytes;
+    wait.pendingBytes += bytes;
+  }
+
+  // Performs the documents the pool has finished, each followed by the inputs its client sent
+  // after it, up to the next document that needs synthesis.
+  // One at a time from the shared queue, so that a settle_speech() reached from one of them
+  // (an advance held behind it) finds the others there.
+  void take_prepared(std::vector<Output>& batch) {
+    while (true) {
+      SpeechPool::Result result;
+      {
+        std::lock_guard lock(inMutex);
+        if (speechDone.empty()) return;
+        result = std::move(speechDone.front());
+        speechDone.pop_front();
+      }
+      prepared(result, batch);
+    }
+  }
+
+  void prepared(SpeechPool::Result& result, std::vector<Output>& batch) {
+    const ClientId client = result.client;
+    --synthesising;
+    if (!result.error.empty()) {
+      batch.push_back({client,
+                       warning_line("", bml::WarningType::CannotCreateBehavior,
+                                    "document not performed: " + result.error),
+                       false});
+    } else {
+      perform_document(client, {}, &result.document, batch);
+    }
+    auto it = speechWaits.find(client);
+    if (it == speechWaits.end()) return;
+    it->second.synthesising = false;
+    it->second.pendingBytes -= it->second.documentBytes;
+    it->second.documentBytes = 0;
+    // Found again each time: an instruction (advance) may settle other clients meanwhile.
+    while ((it = speechWaits.find(client)) != speechWaits.end() && !it->second.synthesising &&
+           !it->second.held.empty()) {
+      Input in = std::move(it->second.held.front());
+      it->second.held.pop_front();
+      it->second.heldBytes -= in.text.size() + kHeldInputOverheadBytes;
+      switch (in.kind) {
+        case Input::Kind::Document:
+          if (speechPool && mentions_speech(in.text)) {
+            it->second.pendingBytes -= in.text.size();
+            synthesise(in, batch);
+          } else {
+            perform_document(client, in.text, nullptr, batch);
+          }
+          break;
+        case Input::Kind::Instruction: instruction(in, batch); break;
+        case Input::Kind::Line: batch.push_back({client, std::move(in.text), false}); break;
+        case Input::Kind::EndOfInput: inputEnded.insert(client); break;
+        default: break;
+      }
+    }
+    if (it != speechWaits.end() && !it->second.synthesising && it->second.held.empty()) {
+      if (it->second.dropped > 0)
+        batch.push_back({client,
+                         warning_line("", bml::WarningType::CannotCreateBehavior,
+                                      std::to_string(it->second.dropped) +
+                                          " documents or instructions sent while a document "
+                                          "was being synthesised were dropped: more than "
+                                          "kMaxHeldInputBytesPerClient=" +
+                                          std::to_string(kMaxHeldInputBytesPerClient) +
+                                          " bytes were waiting behind it"),
+                         false});
+      speechWaits.erase(it);
+    }
+  }
+
+  // --virtual-time: the clock moves only by <?vagus advance?>, which first waits for every
+  // synthesis in flight (all clients, so that runs are deterministic) and performs those
+  // documents at the current time, as if synthesis took no time.
+  void settle_speech(std::vector<Output>& batch) {
+    if (settling) return;
+    settling = true;
+    while (synthesising > 0) {
+      {
+        std::unique_lock lock(inMutex);
+        inCv.wait(lock, [this] { return !speechDone.empty(); });
+      }
+      take_prepared(batch);
+    }
+    settling = false;
+  }
+
   void clock_main() {
     for (auto& sink : sinks) sink->start();
     std::vector<Input> items;
@@ -757,24 +1001,13 @@ struct Daemon::Impl {
       std::size_t done = 0;
       for (auto& in : items) {
         ++done;
+        if (hold_for_speech(in)) continue;
         switch (in.kind) {
-          case Input::Kind::Document: {
+          case Input::Kind::Document:
             ++documents;
-            double now = std::max(current_time(), lastStep);
-            advance_to(now, batch);
-            try {
-              realizer.perform(in.text, in.client, now);
-            } catch (const std::exception& e) {
-              // The realizer answers bad BML with feedback; should anything still escape
-              // (out of memory), only this document fails, not the daemon.
-              batch.push_back({in.client,
-                               warning_line("", bml::WarningType::CannotCreateBehavior,
-                                            std::string("document not performed: ") + e.what()),
-                               false});
-            }
-            advance_to(now, batch);
+            document(in, batch);
             break;
-          }
+          case Input::Kind::Prepared: take_prepared(batch); break;
           case Input::Kind::Instruction: instruction(in, batch); break;
           case Input::Kind::Line: batch.push_back({in.client, std::move(in.text), false}); break;
           case Input::Kind::EndOfInput: inputEnded.insert(in.client); break;

@@ -1,0 +1,169 @@
+// Attack: long speech sent to vagusd. Speech is synthesised off the clock thread (the speech
+// pool), so another client's block still ends on time while it runs, the audio of one speech is
+// capped (kMaxUtteranceSeconds), and a client's speech waiting for synthesis is bounded
+// (kMaxPendingSpeechBytesPerClient). In --virtual-time, advance waits for the synthesis.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <variant>
+#include <vector>
+
+#include "daemon_process.h"
+#include "vagus/realizer.h"
+#include "vagus/server/speech_pool.h"
+#include "vagus/speech.h"
+
+using vagus::testing::Clock;
+using vagus::testing::Connection;
+using vagus::testing::DaemonProcess;
+using vagus::testing::Feedback;
+
+namespace {
+
+const char* kNs = "xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\"";
+
+// A speech of `words` distinct-looking words (so that nothing is answered from a cache).
+std::string speech_document(const std::string& id, int words, int seed) {
+  static const char* kWords[] = {"morning", "tomorrow", "river", "castle", "window",
+                                 "yellow",  "garden",   "paper", "silver", "number"};
+  std::string text;
+  for (int i = 0; i < words; ++i) {
+    text += kWords[(i * 7 + seed) % 10];
+    text += ' ';
+  }
+  return "<bml " + std::string(kNs) + " id=\"" + id + "\"><speech id=\"s\"><text>" + text +
+         "</text></speech></bml>\n";
+}
+
+// Peak resident memory of a process (VmHWM), in bytes; 0 when unreadable.
+std::size_t peak_rss(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.starts_with("VmHWM:")) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+
+bool is_end_or_refusal(const Feedback& f, const std::string& block) {
+  return (f.element == "predictionFeedback" && f.blockId == block) ||
+         (f.element == "warningFeedback" && f.id.starts_with(block));
+}
+
+}  // namespace
+
+TEST(SpeechAttack, LongSpeechDoesNotHoldUpAnotherClient) {
+  DaemonProcess daemon({});
+  Connection attacker(daemon.port());
+  Connection other(daemon.port());
+  // 4 speeches of 4,096 words (129 KB): 34 s of synthesis on the clock thread before.
+  std::string attack;
+  for (int i = 0; i < 4; ++i) attack += speech_document("long" + std::to_string(i), 4096, i);
+  ASSERT_GT(attack.size(), 110000u);
+  attacker.send(attack);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // synthesis is running
+
+  const auto sent = Clock::now();
+  other.send("<bml " + std::string(kNs) + " id=\"b2\"><wait id=\"w\" start=\"0\" end=\"0.2\"/></bml>\n");
+  other.until_id("b2:end", 5.0);
+  const double took = std::chrono::duration<double>(other.last_arrival() - sent).count();
+  EXPECT_LT(took, 1.5) << "b2 ended " << took << " s after it was sent";
+  EXPECT_GE(took, 0.19);
+
+  // Every long speech is performed (or refused) in the end, its audio capped.
+  for (int i = 0; i < 4; ++i) {
+    const std::string id = "long" + std::to_string(i);
+    auto got = attacker.until([&](const Feedback& f) { return is_end_or_refusal(f, id); }, 180.0);
+    const Feedback& f = got.back();
+    if (f.element != "predictionFeedback") continue;
+    // The prediction: start and end of the block on the daemon's clock.
+    pugi::xml_document doc;
+    ASSERT_TRUE(doc.load_string(f.raw.c_str()));
+    const double start = doc.document_element().child("bml").attribute("globalStart").as_double();
+    const double end = doc.document_element().child("bml").attribute("globalEnd").as_double();
+    EXPECT_LE(end - start, vagus::speech::kMaxUtteranceSeconds + 0.01) << f.raw;
+  }
+  // 4 capped utterances and the cache: tens of MB, not the 2.8 GB of before.
+  const std::size_t peak = peak_rss(daemon.pid());
+  ASSERT_GT(peak, 0u);
+  EXPECT_LT(peak, 300u << 20) << "peak RSS " << (peak >> 20) << " MB";
+
+  // And the daemon still answers at once.
+  other.send("<bml " + std::string(kNs) + " id=\"b3\"><wait id=\"w\" start=\"0\" end=\"0.1\"/></bml>\n");
+  other.until_id("b3:end", 2.0);
+}
+
+TEST(SpeechAttack, PendingSpeechPerClientIsBounded) {
+  DaemonProcess daemon({"--virtual-time"});
+  Connection attacker(daemon.port());
+  // One long speech keeps synthesis busy; documents padded to 40 KB queue up behind it.
+  std::string stream = speech_document("first", 4096, 1);
+  const std::string padding = "<!--" + std::string(40000, 'x') + "-->";
+  const std::size_t padded = speech_document("p0", 2, 0).size() + padding.size();
+  const int count = static_cast<int>(vagus::server::kMaxPendingSpeechBytesPerClient / padded) + 3;
+  for (int i = 0; i < count; ++i) {
+    std::string doc = speech_document("p" + std::to_string(i), 2, i);
+    doc.insert(doc.find("<speech"), padding);
+    stream += doc;
+  }
+  attacker.send(stream);
+  auto got = attacker.until([&](const Feedback& f) {
+    return is_end_or_refusal(f, "p" + std::to_string(count - 1));
+  }, 120.0);
+  int refused = 0, performed = 0;
+  std::vector<int> order;  // p<i> of each answer, in the order they came
+  for (const auto& f : got) {
+    std::string block;
+    if (f.element == "warningFeedback" &&
+        f.raw.find("max-pending-speech-bytes") != std::string::npos) {
+      ++refused;
+      block = f.id;
+    }
+    if (f.element == "predictionFeedback") {
+      ++performed;
+      block = f.blockId;
+    }
+    if (block.starts_with("p")) order.push_back(std::stoi(block.substr(1)));
+  }
+  EXPECT_GE(refused, 1);
+  EXPECT_GE(performed, 2);  // the first, and the ones that fitted
+  // Refused or performed, each in the place the client sent it.
+  ASSERT_EQ(order.size(), static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) EXPECT_EQ(order[static_cast<std::size_t>(i)], i);
+}
+
+TEST(SpeechAttack, VirtualTimeAdvanceWaitsForSynthesis) {
+  // A speech that takes a while to synthesise, then another client advances the clock: the
+  // speech is still performed at 0, where it was sent, with the realizer's own times.
+  const std::string doc = speech_document("talk", 200, 3);
+  DaemonProcess daemon({"--virtual-time"});
+  Connection speaker(daemon.port());
+  Connection driver(daemon.port());
+  speaker.send(doc);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  driver.advance(1.0);
+  auto got = speaker.until([](const Feedback& f) { return f.element == "predictionFeedback"; });
+  pugi::xml_document xml;
+  ASSERT_TRUE(xml.load_string(got.back().raw.c_str()));
+  const double start = xml.document_element().child("bml").attribute("globalStart").as_double(-1);
+  const double end = xml.document_element().child("bml").attribute("globalEnd").as_double();
+  EXPECT_EQ(start, 0.0);
+
+  // The same document offline: the same timing (a fresh synthesis may differ by milliseconds,
+  // docs/SPEECH.md).
+  vagus::Realizer offline;
+  offline.perform(doc, 1, 0.0);
+  double offlineEnd = -1.0;
+  for (const auto& ev : offline.take_feedback())
+    if (const auto* p = std::get_if<vagus::PredictionFeedback>(&ev.feedback)) offlineEnd = p->globalEnd;
+  EXPECT_NEAR(end, offlineEnd, 0.05);
+  EXPECT_GT(end, 30.0);  // 200 words
+
+  // Advancing past the end gives the end feedback exactly at the predicted time.
+  driver.advance(end);
+  auto ended = speaker.until_id("talk:end", 10.0);
+  EXPECT_NEAR(ended.back().globalTime, end, 1e-6);
+}
