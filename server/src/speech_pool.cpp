@@ -1,5 +1,9 @@
 #include "vagus/server/speech_pool.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <exception>
 #include <utility>
@@ -39,6 +43,9 @@ std::size_t SpeechPool::queued() const {
 }
 
 void SpeechPool::work() {
+  // Per-thread on Linux: only this worker is lowered.
+  if (options_.niceness != 0)
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), options_.niceness);
   while (true) {
     Job job;
     {

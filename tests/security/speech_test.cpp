@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -48,9 +49,12 @@ std::size_t peak_rss(pid_t pid) {
   return 0;
 }
 
+// The block's prediction, or the warning that refuses it (the cap's warning on its speech,
+// "block:s", is neither).
 bool is_end_or_refusal(const Feedback& f, const std::string& block) {
   return (f.element == "predictionFeedback" && f.blockId == block) ||
-         (f.element == "warningFeedback" && f.id.starts_with(block));
+         (f.element == "warningFeedback" &&
+          (f.id == block || (f.id.starts_with(block + ":") && f.type == "PARSING_FAILURE")));
 }
 
 }  // namespace
@@ -74,18 +78,27 @@ TEST(SpeechAttack, LongSpeechDoesNotHoldUpAnotherClient) {
   EXPECT_GE(took, 0.19);
 
   // Every long speech is performed (or refused) in the end, its audio capped.
+  int capped = 0, performed = 0;
   for (int i = 0; i < 4; ++i) {
     const std::string id = "long" + std::to_string(i);
     auto got = attacker.until([&](const Feedback& f) { return is_end_or_refusal(f, id); }, 180.0);
+    for (const auto& w : got)
+      capped += w.raw.find("kMaxUtteranceSeconds") != std::string::npos ? 1 : 0;
     const Feedback& f = got.back();
     if (f.element != "predictionFeedback") continue;
+    ++performed;
     // The prediction: start and end of the block on the daemon's clock.
     pugi::xml_document doc;
     ASSERT_TRUE(doc.load_string(f.raw.c_str()));
     const double start = doc.document_element().child("bml").attribute("globalStart").as_double();
     const double end = doc.document_element().child("bml").attribute("globalEnd").as_double();
     EXPECT_LE(end - start, vagus::speech::kMaxUtteranceSeconds + 0.01) << f.raw;
+    EXPECT_GT(end - start, vagus::speech::kMaxUtteranceSeconds - 1.0) << f.raw;
   }
+  // Performed speeches were cut at the cap, and said so.
+  EXPECT_EQ(capped, performed);
+  std::printf("b2 ended %.3f s after it was sent; %d speeches capped; vagusd peak RSS %zu MB\n",
+              took, capped, peak_rss(daemon.pid()) >> 20);
   // 4 capped utterances and the cache: tens of MB, not the 2.8 GB of before.
   const std::size_t peak = peak_rss(daemon.pid());
   ASSERT_GT(peak, 0u);

@@ -41,9 +41,14 @@ inline constexpr std::size_t kMaxPendingSpeechBytesPerClient = 256u << 10;
 inline constexpr std::size_t kMaxHeldInputBytesPerClient = 8u << 20;
 inline constexpr std::size_t kHeldInputOverheadBytes = 64;
 
+// The workers' nice value relative to the daemon, as for the render thread: the clock and I/O
+// threads, which carry feedback, win a contested core while a long text is synthesised.
+inline constexpr int kSpeechWorkerNiceness = 10;
+
 struct SpeechPoolOptions {
   std::size_t workers = kDefaultSpeechWorkers;
   std::size_t maxQueued = kMaxQueuedSpeechDocuments;
+  int niceness = kSpeechWorkerNiceness;
 };
 
 class SpeechPool {
