@@ -6,6 +6,8 @@
 //    Target: p99 <= 2 ms. VAGUS_BENCH_TRACE=1 prints every sample (sync point id, ms) on stderr.
 //  BM_FeedbackLatencyWhileRendering: the same with vagusd's live renderer on (RenderSink,
 //    640x480 at 30 fps, the default character): rendering must not make feedback later.
+//  BM_FeedbackLatencyWhileSynthesising: the same while another client's four speeches of 4,096
+//    words are being synthesised (off the clock thread, in the speech pool).
 //  BM_Throughput16Clients: 16 clients together send 1,000 blocks/s for a few seconds; every
 //    block's start and end feedback is counted per client: lost, duplicated and misrouted
 //    lines must all be zero.
@@ -79,11 +81,19 @@ double percentile(std::vector<double> v, double p) {
   return v[std::min(i, v.size() - 1)];
 }
 
-std::vector<double> measure_latency(std::shared_ptr<vagus::server::TickSink> sink) {
+// `other`: what a second client sends first (its feedback is not read).
+std::vector<double> measure_latency(std::shared_ptr<vagus::server::TickSink> sink,
+                                    const std::string& other = {}) {
   constexpr int kBlocks = 8, kWaitsPerBlock = 25;
   std::vector<double> latencies;
   {
     LiveDaemon live({}, std::move(sink));
+    int otherFd = -1;
+    if (!other.empty()) {
+      otherFd = connect_to(live.daemon.bml_port());
+      send_all(otherFd, other);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
     int fd = connect_to(live.daemon.bml_port());
     // Blocks whose sync points are spread over ~1.3 s, 13 ms apart and interleaved.
     std::string doc;
@@ -123,6 +133,7 @@ std::vector<double> measure_latency(std::shared_ptr<vagus::server::TickSink> sin
       }
     }
     ::close(fd);
+    if (otherFd >= 0) ::close(otherFd);
   }
   return latencies;
 }
@@ -146,6 +157,24 @@ void BM_FeedbackLatency(benchmark::State& state) {
   report_latency(state, latencies, "");
 }
 BENCHMARK(BM_FeedbackLatency)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_FeedbackLatencyWhileSynthesising(benchmark::State& state) {
+  static const char* kWords[] = {"morning", "tomorrow", "river", "castle", "window"};
+  std::string speeches;
+  for (int d = 0; d < 4; ++d) {
+    speeches += "<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"talk" +
+                std::to_string(d) + "\"><speech id=\"s\"><text>";
+    for (int w = 0; w < 4096; ++w) speeches += std::string(kWords[(w + d) % 5]) + " ";
+    speeches += "</text></speech></bml>\n";
+  }
+  std::vector<double> latencies;
+  for (auto _ : state) latencies = measure_latency(nullptr, speeches);
+  report_latency(state, latencies, " while another client's speech is synthesised");
+}
+BENCHMARK(BM_FeedbackLatencyWhileSynthesising)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 #ifdef VAGUS_BENCH_RENDER
 void BM_FeedbackLatencyWhileRendering(benchmark::State& state) {
