@@ -169,7 +169,7 @@ void BM_Publish(benchmark::State& state) {
   const int viewers = static_cast<int>(state.range(0));
   ViewerBench bench;
   vagus::http::HttpServer& server = bench.server;
-  if (!bench.open_viewers(state, viewers, "GET /stream.mjpg HTTP/1.1\r\nHost: bench\r\n\r\n")) return;
+  if (!bench.open_viewers(state, viewers, "GET /stream.mjpg HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")) return;
 
   // A few distinct frames, so nothing is cached between calls (the server keeps the JPEG of
   // the last buffer it encoded only).
@@ -215,8 +215,8 @@ void BM_FramePath(benchmark::State& state) {
   vagus::http::LatestFrame latest;  // what GET /frame.* reads in vagusd
   clockid_t io_clock{};
   ::pthread_getcpuclockid(bench.io_thread.native_handle(), &io_clock);
-  const std::string request = mjpeg ? "GET /stream.mjpg HTTP/1.1\r\nHost: bench\r\n\r\n"
-                                    : "GET /stream.raw?format=rgba HTTP/1.1\r\nHost: bench\r\n\r\n";
+  const std::string request = mjpeg ? "GET /stream.mjpg HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+                                    : "GET /stream.raw?format=rgba HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
   if (!bench.open_viewers(state, viewers, request)) return;
 
   const auto source = test_frame(w, h, false);

@@ -112,7 +112,7 @@ class Vagusd {
 int open_stream(int port, const std::string& path, std::string& rest) {
   int fd = connect_to(port);
   if (fd < 0) return -1;
-  send_all(fd, "GET " + path + " HTTP/1.1\r\nHost: bench\r\n\r\n");
+  send_all(fd, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   std::string buf;
   while (buf.find("\r\n\r\n") == std::string::npos)
     if (!fill(fd, buf, buf.size() + 1, 30.0)) {
@@ -235,7 +235,7 @@ struct RenderStatus {
 RenderStatus render_status(int httpPort) {
   int fd = connect_to(httpPort);
   if (fd < 0) return {};
-  send_all(fd, "GET /status HTTP/1.1\r\nHost: bench\r\nConnection: close\r\n\r\n");
+  send_all(fd, "GET /status HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   std::string all;
   while (fill(fd, all, all.size() + 1, 5.0)) {
   }

@@ -15,11 +15,13 @@
 #include <string_view>
 #include <unordered_map>
 
+#include <boost/beast/core.hpp>
 #include <nlohmann/json.hpp>
 
 #include "vagus/http/audio_chunk.h"
 #include "vagus/image_io.h"
 #include "vagus/http/raw_frame.h"
+#include "vagus/http/request.h"
 #include "vagus/http/websocket.h"
 
 namespace vagus::http {
@@ -28,6 +30,12 @@ namespace {
 constexpr std::string_view kBoundary = "vagusframe";
 // After the last answer byte, how long a closing connection waits for the peer to hang up.
 constexpr double kLingerSeconds = 1.0;
+// One read from a socket before the request is whole; the request reader bounds the total.
+constexpr std::size_t kReadChunkBytes = 4096;
+
+namespace bhttp = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
 
 using Bytes = std::shared_ptr<const std::string>;
 using Blob = std::shared_ptr<const std::vector<std::uint8_t>>;
@@ -55,13 +63,11 @@ Blob blob(std::vector<std::uint8_t> v) {
 struct PublishedFrame {
   Bytes mjpeg_head;                  // the multipart part's boundary and headers
   Blob jpeg, rgba;                   // payloads
-  Blob raw_jpeg_head, raw_rgba_head; // VGFR headers
-  Blob ws_jpeg_head, ws_rgba_head;   // a WebSocket binary frame header + the VGFR header
+  Blob raw_jpeg_head, raw_rgba_head; // VGFR headers (also a WebSocket message's start)
 };
 
 struct PublishedAudio {
   Blob message;  // VGAU header + samples
-  Blob ws_head;  // a WebSocket binary frame header for it
 };
 
 // What a /stream.raw viewer or a /ws socket takes of each frame.
@@ -69,51 +75,6 @@ enum class FrameFormat { None, Jpeg, Rgba };
 
 const char* format_name(FrameFormat f) {
   return f == FrameFormat::Jpeg ? "jpeg" : f == FrameFormat::Rgba ? "rgba" : "";
-}
-
-// %XX decoding of a path or a query part; nullopt for a malformed escape or a NUL byte.
-std::optional<std::string> percent_decode(std::string_view s, bool plus_is_space) {
-  std::string out;
-  out.reserve(s.size());
-  auto hexval = [](char c) -> int {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-  };
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    char c = s[i];
-    if (c == '%') {
-      if (i + 2 >= s.size()) return std::nullopt;
-      const int hi = hexval(s[i + 1]), lo = hexval(s[i + 2]);
-      if (hi < 0 || lo < 0) return std::nullopt;
-      c = static_cast<char>(hi * 16 + lo);
-      i += 2;
-    } else if (c == '+' && plus_is_space) {
-      c = ' ';
-    }
-    if (c == '\0') return std::nullopt;
-    out += c;
-  }
-  return out;
-}
-
-// key=value pairs of a query string (the last of a repeated key wins); nullopt: malformed.
-std::optional<std::map<std::string, std::string>> parse_query(std::string_view q) {
-  std::map<std::string, std::string> out;
-  while (!q.empty()) {
-    const auto amp = q.find('&');
-    const std::string_view part = q.substr(0, amp);
-    q = amp == std::string_view::npos ? std::string_view() : q.substr(amp + 1);
-    if (part.empty()) continue;
-    const auto eq = part.find('=');
-    auto key = percent_decode(part.substr(0, eq), true);
-    auto value = percent_decode(
-        eq == std::string_view::npos ? std::string_view() : part.substr(eq + 1), true);
-    if (!key || !value) return std::nullopt;
-    out[*key] = *value;
-  }
-  return out;
 }
 
 std::optional<FrameFormat> parse_frame_format(const std::string& s) {
@@ -202,29 +163,20 @@ StaticFile load_static(const std::string& root, std::string_view target, std::si
   return out;
 }
 
-std::string lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
-
 const char* reason(int status) {
   switch (status) {
     case 101: return "Switching Protocols";
     case 200: return "OK";
     case 400: return "Bad Request";
+    case 401: return "Unauthorized";
     case 403: return "Forbidden";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 408: return "Request Timeout";
     case 411: return "Length Required";
     case 413: return "Content Too Large";
+    case 415: return "Unsupported Media Type";
+    case 421: return "Misdirected Request";
     case 426: return "Upgrade Required";
     case 431: return "Request Header Fields Too Large";
     case 500: return "Internal Server Error";
@@ -272,52 +224,6 @@ std::string format_time(double t) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.6f", t);
   return buf;
-}
-
-struct Request {
-  std::string method, target, version;
-  std::string query;  // after '?', still %-encoded
-  std::multimap<std::string, std::string> headers;  // names lower-cased
-  std::string header(const std::string& name) const {
-    auto it = headers.find(name);
-    return it == headers.end() ? std::string() : it->second;
-  }
-};
-
-// Parses the request line and headers (up to and including the blank line). nullopt: 400.
-std::optional<Request> parse_request(std::string_view head) {
-  Request req;
-  auto eol = head.find("\r\n");
-  if (eol == std::string_view::npos) return std::nullopt;
-  std::string_view line = head.substr(0, eol);
-  const auto sp1 = line.find(' ');
-  const auto sp2 = sp1 == std::string_view::npos ? sp1 : line.find(' ', sp1 + 1);
-  if (sp1 == std::string_view::npos || sp2 == std::string_view::npos ||
-      line.find(' ', sp2 + 1) != std::string_view::npos)
-    return std::nullopt;
-  req.method = std::string(line.substr(0, sp1));
-  req.target = std::string(line.substr(sp1 + 1, sp2 - sp1 - 1));
-  req.version = std::string(line.substr(sp2 + 1));
-  if (req.method.empty() || req.target.empty() || req.target.front() != '/') return std::nullopt;
-  for (char c : req.method)
-    if (!std::isupper(static_cast<unsigned char>(c))) return std::nullopt;
-  if (req.version.rfind("HTTP/", 0) != 0) return std::nullopt;
-  head.remove_prefix(eol + 2);
-  while (true) {
-    eol = head.find("\r\n");
-    if (eol == std::string_view::npos) return std::nullopt;
-    line = head.substr(0, eol);
-    head.remove_prefix(eol + 2);
-    if (line.empty()) break;
-    const auto colon = line.find(':');
-    if (colon == std::string_view::npos || colon == 0) return std::nullopt;
-    req.headers.emplace(lower(line.substr(0, colon)), std::string(trim(line.substr(colon + 1))));
-  }
-  if (auto q = req.target.find('?'); q != std::string::npos) {
-    req.query = req.target.substr(q + 1);
-    req.target.resize(q);
-  }
-  return req;
 }
 
 }  // namespace
@@ -377,10 +283,9 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
 
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
-  Connection(std::shared_ptr<HttpServer::Impl> server, asio::ip::tcp::socket socket,
-             std::uint64_t id)
+  Connection(std::shared_ptr<HttpServer::Impl> server, tcp::socket socket, std::uint64_t id)
       : server_(std::move(server)), socket_(std::move(socket)), timer_(server_->io),
-        state_timer_(server_->io), inbuf_(server_->options.max_header_bytes), id_(id) {}
+        state_timer_(server_->io), watch_timer_(server_->io), id_(id) {}
 
   ~Connection() {
     close();  // a no-op unless the connection is dropped with its I/O (io_context teardown)
@@ -393,11 +298,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     arm_timer(timer_, server_->options.request_timeout_s, [](Connection& c) {
       if (c.state_ == State::Reading) c.reply_and_close(error_response(408));
     });
-    auto self = shared_from_this();
-    read_pending_ = true;
-    asio::async_read_until(socket_, inbuf_, "\r\n\r\n", [self](boost::system::error_code ec, std::size_t n) {
-      if (self->read_done(ec)) self->on_head(ec, n);
-    });
+    reader_.emplace(server_->options.max_header_bytes, server_->options.max_body_bytes);
+    read_request();
   }
 
   void close() {
@@ -405,10 +307,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
     state_ = State::Closed;
     timer_.cancel();
     state_timer_.cancel();
+    watch_timer_.cancel();
     auto keep = std::move(self_);  // released when close() returns
     boost::system::error_code ignored;
-    socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-    socket_.close(ignored);
+    lowest().shutdown(tcp::socket::shutdown_both, ignored);
+    lowest().close(ignored);
     unsubscribe();
     if (websocket_) {
       server_->websockets.erase(id_);
@@ -429,19 +332,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
     } else {
       Pending p;
       p.kind = Sends::Frame;
-      switch (carrier_) {
-        case Carrier::Mjpeg:
-          p.pieces = {piece(f.mjpeg_head), piece(payload), piece(crlf())};
-          break;
-        case Carrier::Raw:
-          p.pieces = {piece(format_ == FrameFormat::Jpeg ? f.raw_jpeg_head : f.raw_rgba_head),
-                      piece(payload)};
-          break;
-        case Carrier::Ws:
-          p.pieces = {piece(format_ == FrameFormat::Jpeg ? f.ws_jpeg_head : f.ws_rgba_head),
-                      piece(payload)};
-          break;
-      }
+      if (carrier_ == Carrier::Mjpeg)
+        p.pieces = {piece(f.mjpeg_head), piece(payload), piece(crlf())};
+      else  // raw frames back to back, or one binary WebSocket message each
+        p.pieces = {piece(format_ == FrameFormat::Jpeg ? f.raw_jpeg_head : f.raw_rgba_head),
+                    piece(payload)};
       ++frames_queued_;
       send(std::move(p));
     }
@@ -459,7 +354,6 @@ class Connection : public std::enable_shared_from_this<Connection> {
       Pending p;
       p.kind = Sends::Audio;
       p.bytes = bytes;
-      if (carrier_ == Carrier::Ws) p.pieces.push_back(piece(a.ws_head));
       p.pieces.push_back(piece(a.message));
       audio_queued_ += bytes;
       send(std::move(p));
@@ -467,13 +361,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     server_->update_viewer(stats_);
   }
 
-  void send_ws_text(std::string_view text, bool status = false) {
-    auto frame = websocket_frame(WsOpcode::Text, text);
-    send(Pending{{piece(blob(std::move(frame)))}, status ? Sends::Status : Sends::Other});
-  }
-
  private:
-  enum class State { Reading, Waiting, Streaming, WebSocket, Closing, Closed };
+  enum class State { Reading, Waiting, Streaming, Upgrading, WebSocket, Closing, Closed };
   // How frames reach this connection: MJPEG parts, raw VGFR frames, WebSocket messages.
   enum class Carrier { Mjpeg, Raw, Ws };
   // What a queued write is, for the bookkeeping once it is written.
@@ -482,12 +371,25 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::vector<Piece> pieces;
     Sends kind = Sends::Other;
     std::size_t bytes = 0;  // an audio chunk's message size
+    bool text = false;      // a WebSocket text message (else binary)
+    std::size_t counted = 0;  // bytes counted against max_output_bytes
   };
+
+  void send_ws_text(std::string text, Sends kind = Sends::Other) {
+    Pending p;
+    p.kind = kind;
+    p.text = true;
+    p.pieces.push_back(piece(std::make_shared<const std::string>(std::move(text))));
+    send(std::move(p));
+  }
+
 
   static Bytes crlf() {
     static const Bytes kCrlf = std::make_shared<const std::string>("\r\n");
     return kCrlf;
   }
+
+  tcp::socket& lowest() { return ws_ ? ws_->next_layer() : socket_; }
 
   void arm_timer(asio::steady_timer& timer, double seconds, void (*fire)(Connection&)) {
     if (seconds <= 0) return;
@@ -504,13 +406,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
     });
   }
 
-  // Every read handler starts here: false when the connection is closing or closed (a closing
-  // one goes on draining), true when the handler should go on.
+  // Every read handler of the HTTP side starts here: false when the connection is closing or
+  // closed (a closing one goes on draining), true when the handler should go on.
   bool read_done(boost::system::error_code ec) {
     read_pending_ = false;
     if (state_ == State::Closed) return false;
     if (state_ == State::Closing) {
-      if (ec && ec != asio::error::not_found) peer_gone();
+      if (ec) peer_gone();
       else drain();
       return false;
     }
@@ -521,7 +423,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // with unread input makes the kernel send RST, which can destroy the answer in flight
   // (a 413 to a client still sending its body).
   void drain() {
-    if (read_pending_ || state_ == State::Closed) return;
+    if (read_pending_ || state_ == State::Closed || ws_) return;
     inbuf_.consume(inbuf_.size());
     read_pending_ = true;
     auto self = shared_from_this();
@@ -541,63 +443,66 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void linger_close() {
-    if (peer_gone_) return close();
+    if (peer_gone_ || ws_) return close();
     boost::system::error_code ignored;
-    socket_.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+    socket_.shutdown(tcp::socket::shutdown_send, ignored);
     arm_timer(timer_, kLingerSeconds, [](Connection& c) { c.close(); });
     drain();
   }
 
-  void on_head(boost::system::error_code ec, std::size_t n) {
-    if (ec == asio::error::not_found) return reply_and_close(error_response(431));
-    if (ec) return close();
-    std::string head(asio::buffers_begin(inbuf_.data()), asio::buffers_begin(inbuf_.data()) + n);
-    inbuf_.consume(n);
-    auto req = parse_request(head);
-    if (!req) return reply_and_close(error_response(400));
-    if (req->version != "HTTP/1.1" && req->version != "HTTP/1.0")
-      return reply_and_close(error_response(505));
-    request_ = std::move(*req);
-    {
+  // The request, read into a bounded buffer and fed to the reader as it arrives.
+  void read_request() {
+    auto self = shared_from_this();
+    read_pending_ = true;
+    socket_.async_read_some(inbuf_.prepare(kReadChunkBytes),
+                            [self](boost::system::error_code ec, std::size_t n) {
+                              if (!self->read_done(ec)) return;
+                              if (ec) return self->close();
+                              self->inbuf_.commit(n);
+                              self->on_input();
+                            });
+  }
+
+  void on_input() {
+    const auto data = inbuf_.data();
+    const bool had_header = reader_->header_done();
+    inbuf_.consume(reader_->feed(
+        std::string_view(static_cast<const char*>(data.data()), data.size())));
+    if (reader_->header_done() && !had_header) {
       std::lock_guard lock(server_->stats_mutex);
       ++server_->stats_.requests;
     }
-    if (!request_.header("transfer-encoding").empty())
-      return reply_and_close(error_response(411));
-    std::uint64_t length = 0;
-    if (auto cl = request_.header("content-length"); !cl.empty()) {
-      auto [end, err] = std::from_chars(cl.data(), cl.data() + cl.size(), length);
-      if (err != std::errc() || end != cl.data() + cl.size())
-        return reply_and_close(error_response(400));
+    if (reader_->failed()) return reply_and_close(error_response(reader_->error_status()));
+    if (reader_->header_done() && !had_header) {
+      // Refused before the body is read, so a refused POST performs nothing.
+      if (auto refusal = screen_request(reader_->request(), server_->options,
+                                        server_->bound_port)) {
+        {
+          std::lock_guard lock(server_->stats_mutex);
+          ++server_->stats_.refusedRequests;
+        }
+        return reply_and_close(response(refusal->status, "text/plain; charset=utf-8",
+                                        refusal->text, refusal->headers));
+      }
     }
-    if (length > server_->options.max_body_bytes) return reply_and_close(error_response(413));
-    // What the header read already took of the body stays in inbuf_; read the rest into it.
-    const std::size_t have = inbuf_.size();
-    if (have >= length) return on_body(length);
-    body_buf_.resize(length - have);
-    auto self = shared_from_this();
-    read_pending_ = true;
-    asio::async_read(socket_, asio::buffer(body_buf_),
-                     [self, length](boost::system::error_code e, std::size_t) {
-                       if (!self->read_done(e)) return;
-                       if (e) return self->close();
-                       self->on_body(length);
-                     });
-  }
-
-  void on_body(std::uint64_t length) {
-    std::string body(asio::buffers_begin(inbuf_.data()), asio::buffers_end(inbuf_.data()));
-    inbuf_.consume(inbuf_.size());
-    body.append(body_buf_.begin(), body_buf_.end());
-    body_buf_.clear();
-    body.resize(std::min<std::size_t>(body.size(), length));
+    if (!reader_->done()) return read_request();
     timer_.cancel();
-    route(std::move(body));
+    request_ = reader_->release();
+    reader_.reset();
+    target_ = split_target(sv(request_.target()));
+    // A browser that opened a page with ?token= keeps it in a cookie for the page's own
+    // requests (modules, style sheets): SameSite=Strict, so other sites' requests lack it.
+    if (!server_->options.token.empty() &&
+        presented_token(request_, server_->options.token, server_->bound_port) ==
+            TokenPresented::Query)
+      cookie_ = "Set-Cookie: " + token_cookie_name(server_->bound_port) + "=" +
+                server_->options.token + "; Path=/; HttpOnly; SameSite=Strict\r\n";
+    route();
   }
 
-  void route(std::string body) {
-    const std::string& t = request_.target;
-    const std::string& m = request_.method;
+  void route() {
+    const std::string& t = target_.path;
+    const std::string m(request_.method_string());
     auto only = [&](const char* method) {
       if (m == method) return true;
       reply_and_close(error_response(405, std::string("Allow: ") + method + "\r\n"));
@@ -608,7 +513,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       if (only("GET"))
         reply_and_close(response(200, "text/html; charset=utf-8",
                                  "<!doctype html><title>Vagus</title>"
-                                 "<img src=\"/stream.mjpg\" alt=\"live face\">\n"));
+                                 "<img src=\"/stream.mjpg\" alt=\"live face\">\n",
+                                 cookie_));
     } else if (t == "/frame.jpg" || t == "/frame.png") {
       if (only("GET")) serve_still(t == "/frame.png");
     } else if (t == "/stream.mjpg") {
@@ -620,7 +526,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     } else if (t == "/status") {
       if (only("GET")) reply_and_close(response(200, "application/json", server_->status_body()));
     } else if (t == "/bml") {
-      if (only("POST")) start_bml(std::move(body));
+      if (only("POST")) start_bml();
     } else if (t == "/ws") {
       if (only("GET")) start_websocket();
     } else if (has_root) {
@@ -632,10 +538,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   // Read on the I/O thread: the panel's files are few and small (max_static_file_bytes).
   void serve_static() {
-    const StaticFile f = load_static(server_->options.web_root, request_.target,
+    const StaticFile f = load_static(server_->options.web_root, target_.path,
                                      server_->options.max_static_file_bytes);
     if (f.status != 200) return reply_and_close(error_response(f.status));
-    reply_and_close(response(200, f.type, f.body, "X-Content-Type-Options: nosniff\r\n"));
+    reply_and_close(response(200, f.type, f.body, "X-Content-Type-Options: nosniff\r\n" + cookie_));
   }
 
   // Encoded at most once per frame, however many stills are asked for, straight from the
@@ -670,7 +576,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void start_raw_stream() {
-    const auto query = parse_query(request_.query);
+    const auto query = parse_query(target_.query);
     if (!query) return reply_and_close(error_response(400));
     const auto it = query->find("format");
     const auto format = parse_frame_format(it == query->end() ? "jpeg" : it->second);
@@ -707,9 +613,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     stats_.audio = audio;
     if (format != FrameFormat::None && server_->options.viewer_send_buffer_bytes > 0) {
       boost::system::error_code ignored;
-      socket_.set_option(asio::socket_base::send_buffer_size(
-                             static_cast<int>(server_->options.viewer_send_buffer_bytes)),
-                         ignored);
+      lowest().set_option(asio::socket_base::send_buffer_size(
+                              static_cast<int>(server_->options.viewer_send_buffer_bytes)),
+                          ignored);
     }
     if (carrier_ == Carrier::Mjpeg) server_->mjpeg_viewers.fetch_add(1);
     else if (format == FrameFormat::Jpeg) server_->jpeg_takers.fetch_add(1);
@@ -750,8 +656,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   // The body goes to the hook unchanged: a BML document or <?vagus ...?> instructions alike.
-  void start_bml(std::string body) {
+  void start_bml() {
     if (!server_->hooks.perform_bml) return reply_and_close(error_response(503));
+    std::string body = std::move(request_.body());
     if (body.empty()) return reply_and_close(error_response(400));
     state_ = State::Waiting;
     arm_timer(timer_, server_->options.bml_timeout_s, [](Connection& c) {
@@ -774,35 +681,59 @@ class Connection : public std::enable_shared_from_this<Connection> {
         auto c = weak.lock();
         if (!c) return;
         if (websocket) {
-          if (c->state_ == State::WebSocket)
-            for (const auto& line : lines) c->send_ws_text(line);
+          for (auto& line : lines) {
+            if (c->state_ != State::WebSocket) return;
+            c->send_ws_text(std::move(line));
+          }
           return;
         }
         if (c->state_ != State::Waiting) return;
-        for (auto& line : lines) {
-          c->feedback_ += line;
-          c->feedback_ += '\n';
-        }
+        for (auto& line : lines) c->add_feedback(line);
         if (done) c->finish_bml(200);
       });
     };
   }
 
+  // The POST answer holds at most max_bml_answer_bytes of feedback: the rest is counted and
+  // said in a last line.
+  void add_feedback(const std::string& line) {
+    if (left_out_ == 0 && feedback_.size() + line.size() + 1 <= server_->options.max_bml_answer_bytes) {
+      feedback_ += line;
+      feedback_ += '\n';
+    } else {
+      ++left_out_;
+    }
+  }
+
   void finish_bml(int status) {
     timer_.cancel();
+    if (left_out_ > 0)
+      feedback_ += "<warningFeedback xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"\" "
+                   "type=\"CANNOT_CREATE_BEHAVIOR\">http: answer truncated at " +
+                   std::to_string(server_->options.max_bml_answer_bytes) +
+                   " bytes (max_bml_answer_bytes): " + std::to_string(left_out_) +
+                   " feedback lines left out</warningFeedback>\n";
     reply_and_close(response(status, "text/xml; charset=utf-8", feedback_));
   }
 
   void start_websocket() {
-    const std::string key = request_.header("sec-websocket-key");
-    if (lower(request_.header("upgrade")) != "websocket" ||
-        lower(request_.header("connection")).find("upgrade") == std::string::npos ||
-        key.empty())
+    const auto& r = request_;
+    auto header = [&](bhttp::field f) { return r[f]; };
+    // What Beast's handshake checks, answered here so that every refusal has this server's
+    // form (RFC 6455 4.2.1: version 1.1, the upgrade tokens, a key, a Host).
+    if (r.version() != 11 ||
+        !bhttp::token_list{header(bhttp::field::upgrade)}.exists("websocket") ||
+        !bhttp::token_list{header(bhttp::field::connection)}.exists("upgrade") ||
+        header(bhttp::field::sec_websocket_key).empty() ||
+        header(bhttp::field::sec_websocket_key).size() > kWsMaxKeyChars)
       return reply_and_close(error_response(400));
-    if (request_.header("sec-websocket-version") != "13")
+    if (sv(header(bhttp::field::sec_websocket_version)) != "13")
       return reply_and_close(error_response(426, "Sec-WebSocket-Version: 13\r\n"));
+    if (r.count(bhttp::field::host) == 0) return reply_and_close(error_response(400));
+    // RFC 6455 4.1: a client waits for the handshake's answer before it sends frames.
+    if (inbuf_.size() > 0) return reply_and_close(error_response(400));
     // The channels: ?state=N&frames=jpeg|rgba&audio=1 (docs/HTTP.md). A bad value is 400.
-    const auto query = parse_query(request_.query);
+    const auto query = parse_query(target_.query);
     if (!query) return reply_and_close(error_response(400));
     auto value = [&](const char* name) {
       const auto it = query->find(name);
@@ -819,6 +750,19 @@ class Connection : public std::enable_shared_from_this<Connection> {
     const std::string audio = value("audio");
     if (!frames || !(audio.empty() || audio == "0" || audio == "1"))
       return reply_and_close(error_response(400));
+    state_ = State::Upgrading;
+    ws_.emplace(std::move(socket_));
+    configure_websocket(*ws_, server_->options.ws_max_message_bytes);
+    auto self = shared_from_this();
+    ws_->async_accept(request_, [self, frames = *frames, audio = audio == "1",
+                                 state_rate](boost::system::error_code ec) {
+      if (self->state_ != State::Upgrading) return;
+      if (ec) return self->close();
+      self->on_ws_open(frames, audio, state_rate);
+    });
+  }
+
+  void on_ws_open(FrameFormat frames, bool audio, double state_rate) {
     state_ = State::WebSocket;
     websocket_ = true;
     server_->websockets[id_] = weak_from_this();
@@ -826,13 +770,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       std::lock_guard lock(server_->stats_mutex);
       ++server_->stats_.websockets;
     }
-    send(Pending{{piece(std::make_shared<const std::string>(
-                     "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\n"
-                     "Connection: Upgrade\r\nSec-WebSocket-Accept: " +
-                     websocket_accept_key(key) + "\r\n\r\n"))},
-                 Sends::Other});
     carrier_ = Carrier::Ws;
-    subscribe("ws", *frames, audio == "1");
+    subscribe("ws", frames, audio);
     send_status();
     schedule_ws_status();
     if (state_rate > 0.0 && server_->hooks.state_json) {
@@ -841,10 +780,22 @@ class Connection : public std::enable_shared_from_this<Connection> {
       state_timer_.expires_after(std::chrono::steady_clock::duration::zero());
       wait_timer(state_timer_, &Connection::on_state_tick);
     }
-    // Bytes that came after the handshake are the first frames.
-    ws_in_.assign(asio::buffers_begin(inbuf_.data()), asio::buffers_end(inbuf_.data()));
-    inbuf_.consume(inbuf_.size());
     ws_read();
+    watch_ws_close();
+  }
+
+  // Beast's closing handshake (after a close from either side or a protocol error) waits for
+  // the peer to hang up, with no time limit of its own: once the stream has stopped being
+  // open for a whole period, it is closed here, within kLingerSeconds.
+  void watch_ws_close() {
+    arm_timer(watch_timer_, kLingerSeconds / 2, [](Connection& c) {
+      if (c.state_ != State::WebSocket) return;
+      if (!c.ws_->is_open()) {
+        if (c.closing_seen_) return c.close();
+        c.closing_seen_ = true;
+      }
+      c.watch_ws_close();
+    });
   }
 
   void send_status() {
@@ -852,7 +803,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     auto j = server_->status_object();
     j["type"] = "status";
     status_pending_ = true;
-    send_ws_text(j.dump(), true);
+    send_ws_text(j.dump(), Sends::Status);
   }
 
   void schedule_ws_status() {
@@ -870,9 +821,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (c.state_ != State::WebSocket) return;
     if (!c.state_pending_) {
       if (auto message = c.server_->state_message()) {
-        auto frame = websocket_frame(WsOpcode::Text, *message);
         c.state_pending_ = true;
-        c.send(Pending{{piece(blob(std::move(frame)))}, Sends::State});
+        c.send_ws_text(std::move(*message), Sends::State);
       }
     }
     const auto now = std::chrono::steady_clock::now();
@@ -882,63 +832,22 @@ class Connection : public std::enable_shared_from_this<Connection> {
     c.wait_timer(c.state_timer_, &Connection::on_state_tick);
   }
 
+  // One message at a time. Beast answers pings and closes, and fails the connection on a
+  // protocol error (1002), invalid UTF-8 in a text message (1007) or a message over
+  // ws_max_message_bytes (1009), before this handler sees the error.
   void ws_read() {
-    if (!ws_process()) return;
     auto self = shared_from_this();
-    read_pending_ = true;
-    socket_.async_read_some(asio::buffer(scratch_), [self](boost::system::error_code ec, std::size_t n) {
-      if (!self->read_done(ec)) return;
+    ws_->async_read(ws_in_, [self](boost::system::error_code ec, std::size_t) {
+      if (self->state_ != State::WebSocket) return;
       if (ec) return self->close();
-      self->ws_in_.insert(self->ws_in_.end(), self->scratch_.begin(), self->scratch_.begin() + n);
-      self->ws_read();
+      std::string message = beast::buffers_to_string(self->ws_in_.data());
+      self->ws_in_.consume(self->ws_in_.size());
+      // One message is one submission, passed unchanged (BML or <?vagus ...?>).
+      if (self->server_->hooks.perform_bml && !message.empty())
+        self->server_->hooks.perform_bml(std::move(message), "ws:" + std::to_string(self->id_),
+                                         self->feedback_callback(true));
+      if (self->state_ == State::WebSocket) self->ws_read();
     });
-  }
-
-  // Handles every complete frame in ws_in_; false once the connection is closing.
-  bool ws_process() {
-    const std::size_t limit = server_->options.ws_max_message_bytes;
-    while (state_ == State::WebSocket) {
-      bool incomplete = false;
-      auto frame = decode_websocket_frame(ws_in_, true, limit, &incomplete);
-      if (!frame) {
-        if (incomplete) return true;
-        ws_close(1002);
-        return false;
-      }
-      ws_in_.erase(ws_in_.begin(), ws_in_.begin() + static_cast<std::ptrdiff_t>(frame->frameBytes));
-      switch (frame->opcode) {
-        case WsOpcode::Ping: {
-          auto pong = websocket_frame(WsOpcode::Pong, frame->payload);
-          send(Pending{{piece(blob(std::move(pong)))}, Sends::Other});
-          break;
-        }
-        case WsOpcode::Pong: break;
-        case WsOpcode::Close: ws_close(1000); return false;
-        case WsOpcode::Text:
-        case WsOpcode::Binary:
-        case WsOpcode::Continuation:
-          if (ws_message_.size() + frame->payload.size() > limit) {
-            ws_close(1009);
-            return false;
-          }
-          ws_message_ += frame->payload;
-          // One message is one submission, passed unchanged (BML or <?vagus ...?>).
-          if (frame->fin) {
-            if (server_->hooks.perform_bml && !ws_message_.empty())
-              server_->hooks.perform_bml(std::move(ws_message_), "ws:" + std::to_string(id_),
-                                         feedback_callback(true));
-            ws_message_.clear();
-          }
-          break;
-      }
-    }
-    return false;
-  }
-
-  void ws_close(std::uint16_t code) {
-    std::string payload{static_cast<char>(code >> 8), static_cast<char>(code & 0xFF)};
-    auto frame = websocket_frame(WsOpcode::Close, payload);
-    reply_and_close(std::make_shared<const std::string>(frame.begin(), frame.end()));
   }
 
   void reply_and_close(Bytes data) { reply_and_close(std::vector<Piece>{piece(std::move(data))}); }
@@ -949,11 +858,26 @@ class Connection : public std::enable_shared_from_this<Connection> {
     timer_.cancel();
     state_timer_.cancel();
     unsubscribe();  // nothing more is offered to a closing connection
+    // A client that does not read its answer does not hold the connection.
+    arm_timer(timer_, server_->options.answer_timeout_s, [](Connection& c) { c.close(); });
     send(Pending{std::move(pieces), Sends::Other});
   }
 
+  // Queues a write. Bytes other than frames and audio count against max_output_bytes while
+  // the connection streams (a one-off answer has its own bound): beyond it, it is closed.
   void send(Pending p) {
     if (state_ == State::Closed) return;
+    if (p.kind != Sends::Frame && p.kind != Sends::Audio && state_ != State::Closing) {
+      for (const auto& piece : p.pieces) p.counted += piece.buffer.size();
+      queued_output_ += p.counted;
+      if (queued_output_ > server_->options.max_output_bytes) {
+        {
+          std::lock_guard lock(server_->stats_mutex);
+          ++server_->stats_.outputOverflows;
+        }
+        return close();
+      }
+    }
     out_.push_back(std::move(p));
     if (out_.size() == 1) write_next();
   }
@@ -963,42 +887,64 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::vector<asio::const_buffer> buffers;
     buffers.reserve(out_.front().pieces.size());
     for (const auto& p : out_.front().pieces) buffers.push_back(p.buffer);
-    asio::async_write(socket_, buffers, [self](boost::system::error_code ec, std::size_t) {
+    auto done = [self](boost::system::error_code ec, std::size_t) {
       if (self->state_ == State::Closed) return;
       if (ec) return self->close();
-      switch (self->out_.front().kind) {
-        case Sends::Frame:
-          --self->frames_queued_;
-          ++self->stats_.framesSent;
-          self->server_->update_viewer(self->stats_);
-          break;
-        case Sends::Audio:
-          self->audio_queued_ -= self->out_.front().bytes;
-          ++self->stats_.audioSent;
-          self->server_->update_viewer(self->stats_);
-          break;
-        case Sends::State: self->state_pending_ = false; break;
-        case Sends::Status: self->status_pending_ = false; break;
-        case Sends::Other: break;
-      }
-      self->out_.pop_front();
-      if (!self->out_.empty()) return self->write_next();
-      if (self->state_ == State::Closing) self->linger_close();
-    });
+      self->written();
+    };
+    if (ws_) {
+      ws_->text(out_.front().text);
+      ws_->async_write(buffers, std::move(done));
+    } else {
+      asio::async_write(socket_, buffers, std::move(done));
+    }
   }
 
+  void written() {
+    Pending& p = out_.front();
+    queued_output_ -= p.counted;
+    switch (p.kind) {
+      case Sends::Frame:
+        --frames_queued_;
+        ++stats_.framesSent;
+        server_->update_viewer(stats_);
+        break;
+      case Sends::Audio:
+        audio_queued_ -= p.bytes;
+        ++stats_.audioSent;
+        server_->update_viewer(stats_);
+        break;
+      case Sends::State: state_pending_ = false; break;
+      case Sends::Status: status_pending_ = false; break;
+      case Sends::Other: break;
+    }
+    out_.pop_front();
+    if (!out_.empty()) return write_next();
+    if (state_ == State::Closing) linger_close();
+  }
+
+  // Sec-WebSocket-Key is base64 of 16 bytes: 24 characters (Beast refuses longer ones).
+  static constexpr std::size_t kWsMaxKeyChars = 24;
+
   std::shared_ptr<HttpServer::Impl> server_;
-  asio::ip::tcp::socket socket_;
+  tcp::socket socket_;  // until the upgrade; then the WebSocket's next layer
+  std::optional<WsStream<tcp::socket>> ws_;
   asio::steady_timer timer_;        // request timeout, BML timeout, status interval, linger
   asio::steady_timer state_timer_;  // /ws state messages
-  asio::streambuf inbuf_;
-  std::vector<char> body_buf_;
+  asio::steady_timer watch_timer_;  // /ws: a closing WebSocket's time limit
+  bool closing_seen_ = false;
+  beast::flat_buffer inbuf_;        // request bytes not yet taken by the reader
+  std::optional<RequestReader> reader_;
   std::array<char, 4096> scratch_{};
   std::uint64_t id_;
   State state_ = State::Reading;
   Request request_;
+  Target target_;
+  std::string cookie_;  // a Set-Cookie line for page answers, when the token came by query
   std::string feedback_;
+  std::size_t left_out_ = 0;  // POST feedback lines beyond max_bml_answer_bytes
   std::deque<Pending> out_;
+  std::size_t queued_output_ = 0;  // bytes counted against max_output_bytes, unwritten
   bool websocket_ = false;
   bool read_pending_ = false;  // asio allows one read at a time on a socket
   bool peer_gone_ = false;
@@ -1013,8 +959,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // /ws state and status messages: at most one of each unsent.
   std::chrono::steady_clock::duration state_period_{};
   bool state_pending_ = false, status_pending_ = false;
-  std::vector<std::uint8_t> ws_in_;
-  std::string ws_message_;
+  beast::flat_buffer ws_in_;
 };
 
 void HttpServer::Impl::start_accept() {
@@ -1096,6 +1041,8 @@ nlohmann::json HttpServer::Impl::status_object() {
     http["audioPublished"] = stats_.audioPublished;
     http["audioRefused"] = stats_.audioRefused;
     http["websockets"] = stats_.websockets;
+    http["outputOverflows"] = stats_.outputOverflows;
+    http["refusedRequests"] = stats_.refusedRequests;
     http["viewers"] = nlohmann::json::array();
     for (const auto& v : stats_.viewers)
       http["viewers"].push_back({{"id", v.id},
@@ -1167,12 +1114,9 @@ void HttpServer::publish(const HttpFrame& frame) {
   }
   const auto w = static_cast<std::uint32_t>(frame.width);
   const auto h = static_cast<std::uint32_t>(frame.height);
-  auto heads = [&](RawFrameFormat format, std::size_t payload, Blob& raw, Blob& ws) {
+  auto head = [&](RawFrameFormat format, std::size_t payload) {
     const auto header = encode_raw_frame_header(format, w, h, frame.time, frame.sequence, payload);
-    raw = blob({header.begin(), header.end()});
-    auto ws_head = websocket_frame_header(WsOpcode::Binary, kRawFrameHeaderBytes + payload);
-    ws_head.insert(ws_head.end(), header.begin(), header.end());
-    ws = blob(std::move(ws_head));
+    return blob({header.begin(), header.end()});
   };
   auto out = std::make_shared<PublishedFrame>();
   if (jpeg) {
@@ -1195,12 +1139,12 @@ void HttpServer::publish(const HttpFrame& frame) {
             "--" + std::string(kBoundary) + "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
             std::to_string(size) + "\r\nX-Vagus-Sequence: " + std::to_string(frame.sequence) +
             "\r\nX-Vagus-Time: " + format_time(frame.time) + "\r\n\r\n");
-      heads(RawFrameFormat::Jpeg, size, out->raw_jpeg_head, out->ws_jpeg_head);
+      out->raw_jpeg_head = head(RawFrameFormat::Jpeg, size);
     }
   }
   if (rgba) {
     out->rgba = frame.rgba;  // the shared pixels themselves
-    heads(RawFrameFormat::Rgba8, out->rgba->size(), out->raw_rgba_head, out->ws_rgba_head);
+    out->raw_rgba_head = head(RawFrameFormat::Rgba8, out->rgba->size());
   }
   if (!out->jpeg && !out->rgba) return;
   impl.publish_backlog.fetch_add(1);
@@ -1231,7 +1175,6 @@ void HttpServer::publish_audio(const HttpAudioChunk& chunk) {
                                     chunk.samples);
   if (message.empty()) return;
   auto out = std::make_shared<PublishedAudio>();
-  out->ws_head = blob(websocket_frame_header(WsOpcode::Binary, message.size()));
   out->message = blob(std::move(message));
   std::weak_ptr<Impl> weak = impl_;
   asio::post(impl.io, [weak, out] {

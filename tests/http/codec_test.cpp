@@ -1,9 +1,8 @@
-// The raw frame format and the WebSocket building blocks, against published vectors.
+// The raw frame and audio chunk formats, against hand-made vectors.
 #include <gtest/gtest.h>
 
 #include "vagus/http/audio_chunk.h"
 #include "vagus/http/raw_frame.h"
-#include "vagus/http/websocket.h"
 
 namespace vagus::http {
 namespace {
@@ -16,59 +15,6 @@ std::string hex(std::span<const std::uint8_t> data) {
     out += kDigits[b & 15];
   }
   return out;
-}
-
-TEST(Sha1, Rfc3174Vectors) {
-  EXPECT_EQ(hex(sha1("abc")), "a9993e364706816aba3e25717850c26c9cd0d89d");
-  EXPECT_EQ(hex(sha1("")), "da39a3ee5e6b4b0d3255bfef95601890afd80709");
-  EXPECT_EQ(hex(sha1("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq")),
-            "84983e441c3bd26ebaae4aa1f95129e5e54670f1");
-  EXPECT_EQ(hex(sha1(std::string(1000000, 'a'))), "34aa973cd4c4daa4f61eeb2bdbad27316534016f");
-}
-
-TEST(Base64, Rfc4648Vectors) {
-  auto b64 = [](std::string_view s) {
-    return base64_encode({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()});
-  };
-  EXPECT_EQ(b64(""), "");
-  EXPECT_EQ(b64("f"), "Zg==");
-  EXPECT_EQ(b64("fo"), "Zm8=");
-  EXPECT_EQ(b64("foo"), "Zm9v");
-  EXPECT_EQ(b64("foobar"), "Zm9vYmFy");
-}
-
-TEST(WebSocket, AcceptKeyFromRfc6455) {
-  EXPECT_EQ(websocket_accept_key("dGhlIHNhbXBsZSBub25jZQ=="), "s3pPLMBiTxaQ9kYGzzhZRbK+xOo=");
-}
-
-TEST(WebSocket, FramesRoundTripAtEveryLengthForm) {
-  for (std::size_t n : {0u, 125u, 126u, 65535u, 65536u}) {
-    const std::string payload(n, 'x');
-    const auto frame = websocket_frame(WsOpcode::Text, payload);
-    bool incomplete = true;
-    auto decoded = decode_websocket_frame(frame, false, 1 << 20, &incomplete);
-    ASSERT_TRUE(decoded) << n;
-    EXPECT_EQ(decoded->payload, payload);
-    EXPECT_EQ(decoded->frameBytes, frame.size());
-    // Every proper prefix asks for more bytes.
-    decode_websocket_frame(std::span(frame).first(frame.size() - 1), false, 1 << 20, &incomplete);
-    EXPECT_TRUE(incomplete);
-  }
-}
-
-TEST(WebSocket, DecodeRefusesUnmaskedOversizedAndReserved) {
-  const auto frame = websocket_frame(WsOpcode::Text, "hello");
-  bool incomplete = true;
-  EXPECT_FALSE(decode_websocket_frame(frame, true, 100, &incomplete));
-  EXPECT_FALSE(incomplete);
-  EXPECT_FALSE(decode_websocket_frame(frame, false, 4, &incomplete));
-  EXPECT_FALSE(incomplete);
-  std::vector<std::uint8_t> rsv = frame;
-  rsv[0] |= 0x40;
-  EXPECT_FALSE(decode_websocket_frame(rsv, false, 100, &incomplete));
-  std::vector<std::uint8_t> op = frame;
-  op[0] = 0x83;
-  EXPECT_FALSE(decode_websocket_frame(op, false, 100, &incomplete));
 }
 
 TEST(RawFrame, HeaderLayoutAndRoundTrip) {
@@ -131,18 +77,6 @@ TEST(RawFrame, HeaderAloneMatchesTheWholeFrame) {
   const auto whole = encode_raw_frame(RawFrameFormat::Rgba8, 2, 1, 1.25, 77, payload);
   const auto header = encode_raw_frame_header(RawFrameFormat::Rgba8, 2, 1, 1.25, 77, 8);
   ASSERT_EQ(whole.size(), kRawFrameHeaderBytes + payload.size());
-  EXPECT_TRUE(std::equal(header.begin(), header.end(), whole.begin()));
-}
-
-TEST(WebSocketFrame, HeaderLengthForms) {
-  // RFC 6455 5.2: 7-bit length up to 125, 16-bit after 126, 64-bit after 127, big-endian.
-  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 125)), "827d");
-  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 126)), "827e007e");
-  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 65535)), "827effff");
-  EXPECT_EQ(hex(websocket_frame_header(WsOpcode::Binary, 65536)), "827f0000000000010000");
-  const auto whole = websocket_frame(WsOpcode::Text, std::string(300, 'a'));
-  const auto header = websocket_frame_header(WsOpcode::Text, 300);
-  ASSERT_EQ(whole.size(), header.size() + 300);
   EXPECT_TRUE(std::equal(header.begin(), header.end(), whole.begin()));
 }
 

@@ -200,7 +200,7 @@ inline WsMessage read_ws_message(Client& c) {
 
 // Opens /ws with `query` ("" or "?state=20..."), returns the handshake answer's head.
 inline std::string ws_connect(Client& c, const std::string& query) {
-  c.write("GET /ws" + query + " HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\n"
+  c.write("GET /ws" + query + " HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
           "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
           "Sec-WebSocket-Version: 13\r\n\r\n");
   return c.read_until("\r\n\r\n");

@@ -19,7 +19,7 @@ TEST_F(HttpServerTest, PicksAFreePort) {
 TEST_F(HttpServerTest, FrameJpgDecodesToTheLatestFrame) {
   start();
   frame_ = make_frame(64, 48, 7);
-  const auto r = get("GET /frame.jpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  const auto r = get("GET /frame.jpg HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   ASSERT_EQ(status_of(r), 200) << r.substr(0, 200);
   EXPECT_EQ(header_of(r, "Content-Type"), "image/jpeg");
   EXPECT_EQ(header_of(r, "X-Vagus-Sequence"), "7");
@@ -285,7 +285,7 @@ TEST_F(HttpServerTest, WebSocketCarriesStatusAndFeedback) {
   o.ws_status_interval_s = 0;  // the status line on connect only, so the order is known
   start(o);
   Client c(server_->port());
-  c.write("GET /ws HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+  c.write("GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
           "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
   const auto head = c.read_until("\r\n\r\n");
   EXPECT_EQ(status_of(head), 101) << head;
@@ -319,7 +319,7 @@ TEST_F(HttpServerTest, UnmaskedClientFrameClosesWithProtocolError) {
   o.ws_status_interval_s = 0;
   start(o);
   Client c(server_->port());
-  c.write("GET /ws HTTP/1.1\r\nUpgrade: websocket\r\nConnection: keep-alive, Upgrade\r\n"
+  c.write("GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: keep-alive, Upgrade\r\n"
           "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
   c.read_until("\r\n\r\n");
   read_ws_text(c);

@@ -58,7 +58,7 @@ class StaticFilesTest : public HttpServerTest {
     start(o);
   }
   std::string get_path(const std::string& path) {
-    return get("GET " + path + " HTTP/1.1\r\nHost: x\r\n\r\n");
+    return get("GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   }
   fs::path base_, root_;
 };

@@ -108,7 +108,7 @@ TEST(VagusdHttpFrames, MjpegStreamDeliversParts) {
   auto out = scratch("mjpeg");
   DaemonProcess d({"--render-size", "160x120", "--output-dir", out.string()}, Rendering::On);
   Connection v(d.http_port());
-  v.send("GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n");
+  v.send("GET /stream.mjpg HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   std::string got;
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {

@@ -82,6 +82,14 @@ struct HttpAudioChunk {
 inline constexpr double kDefaultWsMaxStateRate = 60.0;               // state messages a second
 inline constexpr std::size_t kDefaultMaxStaticFileBytes = 16u << 20;  // web_root files
 inline constexpr std::size_t kDefaultAudioQueueBytes = 4u << 20;  // per listener: ~95 s at 22 kHz
+// Bytes queued for one connection and not yet written (feedback, status and state messages,
+// answers); frames and audio are not counted, they are shared and bounded by their own
+// queues. A client that lets more pile up is closed (Redis' client-output-buffer-limit):
+// feedback is never dropped silently, and nobody grows the daemon's memory by not reading.
+inline constexpr std::size_t kDefaultMaxOutputBytes = 4u << 20;
+// The feedback a POST /bml answer holds; later lines are left out and the answer ends with a
+// warningFeedback line saying so.
+inline constexpr std::size_t kDefaultMaxBmlAnswerBytes = 1u << 20;
 // Frames handed to publish() but not yet handed out on the I/O thread; beyond it publish()
 // drops the frame at once (counted as framesSkipped), so a stalled I/O thread costs no memory
 // and no encoding.
@@ -110,6 +118,22 @@ struct HttpOptions {
   std::size_t max_static_file_bytes = kDefaultMaxStaticFileBytes;  // larger files: 403
   // Audio chunk bytes waiting per listener (one chunk is always taken); more: dropped.
   std::size_t audio_queue_bytes = kDefaultAudioQueueBytes;
+  // Queued unwritten bytes per connection (kDefaultMaxOutputBytes); more: the connection is
+  // closed. A one-off answer (a file, a POST answer) is bounded by its own limit instead.
+  std::size_t max_output_bytes = kDefaultMaxOutputBytes;
+  std::size_t max_bml_answer_bytes = kDefaultMaxBmlAnswerBytes;  // POST /bml feedback; then cut
+  double answer_timeout_s = 30.0;  // to write a one-off answer; then the connection is closed
+
+  // Who may ask (docs/HTTP.md, "Who may ask"). A token in force when not empty: every route
+  // then needs it, as `Authorization: Bearer TOKEN`, `X-Vagus-Token: TOKEN`, `?token=TOKEN`
+  // or the cookie a ?token= answer sets; otherwise 401.
+  std::string token;
+  // Host names served besides loopback (`localhost`, `127.0.0.1`, `[::1]`), any port unless
+  // the entry names one; another Host gets 421 (DNS rebinding).
+  std::vector<std::string> allow_hosts;
+  // Origins that may POST /bml and open /ws besides the daemon's own (http://HOST:PORT with
+  // an allowed HOST and this port), e.g. "http://localhost:3000"; another gets 403.
+  std::vector<std::string> allow_origins;
 };
 
 // One connection that receives frames or audio: an MJPEG viewer, a raw-stream viewer, an
@@ -138,6 +162,8 @@ struct HttpStats {
   std::uint64_t framesSkipped = 0;  // publish() calls dropped: kPublishBacklogFrames waiting
   std::uint64_t audioPublished = 0;  // publish_audio() calls
   std::uint64_t audioRefused = 0;    // chunks publish_audio() refused (invalid)
+  std::uint64_t outputOverflows = 0;  // connections closed at max_output_bytes
+  std::uint64_t refusedRequests = 0;  // refused by Host, token, Origin or Content-Type
 };
 
 class HttpServer {

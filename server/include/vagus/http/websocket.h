@@ -1,45 +1,42 @@
-// The pieces of RFC 6455 the HTTP server needs: SHA-1 (RFC 3174), base64 (RFC 4648), the
-// Sec-WebSocket-Accept key and frame encoding/decoding for text, close, ping and pong.
+// The WebSocket side of the HTTP server on Boost.Beast (RFC 6455, version 13, no extensions):
+// the stream type and the one configuration both the server and the fuzz target use. Beast
+// does the handshake, the framing, masking, control-frame rules (a fragmented control frame
+// or one over 125 bytes fails the connection with 1002), UTF-8 validation of text messages
+// (1007), the message limit (1009), and answers pings itself: a pong waits for the write in
+// progress and the next frame is not read before it is sent, so unread pings cost nothing.
 #pragma once
 
-#include <array>
+#include <chrono>
 #include <cstddef>
-#include <cstdint>
-#include <optional>
-#include <span>
-#include <string>
-#include <string_view>
-#include <vector>
+
+#include <boost/beast/http/field.hpp>
+#include <boost/beast/websocket.hpp>
 
 namespace vagus::http {
 
-std::array<std::uint8_t, 20> sha1(std::string_view data);
-std::string base64_encode(std::span<const std::uint8_t> data);
-// base64(sha1(key + "258EAFA5-E914-47DA-95CA-C5AB0DC85B11")), RFC 6455 section 4.2.2.
-std::string websocket_accept_key(std::string_view client_key);
+// How long a WebSocket's opening handshake may take. (Beast does not time the closing one: the
+// server closes a WebSocket that has stopped being open within a second, see http_server.cpp.)
+inline constexpr double kWsHandshakeSeconds = 2.0;
 
-enum class WsOpcode : std::uint8_t { Continuation = 0, Text = 1, Binary = 2, Close = 8,
-                                     Ping = 9, Pong = 10 };
+// No permessage-deflate: nothing negotiates it, and it is less code to trust.
+template <class NextLayer>
+using WsStream = boost::beast::websocket::stream<NextLayer, false>;
 
-// A single unfragmented server frame (FIN set, unmasked, as servers must send).
-std::vector<std::uint8_t> websocket_frame(WsOpcode opcode, std::string_view payload);
-
-// The header of such a frame (2, 4 or 10 bytes) for a payload of `payload_bytes` sent after it
-// from elsewhere, so a large binary payload is never copied into the frame.
-std::vector<std::uint8_t> websocket_frame_header(WsOpcode opcode, std::uint64_t payload_bytes);
-
-struct WsFrame {
-  bool fin = true;
-  WsOpcode opcode = WsOpcode::Text;
-  std::string payload;  // unmasked
-  std::size_t frameBytes = 0;  // how much of the input the frame took
-};
-
-// Decodes one frame from the start of `data`. nullopt with *incomplete = true when more bytes
-// are needed; nullopt with *incomplete = false for a protocol error (an unmasked client frame
-// when `require_mask`, a payload over `max_payload`, a reserved opcode or RSV bit).
-std::optional<WsFrame> decode_websocket_frame(std::span<const std::uint8_t> data,
-                                              bool require_mask, std::size_t max_payload,
-                                              bool* incomplete);
+template <class NextLayer>
+void configure_websocket(WsStream<NextLayer>& ws, std::size_t max_message_bytes) {
+  namespace websocket = boost::beast::websocket;
+  ws.read_message_max(max_message_bytes);
+  // Each message goes out as one frame, its payload straight from the shared buffer.
+  ws.auto_fragment(false);
+  websocket::stream_base::timeout t{};
+  t.handshake_timeout = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(kWsHandshakeSeconds));
+  t.idle_timeout = websocket::stream_base::none();
+  t.keep_alive_pings = false;
+  ws.set_option(t);
+  ws.set_option(websocket::stream_base::decorator([](websocket::response_type& r) {
+    r.set(boost::beast::http::field::server, "vagusd");
+  }));
+}
 
 }  // namespace vagus::http
