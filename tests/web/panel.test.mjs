@@ -8,7 +8,7 @@
 // /usr/bin/chromium), VAGUS_WEB_TEST_KEEP=1 keeps the temporary folder.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import net from 'node:net';
 import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
@@ -542,5 +542,34 @@ test('the BML log replays the session on another daemon; the exported clip loads
     }
   } finally {
     await stopDaemon(replay);
+  }
+});
+
+// A daemon with a token (docs/HTTP.md, "Who may ask"): the panel opened with ?token= passes it
+// on, and a request without it is refused. Skipped by a vagusd that takes no --token.
+const help = existsSync(vagusd) ? spawnSync(vagusd, ['--help'], { encoding: 'utf8' }) : null;
+const tokenSkip = skip || (!help || !`${help.stdout}${help.stderr}`.includes('--token') ? 'this vagusd takes no --token' : false);
+test('opened with ?token= the panel works against a daemon with a token', { skip: tokenSkip }, async () => {
+  const token = 'panel-test-token';
+  const d = await startDaemon(['--virtual-time', '--bml-port', '0', '--http-port', '0', '--web-root', 'clients/web',
+    '--render-size', '320x240', '--output-dir', path.join(tmp, 'out-token'), '--token', token]);
+  const tokenPage = await browser.newPage({ viewport: { width: 1400, height: 1100 } });
+  try {
+    const base = `http://127.0.0.1:${d.ports['http-port']}`;
+    assert.equal((await fetch(`${base}/status`)).status, 401, 'no token: refused');
+    await tokenPage.goto(`${base}/?token=${token}`);
+    await waitFor('the WebSocket', async () => /connected/.test(await tokenPage.textContent('#connection')));
+    await waitFor('the live image', () => tokenPage.$eval('#live', (img) => img.complete && img.naturalWidth === 320));
+    const got = await tokenPage.evaluate(async () => {
+      const { Connection } = await import('/js/connection.js');
+      const lines = [];
+      const c = new Connection('', { onLine: (l) => lines.push(l) });
+      await c.send('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="token_check"/>');
+      return lines;
+    });
+    assert.ok(got.some((l) => l.includes('id="token_check:end"')), got.join('\n'));
+  } finally {
+    await tokenPage.close();
+    await stopDaemon(d);
   }
 });

@@ -3,13 +3,30 @@
 // everything it hears (status JSON, `state` JSON at kStateRate, the feedback lines of what
 // this socket sent). Without a WebSocket, documents go through POST /bml, whose answer holds
 // the feedback lines once the block has ended.
+//
+// A daemon with a token (docs/HTTP.md, "Who may ask") is opened as /?token=TOKEN: the panel
+// reads it from its own URL and passes it on everything it asks for (the WebSocket URL, the
+// POST fallback, /status, the image and stream URLs through withToken).
 
 export const kStateRate = 20;           // state messages per second asked of the daemon
 export const kReconnectSeconds = 2;     // wait before reopening a closed WebSocket
 
+// The token in the page's URL (?token=...), or '' without one.
+export function pageToken() {
+  if (typeof window === 'undefined' || !window.location) return '';
+  return new URLSearchParams(window.location.search).get('token') || '';
+}
+
+// `url` with the page's token added to its query (unchanged without a token).
+export function withToken(url, token = pageToken()) {
+  if (!token) return url;
+  return url + (url.includes('?') ? '&' : '?') + 'token=' + encodeURIComponent(token);
+}
+
 export class Connection {
-  constructor(base = '', { onLine, onStatus, onState, onOpen, onClose } = {}) {
+  constructor(base = '', { onLine, onStatus, onState, onOpen, onClose, token = pageToken() } = {}) {
     this.base = base;  // '' = the page's own origin
+    this.token = token;
     this.handlers = { onLine, onStatus, onState, onOpen, onClose };
     this.ws = null;
     this.open = false;
@@ -19,7 +36,7 @@ export class Connection {
 
   wsUrl() {
     const origin = this.base || window.location.origin;
-    return origin.replace(/^http/, 'ws') + `/ws?state=${kStateRate}`;
+    return withToken(origin.replace(/^http/, 'ws') + `/ws?state=${kStateRate}`, this.token);
   }
 
   connect() {
@@ -62,15 +79,20 @@ export class Connection {
       this.ws.send(text);
       return true;
     }
-    const r = await fetch(`${this.base}/bml`, { method: 'POST', body: text, headers: { 'Content-Type': 'text/xml' } });
+    // text/xml: the daemon refuses the types a foreign page could send without a preflight.
+    const r = await fetch(`${this.base}/bml`, { method: 'POST', body: text, headers: this.headers({ 'Content-Type': 'text/xml' }) });
     const body = await r.text();
     for (const line of body.split('\n')) if (line.trim()) this.handlers.onLine?.(line.trim());
     if (!r.ok) throw new Error(`POST /bml: HTTP ${r.status}`);
     return false;
   }
 
+  headers(extra = {}) {
+    return this.token ? { ...extra, 'X-Vagus-Token': this.token } : extra;
+  }
+
   async status() {
-    const r = await fetch(`${this.base}/status`, { cache: 'no-store' });
+    const r = await fetch(`${this.base}/status`, { cache: 'no-store', headers: this.headers() });
     if (!r.ok) throw new Error(`GET /status: HTTP ${r.status}`);
     return r.json();
   }

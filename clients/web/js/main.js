@@ -5,7 +5,7 @@
 import * as bml from './bml.js';
 import { clipToBml } from './clip.js';
 import { AU_GROUPS, EFFECTOR_LABELS, PLOT_SERIES } from './catalog.js';
-import { Connection } from './connection.js';
+import { Connection, withToken } from './connection.js';
 import { SessionLog } from './session_log.js';
 import { StatePlot } from './plot.js';
 import { TimelineView } from './timeline_view.js';
@@ -155,9 +155,9 @@ function startLiveView() {
   img.addEventListener('error', () => {
     if (polling) return;
     // No MJPEG (or it broke): poll stills instead, while the daemon renders at all.
-    polling = setInterval(() => { if (daemon.rendering) img.src = `/frame.jpg?t=${Date.now()}`; }, kFramePollMs);
+    polling = setInterval(() => { if (daemon.rendering) img.src = withToken(`/frame.jpg?t=${Date.now()}`); }, kFramePollMs);
   });
-  img.src = '/stream.mjpg';
+  img.src = withToken('/stream.mjpg');
 }
 
 // ---- the pose: sliders ------------------------------------------------------------------------
