@@ -7,6 +7,8 @@
 #include <limits>
 #include <system_error>
 
+#include "vagus/utf8.h"
+
 namespace vagus::bml::lexical {
 
 namespace {
@@ -92,7 +94,15 @@ bool is_identifier(std::string_view text) {
       return false;
     }
   }
-  return true;
+  return valid_utf8(text);
+}
+
+std::string quoted(std::string_view text) {
+  if (text.size() <= kMaxQuotedBytes) return "'" + std::string(text) + "'";
+  std::size_t cut = kMaxQuotedBytes;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  return "'" + std::string(text.substr(0, cut)) + "...' (" + std::to_string(text.size()) +
+         " bytes)";
 }
 
 std::string to_upper(std::string_view text) {

@@ -26,7 +26,15 @@ std::optional<int> parse_index(std::string_view text);
 // An NCName-like identifier, as xs:ID allows it: a letter, '_' or a non-ASCII byte first,
 // then letters, digits, '_', '-', '.' or non-ASCII bytes. No ':' and no whitespace, so that
 // ids can be named in sync references.
+// Well-formed UTF-8 is required too: ids are echoed in feedback.
 bool is_identifier(std::string_view text);
+
+// Longest part of a value that a message quotes; longer values are cut (at a character
+// boundary) and marked, so that a warning never echoes a whole hostile document.
+inline constexpr std::size_t kMaxQuotedBytes = 80;
+
+// 'text' for messages, cut to kMaxQuotedBytes.
+std::string quoted(std::string_view text);
 
 std::string to_upper(std::string_view text);
 bool iequals(std::string_view a, std::string_view b);

@@ -8,20 +8,28 @@
 // "block:behaviour" (or "block" when no behaviour id is known); the rest of the block still
 // parses. Only a document that cannot be performed at all gives no Block: not XML, root not
 // <bml>, no usable block id, over a limit, or a <required> part that had to be dropped.
+//
+// The parser runs on the daemon's clock thread, so its work is linear in the document: every
+// element's namespace scope is built once from its own attributes, duplicate attributes are
+// found with a hash set, and a limit (ast.h) ends the parse as soon as it is exceeded.
 #include <pugixml.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <map>
 #include <set>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
 #include "lexical.h"
 #include "vagus/bml/ast.h"
+#include "vagus/utf8.h"
 #include "vocabulary.h"
 
 namespace vagus::bml {
@@ -29,6 +37,7 @@ namespace vagus::bml {
 namespace {
 
 namespace voc = vocabulary;
+using lexical::quoted;
 using lexical::trim;
 
 constexpr std::string_view kXmlNamespace = "http://www.w3.org/XML/1998/namespace";
@@ -57,30 +66,6 @@ bool is_namespace_declaration(const QName& name) {
   return (name.prefix.empty() && name.local == "xmlns") || name.prefix == "xmlns";
 }
 
-// The namespace bound to `prefix` at `node` (XML Namespaces 1.0: the nearest declaration on
-// the node or an ancestor). nullopt when the prefix is undeclared. An unprefixed name with no
-// default namespace in scope is in no namespace: "".
-std::optional<std::string_view> namespace_of(pugi::xml_node node, std::string_view prefix) {
-  if (prefix == "xml") return kXmlNamespace;
-  // Compared in place rather than by building "xmlns:prefix": this runs for every element
-  // and prefixed attribute, and allocation would dominate the parse of a small block.
-  auto declares = [prefix](const char* name) {
-    if (name[0] != 'x' || std::strncmp(name, "xmlns", 5) != 0) return false;
-    if (prefix.empty()) return name[5] == '\0';
-    return name[5] == ':' && std::string_view(name + 6) == prefix;
-  };
-  for (pugi::xml_node n = node; n && n.type() == pugi::node_element; n = n.parent()) {
-    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
-      if (!declares(a.name())) continue;
-      const std::string_view uri(a.value());
-      if (uri.empty() && !prefix.empty()) return std::nullopt;  // not a legal binding
-      return uri;
-    }
-  }
-  if (prefix.empty()) return std::string_view();
-  return std::nullopt;
-}
-
 // BML without any namespace is read as core BML: many clients omit xmlns, and nothing else
 // could be meant by an unqualified <bml>. The schema in bml_schema/ requires the namespace.
 NsClass classify(std::string_view uri) {
@@ -89,8 +74,6 @@ NsClass classify(std::string_view uri) {
   if (uri == kVagusNamespace) return NsClass::Vagus;
   return NsClass::Foreign;
 }
-
-std::string quoted(std::string_view text) { return "'" + std::string(text) + "'"; }
 
 std::string join(std::span<const std::string_view> names, std::string_view separator = ", ") {
   std::string out;
@@ -139,6 +122,17 @@ struct OwnAttribute {
   bool extension = false;
 };
 
+// A limit of ast.h was exceeded: the parse ends at once and the document is refused.
+struct Refusal {
+  std::string description;
+};
+
+// XML 1.0 text: well-formed UTF-8 without the C0 controls it forbids (tab, LF and CR are
+// allowed where `whitespace`). pugixml checks neither, and these strings reach feedback.
+bool is_xml_text(std::string_view text, bool whitespace) {
+  return valid_utf8(text) && !has_control_characters(text, whitespace);
+}
+
 class Parser {
  public:
   explicit Parser(std::string_view xml) : xml_(xml) {}
@@ -163,6 +157,11 @@ class Parser {
       final_warning(find_block_id_in_text(xml_),
                     "not well-formed XML" + (at > 0 ? " at line " + std::to_string(at) : "") +
                         ": " + parsed.description() + ": block not performed");
+      return std::move(result_);
+    }
+
+    if (std::optional<std::string> bad = check_document(document)) {
+      final_warning(find_block_id_in_text(xml_), std::move(*bad) + ": block not performed");
       return std::move(result_);
     }
 
@@ -211,12 +210,11 @@ class Parser {
     std::size_t children = 0;
     for (pugi::xml_node child = root.first_child(); child; child = child.next_sibling()) ++children;
     block_.behaviours.reserve(std::min(children, kMaxParsedBehaviours));
-    parse_block_attributes(root);
-    parse_children(root, /*required=*/false);
-
-    if (too_many_) {
-      final_warning(block_.id, "block has more than " + std::to_string(kMaxParsedBehaviours) +
-                                   " behaviours: block not performed");
+    try {
+      parse_block_attributes(root);
+      parse_children(root, /*required=*/false);
+    } catch (Refusal& refusal) {
+      final_warning(block_.id, std::move(refusal.description) + ": block not performed");
       return std::move(result_);
     }
     if (!required_failures_.empty()) {
@@ -276,11 +274,124 @@ class Parser {
     if (required) required_failures_.push_back(std::move(what));
   }
 
+  // ---- the whole document, before anything is read --------------------------------------
+
+  // Every name, attribute value and text of the document must be XML 1.0 text, and no element
+  // may have more than kMaxAttributesPerElement attributes; the first violation, or nullopt.
+  // One pass without recursion: the nesting depth of the document does not matter here.
+  std::optional<std::string> check_document(const pugi::xml_document& document) const {
+    auto at = [this](pugi::xml_node node) {
+      const int line = line_of(node);
+      return line > 0 ? " at line " + std::to_string(line) : std::string();
+    };
+    pugi::xml_node node = document.first_child();
+    while (node) {
+      if (node.type() == pugi::node_element) {
+        if (!is_xml_text(node.name(), false)) {
+          return "not well-formed XML" + at(node) +
+                 ": an element name is not UTF-8 text (XML 1.0 characters)";
+        }
+        const std::string label = "<" + std::string(node.name()) + ">";
+        std::size_t count = 0;
+        for (pugi::xml_attribute a = node.first_attribute(); a; a = a.next_attribute()) {
+          if (++count > kMaxAttributesPerElement) {
+            return label + at(node) + " has more than " +
+                   std::to_string(kMaxAttributesPerElement) +
+                   " attributes (kMaxAttributesPerElement)";
+          }
+          if (!is_xml_text(a.name(), false)) {
+            return "not well-formed XML" + at(node) + ": an attribute name of " + label +
+                   " is not UTF-8 text (XML 1.0 characters)";
+          }
+          if (!is_xml_text(a.value(), true)) {
+            return "not well-formed XML" + at(node) + ": the value of " + quoted(a.name()) +
+                   " of " + label +
+                   " is not UTF-8 text or holds a control character (XML 1.0 characters)";
+          }
+        }
+      } else if (!is_xml_text(node.value(), true)) {
+        return "not well-formed XML" + at(node) +
+               ": text that is not UTF-8 or holds a control character (XML 1.0 characters)";
+      }
+      if (pugi::xml_node child = node.first_child()) {
+        node = child;
+        continue;
+      }
+      while (node && !node.next_sibling()) node = node.parent();
+      if (node) node = node.next_sibling();
+    }
+    return std::nullopt;
+  }
+
+  // ---- namespaces and xml:lang -------------------------------------------------------------
+
+  // What an element's attributes declare for itself and its descendants. Elements that
+  // declare nothing share their parent's scope, so a lookup walks only the declaring ancestors.
+  struct Scope {
+    const Scope* parent = nullptr;
+    // prefix ("" for the default namespace) -> URI, sorted by prefix; the first declaration
+    // of a prefix wins when an element repeats it.
+    std::vector<std::pair<std::string_view, std::string_view>> prefixes;
+    const char* lang = nullptr;  // xml:lang of the declaring element, when it has one
+    pugi::xml_node lang_element;
+  };
+
+  // The scope in force at `node` (nullptr at the document), built once per element.
+  const Scope* scope_of(pugi::xml_node node) {
+    std::vector<pugi::xml_node> pending;  // ancestors without a scope yet, innermost first
+    const Scope* scope = nullptr;
+    for (pugi::xml_node n = node; n && n.type() == pugi::node_element; n = n.parent()) {
+      const auto it = scopes_.find(n.internal_object());
+      if (it != scopes_.end()) {
+        scope = it->second;
+        break;
+      }
+      pending.push_back(n);
+    }
+    for (auto it = pending.rbegin(); it != pending.rend(); ++it) {
+      Scope own{scope, {}, nullptr, {}};
+      for (pugi::xml_attribute a = it->first_attribute(); a; a = a.next_attribute()) {
+        const char* name = a.name();
+        if (std::strncmp(name, "xmlns", 5) == 0 &&
+            (name[5] == '\0' || (name[5] == ':' && name[6] != '\0'))) {
+          own.prefixes.emplace_back(name[5] == '\0' ? std::string_view() : name + 6, a.value());
+        } else if (!own.lang && std::strcmp(name, "xml:lang") == 0) {
+          own.lang = a.value();
+          own.lang_element = *it;
+        }
+      }
+      if (!own.prefixes.empty() || own.lang) {
+        std::stable_sort(own.prefixes.begin(), own.prefixes.end(),
+                         [](const auto& x, const auto& y) { return x.first < y.first; });
+        scope = &scope_storage_.emplace_back(std::move(own));
+      }
+      scopes_.emplace(it->internal_object(), scope);
+    }
+    return scope;
+  }
+
+  // The namespace bound to `prefix` at `node` (XML Namespaces 1.0: the nearest declaration on
+  // the node or an ancestor). nullopt when the prefix is undeclared. An unprefixed name with no
+  // default namespace in scope is in no namespace: "".
+  std::optional<std::string_view> namespace_of(pugi::xml_node node, std::string_view prefix) {
+    if (prefix == "xml") return kXmlNamespace;
+    for (const Scope* s = scope_of(node); s; s = s->parent) {
+      const auto it = std::lower_bound(
+          s->prefixes.begin(), s->prefixes.end(), prefix,
+          [](const auto& entry, std::string_view p) { return entry.first < p; });
+      if (it == s->prefixes.end() || it->first != prefix) continue;
+      if (it->second.empty() && !prefix.empty()) return std::nullopt;  // not a legal binding
+      return it->second;
+    }
+    if (prefix.empty()) return std::string_view();
+    return std::nullopt;
+  }
+
   // ---- attributes ----------------------------------------------------------------------
 
   // The value of an attribute of the element's own namespace (unprefixed, or prefixed with
   // a prefix bound to the element's namespace); "" when absent.
-  static std::string_view own_attribute(pugi::xml_node element, std::string_view local) {
+  std::string_view own_attribute(pugi::xml_node element, std::string_view local) {
     for (pugi::xml_attribute a : element.attributes()) {
       const QName name = split_name(a.name());
       if (name.local != local || is_namespace_declaration(name)) continue;
@@ -309,6 +420,9 @@ class Parser {
     std::size_t count = 0;
     for (pugi::xml_attribute a = element.first_attribute(); a; a = a.next_attribute()) ++count;
     result.reserve(count);
+    // Local names taken so far, own and vg: apart: a hash set keeps this linear.
+    std::unordered_set<std::string_view> taken, taken_extension;
+    taken.reserve(count);
     for (pugi::xml_attribute a : element.attributes()) {
       const QName name = split_name(a.name());
       if (is_namespace_declaration(name)) continue;
@@ -323,10 +437,9 @@ class Parser {
         if (*ns == kXmlNamespace) continue;  // xml:lang, xml:space: markup, not behaviour
         if (keep_vagus && *ns == kVagusNamespace && (own.empty() || own == kCoreNamespace)) {
           // Kept for the behaviour's spec to accept or refuse (see parse_behaviour).
-          const bool again = std::any_of(result.begin(), result.end(), [&](const OwnAttribute& o) {
-            return o.extension && o.local == name.local;
-          });
-          if (!again) result.push_back({name.local, a.value(), true});
+          if (taken_extension.insert(name.local).second) {
+            result.push_back({name.local, a.value(), true});
+          }
           continue;
         }
         if (*ns != own) {
@@ -336,10 +449,7 @@ class Parser {
           continue;
         }
       }
-      const bool repeated = std::any_of(result.begin(), result.end(), [&](const OwnAttribute& o) {
-        return !o.extension && o.local == name.local;
-      });
-      if (repeated) {
+      if (!taken.insert(name.local).second) {
         notes.push_back({WarningType::ParsingFailure,
                          "attribute " + quoted(name.local) + " of " + label +
                              " is given twice: the first is used"});
@@ -582,8 +692,8 @@ class Parser {
     }
     for (Note& note : notes) warn(note.type, wid, line, std::move(note.text));
     if (++behaviours_seen_ > kMaxParsedBehaviours) {
-      too_many_ = true;
-      return;
+      throw Refusal{"block has more than " + std::to_string(kMaxParsedBehaviours) +
+                    " behaviours"};
     }
 
     Behaviour behaviour;
@@ -705,14 +815,14 @@ class Parser {
 
   // True when `child` is a core element named `local` (BML's own structure inside behaviours
   // is unprefixed core, or in the parent's namespace).
-  static bool is_core_child(pugi::xml_node child, std::string_view local) {
+  bool is_core_child(pugi::xml_node child, std::string_view local) {
     const QName name = split_name(child.name());
     if (name.local != local) return false;
     const std::optional<std::string_view> ns = namespace_of(child, name.prefix);
     return ns && classify(*ns) == NsClass::Core;
   }
 
-  static bool is_core_element(pugi::xml_node child) {
+  bool is_core_element(pugi::xml_node child) {
     const QName name = split_name(child.name());
     const std::optional<std::string_view> ns = namespace_of(child, name.prefix);
     return ns && classify(*ns) == NsClass::Core;
@@ -734,13 +844,12 @@ class Parser {
   // The language of a speech: xml:lang on the element or the nearest ancestor (XML scoping:
   // <speech>, <required>, <bml>), kept lower-cased as attributes["xml:lang"] for the voice.
   void speech_language(pugi::xml_node element, Behaviour& behaviour, const std::string& wid) {
-    for (pugi::xml_node n = element; n && n.type() == pugi::node_element; n = n.parent()) {
-      pugi::xml_attribute lang = n.attribute("xml:lang");
-      if (!lang) continue;
-      std::string tag(lexical::trim(lang.value()));
+    for (const Scope* s = scope_of(element); s; s = s->parent) {
+      if (!s->lang) continue;
+      std::string tag(lexical::trim(s->lang));
       if (tag.empty()) return;  // xml:lang="": language explicitly unknown, the default voice
       if (!is_language_tag(tag)) {
-        warn(WarningType::ParsingFailure, wid, line_of(n),
+        warn(WarningType::ParsingFailure, wid, line_of(s->lang_element),
              "xml:lang=" + quoted(tag) + " is not a language tag (BCP 47, <= " +
                  std::to_string(kMaxLanguageTagBytes) + " characters): the default voice is used");
         return;
@@ -817,6 +926,13 @@ class Parser {
           std::size_t j = i;
           while (j < text.size() && !lexical::is_space(text[j])) ++j;
           if (j > i) {
+            speech_bytes_ += j - i;
+            if (speech_bytes_ > kMaxSpeechBytesPerBlock) {
+              throw Refusal{"speech text of the block exceeds " +
+                            std::to_string(kMaxSpeechBytesPerBlock) +
+                            " bytes (kMaxSpeechBytesPerBlock) at line " +
+                            std::to_string(line_of(child))};
+            }
             behaviour.speech.push_back({SpeechToken::Kind::Word, std::string(text.substr(i, j - i))});
           }
           i = j;
@@ -905,6 +1021,13 @@ class Parser {
     return any;
   }
 
+  void count_constraint_point(pugi::xml_node at) {
+    if (++constraint_points_ <= kMaxConstraintPoints) return;
+    throw Refusal{"constraints of the block name more than " +
+                  std::to_string(kMaxConstraintPoints) +
+                  " sync points (kMaxConstraintPoints) at line " + std::to_string(line_of(at))};
+  }
+
   void parse_constraint(pugi::xml_node element, bool required, std::string_view ns) {
     const int line = line_of(element);
     std::vector<Note> notes;
@@ -959,6 +1082,7 @@ class Parser {
       bool sound = true;
       const std::string_view anchor = own_attribute(child, "ref");
       if (!trim(anchor).empty()) {
+        count_constraint_point(child);
         std::string error;
         constraint.anchor = parse_time_value(anchor, &error);
         if (!constraint.anchor) {
@@ -981,6 +1105,7 @@ class Parser {
           }
           continue;
         }
+        count_constraint_point(sync);
         const std::string_view ref = own_attribute(sync, "ref");
         std::string error;
         std::optional<TimeValue> value = parse_time_value(ref, &error);
@@ -1024,8 +1149,11 @@ class Parser {
   std::map<std::string, int, std::less<>> ids_;  // id -> line of its first use
   std::vector<std::string> required_failures_;
   std::size_t behaviours_seen_ = 0;
-  bool too_many_ = false;
+  std::size_t speech_bytes_ = 0;
+  std::size_t constraint_points_ = 0;
   bool capped_ = false;
+  std::unordered_map<const void*, const Scope*> scopes_;  // element -> its scope
+  std::deque<Scope> scope_storage_;                        // stable addresses
 };
 
 }  // namespace

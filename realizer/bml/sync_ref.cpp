@@ -24,7 +24,7 @@ std::optional<TimeValue> fail(std::string* error, std::string message) {
   return std::nullopt;
 }
 
-std::string quoted(std::string_view text) { return "'" + std::string(text) + "'"; }
+using lexical::quoted;
 
 }  // namespace
 

@@ -140,12 +140,18 @@ TEST(Fuzz, DeepNestingAndHugeAttributes) {
   deep += "</bml>";
   check_consistent(parse_block(deep), "deep nesting");
 
-  std::string wide = "<bml id=\"b\"><speech id=\"s\"><text>";
-  for (int i = 0; i < 50000; ++i) wide += "w ";
-  wide += "</text></speech></bml>";
-  const ParseResult r = parse_block(wide);
+  // Many words: read up to kMaxSpeechBytesPerBlock, refused beyond it.
+  auto wide = [](std::size_t words) {
+    std::string xml = "<bml id=\"b\"><speech id=\"s\"><text>";
+    for (std::size_t i = 0; i < words; ++i) xml += "w ";
+    return xml + "</text></speech></bml>";
+  };
+  const ParseResult r = parse_block(wide(kMaxSpeechBytesPerBlock));
   ASSERT_TRUE(r.block);
-  EXPECT_EQ(r.block->behaviours.at(0).speech.size(), 50000u);
+  EXPECT_EQ(r.block->behaviours.at(0).speech.size(), kMaxSpeechBytesPerBlock);
+  const ParseResult over = parse_block(wide(50000));
+  EXPECT_FALSE(over.block);
+  check_consistent(over, "too many words");
 }
 
 std::string read_file(const std::filesystem::path& path) {

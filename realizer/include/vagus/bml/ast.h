@@ -100,10 +100,24 @@ struct ParseResult {
   std::vector<Warning> warnings;  // everything skipped or doubtful, in document order
 };
 
-// Limits of parse_block(), listed with the accepted vocabulary in bml_schema/README.md.
+// Limits of parse_block(), listed with the accepted vocabulary in bml_schema/README.md. The
+// parser runs on the daemon's clock thread, so each bounds the work one document can cause;
+// a document over a limit is refused (PARSING_FAILURE, no block) as soon as it is found.
 inline constexpr std::size_t kMaxDocumentBytes = 4u << 20;  // longer: PARSING_FAILURE, no block
 inline constexpr std::size_t kMaxParsedBehaviours = 4096;   // more: PARSING_FAILURE, no block
 inline constexpr std::size_t kMaxWarnings = 100;            // beyond: one summary warning
+// Attributes (namespace declarations included) on any one element. The richest BML element
+// needs a few dozen (a speech timed at its sync markers, a <bml> declaring namespaces); tens of
+// thousands are an attack on the parser. More: PARSING_FAILURE, no block.
+inline constexpr std::size_t kMaxAttributesPerElement = 256;
+// Bytes of the words of all speeches of a block. Synthesis costs time and memory in proportion
+// to the text; 16 KiB is about 2,700 words, some 18 minutes of speech, far more than a turn of
+// dialogue. More: PARSING_FAILURE, no block.
+inline constexpr std::size_t kMaxSpeechBytesPerBlock = 16u << 10;
+// Sync points named by all <constraint>s of a block (group refs and <sync ref> members). The
+// scheduler checks every constraint each time it places a behaviour; this keeps that work
+// proportional to the block's behaviours. More: PARSING_FAILURE, no block.
+inline constexpr std::size_t kMaxConstraintPoints = 4096;
 
 // Parses one BML document. Never throws on bad input: problems become warnings.
 ParseResult parse_block(std::string_view xml);
