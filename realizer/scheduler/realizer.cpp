@@ -19,6 +19,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <unordered_map>
 
 #include "vagus/bml/ast.h"
 #include "vagus/oculomotor.h"
@@ -243,14 +244,23 @@ struct Realizer::Impl {
     ctx.gazeFrom = state.gazeTarget;
     ctx.oculomotor = oculomotor.options();
     ctx.synthesizer = synthesizer.get();
-    ctx.external = [this](std::string_view blk, std::string_view beh,
-                          std::string_view sync) -> std::optional<double> {
-      for (const auto& b : blocks) {
-        if (b.tb.id != blk) continue;
-        for (const auto& tbeh : b.tb.behaviours)
-          if (tbeh.id() == beh) return tbeh.sync(sync);
-      }
-      return std::nullopt;
+    // References into other blocks go through maps built on first use: one block may hold
+    // thousands of them, into as many running blocks (maxActiveBlocks).
+    std::unordered_map<std::string_view, const TimedBlock*> blockById;
+    std::unordered_map<const TimedBlock*, std::unordered_map<std::string_view, const TimedBehaviour*>>
+        behaviourById;
+    ctx.external = [&](std::string_view blk, std::string_view beh,
+                       std::string_view sync) -> std::optional<double> {
+      if (blockById.empty())
+        for (const auto& b : blocks) blockById.emplace(b.tb.id, &b.tb);
+      const auto found = blockById.find(blk);
+      if (found == blockById.end()) return std::nullopt;
+      auto [byId, fresh] = behaviourById.try_emplace(found->second);
+      if (fresh)
+        for (const auto& tbeh : found->second->behaviours) byId->second.emplace(tbeh.id(), &tbeh);
+      const auto it = byId->second.find(beh);
+      if (it == byId->second.end()) return std::nullopt;
+      return it->second->sync(sync);
     };
     ScheduleResult r = schedule_block(block, ctx);
     for (auto& w : r.warnings) emit(client, std::move(w));

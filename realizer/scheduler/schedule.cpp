@@ -330,6 +330,27 @@ class Scheduler {
         orders_.push_back(std::move(o));
       }
     }
+    index_constraints();
+  }
+
+  // Which group members and orders each behaviour takes part in, so that placing or dropping
+  // one behaviour looks at its own constraints only, not at every constraint of the block.
+  void index_constraints() {
+    memberships_.assign(work_.size(), {});
+    ordersOf_.assign(work_.size(), {});
+    for (std::size_t g = 0; g < groups_.size(); ++g)
+      for (std::size_t m = 0; m < groups_[g].members.size(); ++m)
+        if (!groups_[g].members[m].is_fixed())
+          memberships_[groups_[g].members[m].beh].push_back({static_cast<int>(g), static_cast<int>(m)});
+    for (std::size_t o = 0; o < orders_.size(); ++o) {
+      auto involve = [&](const Term& t) {
+        if (t.is_fixed()) return;
+        auto& list = ordersOf_[t.beh];
+        if (list.empty() || list.back() != static_cast<int>(o)) list.push_back(static_cast<int>(o));
+      };
+      involve(orders_[o].anchor);
+      for (const auto& m : orders_[o].members) involve(m);
+    }
   }
 
   std::optional<Vec3f> target_position(const std::string& name) const {
@@ -432,14 +453,8 @@ class Scheduler {
     Work& w = work_[b];
     w.dropped = true;
     runWarnings_.push_back({wid(w), WarningType::ImpossibleToSchedule, why + ": behaviour dropped"});
-    for (const auto& g : groups_)
-      for (const auto& m : g.members)
-        if (m.beh == b) runConstraintFailed_[g.constraint] = true;
-    for (const auto& o : orders_) {
-      bool involved = o.anchor.beh == b;
-      for (const auto& m : o.members) involved = involved || m.beh == b;
-      if (involved) runConstraintFailed_[o.constraint] = true;
-    }
+    for (const auto& [g, m] : memberships_[b]) runConstraintFailed_[groups_[g].constraint] = true;
+    for (int o : ordersOf_[b]) runConstraintFailed_[orders_[o].constraint] = true;
   }
 
   // Fills every unknown sync point from the known ones with the default proportions.
@@ -493,10 +508,10 @@ class Scheduler {
           set(s.sync, *v, "attribute");
         }
       }
-    for (const auto& g : groups_)
-      for (const auto& m : g.members)
-        if (m.beh == b)
-          if (auto gt = group_time(g)) set(m.sync, *gt - m.offset, "synchronize");
+    for (const auto& [g, m] : memberships_[b]) {
+      const Term& member = groups_[g].members[m];
+      if (auto gt = group_time(groups_[g])) set(member.sync, *gt - member.offset, "synchronize");
+    }
     // References to the behaviour's own sync points: propagate, fixing a source from the
     // defaults when nothing else does.
     while (!selfRefs.empty()) {
@@ -548,9 +563,8 @@ class Scheduler {
   }
 
   bool waits_on_group(int b) const {
-    for (const auto& g : groups_)
-      for (const auto& m : g.members)
-        if (m.beh == b && !group_time(g)) return true;
+    for (const auto& [g, m] : memberships_[b])
+      if (!group_time(groups_[g])) return true;
     return false;
   }
 
@@ -854,6 +868,8 @@ class Scheduler {
   std::unordered_map<std::string, int> index_;
   std::vector<Group> groups_;
   std::vector<Order> orders_;
+  std::vector<std::vector<std::pair<int, int>>> memberships_;  // per behaviour: (group, member)
+  std::vector<std::vector<int>> ordersOf_;                     // per behaviour: orders it is in
   std::vector<std::pair<std::string, Vec3f>> blockTargets_;
   std::vector<Warning> forcedWarnings_;
   std::vector<Warning> runWarnings_;
