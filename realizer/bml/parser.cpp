@@ -291,21 +291,21 @@ class Parser {
           return "not well-formed XML" + at(node) +
                  ": an element name is not UTF-8 text (XML 1.0 characters)";
         }
-        const std::string label = "<" + std::string(node.name()) + ">";
+        auto label = [&] { return "<" + std::string(node.name()) + ">"; };
         std::size_t count = 0;
         for (pugi::xml_attribute a = node.first_attribute(); a; a = a.next_attribute()) {
           if (++count > kMaxAttributesPerElement) {
-            return label + at(node) + " has more than " +
+            return label() + at(node) + " has more than " +
                    std::to_string(kMaxAttributesPerElement) +
                    " attributes (kMaxAttributesPerElement)";
           }
           if (!is_xml_text(a.name(), false)) {
-            return "not well-formed XML" + at(node) + ": an attribute name of " + label +
+            return "not well-formed XML" + at(node) + ": an attribute name of " + label() +
                    " is not UTF-8 text (XML 1.0 characters)";
           }
           if (!is_xml_text(a.value(), true)) {
             return "not well-formed XML" + at(node) + ": the value of " + quoted(a.name()) +
-                   " of " + label +
+                   " of " + label() +
                    " is not UTF-8 text or holds a control character (XML 1.0 characters)";
           }
         }
@@ -336,37 +336,33 @@ class Parser {
     pugi::xml_node lang_element;
   };
 
-  // The scope in force at `node` (nullptr at the document), built once per element.
+  // The scope in force at `node` (nullptr at the document), built once per element. The
+  // parser reaches an element only through its parent, so the recursion is as deep as the
+  // parser's own (kMaxNesting), whatever the document's nesting.
   const Scope* scope_of(pugi::xml_node node) {
-    std::vector<pugi::xml_node> pending;  // ancestors without a scope yet, innermost first
-    const Scope* scope = nullptr;
-    for (pugi::xml_node n = node; n && n.type() == pugi::node_element; n = n.parent()) {
-      const auto it = scopes_.find(n.internal_object());
-      if (it != scopes_.end()) {
-        scope = it->second;
-        break;
+    if (!node || node.type() != pugi::node_element) return nullptr;
+    if (scopes_.empty()) scopes_.reserve(64);
+    const auto cached = scopes_.find(node.internal_object());
+    if (cached != scopes_.end()) return cached->second;
+    const Scope* parent = scope_of(node.parent());
+    Scope own{parent, {}, nullptr, {}};
+    for (pugi::xml_attribute a = node.first_attribute(); a; a = a.next_attribute()) {
+      const char* name = a.name();
+      if (std::strncmp(name, "xmlns", 5) == 0 &&
+          (name[5] == '\0' || (name[5] == ':' && name[6] != '\0'))) {
+        own.prefixes.emplace_back(name[5] == '\0' ? std::string_view() : name + 6, a.value());
+      } else if (!own.lang && std::strcmp(name, "xml:lang") == 0) {
+        own.lang = a.value();
+        own.lang_element = node;
       }
-      pending.push_back(n);
     }
-    for (auto it = pending.rbegin(); it != pending.rend(); ++it) {
-      Scope own{scope, {}, nullptr, {}};
-      for (pugi::xml_attribute a = it->first_attribute(); a; a = a.next_attribute()) {
-        const char* name = a.name();
-        if (std::strncmp(name, "xmlns", 5) == 0 &&
-            (name[5] == '\0' || (name[5] == ':' && name[6] != '\0'))) {
-          own.prefixes.emplace_back(name[5] == '\0' ? std::string_view() : name + 6, a.value());
-        } else if (!own.lang && std::strcmp(name, "xml:lang") == 0) {
-          own.lang = a.value();
-          own.lang_element = *it;
-        }
-      }
-      if (!own.prefixes.empty() || own.lang) {
-        std::stable_sort(own.prefixes.begin(), own.prefixes.end(),
-                         [](const auto& x, const auto& y) { return x.first < y.first; });
-        scope = &scope_storage_.emplace_back(std::move(own));
-      }
-      scopes_.emplace(it->internal_object(), scope);
+    const Scope* scope = parent;
+    if (!own.prefixes.empty() || own.lang) {
+      std::stable_sort(own.prefixes.begin(), own.prefixes.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      scope = &scope_storage_.emplace_back(std::move(own));
     }
+    scopes_.emplace(node.internal_object(), scope);
     return scope;
   }
 
@@ -420,9 +416,17 @@ class Parser {
     std::size_t count = 0;
     for (pugi::xml_attribute a = element.first_attribute(); a; a = a.next_attribute()) ++count;
     result.reserve(count);
-    // Local names taken so far, own and vg: apart: a hash set keeps this linear.
+    // Local names taken so far, own and vg: apart. A hash set keeps many attributes linear;
+    // a short scan is faster for the handful that BML elements have.
+    constexpr std::size_t kScanned = 16;
     std::unordered_set<std::string_view> taken, taken_extension;
-    taken.reserve(count);
+    auto take = [&](std::unordered_set<std::string_view>& set, std::string_view local,
+                    bool extension) {
+      if (count > kScanned) return set.insert(local).second;
+      return std::none_of(result.begin(), result.end(), [&](const OwnAttribute& o) {
+        return o.extension == extension && o.local == local;
+      });
+    };
     for (pugi::xml_attribute a : element.attributes()) {
       const QName name = split_name(a.name());
       if (is_namespace_declaration(name)) continue;
@@ -437,7 +441,7 @@ class Parser {
         if (*ns == kXmlNamespace) continue;  // xml:lang, xml:space: markup, not behaviour
         if (keep_vagus && *ns == kVagusNamespace && (own.empty() || own == kCoreNamespace)) {
           // Kept for the behaviour's spec to accept or refuse (see parse_behaviour).
-          if (taken_extension.insert(name.local).second) {
+          if (take(taken_extension, name.local, true)) {
             result.push_back({name.local, a.value(), true});
           }
           continue;
@@ -449,7 +453,7 @@ class Parser {
           continue;
         }
       }
-      if (!taken.insert(name.local).second) {
+      if (!take(taken, name.local, false)) {
         notes.push_back({WarningType::ParsingFailure,
                          "attribute " + quoted(name.local) + " of " + label +
                              " is given twice: the first is used"});

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "bml_test_util.h"
+#include "hostile_bml.h"
 #include "vagus/utf8.h"
 
 namespace vagus::bml {
@@ -18,28 +19,9 @@ using test::contains;
 using test::dump;
 using test::find_behaviour;
 using test::find_sync;
+using vagus::test::many_attributes;
 
 constexpr WarningType kParsing = WarningType::ParsingFailure;
-
-// `n` attributes on one <wait>, or spread over elements of 20 prefixed attributes each, every
-// prefix declared on <bml> (as bench/parse.cpp's hostile documents).
-std::string many_attributes(int n, bool spread) {
-  std::string xml = "<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"b\"";
-  if (!spread) {
-    xml += "><wait id=\"w\" end=\"0.2\"";
-    for (int i = 0; i < n; ++i) xml += " at" + std::to_string(i) + "=\"\"";
-    return xml + "/></bml>";
-  }
-  constexpr int kPerElement = 20;
-  for (int p = 0; p < kPerElement; ++p) xml += " xmlns:p" + std::to_string(p) + "=\"urn:x\"";
-  xml += ">";
-  for (int e = 0; e < n / kPerElement; ++e) {
-    xml += "<wait id=\"w" + std::to_string(e) + "\"";
-    for (int p = 0; p < kPerElement; ++p) xml += " p" + std::to_string(p) + ":a=\"\"";
-    xml += "/>";
-  }
-  return xml + "</bml>";
-}
 
 // Shortest of a few parses, in seconds: the least disturbed by other work on the machine.
 double parse_seconds(const std::string& xml) {
