@@ -1,11 +1,13 @@
 // Speed of the BML parser: a typical 10-behaviour block with cross references (the size of
-// one conversational turn), the sync-reference grammar alone, and a large block.
+// one conversational turn), the sync-reference grammar alone, a large block, and hostile
+// documents of the size that once stalled the clock thread (tens of thousands of attributes).
 //
 //   bench_parse --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <string>
 
+#include "../tests/support/hostile_bml.h"
 #include "vagus/bml/ast.h"
 
 namespace {
@@ -75,6 +77,24 @@ void BM_ParseChainedBlock(benchmark::State& state) {
       static_cast<double>(state.iterations()) * n, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ParseChainedBlock)->Arg(100)->Arg(1000);
+
+void BM_ParseHostileAttributes(benchmark::State& state) {
+  // N attributes on one element (refused by kMaxAttributesPerElement) or spread over N/20.
+  const std::string xml =
+      vagus::test::many_attributes(static_cast<int>(state.range(0)), state.range(1) != 0);
+  for (auto _ : state) {
+    vagus::bml::ParseResult result = vagus::bml::parse_block(xml);
+    benchmark::DoNotOptimize(result);
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * xml.size()));
+  state.counters["attributes/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * static_cast<double>(state.range(0)),
+      benchmark::Counter::kIsRate);
+}
+// Args: attributes, spread over elements (0: all on one element).
+BENCHMARK(BM_ParseHostileAttributes)
+    ->Args({10000, 0})->Args({80000, 0})->Args({10000, 1})->Args({80000, 1})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
