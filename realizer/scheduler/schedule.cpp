@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -338,6 +339,13 @@ class Scheduler {
   void index_constraints() {
     memberships_.assign(work_.size(), {});
     ordersOf_.assign(work_.size(), {});
+    groupFixed_.assign(groups_.size(), std::nullopt);
+    for (std::size_t g = 0; g < groups_.size(); ++g)
+      for (const auto& m : groups_[g].members)
+        if (m.is_fixed()) {
+          groupFixed_[g] = m.fixed;
+          break;
+        }
     for (std::size_t g = 0; g < groups_.size(); ++g)
       for (std::size_t m = 0; m < groups_[g].members.size(); ++m)
         if (!groups_[g].members[m].is_fixed())
@@ -433,11 +441,12 @@ class Scheduler {
     return point(s.source);
   }
 
-  std::optional<double> group_time(const Group& g) const {
-    for (const auto& m : g.members)
-      if (m.is_fixed()) return m.fixed;
-    for (const auto& m : g.members)
-      if (auto p = point(m)) return p;
+  std::optional<double> group_time(int gi) const {
+    const Group& g = groups_[gi];
+    // The first fixed member, else the first placed one (kept up to date by place()), so
+    // that a large group is not scanned again at every placement.
+    if (groupFixed_[gi]) return groupFixed_[gi];
+    if (firstPlaced_[gi] < g.members.size()) return point(g.members[firstPlaced_[gi]]);
     // A member whose own attribute fixes the sync point leads the group.
     for (const auto& m : g.members) {
       if (m.is_fixed() || work_[m.beh].dropped) continue;
@@ -510,7 +519,7 @@ class Scheduler {
       }
     for (const auto& [g, m] : memberships_[b]) {
       const Term& member = groups_[g].members[m];
-      if (auto gt = group_time(groups_[g])) set(member.sync, *gt - member.offset, "synchronize");
+      if (auto gt = group_time(g)) set(member.sync, *gt - member.offset, "synchronize");
     }
     // References to the behaviour's own sync points: propagate, fixing a source from the
     // defaults when nothing else does.
@@ -560,11 +569,13 @@ class Scheduler {
       return;
     }
     w.resolved = true;
+    for (const auto& [g, m] : memberships_[b])
+      firstPlaced_[g] = std::min(firstPlaced_[g], static_cast<std::size_t>(m));
   }
 
   bool waits_on_group(int b) const {
     for (const auto& [g, m] : memberships_[b])
-      if (!group_time(groups_[g])) return true;
+      if (!group_time(g)) return true;
     return false;
   }
 
@@ -572,6 +583,7 @@ class Scheduler {
   void resolve_all() {
     runWarnings_.clear();
     runConstraintFailed_.assign(block_.constraints.size(), false);
+    firstPlaced_.assign(groups_.size(), std::numeric_limits<std::size_t>::max());
     for (std::size_t i = 0; i < work_.size(); ++i) {
       work_[i].resolved = false;
       work_[i].dropped = forced_[i];
@@ -870,6 +882,8 @@ class Scheduler {
   std::vector<Order> orders_;
   std::vector<std::vector<std::pair<int, int>>> memberships_;  // per behaviour: (group, member)
   std::vector<std::vector<int>> ordersOf_;                     // per behaviour: orders it is in
+  std::vector<std::optional<double>> groupFixed_;  // per group: its first fixed member's time
+  std::vector<std::size_t> firstPlaced_;  // per group: first member whose behaviour is placed
   std::vector<std::pair<std::string, Vec3f>> blockTargets_;
   std::vector<Warning> forcedWarnings_;
   std::vector<Warning> runWarnings_;
