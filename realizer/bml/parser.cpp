@@ -48,6 +48,11 @@ constexpr std::size_t kMaxLanguageTagBytes = 35;  // longest well-formed BCP 47 
 // the stack. BML itself needs four levels: bml, required, speech, text.
 constexpr int kMaxNesting = 32;
 
+// <sync> markers in all speeches of a block. Each becomes a sync point that references and the
+// synthesiser's marks are matched against; 1,024 is one every few words at
+// kMaxSpeechBytesPerBlock. More: PARSING_FAILURE, no block.
+constexpr std::size_t kMaxSpeechSyncsPerBlock = 1024;
+
 enum class NsClass { Core, CoreExtensions, Vagus, Foreign };
 
 struct QName {
@@ -969,6 +974,12 @@ class Parser {
         warn(WarningType::ParsingFailure, wid, line,
              "<sync> id " + quoted(id) + " is used twice in the same <speech>: ignored");
       } else {
+        if (++speech_syncs_ > kMaxSpeechSyncsPerBlock) {
+          throw Refusal{"speeches of the block have more than " +
+                        std::to_string(kMaxSpeechSyncsPerBlock) +
+                        " <sync> markers (kMaxSpeechSyncsPerBlock) at line " +
+                        std::to_string(line)};
+        }
         behaviour.speech.push_back({SpeechToken::Kind::Sync, id});
       }
     }
@@ -1154,6 +1165,7 @@ class Parser {
   std::vector<std::string> required_failures_;
   std::size_t behaviours_seen_ = 0;
   std::size_t speech_bytes_ = 0;
+  std::size_t speech_syncs_ = 0;
   std::size_t constraint_points_ = 0;
   bool capped_ = false;
   std::unordered_map<const void*, const Scope*> scopes_;  // element -> its scope

@@ -160,6 +160,20 @@ TEST(Limits, SpeechTextPerBlockIsCapped) {
   EXPECT_TRUE(contains(r.warnings.back().description, "kMaxSpeechBytesPerBlock")) << dump(r);
 }
 
+TEST(Limits, SpeechSyncMarkersPerBlockAreCapped) {
+  auto speech = [](const std::string& id, std::size_t markers) {
+    std::string xml = "<speech id=\"" + id + "\"><text>a";
+    for (std::size_t i = 0; i < markers; ++i) xml += "<sync id=\"m" + std::to_string(i) + "\"/>";
+    return xml + "</text></speech>";
+  };
+  const std::size_t half = 1024 / 2;  // kMaxSpeechSyncsPerBlock, internal to the parser
+  ASSERT_TRUE(parse_block(block(speech("s1", half) + speech("s2", half))).block);
+  const ParseResult r = parse_block(block(speech("s1", half) + speech("s2", half + 1)));
+  EXPECT_FALSE(r.block);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_TRUE(contains(r.warnings.back().description, "kMaxSpeechSyncsPerBlock")) << dump(r);
+}
+
 TEST(Limits, ConstraintPointsPerBlockAreCapped) {
   std::string syncs;
   for (std::size_t i = 0; i < kMaxConstraintPoints; ++i) syncs += "<sync ref=\"w:end\"/>";
