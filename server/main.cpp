@@ -19,6 +19,7 @@
 #include "vagus/server/render_sink.h"
 #include "vagus/server/speech_stream_sink.h"
 #include "vagus/server/state_tap.h"
+#include "vagus/server/token.h"
 
 namespace {
 
@@ -116,6 +117,10 @@ int main(int argc, char** argv) {
                           {"feedbackLines", d.feedbackLines},
                           {"droppedLines", d.droppedLines},
                           {"slowClients", d.slowClients},
+                          {"pausedReads", d.pausedReads},
+                          {"refusedAuth", d.refusedAuth},
+                          {"idleClosed", d.idleClosed},
+                          {"quotaRefused", d.quotaRefused},
                           {"ticks", d.ticks}};
       if (sink) {
         auto r = sink->stats();
@@ -135,6 +140,9 @@ int main(int argc, char** argv) {
     options.bind = cl.daemon.bindAddress;
     options.port = cl.http.port;
     options.web_root = web_root(cl.http);
+    options.token = cl.daemon.token;
+    options.allow_hosts = cl.http.allowHosts;
+    options.allow_origins = cl.http.allowOrigins;
     try {
       http = std::make_unique<vagus::http::HttpServer>(daemon.io_context(), std::move(hooks),
                                                        options);
@@ -184,9 +192,29 @@ int main(int argc, char** argv) {
                cl.daemon.bindAddress.c_str(), daemon.bml_port(),
                cl.daemon.virtualTime ? "virtual" : "real", cl.daemon.realizer.characterId.c_str(),
                sink ? "on" : "off");
-  if (http)
-    std::fprintf(stderr, "vagusd: HTTP on http://%s:%u/ (panel from %s)\n",
-                 cl.daemon.bindAddress.c_str(), http->port(), web_root(cl.http).c_str());
+  if (!vagus::server::is_loopback_address(cl.daemon.bindAddress)) {
+    std::fprintf(stderr,
+                 "vagusd: ************************************************************\n"
+                 "vagusd: WARNING: listening on %s, beyond loopback. Anyone who can reach\n"
+                 "vagusd: this address and holds the token can drive the daemon and write\n"
+                 "vagusd: stills, clips and recordings under %s. The token is not\n"
+                 "vagusd: encrypted on the wire: use a trusted network or a tunnel.\n"
+                 "vagusd: ************************************************************\n",
+                 cl.daemon.bindAddress.c_str(), cl.render.outputDir.c_str());
+  }
+  if (!cl.daemon.token.empty()) {
+    const std::string file = daemon.token_file();
+    std::fprintf(stderr, "vagusd: token in force%s%s%s\n",
+                 cl.tokenGenerated ? " (generated)" : "", file.empty() ? "" : "; clients read it from ",
+                 file.c_str());
+  }
+  if (http) {
+    // Jupyter's way: the URL to open carries the token, so the panel works from a click.
+    const std::string query = cl.daemon.token.empty() ? "" : "?token=" + cl.daemon.token;
+    std::fprintf(stderr, "vagusd: HTTP on http://%s:%u/%s (panel from %s)\n",
+                 cl.daemon.bindAddress.c_str(), http->port(), query.c_str(),
+                 web_root(cl.http).c_str());
+  }
   // Machine-readable, flushed: scripts and tests started with port 0 read them.
   std::printf("bml-port=%u\n", daemon.bml_port());
   if (http) std::printf("http-port=%u\n", http->port());

@@ -1,5 +1,7 @@
 #include "vagus/server/daemon.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -27,6 +29,7 @@
 
 #include "vagus/clip.h"
 #include "vagus/feedback.h"
+#include "vagus/server/token.h"
 
 namespace vagus::server {
 namespace {
@@ -35,6 +38,15 @@ using Clock = std::chrono::steady_clock;
 using asio::ip::tcp;
 
 constexpr std::size_t kReadChunk = 64 * 1024;
+// What a connection may send before its <?vagus auth TOKEN?> line is complete: the line
+// itself, with room for leading whitespace.
+constexpr std::size_t kMaxAuthLineBytes = kMaxTokenBytes + 64;
+constexpr std::string_view kAuthPrefix = "<?vagus auth ";
+// A refused connection is closed after its warning only once what it sent meanwhile has been
+// read (closing with unread input resets the connection, and the warning may be lost), for at
+// most this long and this much.
+constexpr int kRefusedDrainMs = 500;
+constexpr std::size_t kMaxRefusedDrainBytes = std::size_t{1} << 20;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string warning_line(std::string id, bml::WarningType type, std::string text) {
@@ -66,13 +78,40 @@ struct Input {
     SinkReply,    // a TickSink's late answer to an instruction it took
     Shutdown,
   };
-  Input(Kind k, ClientId c, std::string t = {}, std::string o = {})
-      : kind(k), client(c), text(std::move(t)), owner(std::move(o)) {}
+  Input(Kind k, ClientId c, std::string t = {}, std::string o = {}, std::string q = {},
+        std::string b = {})
+      : kind(k), client(c), text(std::move(t)), owner(std::move(o)), quotaKey(std::move(q)),
+        blockId(std::move(b)) {}
   Kind kind;
   ClientId client;
   std::string text;
   std::string owner;  // Instruction: who sent it ("tcp:N", or what submit() was given)
+  std::string quotaKey;  // Document: whose share of max-active-blocks its block counts against
+  std::string blockId;   // Document: the root's id, when the framer read it
 };
+
+// Input bytes a client has waiting for the clock thread (the backpressure count).
+bool counts_as_input(Input::Kind kind) {
+  return kind == Input::Kind::Document || kind == Input::Kind::Instruction ||
+         kind == Input::Kind::Line;
+}
+
+// An auth line after the first, or on a daemon without a token, is accepted and ignored, so
+// that a client holding a token works with any daemon.
+bool is_auth_instruction(std::string_view text) {
+  return text == "auth" || text.starts_with("auth ");
+}
+
+// The peer's address as text, IPv4-mapped IPv6 written as IPv4.
+std::string peer_address(const asio::ip::tcp::socket& socket) {
+  boost::system::error_code ec;
+  auto endpoint = socket.remote_endpoint(ec);
+  if (ec) return "?";
+  auto a = endpoint.address();
+  if (a.is_v6() && a.to_v6().is_v4_mapped())
+    return asio::ip::make_address_v4(asio::ip::v4_mapped, a.to_v6()).to_string();
+  return a.to_string();
+}
 
 // What the clock thread hands back: a line for a client, or "close once flushed".
 struct Output {
@@ -87,7 +126,16 @@ struct Session {
   tcp::socket socket;
   ClientId id;
   std::string owner;
+  std::string peer;      // the peer's address
+  std::string quotaKey;  // its share of max-active-blocks: per address, or per connection on loopback
   BmlFramer framer;
+  bool authenticated = false;  // no token in force, or <?vagus auth TOKEN?> received
+  std::string preAuth;         // the auth line so far (at most kMaxAuthLineBytes)
+  std::size_t queuedBytes = 0; // framed input in the inbox, not yet taken by the clock thread
+  bool paused = false;         // not being read until queuedBytes drains
+  bool drainBeforeClose = false;  // refused mid-input: read its input away, then close
+  std::size_t liveBlocks = 0;  // as the clock thread last reported them (idle timeout)
+  Clock::time_point connected = Clock::now(), lastInput = connected;
   std::array<char, kReadChunk> readBuf{};
   std::string pending;   // lines not yet handed to the socket
   std::string inFlight;  // the write in progress
@@ -100,9 +148,23 @@ struct Session {
 }  // namespace
 
 struct Daemon::Impl {
-  explicit Impl(DaemonOptions o) : opt(std::move(o)), realizer(opt.realizer) {}
+  explicit Impl(DaemonOptions o) : opt(std::move(o)), realizer(opt.realizer) {
+    loopbackBind = is_loopback_address(opt.bindAddress);
+    blocksShare = opt.maxBlocksPerClient > 0
+                      ? opt.maxBlocksPerClient
+                      : std::max<std::size_t>(1, opt.realizer.maxActiveBlocks /
+                                                     kDefaultBlocksShareDivisor);
+    clientsPerAddress =
+        opt.maxClientsPerAddress.value_or(loopbackBind ? 0 : kDefaultMaxClientsPerAddress);
+    idleTimeout = opt.idleTimeout.value_or(loopbackBind ? 0.0 : kDefaultIdleTimeout);
+  }
 
   DaemonOptions opt;
+  // The limits in force, defaults resolved by the bind (docs/DAEMON.md, "Limits").
+  bool loopbackBind = true;
+  std::size_t blocksShare = 0;
+  std::size_t clientsPerAddress = 0;  // 0: no cap
+  double idleTimeout = 0.0;           // 0: off
 
   // ---- I/O thread -------------------------------------------------------------------------
   asio::io_context io{1};
@@ -120,6 +182,10 @@ struct Daemon::Impl {
   std::unordered_map<ClientId, ExternalCallback> externals;
   std::vector<std::function<void()>> shutdownHooks;
   asio::steady_timer hookTimer{io};
+  asio::steady_timer idleTimer{io};
+  std::size_t queuedTotal = 0;  // Session::queuedBytes of every session
+  std::unordered_map<std::string, std::size_t> connectionsByAddress;
+  std::string tokenFile;  // written by listen(), removed when run() ends
 
   // ---- handed across ------------------------------------------------------------------------
   std::mutex inMutex;
@@ -138,6 +204,14 @@ struct Daemon::Impl {
   // Blocks accepted and not yet ended, per client: a client that has stopped sending is
   // disconnected once its last block has ended and its feedback is flushed.
   std::unordered_map<ClientId, std::unordered_set<std::string>> liveBlocks;
+  // The share of max-active-blocks: live blocks per quota key (Input::quotaKey), and the key
+  // of each client with live blocks. A client that has gone keeps counting until they end.
+  std::unordered_map<std::string, std::size_t> blocksByKey;
+  std::unordered_map<ClientId, std::string> clientKey;
+  // Handed back to the I/O thread with the next batch: input bytes taken from the inbox, and
+  // the change in live blocks, per client.
+  std::unordered_map<ClientId, std::size_t> takenBytes;
+  std::unordered_map<ClientId, long long> blockDelta;
   std::unordered_set<ClientId> inputEnded;
   // Instructions taken by a TickSink and not yet answered, per client: like a live block,
   // an owed answer keeps a half-closed connection open.
@@ -158,7 +232,11 @@ struct Daemon::Impl {
   // ---- any thread ---------------------------------------------------------------------------
   std::atomic<std::size_t> clients{0}, activeBlocks{0};
   std::atomic<std::uint64_t> connections{0}, refused{0}, documents{0}, feedbackLines{0},
-      droppedLines{0}, slowClients{0}, ticks{0};
+      droppedLines{0}, slowClients{0}, ticks{0}, pausedReads{0}, refusedAuth{0}, idleClosed{0},
+      quotaRefused{0};
+  // Set by begin_shutdown(), read by the clock thread between inputs: a backlog in hand is
+  // not performed once shutdown has begun.
+  std::atomic<bool> shutdownRequested{false};
   std::atomic<double> clockTime{0.0};
 
   void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
@@ -169,6 +247,11 @@ struct Daemon::Impl {
     boost::system::error_code ec;
     auto address = asio::ip::make_address(opt.bindAddress, ec);
     if (ec) return "bad bind address '" + opt.bindAddress + "': " + ec.message();
+    if (!opt.token.empty()) {
+      if (auto problem = token_problem(opt.token); !problem.empty()) return "--token: " + problem;
+    } else if (!loopbackBind) {
+      return protected_mode_refusal(opt.bindAddress);
+    }
     tcp::endpoint endpoint(address, opt.bmlPort);
     if (acceptor.is_open()) acceptor.close(ec);
     acceptor.open(endpoint.protocol(), ec);
@@ -182,7 +265,31 @@ struct Daemon::Impl {
              ec.message();
     }
     boundPort = acceptor.local_endpoint().port();
+    if (opt.handleSignals) {
+      // From here on, before run(): a signal right after bml-port=N is printed is queued by
+      // the signal_set, not fatal.
+      signals.add(SIGINT, ec);
+      signals.add(SIGTERM, ec);
+    }
+    if (!opt.token.empty() && opt.tokenFilePath != "-" && tokenFile.empty()) {
+      std::string path = opt.tokenFilePath.empty() ? token_file_path(boundPort) : opt.tokenFilePath;
+      if (path.empty()) {
+        log("no XDG_RUNTIME_DIR or HOME: the token is in no file; clients need --token or " +
+            std::string(kTokenEnvironment));
+      } else if (auto error = write_token_file(path, opt.token); !error.empty()) {
+        log("token file not written (" + error + "); clients need --token or " +
+            std::string(kTokenEnvironment));
+      } else {
+        tokenFile = path;
+      }
+    }
     return {};
+  }
+
+  void remove_token_file() {
+    if (tokenFile.empty()) return;
+    ::unlink(tokenFile.c_str());
+    tokenFile.clear();
   }
 
   void accept() {
@@ -196,29 +303,39 @@ struct Daemon::Impl {
       ++connections;
       boost::system::error_code ignored;
       socket.set_option(tcp::no_delay(true), ignored);
+      const std::string peer = peer_address(socket);
       if (sessions.size() >= opt.maxClients) {
-        refuse(std::move(socket));
+        refuse(std::move(socket), "too many clients (max-clients=" +
+                                      std::to_string(opt.maxClients) + "): connection closed");
+      } else if (clientsPerAddress > 0 && connectionsByAddress[peer] >= clientsPerAddress) {
+        refuse(std::move(socket), "too many connections from " + peer +
+                                      " (max-clients-per-address=" +
+                                      std::to_string(clientsPerAddress) + "): connection closed");
       } else {
         auto s = std::make_shared<Session>(std::move(socket), nextClient++,
                                            FramerOptions{.maxDocumentBytes = opt.maxDocumentBytes});
+        s->peer = peer;
+        // On loopback every local program shares one address: each connection has its own
+        // share there. Beyond, a peer gets one share however often it reconnects.
+        s->quotaKey = is_loopback_address(peer) ? s->owner : "address:" + peer;
+        s->authenticated = opt.token.empty();
+        ++connectionsByAddress[peer];
         sessions.emplace(s->id, s);
         clients = sessions.size();
-        if (opt.logConnections) log("client " + std::to_string(s->id) + " connected");
+        if (opt.logConnections)
+          log("client " + std::to_string(s->id) + " connected from " + peer);
         read(s);
       }
       accept();
     });
   }
 
-  void refuse(tcp::socket socket) {
+  void refuse(tcp::socket socket, const std::string& why) {
     ++refused;
     auto sock = std::make_shared<tcp::socket>(std::move(socket));
     auto line = std::make_shared<std::string>(
-        warning_line("", bml::WarningType::CannotCreateBehavior,
-                     "too many clients (max-clients=" + std::to_string(opt.maxClients) +
-                         "): connection closed") +
-        "\n");
-    if (opt.logConnections) log("connection refused: max-clients reached");
+        warning_line("", bml::WarningType::CannotCreateBehavior, why) + "\n");
+    if (opt.logConnections) log("connection refused: " + why);
     asio::async_write(*sock, asio::buffer(*line), [sock, line](boost::system::error_code, std::size_t) {
       boost::system::error_code ignored;
       sock->shutdown(tcp::socket::shutdown_both, ignored);
@@ -229,28 +346,176 @@ struct Daemon::Impl {
   void read(const std::shared_ptr<Session>& s) {
     s->socket.async_read_some(
         asio::buffer(s->readBuf), [this, s](boost::system::error_code ec, std::size_t n) {
-          if (s->closed) return;
+          // closeAfterFlush: refused or idle, or shutting down; what it sends now is not read.
+          if (s->closed || s->closeAfterFlush) return;
           if (ec) {
             end_of_input(s, ec);
             return;
           }
+          s->lastInput = Clock::now();
           if (!stopping) {
+            std::string_view data(s->readBuf.data(), n);
+            std::string afterAuth;
+            if (!s->authenticated) {
+              if (!authenticate(s, data, afterAuth)) {
+                if (!s->closeAfterFlush) read(s);  // the auth line is not complete yet
+                return;
+              }
+              data = afterAuth;
+            }
             frames.clear();
-            s->framer.feed(std::string_view(s->readBuf.data(), n), frames);
-            hand_over(s->id, frames, s->owner);
+            s->framer.feed(data, frames);
+            std::size_t bytes = hand_over(s->id, frames, s->owner, s->quotaKey);
+            s->queuedBytes += bytes;
+            queuedTotal += bytes;
+          }
+          if (input_full(*s)) {
+            // Backpressure: the socket is read again once the clock thread has taken enough
+            // (input_taken); meanwhile TCP's own flow control holds the client.
+            s->paused = true;
+            ++pausedReads;
+            return;
           }
           read(s);
         });
   }
 
-  void hand_over(ClientId client, std::vector<Frame>& list, const std::string& owner) {
-    if (list.empty()) return;
+  bool input_full(const Session& s) const {
+    return s.queuedBytes >= opt.maxInputQueueBytes || queuedTotal >= opt.maxTotalInputBytes;
+  }
+
+  // Posted by the clock thread: what it took from the inbox and how the live blocks changed.
+  void input_taken(const std::unordered_map<ClientId, std::size_t>& taken,
+                   const std::unordered_map<ClientId, long long>& blocks) {
+    for (const auto& [id, bytes] : taken) {
+      auto it = sessions.find(id);
+      if (it == sessions.end()) continue;  // its bytes left queuedTotal when it closed
+      std::size_t n = std::min(bytes, it->second->queuedBytes);
+      it->second->queuedBytes -= n;
+      queuedTotal -= std::min(n, queuedTotal);
+    }
+    for (const auto& [id, delta] : blocks) {
+      auto it = sessions.find(id);
+      if (it == sessions.end()) continue;
+      long long now = static_cast<long long>(it->second->liveBlocks) + delta;
+      it->second->liveBlocks = static_cast<std::size_t>(std::max(0LL, now));
+    }
+    if (taken.empty() || stopping) return;
+    std::vector<std::shared_ptr<Session>> resume;
+    for (auto& [id, s] : sessions)
+      if (s->paused && !input_full(*s)) resume.push_back(s);
+    for (auto& s : resume) {
+      s->paused = false;
+      read(s);
+    }
+  }
+
+  // With a token in force: collects the first line. false: not (yet) authenticated, and
+  // closeAfterFlush says whether the connection was refused; true: `rest` is what followed
+  // the auth line.
+  bool authenticate(const std::shared_ptr<Session>& s, std::string_view data, std::string& rest) {
+    // At most kMaxAuthLineBytes plus one read are held: longer without "?>" is refused below.
+    s->preAuth.append(data);
+    std::string_view text = s->preAuth;
+    std::size_t lead = 0;
+    while (lead < text.size() && std::isspace(static_cast<unsigned char>(text[lead]))) ++lead;
+    text.remove_prefix(lead);
+    std::size_t common = std::min(text.size(), kAuthPrefix.size());
+    if (text.substr(0, common) != kAuthPrefix.substr(0, common)) {
+      deny_auth(s, "authentication required: a token is in force, and the first line must be "
+                   "<?vagus auth TOKEN?> (vagus-send and the Python client send it from "
+                   "--token, VAGUS_TOKEN or the daemon's token file)");
+      return false;
+    }
+    auto end = text.find("?>");
+    if (end == std::string_view::npos || lead + end + 2 > kMaxAuthLineBytes) {
+      if (end != std::string_view::npos || s->preAuth.size() > kMaxAuthLineBytes)
+        deny_auth(s, "authentication line longer than " + std::to_string(kMaxAuthLineBytes) +
+                         " bytes refused");
+      return false;
+    }
+    std::string_view given = text.substr(kAuthPrefix.size(), end - kAuthPrefix.size());
+    while (!given.empty() && std::isspace(static_cast<unsigned char>(given.back())))
+      given.remove_suffix(1);
+    if (!tokens_equal(opt.token, given)) {
+      deny_auth(s, "wrong token in <?vagus auth TOKEN?>: connection closed");
+      return false;
+    }
+    rest = s->preAuth.substr(lead + end + 2);
+    s->preAuth.clear();
+    s->preAuth.shrink_to_fit();
+    s->authenticated = true;
+    return true;
+  }
+
+  // `drain`: the refusal came from a read, none is pending, and the rest of the client's input
+  // is read away before the close.
+  void deny_auth(const std::shared_ptr<Session>& s, const std::string& why, bool drain = true) {
+    ++refusedAuth;
+    if (opt.logConnections) log("client " + std::to_string(s->id) + " from " + s->peer + ": " + why);
+    s->drainBeforeClose = drain;
+    say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehavior, why));
+  }
+
+  // One last line, then the connection closes once it is written; nothing more is read.
+  void say_and_close(const std::shared_ptr<Session>& s, const std::string& line) {
+    s->pending += line;
+    s->pending += '\n';
+    s->closeAfterFlush = true;
+    s->inputEnded = true;
+    write(s);
+  }
+
+  // Idle and unauthenticated connections (docs/DAEMON.md, "Limits").
+  void sweep_idle() {
+    if (idleTimeout <= 0 && opt.token.empty()) return;
+    idleTimer.expires_after(std::chrono::milliseconds(kIdleSweepMs));
+    idleTimer.async_wait([this](boost::system::error_code ec) {
+      if (ec || stopping) return;
+      const auto now = Clock::now();
+      const auto idleLimit = std::chrono::duration<double>(idleTimeout);
+      const auto authLimit = std::chrono::duration<double>(kAuthTimeout);
+      std::vector<std::shared_ptr<Session>> all;
+      for (auto& [id, s] : sessions) all.push_back(s);
+      for (auto& s : all) {
+        if (s->closed || s->closeAfterFlush) continue;
+        if (!s->authenticated) {
+          if (now - s->connected > authLimit) {
+            ++idleClosed;
+            deny_auth(s,
+                      "no <?vagus auth TOKEN?> within " + format_time(kAuthTimeout) +
+                          " s: connection closed",
+                      false);
+          }
+          continue;
+        }
+        if (idleTimeout > 0 && !s->inputEnded && s->liveBlocks == 0 && s->queuedBytes == 0 &&
+            now - s->lastInput > idleLimit) {
+          ++idleClosed;
+          if (opt.logConnections) log("client " + std::to_string(s->id) + " idle: closed");
+          say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehavior,
+                                        "nothing sent for idle-timeout=" +
+                                            format_time(idleTimeout) +
+                                            " s and no block running: connection closed"));
+        }
+      }
+      sweep_idle();
+    });
+  }
+
+  // Hands frames to the clock thread; returns the input bytes queued (the backpressure count).
+  std::size_t hand_over(ClientId client, std::vector<Frame>& list, const std::string& owner,
+                        const std::string& quotaKey) {
+    if (list.empty()) return 0;
+    std::size_t bytes = 0;
     {
       std::lock_guard lock(inMutex);
       for (auto& f : list) {
+        if (f.kind == Frame::Kind::Instruction && is_auth_instruction(f.text)) continue;
         switch (f.kind) {
           case Frame::Kind::Document:
-            inbox.push_back({Input::Kind::Document, client, std::move(f.text)});
+            inbox.push_back({Input::Kind::Document, client, std::move(f.text), owner, quotaKey,
+                             f.blockId});
             break;
           case Frame::Kind::Instruction:
             inbox.push_back({Input::Kind::Instruction, client, std::move(f.text), owner});
@@ -271,9 +536,11 @@ struct Daemon::Impl {
                                               printable(f.text))});
             break;
         }
+        bytes += inbox.back().text.size();
       }
     }
     inCv.notify_one();
+    return bytes;
   }
 
   // The peer closed its sending side (or the connection broke). What it sent in full is
@@ -284,7 +551,11 @@ struct Daemon::Impl {
     s->inputEnded = true;
     frames.clear();
     std::size_t dropped = s->framer.finish(frames);
-    if (!stopping) hand_over(s->id, frames, s->owner);
+    if (!stopping && s->authenticated) {
+      std::size_t bytes = hand_over(s->id, frames, s->owner, s->quotaKey);
+      s->queuedBytes += bytes;
+      queuedTotal += bytes;
+    }
     if (dropped > 0 && opt.logConnections)
       log("client " + std::to_string(s->id) + " left mid-document (" + std::to_string(dropped) +
           " bytes dropped)");
@@ -303,12 +574,41 @@ struct Daemon::Impl {
     if (s->closed) return;
     s->closed = true;
     boost::system::error_code ignored;
-    s->socket.shutdown(tcp::socket::shutdown_both, ignored);
-    s->socket.close(ignored);
+    if (s->drainBeforeClose && !stopping) {
+      s->socket.shutdown(tcp::socket::shutdown_send, ignored);
+      auto timer = std::make_shared<asio::steady_timer>(io);
+      timer->expires_after(std::chrono::milliseconds(kRefusedDrainMs));
+      timer->async_wait([s](boost::system::error_code) {
+        boost::system::error_code e;
+        s->socket.close(e);
+      });
+      discard_input(s, timer, 0);
+    } else {
+      s->socket.shutdown(tcp::socket::shutdown_both, ignored);
+      s->socket.close(ignored);
+    }
+    queuedTotal -= std::min(s->queuedBytes, queuedTotal);
+    s->queuedBytes = 0;
+    if (auto it = connectionsByAddress.find(s->peer);
+        it != connectionsByAddress.end() && --it->second == 0)
+      connectionsByAddress.erase(it);
     sessions.erase(s->id);
     clients = sessions.size();
     if (opt.logConnections) log("client " + std::to_string(s->id) + " disconnected");
     if (finalFlushing && sessions.empty()) finish();
+  }
+
+  void discard_input(const std::shared_ptr<Session>& s,
+                     const std::shared_ptr<asio::steady_timer>& timer, std::size_t total) {
+    s->socket.async_read_some(asio::buffer(s->readBuf), [this, s, timer, total](
+                                                            boost::system::error_code ec,
+                                                            std::size_t n) {
+      if (ec || total + n > kMaxRefusedDrainBytes) {
+        timer->cancel();  // its handler closes the socket
+        return;
+      }
+      discard_input(s, timer, total + n);
+    });
   }
 
   // Performs a document or instruction for an in-process client (Daemon::submit).
@@ -326,7 +626,7 @@ struct Daemon::Impl {
     frames.clear();
     framer.feed(text, frames);
     std::size_t dropped = framer.finish(frames);
-    hand_over(id, frames, owner);
+    hand_over(id, frames, owner, owner);
     {
       std::lock_guard lock(inMutex);
       if (dropped > 0)
@@ -418,9 +718,11 @@ struct Daemon::Impl {
   void begin_shutdown() {
     if (stopping) return;
     stopping = true;
+    shutdownRequested = true;
     boost::system::error_code ignored;
     acceptor.close(ignored);
     signals.cancel(ignored);
+    idleTimer.cancel();
     {
       std::lock_guard lock(inMutex);
       inbox.push_back({Input::Kind::Shutdown, 0, {}});
@@ -491,19 +793,66 @@ struct Daemon::Impl {
           std::string block = p->id.substr(0, colon);
           if (p->id.compare(colon + 1, std::string::npos, "end") == 0) {
             auto it = liveBlocks.find(ev.client);
-            if (it != liveBlocks.end()) {
-              it->second.erase(block);
+            if (it != liveBlocks.end() && it->second.erase(block) > 0) {
               if (it->second.empty()) liveBlocks.erase(it);
+              count_block(ev.client, -1);
             }
-          } else {
-            liveBlocks[ev.client].insert(block);
+          } else if (liveBlocks[ev.client].insert(block).second) {
+            count_block(ev.client, +1);
           }
         }
       } else if (const auto* pr = std::get_if<PredictionFeedback>(&ev.feedback)) {
-        liveBlocks[ev.client].insert(pr->blockId);
+        if (liveBlocks[ev.client].insert(pr->blockId).second) count_block(ev.client, +1);
       }
       batch.push_back({ev.client, to_xml(ev.feedback), false});
     }
+  }
+
+  // A block of `client` began (+1) or ended (-1): its quota key's count and the I/O thread's.
+  void count_block(ClientId client, int change) {
+    blockDelta[client] += change;
+    auto key = clientKey.find(client);
+    if (key == clientKey.end()) return;  // blocks of a client that never sent a document
+    auto it = blocksByKey.find(key->second);
+    if (change > 0) {
+      ++blocksByKey[key->second];
+    } else if (it != blocksByKey.end() && --it->second == 0) {
+      blocksByKey.erase(it);
+    }
+    if (change < 0 && !liveBlocks.contains(client)) clientKey.erase(key);
+  }
+
+  // The per-client share of max-active-blocks (docs/DAEMON.md, "Limits"): true when the
+  // document was refused with a warning.
+  bool over_block_share(const Input& in, std::vector<Output>& batch) {
+    if (in.quotaKey.empty()) return false;
+    auto it = blocksByKey.find(in.quotaKey);
+    if (it == blocksByKey.end() || it->second < blocksShare) {
+      clientKey[in.client] = in.quotaKey;
+      return false;
+    }
+    ++quotaRefused;
+    reply(in.client,
+          warning_line(in.blockId, bml::WarningType::CannotCreateBehavior,
+                       "block refused: this client already has " + std::to_string(it->second) +
+                           " blocks scheduled or running (max-blocks-per-client=" +
+                           std::to_string(blocksShare) + ")"),
+          batch);
+    return true;
+  }
+
+  // The clock thread's batch, the inbox bytes it took and the block changes, to the I/O thread.
+  void hand_back(std::vector<Output>& batch) {
+    if (batch.empty() && takenBytes.empty() && blockDelta.empty()) return;
+    for (const auto& o : batch) feedbackLines += o.line.empty() ? 0 : 1;
+    asio::post(io, [this, out = std::move(batch), taken = std::move(takenBytes),
+                    blocks = std::move(blockDelta)]() mutable {
+      input_taken(taken, blocks);
+      deliver(out);
+    });
+    batch = {};
+    takenBytes = {};
+    blockDelta = {};
   }
 
   // Steps the realizer through every event and tick up to `target`, in time order, so that
@@ -701,6 +1050,10 @@ struct Daemon::Impl {
                       " connections=" + std::to_string(connections.load()) +
                       " refusedConnections=" + std::to_string(refused.load()) +
                       " slowClients=" + std::to_string(slowClients.load()) +
+                      " pausedReads=" + std::to_string(pausedReads.load()) +
+                      " refusedAuth=" + std::to_string(refusedAuth.load()) +
+                      " idleClosed=" + std::to_string(idleClosed.load()) +
+                      " quotaRefused=" + std::to_string(quotaRefused.load()) +
                       " ticks=" + std::to_string(ticks.load()) +
                       " virtualTime=" + (opt.virtualTime ? "1" : "0");
       for (const auto& sink : sinks) s += sink->status();
@@ -753,12 +1106,19 @@ struct Daemon::Impl {
         }
         items.swap(inbox);
       }
+      for (const auto& in : items)
+        if (counts_as_input(in.kind)) takenBytes[in.client] += in.text.size();
       advance_to(current_time(), batch);
       std::size_t done = 0;
       for (auto& in : items) {
         ++done;
+        // Shutdown overtakes the backlog: what is still in hand is not performed.
+        if (shutdownRequested && in.kind != Input::Kind::Shutdown &&
+            in.kind != Input::Kind::SinkReply)
+          continue;
         switch (in.kind) {
           case Input::Kind::Document: {
+            if (over_block_share(in, batch)) break;
             ++documents;
             double now = std::max(current_time(), lastStep);
             advance_to(now, batch);
@@ -808,11 +1168,7 @@ struct Daemon::Impl {
       }
       activeBlocks = realizer.active_blocks();
       clockTime = lastStep;
-      if (!batch.empty()) {
-        for (const auto& o : batch) feedbackLines += o.line.empty() ? 0 : 1;
-        asio::post(io, [this, out = std::move(batch)]() mutable { deliver(out); });
-        batch = {};
-      }
+      hand_back(batch);
     }
     for (auto& sink : sinks) sink->stop();
     if (clipWriter.joinable()) clipWriter.join();
@@ -825,10 +1181,7 @@ struct Daemon::Impl {
         if (in.kind == Input::Kind::SinkReply) take_sink_reply(in, batch);
       inbox.clear();
     }
-    if (!batch.empty()) {
-      for (const auto& o : batch) feedbackLines += o.line.empty() ? 0 : 1;
-      asio::post(io, [this, out = std::move(batch)]() mutable { deliver(out); });
-    }
+    hand_back(batch);
     asio::post(io, [this] { final_flush(); });
   }
 
@@ -840,18 +1193,18 @@ struct Daemon::Impl {
       }
     }
     if (opt.handleSignals) {
-      signals.add(SIGINT);
-      signals.add(SIGTERM);
       signals.async_wait([this](boost::system::error_code ec, int) {
         if (!ec) begin_shutdown();
       });
     }
     accept();
+    sweep_idle();
     for (auto& sink : sinks)
       sink->attach([this](ClientId client, std::string line) { sink_reply(client, std::move(line)); });
     clockThread = std::thread([this] { clock_main(); });
     io.run();
     if (clockThread.joinable()) clockThread.join();
+    remove_token_file();
     return 0;
   }
 };
@@ -868,10 +1221,12 @@ Daemon::~Daemon() {
     impl_->inCv.notify_one();
     impl_->clockThread.join();
   }
+  impl_->remove_token_file();
 }
 
 std::string Daemon::listen() { return impl_->listen(); }
 std::uint16_t Daemon::bml_port() const { return impl_->boundPort; }
+std::string Daemon::token_file() const { return impl_->tokenFile; }
 void Daemon::add_tick_sink(std::shared_ptr<TickSink> sink) {
   if (!sink) return;
   impl_->speechSinks = impl_->speechSinks || sink->wants_speech();
@@ -904,6 +1259,10 @@ DaemonStats Daemon::stats() const {
   s.feedbackLines = impl_->feedbackLines;
   s.droppedLines = impl_->droppedLines;
   s.slowClients = impl_->slowClients;
+  s.pausedReads = impl_->pausedReads;
+  s.refusedAuth = impl_->refusedAuth;
+  s.idleClosed = impl_->idleClosed;
+  s.quotaRefused = impl_->quotaRefused;
   s.ticks = impl_->ticks;
   s.time = impl_->clockTime;
   return s;

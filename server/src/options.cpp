@@ -7,6 +7,8 @@
 #include <optional>
 #include <string_view>
 
+#include "vagus/server/token.h"
+
 namespace vagus::server {
 namespace {
 
@@ -30,6 +32,7 @@ std::optional<double> parse_double(const std::string& s) {
 std::string daemon_usage() {
   DaemonOptions d;
   LiveRenderOptions r;
+  RealizerOptions ro;
   auto num = [](double v) {
     std::string s = std::to_string(v);
     while (s.size() > 1 && s.back() == '0') s.pop_back();
@@ -61,6 +64,21 @@ std::string daemon_usage() {
          ")\n"
          "  --max-output-queue BYTES     unread feedback bytes before a client is cut off (" +
          std::to_string(d.maxOutputQueueBytes) + ")\n"
+         "  --max-input-queue BYTES      framed input waiting per client before its socket is\n"
+         "                               no longer read (" + std::to_string(d.maxInputQueueBytes) + ")\n"
+         "  --max-total-input BYTES      the same across all clients (" +
+         std::to_string(d.maxTotalInputBytes) + ")\n"
+         "  --max-blocks-per-client N    one client's share of max-active-blocks, per peer\n"
+         "                               address beyond loopback, per connection on loopback\n"
+         "                               (0: max-active-blocks/" +
+         std::to_string(kDefaultBlocksShareDivisor) + " = " +
+         std::to_string(ro.maxActiveBlocks / kDefaultBlocksShareDivisor) + ")\n"
+         "  --max-clients-per-address N  connections from one address, 0: no cap (" +
+         std::to_string(kDefaultMaxClientsPerAddress) + " on a\n"
+         "                               non-loopback bind, none on loopback)\n"
+         "  --idle-timeout S             close a connection silent for S seconds with no block\n"
+         "                               running, 0: never (" + num(kDefaultIdleTimeout) +
+         " on a non-loopback bind, 0 on loopback)\n"
          "  --max-advance S              longest single virtual-time advance (" +
          num(d.maxAdvance) + ")\n"
          "  --shutdown-timeout S         time clients get to read final feedback (" +
@@ -94,6 +112,17 @@ std::string daemon_usage() {
          "                               finalized at shutdown\n"
          "  --audio-out                  play speech on the sound device (aplay; optional)\n"
          "  --audio-player CMD           the player program instead of aplay\n"
+         "trust (docs/DAEMON.md, \"Token and protected mode\"):\n"
+         "  --token TOKEN                the BML port's first line must be <?vagus auth TOKEN?>,\n"
+         "                               HTTP needs ?token= or a header; 'auto': a random one,\n"
+         "                               printed with the panel URL. Left for local clients in\n"
+         "                               $XDG_RUNTIME_DIR/vagus/token-PORT (or ~/.cache/vagus/)\n"
+         "  --token-file PATH            the token is the first line of PATH\n"
+         "                               A --bind beyond loopback refuses to start without one.\n"
+         "  --allow-host HOST            an HTTP Host served besides loopback names; repeatable\n"
+         "  --allow-origin ORIGIN        an Origin accepted on POST /bml and /ws besides the\n"
+         "                               daemon's own; repeatable\n"
+         "  --allow-foreign-stop         clip stop and record stop may end another client's take\n"
          "other:\n"
          "  --log-connections            one stderr line per connect/disconnect\n"
          "  --help, --version\n";
@@ -251,6 +280,34 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
       if (ok && value.empty()) ok = false, out.message = "--audio-player needs a program";
     } else if (arg == "--log-connections") {
       ok = flag(d.logConnections);
+    } else if (arg == "--max-input-queue") {
+      ok = count(d.maxInputQueueBytes, 1024, std::size_t{1} << 32);
+    } else if (arg == "--max-total-input") {
+      ok = count(d.maxTotalInputBytes, 1024, std::size_t{1} << 36);
+    } else if (arg == "--max-blocks-per-client") {
+      ok = count(d.maxBlocksPerClient, 0, kHuge);
+    } else if (arg == "--max-clients-per-address") {
+      std::size_t n = 0;
+      ok = count(n, 0, 100000);
+      if (ok) d.maxClientsPerAddress = n;
+    } else if (arg == "--idle-timeout") {
+      double t = 0;
+      ok = seconds(t, 0.0, 1e6);
+      if (ok) d.idleTimeout = t;
+    } else if (arg == "--token") {
+      ok = need();
+      d.token = value;
+      if (ok && value.empty()) ok = false, out.message = "--token needs a value (or 'auto')";
+    } else if (arg == "--token-file") {
+      ok = need();
+      out.tokenFile = value;
+      if (ok && value.empty()) ok = false, out.message = "--token-file needs a path";
+    } else if (arg == "--allow-host" || arg == "--allow-origin") {
+      ok = need();
+      if (ok && value.empty()) ok = false, out.message = arg + " needs a value";
+      if (ok) (arg == "--allow-host" ? out.http.allowHosts : out.http.allowOrigins).push_back(value);
+    } else if (arg == "--allow-foreign-stop") {
+      ok = flag(d.allowForeignStop);
     } else {
       out.message = "unknown option '" + std::string(argv[i]) + "' (see --help)";
       return CommandLineResult::Error;
@@ -258,6 +315,34 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
     if (!ok) return CommandLineResult::Error;
   }
   if (r.fps == 0.0) r.enabled = false;
+  if (!out.tokenFile.empty()) {
+    if (!d.token.empty()) {
+      out.message = "give --token or --token-file, not both";
+      return CommandLineResult::Error;
+    }
+    std::string error;
+    d.token = read_token_file(out.tokenFile, &error);
+    if (d.token.empty()) {
+      out.message = "--token-file: " + error;
+      return CommandLineResult::Error;
+    }
+  } else if (d.token == kAutoToken) {
+    d.token = generate_token();
+    out.tokenGenerated = true;
+    if (d.token.empty()) {
+      out.message = "--token auto: cannot read /dev/urandom";
+      return CommandLineResult::Error;
+    }
+  } else if (!d.token.empty()) {
+    if (auto problem = token_problem(d.token); !problem.empty()) {
+      out.message = "--token: " + problem;
+      return CommandLineResult::Error;
+    }
+  }
+  if (d.token.empty() && !is_loopback_address(d.bindAddress)) {
+    out.message = protected_mode_refusal(d.bindAddress);
+    return CommandLineResult::Error;
+  }
   return CommandLineResult::Run;
 }
 

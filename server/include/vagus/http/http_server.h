@@ -110,6 +110,9 @@ struct HttpOptions {
   std::size_t max_static_file_bytes = kDefaultMaxStaticFileBytes;  // larger files: 403
   // Audio chunk bytes waiting per listener (one chunk is always taken); more: dropped.
   std::size_t audio_queue_bytes = kDefaultAudioQueueBytes;
+  std::string token;                        // non-empty: every route needs it (header or ?token=)
+  std::vector<std::string> allow_hosts;     // Host values served besides the loopback names
+  std::vector<std::string> allow_origins;   // Origins accepted on POST /bml and /ws besides our own
 };
 
 // One connection that receives frames or audio: an MJPEG viewer, a raw-stream viewer, an

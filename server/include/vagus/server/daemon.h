@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,6 +43,24 @@ inline constexpr double kDefaultMaxClipSeconds = 1800.0;  // 30 min: ~110 MB at 
 inline constexpr double kDefaultShutdownTimeout = 2.0;   // seconds
 inline constexpr double kDefaultMaxAdvance = 3600.0;     // seconds of virtual time per command
 inline constexpr int kShutdownHookDelayMs = 200;  // in-process answers' grace before their servers stop
+// Input backpressure (Redis' client-query-buffer-limit): framed bytes a client may have
+// waiting for the clock thread before its socket is no longer read. Four maximal documents:
+// enough to keep the clock thread busy, small enough that 300 pipelined documents cost
+// megabytes, not hundreds.
+inline constexpr std::size_t kDefaultMaxInputQueueBytes = 4 * kDefaultMaxDocumentBytes;
+// The same across all clients: memory stays bounded however many connect.
+inline constexpr std::size_t kDefaultMaxTotalInputBytes = std::size_t{64} << 20;  // 64 MiB
+// A client's share of max-active-blocks when --max-blocks-per-client is not given: a quarter,
+// so that one client (or one address) leaves three quarters to everyone else.
+inline constexpr std::size_t kDefaultBlocksShareDivisor = 4;
+// Beyond loopback (a non-loopback bind), unless the options say otherwise: connections per
+// peer address, and seconds a connection may send nothing with no block running.
+inline constexpr std::size_t kDefaultMaxClientsPerAddress = 8;
+inline constexpr double kDefaultIdleTimeout = 300.0;  // seconds
+// With a token in force, a connection has this long to send <?vagus auth TOKEN?>.
+inline constexpr double kAuthTimeout = 10.0;  // seconds
+// How often idle and unauthenticated connections are looked for.
+inline constexpr int kIdleSweepMs = 250;
 
 struct DaemonOptions {
   std::string bindAddress = "127.0.0.1";
@@ -71,6 +90,30 @@ struct DaemonOptions {
   std::string outputDir = kDefaultClipOutputDir;
   double maxClipSeconds = kDefaultMaxClipSeconds;
   RealizerOptions realizer;     // characterId, seed, maxBehavioursPerBlock, maxActiveBlocks
+
+  // ---- trust (docs/DAEMON.md, "Token and protected mode" and "Limits") ----
+  // The BML port's token: when set, a connection's first line must be <?vagus auth TOKEN?>.
+  // listen() refuses a non-loopback bindAddress without one (protected mode).
+  std::string token;
+  // Where listen() leaves the token for local clients (mode 0600): "" picks
+  // token_file_path(port) (vagus/server/token.h); "-": nowhere. Removed at shutdown.
+  std::string tokenFilePath;
+  // Framed bytes waiting for the clock thread, per client and in all; over them, sockets are
+  // not read until the clock thread has taken its share.
+  std::size_t maxInputQueueBytes = kDefaultMaxInputQueueBytes;
+  std::size_t maxTotalInputBytes = kDefaultMaxTotalInputBytes;
+  // Blocks one client may have scheduled or running; 0: max-active-blocks divided by
+  // kDefaultBlocksShareDivisor. Counted per peer address beyond loopback, per connection on
+  // loopback, per owner for in-process clients; blocks of a client that left still count.
+  std::size_t maxBlocksPerClient = 0;
+  // Connections at once from one peer address, 0: no cap. Unset: kDefaultMaxClientsPerAddress
+  // on a non-loopback bind, none on loopback (local programs are trusted).
+  std::optional<std::size_t> maxClientsPerAddress;
+  // Seconds a connection may send nothing while no block of it runs, 0: forever. Unset:
+  // kDefaultIdleTimeout on a non-loopback bind, off on loopback.
+  std::optional<double> idleTimeout;
+  // <?vagus clip stop?> and <?vagus record stop?> may stop another client's take.
+  bool allowForeignStop = false;
 };
 
 // Something that runs on the clock thread, next to the realizer: the live renderer, a
@@ -129,6 +172,10 @@ struct DaemonStats {
   std::uint64_t feedbackLines = 0;  // produced for clients (feedback and answers)
   std::uint64_t droppedLines = 0;   // addressed to a client that had gone
   std::uint64_t slowClients = 0;    // disconnected for exceeding maxOutputQueueBytes
+  std::uint64_t pausedReads = 0;    // times a socket was left unread (maxInputQueueBytes)
+  std::uint64_t refusedAuth = 0;    // connections closed for a missing or wrong token
+  std::uint64_t idleClosed = 0;     // connections closed by idleTimeout or kAuthTimeout
+  std::uint64_t quotaRefused = 0;   // documents refused by maxBlocksPerClient
   std::uint64_t ticks = 0;          // TickSink ticks
   double time = 0.0;                // realizer clock
 };
@@ -141,8 +188,11 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   // Binds and listens on the BML port. Returns "" or a description of what failed.
+  // A non-loopback bind without options.token is refused (protected mode). With a token,
+  // it is left in the token file (DaemonOptions::tokenFilePath), removed when run() ends.
   std::string listen();
-  std::uint16_t bml_port() const;  // after listen(): the actual port (also when 0 was asked)
+  std::uint16_t bml_port() const;
+  std::string token_file() const;  // after listen(): the token file written, or ""  // after listen(): the actual port (also when 0 was asked)
 
   // Before run(): adds a sink on the clock thread.
   void add_tick_sink(std::shared_ptr<TickSink> sink);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "vagus/server/daemon.h"
 #include "vagus/server/render_options.h"
@@ -17,6 +18,8 @@ struct HttpCommandLine {
   bool enabled = true;                      // --no-http: none
   std::uint16_t port = kDefaultHttpPort;    // 0: the system picks (printed as http-port=N)
   std::string webRoot;                      // empty: VAGUS_WEB_ROOT, else the source tree's clients/web
+  std::vector<std::string> allowHosts;      // --allow-host: Host values served besides loopback
+  std::vector<std::string> allowOrigins;    // --allow-origin: Origins accepted besides the daemon's
 };
 
 struct CommandLine {
@@ -27,12 +30,16 @@ struct CommandLine {
   bool audioOut = false;        // --audio-out: play speech on the sound device (real time)
   std::string audioPlayer;      // --audio-player CMD: the player instead of aplay
   bool characterGiven = false;  // --character was given: it wins over the loaded character's name
+  std::string tokenFile;        // --token-file PATH: where daemon.token was read from
+  bool tokenGenerated = false;  // --token auto: daemon.token is fresh from /dev/urandom
   std::string message;  // Help/Version: what to print; Error: what is wrong
 };
 
 enum class CommandLineResult { Run, Help, Version, Error };
 
 // Accepts "--name value" and "--name=value". Bad values are errors, never clamped silently.
+// Also settles the token (--token, --token auto, --token-file) and refuses a non-loopback
+// --bind without one (protected mode).
 CommandLineResult parse_command_line(int argc, const char* const* argv, CommandLine& out);
 
 std::string daemon_usage();
