@@ -25,6 +25,11 @@
 // as a key-frame clip (docs/EXPRESSIONS.md); --frame PATH fetches the daemon's latest frame over HTTP (GET /frame.png, or
 // /frame.jpg for a .jpg PATH, from --http-port) at the end and writes it to PATH.
 //
+// Token: when the daemon has one in force (docs/DAEMON.md, "Token and protected mode"),
+// vagus-send sends <?vagus auth TOKEN?> first, the token from --token, else $VAGUS_TOKEN,
+// else the daemon's token file for --port ($XDG_RUNTIME_DIR/vagus/token-PORT or
+// ~/.cache/vagus/token-PORT); --frame adds it as ?token=.
+//
 // Exit status: 0 done; 1 --strict and a warningFeedback arrived; 2 --timeout passed;
 // 3 usage, file or connection error.
 #include <poll.h>
@@ -46,6 +51,7 @@
 #include <pugixml.hpp>
 
 #include "vagus/server/framer.h"
+#include "vagus/server/token.h"
 
 namespace {
 
@@ -69,6 +75,7 @@ struct Args {
   std::string clip;        // --clip PATH
   std::string frame;       // --frame PATH
   std::string httpPort = "7580";
+  std::string token;       // --token T; empty: VAGUS_TOKEN, else the daemon's token file
 };
 
 void usage(std::FILE* to) {
@@ -78,6 +85,8 @@ void usage(std::FILE* to) {
       "until every block sent has ended (blockProgress <id>:end).\n"
       "  --host H        daemon address (127.0.0.1)\n"
       "  --port P        BML port (7500)\n"
+      "  --token T       the daemon's token (default: $VAGUS_TOKEN, else the token file\n"
+      "                  $XDG_RUNTIME_DIR/vagus/token-PORT or ~/.cache/vagus/token-PORT)\n"
       "  --strict        exit 1 if any warningFeedback arrives\n"
       "  --timeout S     give up after S seconds, exit 2 (60)\n"
       "  --advance S     for a --virtual-time daemon: advance its clock by S while waiting\n"
@@ -123,6 +132,8 @@ bool parse_args(int argc, char** argv, Args& a) {
       if (!value(a.host)) return false;
     } else if (key == "--port") {
       if (!value(a.port)) return false;
+    } else if (key == "--token") {
+      if (!value(a.token) || a.token.empty()) return false;
     } else if (key == "--strict") {
       a.strict = true;
     } else if (key == "--quiet") {
@@ -328,6 +339,9 @@ int main(int argc, char** argv) {
   bool warnings = false;
 
   std::string request;
+  const std::string token = vagus::server::find_client_token(
+      args.token, static_cast<std::uint16_t>(std::strtoul(args.port.c_str(), nullptr, 10)));
+  if (!token.empty()) request += vagus::server::auth_line(token);
   std::size_t stillsOwed = 0;
   if (!args.record.empty()) {
     request += "<?vagus record start " + args.record + "?>\n";
@@ -449,6 +463,7 @@ int main(int argc, char** argv) {
     std::string path = args.frame.ends_with(".jpg") || args.frame.ends_with(".jpeg")
                            ? "/frame.jpg"
                            : "/frame.png";
+    if (!token.empty()) path += "?token=" + token;
     if (!http_get(args.host, args.httpPort, path, body, error)) {
       std::fprintf(stderr, "vagus-send: --frame: GET %s from %s:%s failed: %s\n", path.c_str(),
                    args.host.c_str(), args.httpPort.c_str(), error.c_str());

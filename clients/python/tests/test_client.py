@@ -16,9 +16,10 @@ from vagus.client import block_id_of, parse_line
 VAGUSD = os.environ.get("VAGUSD")
 
 
-def start_daemon(*extra):
+def start_daemon(*extra, env=None):
     args = [VAGUSD, "--virtual-time", "--bml-port", "0", "--no-render", "--no-http", *extra]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env=env)
     for line in proc.stdout:
         if line.startswith("bml-port="):
             return proc, int(line.strip().split("=", 1)[1])
@@ -173,6 +174,63 @@ class FrameTest(unittest.TestCase):
         finally:
             server.shutdown()
             server.server_close()
+
+
+TOKEN = "py-test_token.1"
+
+
+@unittest.skipUnless(VAGUSD, "VAGUSD is not set")
+class TokenTest(unittest.TestCase):
+    """A daemon with a token in force, its token file in a private XDG_RUNTIME_DIR."""
+
+    def setUp(self):
+        self.runtime = tempfile.mkdtemp(prefix="vagus-py-")
+        self.saved = {k: os.environ.get(k) for k in ("XDG_RUNTIME_DIR", "VAGUS_TOKEN")}
+        os.environ["XDG_RUNTIME_DIR"] = self.runtime
+        os.environ.pop("VAGUS_TOKEN", None)
+        self.proc, self.port = start_daemon("--token", TOKEN, env=dict(os.environ))
+
+    def tearDown(self):
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+        self.proc.stdout.close()
+        for key, value in self.saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        shutil.rmtree(self.runtime, ignore_errors=True)
+
+    def run_block(self, client):
+        block = client.send(bml_document("t1", NOD))
+        items = client.wait(block, timeout=10, advance=0.5)
+        self.assertTrue(items[-1].is_block_end("t1"))
+
+    def test_the_token_file_is_found_by_itself(self):
+        path = os.path.join(self.runtime, "vagus", f"token-{self.port}")
+        self.assertEqual(os.stat(path).st_mode & 0o777, 0o600)
+        with Client("127.0.0.1", self.port) as client:
+            self.assertEqual(client.token, TOKEN)
+            self.run_block(client)
+
+    def test_explicit_token_and_environment_win(self):
+        os.environ["XDG_RUNTIME_DIR"] = os.path.join(self.runtime, "elsewhere")
+        with Client("127.0.0.1", self.port, token=TOKEN) as client:
+            self.run_block(client)
+        os.environ["VAGUS_TOKEN"] = TOKEN
+        with Client("127.0.0.1", self.port) as client:
+            self.run_block(client)
+
+    def test_without_the_token_the_connection_is_refused(self):
+        os.environ["XDG_RUNTIME_DIR"] = os.path.join(self.runtime, "elsewhere")
+        with Client("127.0.0.1", self.port) as client:
+            self.assertIsNone(client.token)
+            client.send(bml_document("t2", NOD))
+            items = list(client.feedback(timeout=5))
+            warnings = [f for f in items if isinstance(f, Feedback)
+                        and f.kind == "warningFeedback"]
+            self.assertEqual(len(warnings), 1, items)
+            self.assertIn("<?vagus auth TOKEN?>", warnings[0].element.text or "")
 
 
 class ParseTest(unittest.TestCase):

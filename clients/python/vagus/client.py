@@ -4,9 +4,11 @@ feedback) plus <?vagus ...?> answers to control instructions."""
 
 from __future__ import annotations
 
+import os
 import re
 import socket
 import time
+import urllib.parse
 import urllib.request
 import xml.etree.ElementTree as ET
 from collections import deque
@@ -19,6 +21,43 @@ VAGUS_NS = "urn:vagus:bml:1.0"
 # A feedback line longer than this is a broken stream, not feedback (the daemon's lines are
 # a few hundred bytes; predictions of big blocks a few kilobytes).
 MAX_LINE_BYTES = 1 << 20
+
+# The daemon's limit on a token (vagus/server/token.h: kMaxTokenBytes).
+MAX_TOKEN_BYTES = 256
+TOKEN_ENVIRONMENT = "VAGUS_TOKEN"
+
+
+def token_file_path(port: int) -> Optional[str]:
+    """Where the daemon on `port` leaves its token: $XDG_RUNTIME_DIR/vagus/token-PORT, or
+    ~/.cache/vagus/token-PORT without XDG_RUNTIME_DIR; None when neither is known."""
+    name = f"token-{port}"
+    runtime = os.environ.get("XDG_RUNTIME_DIR")
+    if runtime:
+        return os.path.join(runtime, "vagus", name)
+    home = os.environ.get("HOME")
+    if home:
+        return os.path.join(home, ".cache", "vagus", name)
+    return None
+
+
+def find_token(port: int, token: Optional[str] = None) -> Optional[str]:
+    """The token for the daemon on `port`: `token` if given, else $VAGUS_TOKEN, else the
+    first line of its token file; None when there is none (an open loopback daemon)."""
+    if token:
+        return token
+    env = os.environ.get(TOKEN_ENVIRONMENT)
+    if env:
+        return env
+    path = token_file_path(port)
+    if not path:
+        return None
+    try:
+        with open(path, "rb") as f:
+            first = f.read(MAX_TOKEN_BYTES + 2).split(b"\n", 1)[0]
+    except OSError:
+        return None
+    text = first.decode("ascii", "replace").strip()
+    return text or None
 
 
 @dataclass
@@ -109,13 +148,18 @@ class Client:
     """One connection to vagusd; feedback for this connection's blocks only."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 7500,
-                 connect_timeout: float = 10.0):
+                 connect_timeout: float = 10.0, token: Optional[str] = None):
+        """`token`: the daemon's token; by default $VAGUS_TOKEN, else its token file. When
+        one is found, <?vagus auth TOKEN?> is the first line sent."""
         self.host = host
+        self.token = find_token(port, token)
         self.sock = socket.create_connection((host, port), timeout=connect_timeout)
         self.sock.settimeout(None)
         self._buffer = b""
         self._backlog: Deque[Item] = deque()
         self._closed = False
+        if self.token:
+            self.sock.sendall(f"<?vagus auth {self.token}?>\n".encode("utf-8"))
 
     # -- sending ---------------------------------------------------------------------------
     def send(self, bml: str) -> Optional[str]:
@@ -253,6 +297,8 @@ class Client:
     def frame(self, http_port: int, fmt: str = "png", timeout: float = 10.0) -> bytes:
         """The latest rendered frame from the daemon's HTTP server (/frame.png or .jpg)."""
         url = f"http://{self.host}:{http_port}/frame.{fmt}"
+        if self.token:
+            url += "?" + urllib.parse.urlencode({"token": self.token})
         with urllib.request.urlopen(url, timeout=timeout) as response:
             return response.read()
 
