@@ -22,6 +22,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <pugixml.hpp>
@@ -77,7 +78,8 @@ inline Feedback parse_feedback(const std::string& line) {
 
 class Connection {
  public:
-  explicit Connection(int port, int rcvbuf = 0) {
+  // `address`: an IPv4 address of this machine (a non-loopback one tests the remote defaults).
+  explicit Connection(int port, int rcvbuf = 0, const std::string& address = "127.0.0.1") {
     fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
     if (fd_ < 0) throw std::runtime_error("socket failed");
     if (rcvbuf > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
@@ -86,7 +88,10 @@ class Connection {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::inet_pton(AF_INET, address.c_str(), &a.sin_addr) != 1) {
+      close();
+      throw std::runtime_error("bad address " + address);
+    }
     if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)
       throw std::runtime_error("connect failed");
   }
@@ -224,9 +229,13 @@ inline long long status_value(const std::string& status, const std::string& key)
 // and no character; the live-rendering tests (tests/server/render/) ask for it.
 enum class Rendering { Off, On };
 
+// Environment variables set for the daemon only (XDG_RUNTIME_DIR for its token file).
+using Environment = std::vector<std::pair<std::string, std::string>>;
+
 class DaemonProcess {
  public:
-  explicit DaemonProcess(std::vector<std::string> args, Rendering rendering = Rendering::Off) {
+  explicit DaemonProcess(std::vector<std::string> args, Rendering rendering = Rendering::Off,
+                         const Environment& env = {}) {
     int out[2];
     if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
     std::vector<std::string> argv = {VAGUSD_PATH, "--bml-port", "0"};
@@ -240,6 +249,7 @@ class DaemonProcess {
     argv.insert(argv.end(), args.begin(), args.end());
     pid_ = ::fork();
     if (pid_ == 0) {
+      for (const auto& [name, value] : env) ::setenv(name.c_str(), value.c_str(), 1);
       ::dup2(out[1], 1);
       ::close(out[0]);
       ::close(out[1]);

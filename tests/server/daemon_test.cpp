@@ -1,13 +1,17 @@
 // The Daemon library in-process: command-line options, the TickSink hook, the clock.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
 #include "daemon_process.h"
 #include "vagus/server/daemon.h"
 #include "vagus/server/options.h"
+#include "vagus/server/token.h"
 
 using vagus::server::CommandLine;
 using vagus::server::CommandLineResult;
@@ -64,7 +68,11 @@ TEST(DaemonOptions, EveryLimitIsAnOption) {
                    "--max-behaviours-per-block", "12", "--max-active-blocks=7",
                    "--tick-rate", "25", "--max-advance", "5", "--shutdown-timeout", "0.5",
                    "--character", "ict", "--seed", "99", "--instant-physiology",
-                   "--bind", "0.0.0.0", "--log-connections"},
+                   "--bind", "0.0.0.0", "--log-connections", "--token", "tok-123_X.~",
+                   "--max-input-queue", "8192", "--max-total-input=65536",
+                   "--max-blocks-per-client", "3", "--max-clients-per-address", "2",
+                   "--idle-timeout", "1.5", "--allow-host", "face.lab", "--allow-host=b.lab",
+                   "--allow-origin", "http://face.lab:7580", "--allow-foreign-stop"},
                   cl),
             CommandLineResult::Run)
       << cl.message;
@@ -84,6 +92,78 @@ TEST(DaemonOptions, EveryLimitIsAnOption) {
   EXPECT_TRUE(d.realizer.instantPhysiology);
   EXPECT_EQ(d.bindAddress, "0.0.0.0");
   EXPECT_TRUE(d.logConnections);
+  EXPECT_EQ(d.token, "tok-123_X.~");
+  EXPECT_EQ(d.maxInputQueueBytes, 8192u);
+  EXPECT_EQ(d.maxTotalInputBytes, 65536u);
+  EXPECT_EQ(d.maxBlocksPerClient, 3u);
+  EXPECT_EQ(d.maxClientsPerAddress, std::optional<std::size_t>(2));
+  EXPECT_EQ(d.idleTimeout, std::optional<double>(1.5));
+  EXPECT_TRUE(d.allowForeignStop);
+  EXPECT_EQ(cl.http.allowHosts, (std::vector<std::string>{"face.lab", "b.lab"}));
+  EXPECT_EQ(cl.http.allowOrigins, (std::vector<std::string>{"http://face.lab:7580"}));
+}
+
+TEST(DaemonOptions, TrustDefaultsAreOpenOnLoopbackOnly) {
+  CommandLine cl;
+  ASSERT_EQ(parse({}, cl), CommandLineResult::Run);
+  EXPECT_TRUE(cl.daemon.token.empty());
+  EXPECT_FALSE(cl.daemon.maxClientsPerAddress.has_value());
+  EXPECT_FALSE(cl.daemon.idleTimeout.has_value());
+  EXPECT_FALSE(cl.daemon.allowForeignStop);
+  EXPECT_EQ(cl.daemon.maxInputQueueBytes, vagus::server::kDefaultMaxInputQueueBytes);
+  EXPECT_EQ(cl.daemon.maxTotalInputBytes, vagus::server::kDefaultMaxTotalInputBytes);
+  EXPECT_EQ(cl.daemon.maxBlocksPerClient, 0u);  // max-active-blocks / 4
+
+  // Protected mode: beyond loopback, a token is required.
+  CommandLine open;
+  EXPECT_EQ(parse({"--bind", "0.0.0.0"}, open), CommandLineResult::Error);
+  EXPECT_NE(open.message.find("protected mode"), std::string::npos) << open.message;
+  EXPECT_NE(open.message.find("--token"), std::string::npos) << open.message;
+  CommandLine v6;
+  EXPECT_EQ(parse({"--bind", "::"}, v6), CommandLineResult::Error);
+  CommandLine loop6;
+  EXPECT_EQ(parse({"--bind", "::1"}, loop6), CommandLineResult::Run) << loop6.message;
+
+  // --token auto: a fresh random token each time.
+  CommandLine a, b;
+  ASSERT_EQ(parse({"--bind", "0.0.0.0", "--token", "auto"}, a), CommandLineResult::Run);
+  ASSERT_EQ(parse({"--token=auto"}, b), CommandLineResult::Run);
+  EXPECT_TRUE(a.tokenGenerated);
+  EXPECT_EQ(a.daemon.token.size(), 2 * vagus::server::kAutoTokenBytes);
+  EXPECT_NE(a.daemon.token, b.daemon.token);
+}
+
+TEST(DaemonOptions, TokenFileGivesTheFirstLine) {
+  char dir[] = "/tmp/vagus-token-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir), nullptr);
+  const std::string path = std::string(dir) + "/t";
+  {
+    std::ofstream(path) << "from-the-file\r\nsecond line ignored\n";
+  }
+  CommandLine cl;
+  ASSERT_EQ(parse({"--bind", "0.0.0.0", "--token-file", path.c_str()}, cl),
+            CommandLineResult::Run)
+      << cl.message;
+  EXPECT_EQ(cl.daemon.token, "from-the-file");
+  EXPECT_EQ(cl.tokenFile, path);
+  for (std::vector<const char*> bad :
+       {std::vector<const char*>{"--token-file", "/nonexistent/vagus-token"},
+        {"--token", "has space"}, {"--token", "a?>b"}, {"--token", ""},
+        {"--token", "x", "--token-file", path.c_str()}, {"--idle-timeout", "-1"},
+        {"--max-input-queue", "10"}, {"--max-clients-per-address", "x"}}) {
+    CommandLine c;
+    EXPECT_EQ(parse(bad, c), CommandLineResult::Error) << bad[0] << " " << bad[1];
+    EXPECT_FALSE(c.message.empty());
+  }
+  std::ofstream(path) << "bad token\n";
+  CommandLine c;
+  EXPECT_EQ(parse({"--token-file", path.c_str()}, c), CommandLineResult::Error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(DaemonLibrary, NonLoopbackBindWithoutTokenDoesNotListen) {
+  vagus::server::Daemon daemon({.bindAddress = "0.0.0.0", .bmlPort = 0});
+  EXPECT_NE(daemon.listen().find("protected mode"), std::string::npos);
 }
 
 TEST(DaemonOptions, BadValuesAreErrorsNotClamps) {
