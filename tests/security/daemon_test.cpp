@@ -66,19 +66,7 @@ ProcessResult run_program(std::vector<std::string> argv, const Environment& env,
   int out[2];
   if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
   pid_t pid = ::fork();
-  if (pid == 0) {
-    for (const auto& name : unset) ::unsetenv(name.c_str());
-    for (const auto& [name, value] : env) ::setenv(name.c_str(), value.c_str(), 1);
-    ::dup2(out[1], 1);
-    ::dup2(out[1], 2);
-    ::close(out[0]);
-    ::close(out[1]);
-    std::vector<char*> cargv;
-    for (auto& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    ::execv(cargv[0], cargv.data());
-    std::_Exit(127);
-  }
+  if (pid == 0) vagus::testing::exec_child(std::move(argv), env, out, true, unset);
   ::close(out[1]);
   ProcessResult r;
   auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(

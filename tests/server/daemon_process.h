@@ -232,6 +232,24 @@ enum class Rendering { Off, On };
 // Environment variables set for the daemon only (XDG_RUNTIME_DIR for its token file).
 using Environment = std::vector<std::pair<std::string, std::string>>;
 
+// In a forked child: `env` set (`unset` removed), stdout (and stderr if `alsoStderr`) to the
+// pipe's write end, then `argv` executed.
+[[noreturn]] inline void exec_child(std::vector<std::string> argv, const Environment& env,
+                                    const int (&pipeFds)[2], bool alsoStderr,
+                                    const std::vector<std::string>& unset = {}) {
+  for (const auto& name : unset) ::unsetenv(name.c_str());
+  for (const auto& [name, value] : env) ::setenv(name.c_str(), value.c_str(), 1);
+  ::dup2(pipeFds[1], 1);
+  if (alsoStderr) ::dup2(pipeFds[1], 2);
+  ::close(pipeFds[0]);
+  ::close(pipeFds[1]);
+  std::vector<char*> cargv;
+  for (auto& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  ::execv(cargv[0], cargv.data());
+  std::_Exit(127);
+}
+
 class DaemonProcess {
  public:
   explicit DaemonProcess(std::vector<std::string> args, Rendering rendering = Rendering::Off,
@@ -248,17 +266,7 @@ class DaemonProcess {
     const bool httpOn = std::find(args.begin(), args.end(), "--no-http") == args.end();
     argv.insert(argv.end(), args.begin(), args.end());
     pid_ = ::fork();
-    if (pid_ == 0) {
-      for (const auto& [name, value] : env) ::setenv(name.c_str(), value.c_str(), 1);
-      ::dup2(out[1], 1);
-      ::close(out[0]);
-      ::close(out[1]);
-      std::vector<char*> cargv;
-      for (auto& a : argv) cargv.push_back(a.data());
-      cargv.push_back(nullptr);
-      ::execv(cargv[0], cargv.data());
-      std::_Exit(127);
-    }
+    if (pid_ == 0) exec_child(argv, env, out, false);
     ::close(out[1]);
     out_ = out[0];
     // First stdout line: bml-port=N (with rendering: after the character is loaded, which
