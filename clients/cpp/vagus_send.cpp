@@ -460,11 +460,12 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   if (!args.frame.empty()) {
     std::string body, error;
-    std::string path = args.frame.ends_with(".jpg") || args.frame.ends_with(".jpeg")
-                           ? "/frame.jpg"
-                           : "/frame.png";
-    if (!token.empty()) path += "?token=" + token;
-    if (!http_get(args.host, args.httpPort, path, body, error)) {
+    const std::string path = args.frame.ends_with(".jpg") || args.frame.ends_with(".jpeg")
+                                 ? "/frame.jpg"
+                                 : "/frame.png";
+    // The token goes in the request only, not in messages.
+    const std::string query = token.empty() ? "" : "?token=" + token;
+    if (!http_get(args.host, args.httpPort, path + query, body, error)) {
       std::fprintf(stderr, "vagus-send: --frame: GET %s from %s:%s failed: %s\n", path.c_str(),
                    args.host.c_str(), args.httpPort.c_str(), error.c_str());
       return kExitError;
