@@ -275,7 +275,7 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   }
   void on_audio(const PublishedAudio& audio);
   nlohmann::json status_object();
-  std::string status_body() { return status_object().dump(); }
+  std::string status_body() { return status_object().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
   std::optional<std::string> state_message();
   void update_viewer(const ViewerStats& v);
   void remove_viewer(std::uint64_t id);
@@ -803,7 +803,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     auto j = server_->status_object();
     j["type"] = "status";
     status_pending_ = true;
-    send_ws_text(j.dump(), Sends::Status);
+    send_ws_text(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), Sends::Status);
   }
 
   void schedule_ws_status() {
@@ -1070,7 +1070,7 @@ std::optional<std::string> HttpServer::Impl::state_message() {
     last_state_out.reset();
   } else {
     j["type"] = "state";
-    last_state_out = j.dump();
+    last_state_out = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
   return last_state_out;
 }
