@@ -7,7 +7,7 @@ target_include_directories(vagus_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vagus_grid PUBLIC vagus_realizer vagus_renderer vagus_media)
 # YAML grids (libyaml-cpp-dev), converted into the JSON tree the grid reader validates.
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(vagus_grid PRIVATE yaml-cpp)
+target_link_libraries(vagus_grid PRIVATE yaml-cpp OpenSSL::Crypto)
 vagus_target_defaults(vagus_grid)
 
 add_executable(vagus_render main.cpp render_job.cpp)
