@@ -18,6 +18,36 @@ namespace {
 
 constexpr double kDegrees = 180.0 / std::numbers::pi;
 
+// Reader limits beyond kMaxClipTracks and kMaxKeysPerTrack (clip.h). A clip is untrusted
+// input (a shared recording, a file named in BML): these bound its cost before it is parsed.
+// Keys of all tracks and the gaze together (about 64 bytes each in memory): 5 tracks at the
+// kMaxKeysPerTrack limit, and far beyond a recorded minute at 60 fps on 100 tracks.
+constexpr std::size_t kMaxClipKeys = 500000;
+// JSON nesting: the format needs 5 levels; the issue locator walks the text recursively.
+constexpr int kMaxClipJsonDepth = 64;
+// A gaze position coordinate, in metres (the time range is 1e6 s for the same reason).
+constexpr double kMaxGazeCoordinate = 1e6;
+
+// The deepest nesting of arrays and objects in JSON text, outside strings; stops past `limit`.
+int nesting_depth(std::string_view text, int limit) {
+  int depth = 0, deepest = 0;
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size() && deepest <= limit; ++i) {
+    const char ch = text[i];
+    if (quoted) {
+      if (ch == '\\') ++i;
+      else quoted = ch != '"';
+    } else if (ch == '"') {
+      quoted = true;
+    } else if (ch == '[' || ch == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (ch == ']' || ch == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 std::optional<Interpolation> parse_interpolation(std::string_view text) {
   const std::string s = detail::lower(text);
   if (s == "step") return Interpolation::Step;
@@ -238,7 +268,7 @@ bool parse_handle(detail::JsonContext& ctx, const json& key, const std::string& 
 }
 
 void parse_track(detail::JsonContext& ctx, const json& object, const std::string& where,
-                 int version, Clip& clip) {
+                 int version, Clip& clip, std::size_t& keysLeft) {
   if (!ctx.is_object(object, where)) return;
   ctx.unknown_fields(object, where, {"type", "au", "side", "tone", "effector", "axis", "eye",
                                      "interpolation", "keys", "note"});
@@ -321,6 +351,12 @@ void parse_track(detail::JsonContext& ctx, const json& object, const std::string
                           std::to_string(kMaxKeysPerTrack) + ")");
     return;
   }
+  if (keys->size() > keysLeft) {
+    ctx.error(kwhere, "the clip's keys exceed kMaxClipKeys (" + std::to_string(kMaxClipKeys) + ") in all");
+    return;
+  }
+  keysLeft -= keys->size();
+  track.keys.reserve(keys->size());
   const auto [lo, hi] = value_range(track);
   for (std::size_t k = 0; k < keys->size(); ++k) {
     const std::string e = pointer_append(kwhere, k);
@@ -359,7 +395,7 @@ void parse_track(detail::JsonContext& ctx, const json& object, const std::string
   clip.tracks.push_back(std::move(track));
 }
 
-void parse_gaze(detail::JsonContext& ctx, const json& array, Clip& clip) {
+void parse_gaze(detail::JsonContext& ctx, const json& array, Clip& clip, std::size_t& keysLeft) {
   if (!array.is_array()) {
     ctx.error("/gaze", "expected an array of gaze keys");
     return;
@@ -368,6 +404,12 @@ void parse_gaze(detail::JsonContext& ctx, const json& array, Clip& clip) {
     ctx.error("/gaze", "too many gaze keys (kMaxKeysPerTrack is " + std::to_string(kMaxKeysPerTrack) + ")");
     return;
   }
+  if (array.size() > keysLeft) {
+    ctx.error("/gaze", "the clip's keys exceed kMaxClipKeys (" + std::to_string(kMaxClipKeys) + ") in all");
+    return;
+  }
+  keysLeft -= array.size();
+  clip.gaze.reserve(array.size());
   for (std::size_t k = 0; k < array.size(); ++k) {
     const std::string e = pointer_append("/gaze", k);
     const json& key = array[k];
@@ -386,9 +428,12 @@ void parse_gaze(detail::JsonContext& ctx, const json& array, Clip& clip) {
       g.target = *target;
     } else {
       const std::string p = pointer_append(e, "position");
+      // Finite and bounded before the narrowing to float.
       if (!position->is_array() || position->size() != 3 ||
-          !std::all_of(position->begin(), position->end(), [](const json& v) { return v.is_number(); })) {
-        ctx.error(p, "expected [x, y, z] in metres");
+          !std::all_of(position->begin(), position->end(), [](const json& v) {
+            return v.is_number() && std::isfinite(v.get<double>()) && std::abs(v.get<double>()) <= kMaxGazeCoordinate;
+          })) {
+        ctx.error(p, "expected [x, y, z] in metres, each within +-kMaxGazeCoordinate (1e6)");
         continue;
       }
       g.position = Vec3f{(*position)[0].get<float>(), (*position)[1].get<float>(), (*position)[2].get<float>()};
@@ -417,6 +462,17 @@ void parse_gaze(detail::JsonContext& ctx, const json& array, Clip& clip) {
 
 ClipReadResult read_clip(std::string_view text, const std::string& file) {
   ClipReadResult result;
+  // Text from memory gets the bounds a file gets from read_text_file().
+  if (text.size() > kMaxDataFileBytes) {
+    result.issues.push_back({file, 1, "", std::to_string(text.size()) + " bytes exceed kMaxDataFileBytes (" +
+                                              std::to_string(kMaxDataFileBytes) + ")"});
+    return result;
+  }
+  if (nesting_depth(text, kMaxClipJsonDepth) > kMaxClipJsonDepth) {
+    result.issues.push_back({file, 1, "", "JSON nested deeper than kMaxClipJsonDepth (" +
+                                              std::to_string(kMaxClipJsonDepth) + ")"});
+    return result;
+  }
   detail::JsonContext ctx(text, file, result.issues);
   const auto root = ctx.parse();
   if (!root || !ctx.is_object(*root, "")) return result;
@@ -424,6 +480,7 @@ ClipReadResult read_clip(std::string_view text, const std::string& file) {
   if (!ctx.header(*root, kClipFormat, kClipVersion, kOldestClipVersion, &version)) return result;
   ctx.unknown_fields(*root, "", {"format", "version", "name", "description", "tracks", "gaze", "note"});
   Clip clip;
+  std::size_t keysLeft = kMaxClipKeys;
   clip.file = file;
   clip.name = ctx.string(*root, "", "name", false).value_or("");
   if (clip.name.empty() && !file.empty()) clip.name = std::filesystem::path(file).stem().string();
@@ -436,11 +493,11 @@ ClipReadResult read_clip(std::string_view text, const std::string& file) {
                                std::to_string(kMaxClipTracks) + ")");
     } else {
       for (std::size_t i = 0; i < tracks->size(); ++i) {
-        parse_track(ctx, (*tracks)[i], pointer_append("/tracks", i), version, clip);
+        parse_track(ctx, (*tracks)[i], pointer_append("/tracks", i), version, clip, keysLeft);
       }
     }
   }
-  if (const json* gaze = ctx.member(*root, "", "gaze", false)) parse_gaze(ctx, *gaze, clip);
+  if (const json* gaze = ctx.member(*root, "", "gaze", false)) parse_gaze(ctx, *gaze, clip, keysLeft);
   if (!ctx.failed() && clip.tracks.empty() && clip.gaze.empty()) {
     // Legal (a recording of a still face), but worth saying.
     ctx.warn("", "the clip animates nothing (no \"tracks\", no \"gaze\")");

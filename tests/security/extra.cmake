@@ -8,4 +8,7 @@ if(TARGET test_security)
     VAGUSD_PATH="$<TARGET_FILE:vagusd>"
     VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
     VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+  # loaders_test.cpp runs the real vagus-render on hostile character files.
+  add_dependencies(test_security vagus_render)
+  target_compile_definitions(test_security PRIVATE VAGUS_RENDER_PATH="$<TARGET_FILE:vagus_render>")
 endif()

@@ -874,18 +874,10 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
       r.error("/performance/gaze", "a target name cannot hold quotes, '<' or '&'");
 
   if (errors.empty()) {
-    // Counted as expand() would make them (neutral collapses), without making them.
-    const double rest = static_cast<double>(g.identities.size()) * static_cast<double>(g.views.size()) *
-                        static_cast<double>(g.lights.size()) * static_cast<double>(g.seeds.size());
-    const auto explicitTones = static_cast<double>(std::count_if(
-        g.autonomic.begin(), g.autonomic.end(), [](const Autonomic& a) { return a.kind == Autonomic::Kind::Explicit; }));
-    double n = 0.0;
-    for (const auto& e : g.emotions)
-      n += e == "neutral" ? explicitTones + (explicitTones < static_cast<double>(g.autonomic.size()) ? 1.0 : 0.0)
-                          : static_cast<double>(g.intensities.size()) * static_cast<double>(g.autonomic.size());
-    n *= rest;
-    if (n > static_cast<double>(kMaxGridItems))
-      r.error("", num(n) + " items: more than " + std::to_string(kMaxGridItems) + " (split the grid)");
+    const std::uint64_t n = item_count(g);
+    if (n > kMaxGridItems)
+      r.error("", (n == UINT64_MAX ? std::string("over 2^64") : std::to_string(n)) + " items: more than " +
+                      std::to_string(kMaxGridItems) + " (split the grid)");
   }
   if (errors.empty()) result.grid = std::move(g);
   return result;
@@ -971,8 +963,26 @@ std::string item_parameters(const Grid& g, const Item& item) {
   return j.dump();  // nlohmann::json sorts object keys: canonical
 }
 
+std::uint64_t item_count(const Grid& g) {
+  // In doubles, which cannot overflow for 7 axes of at most 2^64 values each.
+  const double rest = static_cast<double>(g.identities.size()) * static_cast<double>(g.views.size()) *
+                      static_cast<double>(g.lights.size()) * static_cast<double>(g.seeds.size());
+  const auto explicitTones = static_cast<double>(std::count_if(
+      g.autonomic.begin(), g.autonomic.end(), [](const Autonomic& a) { return a.kind == Autonomic::Kind::Explicit; }));
+  double n = 0.0;
+  for (const auto& e : g.emotions)
+    n += e == "neutral" ? explicitTones + (explicitTones < static_cast<double>(g.autonomic.size()) ? 1.0 : 0.0)
+                        : static_cast<double>(g.intensities.size()) * static_cast<double>(g.autonomic.size());
+  n *= rest;
+  return n >= 18446744073709551615.0 ? UINT64_MAX : static_cast<std::uint64_t>(n);
+}
+
 std::vector<Item> expand(const Grid& g) {
   std::vector<Item> items;
+  // The product is checked before anything is made (parse_grid refuses such a grid).
+  const std::uint64_t count = item_count(g);
+  if (count > kMaxGridItems) return items;
+  items.reserve(static_cast<std::size_t>(count));
   std::set<std::string> seen;  // parameters of neutral items already emitted
   for (const auto& emotion : g.emotions) {
     const bool neutral = emotion == "neutral";
@@ -1002,7 +1012,6 @@ std::vector<Item> expand(const Grid& g) {
                         slug(light.name) + "_s" + std::to_string(seed) + "_" +
                         hex64(fnv1a64(params), 12);
                 items.push_back(std::move(it));
-                if (items.size() > kMaxGridItems) return items;  // parse_grid refuses it
               }
       }
   }

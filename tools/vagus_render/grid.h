@@ -169,7 +169,11 @@ struct Item {
 
 // Every combination, in axis order. "neutral" takes one intensity (0) and autonomic
 // conditions that drive no tones collapse with it, so no two items render the same thing.
+// Nothing when the grid would make more than kMaxGridItems (parse_grid refuses such a grid).
 std::vector<Item> expand(const Grid& grid);
+// How many items expand() makes, counted from the axis sizes without making them (saturating
+// at UINT64_MAX).
+std::uint64_t item_count(const Grid& grid);
 
 // The parameters that make an item's files: its axes and every grid-wide render setting,
 // as canonical JSON (sorted keys). The id's hash is taken over this text.

@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <new>
 #include <string>
 
 #include "grid.h"
@@ -52,7 +54,8 @@ void usage() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// The whole tool; main() below only catches what escapes it.
+static int render_main(int argc, char** argv) {
   using namespace vagus::render_tool;
   Job job;
   std::string gridFile, mergeDir, jobOptions;
@@ -242,4 +245,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   return run(job);
+}
+
+// Input files (BML, grids, characters, clips) are untrusted: whatever a loader did not turn
+// into a message ends here, as a clear error and status 2, never as an abort.
+int main(int argc, char** argv) {
+  try {
+    return render_main(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "vagus-render: out of memory (an input file asks for more than this machine has)\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vagus-render: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "vagus-render: error: unknown exception\n");
+  }
+  return 2;
 }

@@ -123,9 +123,9 @@ std::string frame_path(const std::string& pattern, std::uint64_t frame) {
 int run(const Job& job) {
   std::string log;
   auto character = load_character(job.character, log);
-  if (!character) {
+  if (!character) {  // a missing or malformed character file: bad input, as for the BML
     std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
-    return 1;
+    return 2;
   }
   if (!job.quiet && !log.empty()) std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
 

@@ -75,7 +75,33 @@ std::optional<Character> load_character(std::string_view which, std::string* log
 // glTF 2.0 (.gltf with external or embedded buffers, or .glb): meshes (all primitives merged,
 // node transforms applied), materials, textures (decoded to RGBA8), morph targets (sparse
 // accessors included), skins and joints.
+//
+// A glTF file is untrusted input: every accessor, buffer view and image is checked against
+// its buffer and the limits below before anything is allocated for it, and a file that breaks
+// one is refused with a message naming the limit or the rule.
+// Larger files are refused (.gltf, .glb and each external buffer): a face is a few tens of MB.
+inline constexpr std::uint64_t kMaxGltfFileBytes = 1ull << 30;
+// Elements in one accessor (vertices, indices, morph deltas, matrices): 2^24 keeps every
+// vertex index exact in a float and is far beyond any face mesh.
+inline constexpr std::uint64_t kMaxGltfAccessorElements = 1ull << 24;
+// Totals over the whole file, where nodes and primitives may reuse one accessor many times.
+inline constexpr std::uint64_t kMaxGltfVertices = 1ull << 24;
+inline constexpr std::uint64_t kMaxGltfIndices = 1ull << 26;
+inline constexpr std::uint64_t kMaxGltfPrimitives = 1ull << 16;
+inline constexpr std::uint64_t kMaxGltfMorphDeltas = 1ull << 25;  // non-zero deltas, all targets
+inline constexpr std::uint64_t kMaxGltfNodes = 1ull << 16;
+inline constexpr std::uint64_t kMaxGltfJoints = 1024;  // skinned vertices index joints as u16
+// An image's decoded width and height, read from its header before it is decoded, and the
+// decoded RGBA8 bytes of all images and textures together.
+inline constexpr int kMaxGltfImageSide = 8192;
+inline constexpr std::uint64_t kMaxGltfImageBytes = 1ull << 30;
+// JSON nesting (arrays and objects): the glTF schema needs under 10; the JSON reader recurses.
+inline constexpr int kMaxGltfJsonDepth = 64;
 std::optional<Character> load_gltf(const std::filesystem::path& file, std::string* error);
+// The same from bytes in memory (.glb when they start with "glTF", else .gltf JSON); buffers
+// and images must be embedded (data: URIs or the GLB chunk): nothing is read from disk.
+std::optional<Character> load_gltf_memory(const unsigned char* bytes, std::size_t size,
+                                          std::string* error);
 // Writes a Character as glTF 2.0 (.gltf + embedded buffer, or .glb by extension) with its
 // expressions and identities as morph targets (sparse accessors), materials, textures
 // (PNG), skin and joints.

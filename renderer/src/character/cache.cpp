@@ -26,6 +26,18 @@ constexpr char kMagic[8] = {'V', 'A', 'G', 'U', 'S', 'C', 'H', 'R'};
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8 + 8;
 // Larger counts than this in a cache file mean corruption (ICT-FaceKit needs under 3e6).
 constexpr std::uint64_t kMaxElements = 1ull << 28;
+// A cache file is read whole; ICT-FaceKit's is about 20 MB. Larger files are rebuilt.
+constexpr std::uint64_t kMaxCacheFileBytes = 1ull << 30;
+// The fewest bytes one record of each list takes in the file: a count is checked against the
+// bytes left before the list is allocated, so a forged count cannot allocate more than the
+// file could describe.
+constexpr std::size_t kSubmeshMinBytes = 8 + 4 + 4 * 4;
+constexpr std::size_t kMaterialMinBytes = 8 + 1 + 16 + 4 + 4 + 4 + 1;
+constexpr std::size_t kTextureMinBytes = 4 * 3 + 8;
+constexpr std::size_t kTargetMinBytes = 8 * 3;
+constexpr std::size_t kJointMinBytes = 8 + 4 + 12 + 16 + 12 + 64;
+// Texture sides beyond this mean corruption (as for glTF images).
+constexpr int kMaxCacheTextureSide = kMaxGltfImageSide;
 
 // A 64-bit hash over 8-byte words (FNV-style mixing per word): fast enough to check a 20 MB
 // payload in a few milliseconds and to catch truncation and bit rot.
@@ -74,6 +86,12 @@ struct Reader {
     return true;
   }
   template <class T> bool pod(T& v) { return raw(&v, sizeof v); }
+  // A record count: within kMaxElements and within what the bytes left can hold.
+  bool count(std::uint64_t& n, std::size_t minRecordBytes) {
+    if (!pod(n) || n > kMaxElements || n > static_cast<std::uint64_t>(end - p) / minRecordBytes)
+      return ok = false;
+    return true;
+  }
   template <class T> bool vec(std::vector<T>& v) {
     std::uint64_t n = 0;
     if (!pod(n) || n > kMaxElements || n * sizeof(T) > static_cast<std::uint64_t>(end - p))
@@ -165,13 +183,13 @@ bool deserialise(Reader& r, Character& c) {
   if (!(r.str(c.name) && r.str(c.source) && r.vec(c.positions) && r.vec(c.normals) &&
         r.vec(c.uvs) && r.vec(c.indices)))
     return false;
-  if (!r.pod(n) || n > kMaxElements) return false;
+  if (!r.count(n, kSubmeshMinBytes)) return false;
   c.submeshes.resize(static_cast<std::size_t>(n));
   for (auto& s : c.submeshes)
     if (!(r.str(s.name) && r.pod(s.material) && r.pod(s.firstIndex) && r.pod(s.indexCount) &&
           r.pod(s.firstVertex) && r.pod(s.vertexCount)))
       return false;
-  if (!r.pod(n) || n > kMaxElements) return false;
+  if (!r.count(n, kMaterialMinBytes)) return false;
   c.materials.resize(static_cast<std::size_t>(n));
   for (auto& m : c.materials) {
     std::uint8_t blend = 0;
@@ -180,17 +198,17 @@ bool deserialise(Reader& r, Character& c) {
       return false;
     m.alphaBlend = blend != 0;
   }
-  if (!r.pod(n) || n > kMaxElements) return false;
+  if (!r.count(n, kTextureMinBytes)) return false;
   c.textures.resize(static_cast<std::size_t>(n));
   for (auto& t : c.textures)
     if (!(r.pod(t.width) && r.pod(t.height) && r.pod(t.channels) && r.vec(t.pixels))) return false;
   for (auto* list : {&c.expressions, &c.identities}) {
-    if (!r.pod(n) || n > kMaxElements) return false;
+    if (!r.count(n, kTargetMinBytes)) return false;
     list->resize(static_cast<std::size_t>(n));
     for (auto& t : *list)
       if (!read_target(r, t)) return false;
   }
-  if (!r.pod(n) || n > kMaxElements) return false;
+  if (!r.count(n, kJointMinBytes)) return false;
   c.joints.resize(static_cast<std::size_t>(n));
   for (auto& j : c.joints)
     if (!(r.str(j.name) && r.pod(j.parent) && r.pod(j.restTranslation) && r.pod(j.restRotation) &&
@@ -218,10 +236,37 @@ bool consistent(const Character& c) {
     for (const auto& t : *list)
       for (std::uint32_t v : t.vertices)
         if (v >= originals) return false;
+  for (const auto* list : {&c.expressions, &c.identities})
+    for (const auto& t : *list)
+      if (!std::is_sorted(t.vertices.begin(), t.vertices.end())) return false;
   for (const auto& s : c.submeshes)
     if (s.firstIndex + static_cast<std::uint64_t>(s.indexCount) > c.indices.size() ||
-        s.material < 0 || static_cast<std::size_t>(s.material) >= c.materials.size())
+        s.firstVertex + static_cast<std::uint64_t>(s.vertexCount) > n || s.material < 0 ||
+        static_cast<std::size_t>(s.material) >= c.materials.size())
       return false;
+  for (const auto& m : c.materials)
+    if (static_cast<std::uint8_t>(m.kind) > static_cast<std::uint8_t>(MaterialKind::Generic) ||
+        m.baseColourTexture < -1 ||
+        (m.baseColourTexture >= 0 && static_cast<std::size_t>(m.baseColourTexture) >= c.textures.size()))
+      return false;
+  // A texture is uploaded as width x height x channels bytes: its pixels must be exactly that.
+  for (const auto& t : c.textures) {
+    if (t.width == 0 && t.height == 0 && t.pixels.empty()) continue;  // an image that did not load
+    if (t.width < 1 || t.height < 1 || t.width > kMaxCacheTextureSide || t.height > kMaxCacheTextureSide ||
+        t.channels < 1 || t.channels > 4 ||
+        t.pixels.size() != static_cast<std::uint64_t>(t.width) * static_cast<std::uint64_t>(t.height) *
+                               static_cast<std::uint64_t>(t.channels))
+      return false;
+  }
+  for (std::size_t j = 0; j < c.joints.size(); ++j)  // parents first
+    if (c.joints[j].parent < -1 || c.joints[j].parent >= static_cast<int>(j)) return false;
+  if (!c.jointIndices.empty() || !c.jointWeights.empty()) {
+    if (c.jointIndices.size() != n || c.jointWeights.size() != n) return false;
+    for (const auto& ji : c.jointIndices)
+      for (int k = 0; k < 4; ++k)
+        if (ji[k] >= c.joints.size() && !c.joints.empty()) return false;
+  }
+  if (c.skinVertexCount > n) return false;
   for (const Eye* e : {&c.leftEye, &c.rightEye})
     if (e->firstVertex + static_cast<std::uint64_t>(e->vertexCount) > originals) return false;
   return true;
@@ -275,6 +320,10 @@ std::optional<Character> load_character_cache(const fs::path& file, std::uint64_
   std::fseek(f, 0, SEEK_END);
   const long size = std::ftell(f);
   std::fseek(f, 0, SEEK_SET);
+  if (size > 0 && static_cast<std::uint64_t>(size) > kMaxCacheFileBytes) {
+    std::fclose(f);
+    return fail("larger than kMaxCacheFileBytes (" + std::to_string(kMaxCacheFileBytes) + ")");
+  }
   if (size > 0) {
     bytes.resize(static_cast<std::size_t>(size));
     if (std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) bytes.clear();

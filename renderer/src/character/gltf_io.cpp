@@ -98,8 +98,102 @@ MaterialKind kind_from(const tinygltf::Material& m) {
 
 // ------------------------------------------------------------------------------ Accessors
 
+// glTF's largest legal byteStride.
+constexpr std::size_t kMaxGltfByteStride = 252;
+
+float convert_component(const unsigned char* p, int ct, bool normalised) {
+  switch (ct) {
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+      float f;
+      std::memcpy(&f, p, 4);
+      return f;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalised ? *p / 255.0f : *p;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      const auto v = static_cast<signed char>(*p);
+      return normalised ? std::max(v / 127.0f, -1.0f) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return normalised ? v / 65535.0f : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      std::int16_t v;
+      std::memcpy(&v, p, 2);
+      return normalised ? std::max(v / 32767.0f, -1.0f) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return static_cast<float>(v);
+    }
+    default: return 0.0f;
+  }
+}
+
+std::uint32_t read_unsigned(const unsigned char* p, int ct) {
+  switch (ct) {
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return *p;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    default: {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+  }
+}
+
+bool unsigned_index_type(int ct) {
+  return ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+         ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+}
+
+// `count` elements of `elementBytes` inside buffer view `viewIndex`, from `byteOffset`, `stride`
+// apart (the view's byteStride, or packed): checked against the view and the view against its
+// buffer, in arithmetic that cannot overflow. The first element's address, or nullptr and why.
+const unsigned char* view_span(const tinygltf::Model& model, int viewIndex, std::size_t byteOffset,
+                               std::size_t elementBytes, std::size_t count, bool packed,
+                               std::size_t& stride, std::string& why) {
+  if (viewIndex < 0 || static_cast<std::size_t>(viewIndex) >= model.bufferViews.size()) {
+    why = "buffer view " + std::to_string(viewIndex) + " missing";
+    return nullptr;
+  }
+  const tinygltf::BufferView& v = model.bufferViews[static_cast<std::size_t>(viewIndex)];
+  if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= model.buffers.size()) {
+    why = "buffer " + std::to_string(v.buffer) + " missing";
+    return nullptr;
+  }
+  const auto& data = model.buffers[static_cast<std::size_t>(v.buffer)].data;
+  if (v.byteLength > data.size() || v.byteOffset > data.size() - v.byteLength) {
+    why = "buffer view " + std::to_string(viewIndex) + " lies outside its buffer";
+    return nullptr;
+  }
+  stride = packed || v.byteStride == 0 ? elementBytes : v.byteStride;
+  if (stride < elementBytes || stride > std::max(kMaxGltfByteStride, elementBytes)) {
+    why = "byteStride " + std::to_string(stride) + " does not fit elements of " +
+          std::to_string(elementBytes) + " bytes";
+    return nullptr;
+  }
+  if (count > 0) {
+    // (count - 1) * stride + elementBytes <= byteLength - byteOffset, without overflow.
+    if (byteOffset > v.byteLength || elementBytes > v.byteLength - byteOffset ||
+        count - 1 > (v.byteLength - byteOffset - elementBytes) / stride) {
+      why = std::to_string(count) + " elements of " + std::to_string(elementBytes) + " bytes overrun buffer view " +
+            std::to_string(viewIndex) + " (" + std::to_string(v.byteLength) + " bytes)";
+      return nullptr;
+    }
+  }
+  return data.data() + v.byteOffset + byteOffset;
+}
+
 // Reads an accessor as floats (count x components), honouring strides, normalised integers
-// and sparse substitution. False on anything out of bounds.
+// and sparse substitution. Every size is checked before anything is allocated; false (and
+// why) on anything out of bounds or beyond kMaxGltfAccessorElements.
 bool read_floats(const tinygltf::Model& model, int accessorIndex, int components,
                  std::vector<float>& out, std::string* error) {
   auto fail = [&](const std::string& m) {
@@ -113,125 +207,210 @@ bool read_floats(const tinygltf::Model& model, int accessorIndex, int components
     return fail("unexpected type");
   const int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
   if (csize <= 0) return fail("bad component type");
-  out.assign(a.count * static_cast<std::size_t>(components), 0.0f);
-  auto convert = [&](const unsigned char* p, int ct, bool normalised) -> float {
-    switch (ct) {
-      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-        float f;
-        std::memcpy(&f, p, 4);
-        return f;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalised ? *p / 255.0f : *p;
-      case TINYGLTF_COMPONENT_TYPE_BYTE: {
-        const auto v = static_cast<signed char>(*p);
-        return normalised ? std::max(v / 127.0f, -1.0f) : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-        std::uint16_t v;
-        std::memcpy(&v, p, 2);
-        return normalised ? v / 65535.0f : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: {
-        std::int16_t v;
-        std::memcpy(&v, p, 2);
-        return normalised ? std::max(v / 32767.0f, -1.0f) : v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-        std::uint32_t v;
-        std::memcpy(&v, p, 4);
-        return static_cast<float>(v);
-      }
-      default: return 0.0f;
-    }
-  };
-  auto view_span = [&](int viewIndex, std::size_t byteOffset, std::size_t elementBytes,
-                       std::size_t count, std::size_t& stride, const unsigned char*& base) {
-    if (viewIndex < 0 || static_cast<std::size_t>(viewIndex) >= model.bufferViews.size())
-      return false;
-    const tinygltf::BufferView& v = model.bufferViews[static_cast<std::size_t>(viewIndex)];
-    if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= model.buffers.size()) return false;
-    const auto& data = model.buffers[static_cast<std::size_t>(v.buffer)].data;
-    stride = v.byteStride ? v.byteStride : elementBytes;
-    const std::size_t start = v.byteOffset + byteOffset;
-    const std::size_t need = count ? (count - 1) * stride + elementBytes : 0;
-    if (start + need > data.size() || byteOffset + need > v.byteLength) return false;
-    base = data.data() + start;
-    return true;
-  };
+  if (a.count > kMaxGltfAccessorElements)
+    return fail("count " + std::to_string(a.count) + " exceeds kMaxGltfAccessorElements (" +
+                std::to_string(kMaxGltfAccessorElements) + ")");
   const std::size_t elementBytes = static_cast<std::size_t>(csize * components);
-  if (a.bufferView >= 0) {
-    std::size_t stride = 0;
-    const unsigned char* base = nullptr;
-    if (!view_span(a.bufferView, a.byteOffset, elementBytes, a.count, stride, base))
-      return fail("out of bounds");
-    for (std::size_t i = 0; i < a.count; ++i)
-      for (int k = 0; k < components; ++k)
-        out[i * static_cast<std::size_t>(components) + static_cast<std::size_t>(k)] =
-            convert(base + i * stride + static_cast<std::size_t>(k * csize), a.componentType,
-                    a.normalized);
-  }
+  const unsigned char* base = nullptr;
+  std::size_t stride = 0;
+  std::string why;
+  if (a.bufferView >= 0 &&
+      !(base = view_span(model, a.bufferView, a.byteOffset, elementBytes, a.count, false, stride, why)))
+    return fail(why);
+  std::size_t n = 0;
+  const unsigned char *ibase = nullptr, *vbase = nullptr;
   if (a.sparse.isSparse) {
-    const std::size_t n = static_cast<std::size_t>(std::max(0, a.sparse.count));
+    if (a.sparse.count < 0 || static_cast<std::size_t>(a.sparse.count) > a.count)
+      return fail("sparse count " + std::to_string(a.sparse.count) + " is not within 0 .. count");
+    n = static_cast<std::size_t>(a.sparse.count);
+    if (!unsigned_index_type(a.sparse.indices.componentType)) return fail("bad sparse index type");
     const int icsize =
         tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.sparse.indices.componentType));
-    if (icsize <= 0) return fail("bad sparse index type");
-    std::size_t istride = 0, vstride = 0;
-    const unsigned char *ibase = nullptr, *vbase = nullptr;
-    if (!view_span(a.sparse.indices.bufferView, static_cast<std::size_t>(a.sparse.indices.byteOffset),
-                   static_cast<std::size_t>(icsize), n, istride, ibase) ||
-        !view_span(a.sparse.values.bufferView, static_cast<std::size_t>(a.sparse.values.byteOffset),
-                   elementBytes, n, vstride, vbase))
-      return fail("sparse data out of bounds");
-    istride = static_cast<std::size_t>(icsize);  // sparse indices are tightly packed
-    vstride = elementBytes;
-    for (std::size_t s = 0; s < n; ++s) {
-      const auto index = static_cast<std::size_t>(
-          convert(ibase + s * istride, a.sparse.indices.componentType, false));
-      if (index >= a.count) return fail("sparse index out of range");
+    std::size_t istride = 0, vstride = 0;  // sparse data is tightly packed
+    if (a.sparse.indices.byteOffset < 0 || a.sparse.values.byteOffset < 0)
+      return fail("negative sparse byteOffset");
+    if (!(ibase = view_span(model, a.sparse.indices.bufferView,
+                            static_cast<std::size_t>(a.sparse.indices.byteOffset),
+                            static_cast<std::size_t>(icsize), n, true, istride, why)) ||
+        !(vbase = view_span(model, a.sparse.values.bufferView,
+                            static_cast<std::size_t>(a.sparse.values.byteOffset), elementBytes, n,
+                            true, vstride, why)))
+      return fail("sparse data: " + why);
+  }
+  // Every bound holds: now the allocation is at most kMaxGltfAccessorElements x 16 floats.
+  out.assign(a.count * static_cast<std::size_t>(components), 0.0f);
+  if (base)
+    for (std::size_t i = 0; i < a.count; ++i)
       for (int k = 0; k < components; ++k)
-        out[index * static_cast<std::size_t>(components) + static_cast<std::size_t>(k)] =
-            convert(vbase + s * vstride + static_cast<std::size_t>(k * csize), a.componentType,
-                    a.normalized);
-    }
+        out[i * static_cast<std::size_t>(components) + static_cast<std::size_t>(k)] = convert_component(
+            base + i * stride + static_cast<std::size_t>(k * csize), a.componentType, a.normalized);
+  const auto icsize = static_cast<std::size_t>(
+      tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.sparse.indices.componentType)));
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::size_t index = read_unsigned(ibase + s * icsize, a.sparse.indices.componentType);
+    if (index >= a.count) return fail("sparse index " + std::to_string(index) + " out of range");
+    for (int k = 0; k < components; ++k)
+      out[index * static_cast<std::size_t>(components) + static_cast<std::size_t>(k)] = convert_component(
+          vbase + s * elementBytes + static_cast<std::size_t>(k * csize), a.componentType, a.normalized);
   }
   return true;
 }
 
+// Index accessors: unsigned integers only (glTF 2.0, 3.7.2.1), read exactly.
 bool read_indices(const tinygltf::Model& model, int accessorIndex, std::vector<std::uint32_t>& out,
                   std::string* error) {
-  std::vector<float> f;
   if (accessorIndex < 0 || static_cast<std::size_t>(accessorIndex) >= model.accessors.size()) {
     if (error) *error = "index accessor missing";
     return false;
   }
-  // Index values up to 2^24 are exact in a float; read integer types directly beyond that.
   const tinygltf::Accessor& a = model.accessors[static_cast<std::size_t>(accessorIndex)];
+  if (!unsigned_index_type(a.componentType) || a.type != TINYGLTF_TYPE_SCALAR) {
+    if (error) *error = "accessor " + std::to_string(accessorIndex) + ": indices must be unsigned scalars";
+    return false;
+  }
   if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT && a.bufferView >= 0 &&
       !a.sparse.isSparse) {
-    if (static_cast<std::size_t>(a.bufferView) >= model.bufferViews.size()) {
-      if (error) *error = "index buffer view missing";
+    // Beyond 2^24 a float is not exact: read 32-bit indices directly.
+    if (a.count > kMaxGltfAccessorElements) {
+      if (error)
+        *error = "accessor " + std::to_string(accessorIndex) + ": count " + std::to_string(a.count) +
+                 " exceeds kMaxGltfAccessorElements (" + std::to_string(kMaxGltfAccessorElements) + ")";
       return false;
     }
-    const auto& v = model.bufferViews[static_cast<std::size_t>(a.bufferView)];
-    if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= model.buffers.size()) {
-      if (error) *error = "index buffer missing";
-      return false;
-    }
-    const auto& data = model.buffers[static_cast<std::size_t>(v.buffer)].data;
-    const std::size_t stride = v.byteStride ? v.byteStride : 4;
-    const std::size_t start = v.byteOffset + a.byteOffset;
-    if (a.count && start + (a.count - 1) * stride + 4 > data.size()) {
-      if (error) *error = "index accessor out of bounds";
+    std::size_t stride = 0;
+    std::string why;
+    const unsigned char* base = view_span(model, a.bufferView, a.byteOffset, 4, a.count, false, stride, why);
+    if (!base) {
+      if (error) *error = "accessor " + std::to_string(accessorIndex) + ": " + why;
       return false;
     }
     out.resize(a.count);
-    for (std::size_t i = 0; i < a.count; ++i) std::memcpy(&out[i], data.data() + start + i * stride, 4);
+    for (std::size_t i = 0; i < a.count; ++i) std::memcpy(&out[i], base + i * stride, 4);
     return true;
   }
+  std::vector<float> f;
   if (!read_floats(model, accessorIndex, 1, f, error)) return false;
   out.resize(f.size());
+  // Unsigned integers below 2^24 (kMaxGltfAccessorElements bounds what they can index).
   for (std::size_t i = 0; i < f.size(); ++i) out[i] = static_cast<std::uint32_t>(f[i]);
   return true;
+}
+
+// A float read from a file as an index below `limit`, or nothing (NaN, negative, too large).
+std::optional<std::size_t> as_index(float v, std::size_t limit) {
+  if (!(v >= 0.0f) || v >= static_cast<float>(limit)) return std::nullopt;
+  return static_cast<std::size_t>(v);
+}
+
+// The deepest nesting of arrays and objects in JSON text (strings skipped), stopping early
+// past `limit`: checked before the JSON reader, which recurses, sees the text.
+int json_depth(const unsigned char* p, std::size_t size, int limit) {
+  int depth = 0, deepest = 0;
+  bool inString = false;
+  for (std::size_t i = 0; i < size; ++i) {
+    const unsigned char ch = p[i];
+    if (inString) {
+      if (ch == '\\') ++i;
+      else if (ch == '"') inString = false;
+    } else if (ch == '"') {
+      inString = true;
+    } else if (ch == '[' || ch == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > limit) return deepest;
+    } else if (ch == ']' || ch == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+// ------------------------------------------------------------------------------ Images
+
+struct ImageBudget {
+  const tinygltf::Model* model = nullptr;
+  std::uint64_t decodedBytes = 0;  // RGBA8 bytes of the images decoded so far
+};
+
+// tinygltf's image callback: the image's buffer view checked against its buffer (tinygltf
+// 2.7 hands the view over unchecked), its dimensions read from the header and bounded before
+// anything is decoded, then decoded to RGBA8.
+bool load_image_bounded(tinygltf::Image* image, const int index, std::string* err, std::string*,
+                        int, int, const unsigned char* bytes, int size, void* user) {
+  auto* budget = static_cast<ImageBudget*>(user);
+  auto fail = [&](const std::string& m) {
+    if (err) *err += "image " + std::to_string(index) + ": " + m + "\n";
+    return false;
+  };
+  if (image->bufferView >= 0) {
+    std::size_t stride = 0;
+    std::string why;
+    const auto& views = budget->model->bufferViews;
+    if (static_cast<std::size_t>(image->bufferView) >= views.size()) return fail("buffer view missing");
+    const std::size_t length = views[static_cast<std::size_t>(image->bufferView)].byteLength;
+    if (!view_span(*budget->model, image->bufferView, 0, 1, length, true, stride, why)) return fail(why);
+  }
+  if (size <= 0) return fail("empty");
+  int w = 0, h = 0, comp = 0;
+  if (!stbi_info_from_memory(bytes, size, &w, &h, &comp)) return fail("its header cannot be read (an unknown format, or too large to decode)");
+  if (w < 1 || h < 1 || w > kMaxGltfImageSide || h > kMaxGltfImageSide)
+    return fail(std::to_string(w) + "x" + std::to_string(h) + " exceeds kMaxGltfImageSide (" +
+                std::to_string(kMaxGltfImageSide) + ")");
+  const std::uint64_t decoded = static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) * 4;
+  if (decoded > kMaxGltfImageBytes - budget->decodedBytes)
+    return fail("decoded images exceed kMaxGltfImageBytes (" + std::to_string(kMaxGltfImageBytes) + ")");
+  unsigned char* data = stbi_load_from_memory(bytes, size, &w, &h, &comp, 4);
+  if (!data) return fail("cannot decode");
+  budget->decodedBytes += decoded;
+  image->width = w;
+  image->height = h;
+  image->component = 4;
+  image->bits = 8;
+  image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+  image->image.assign(data, data + decoded);
+  stbi_image_free(data);
+  return true;
+}
+
+// External buffers: read only from under the glTF file's folder, and no larger than
+// kMaxGltfFileBytes. With no folder (bytes from memory), nothing is read from disk.
+struct FileScope {
+  fs::path root;  // lexically normal, absolute; empty: no file may be read
+};
+
+bool scoped_file_exists(const std::string& path, void* user) {
+  const auto* scope = static_cast<const FileScope*>(user);
+  if (scope->root.empty()) return true;  // so that the read is tried, and refused with a reason
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+std::string scoped_expand(const std::string& path, void*) { return path; }
+
+bool scoped_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  const auto* scope = static_cast<const FileScope*>(user);
+  auto fail = [&](const std::string& m) {
+    if (err) *err += path + ": " + m + "\n";
+    return false;
+  };
+  if (scope->root.empty()) return fail("external files are not read for a glTF in memory");
+  const fs::path normal = fs::absolute(fs::path(path)).lexically_normal();
+  const auto rel = normal.lexically_relative(scope->root);
+  if (rel.empty() || *rel.begin() == "..") return fail("outside the glTF file's folder");
+  std::error_code ec;
+  const auto size = fs::file_size(normal, ec);
+  if (ec) return fail("cannot read");
+  if (size > kMaxGltfFileBytes) return fail("larger than kMaxGltfFileBytes");
+  std::FILE* f = std::fopen(normal.c_str(), "rb");
+  if (!f) return fail("cannot read");
+  out->resize(static_cast<std::size_t>(size));
+  const bool ok = std::fread(out->data(), 1, out->size(), f) == out->size();
+  std::fclose(f);
+  return ok || fail("cannot read");
+}
+
+bool refuse_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "the glTF reader writes no files\n";
+  return false;
 }
 
 glm::mat4 node_local(const tinygltf::Node& n) {
@@ -283,22 +462,59 @@ std::vector<std::string> target_names(const tinygltf::Mesh& mesh, std::size_t co
 
 // ------------------------------------------------------------------------------------ Import
 
-std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
+namespace {
+
+// Parses glTF bytes with every limit of character_io.h in force. `root`: the folder external
+// buffers may be read from (empty: none).
+std::optional<Character> load_gltf_bytes(const unsigned char* bytes, std::size_t size, bool binary,
+                                         const fs::path& root, const std::string& characterName,
+                                         const std::string& source, std::string* error) {
   auto fail = [&](const std::string& m) -> std::optional<Character> {
-    if (error) *error = "glTF " + file.string() + ": " + m;
+    if (error) *error = "glTF " + source + ": " + m;
     return std::nullopt;
   };
+  if (size > kMaxGltfFileBytes)
+    return fail("larger than kMaxGltfFileBytes (" + std::to_string(kMaxGltfFileBytes) + " bytes)");
+  // The JSON: the whole text, or the GLB's first chunk (its length checked again by tinygltf).
+  const unsigned char* json = bytes;
+  std::size_t jsonSize = size;
+  if (binary && size >= 20) {
+    std::uint32_t chunk = 0;
+    std::memcpy(&chunk, bytes + 12, 4);
+    jsonSize = std::min<std::size_t>(chunk, size - 20);
+    json = bytes + 20;
+  }
+  if (json_depth(json, jsonSize, kMaxGltfJsonDepth) > kMaxGltfJsonDepth)
+    return fail("JSON nested deeper than kMaxGltfJsonDepth (" + std::to_string(kMaxGltfJsonDepth) + ")");
+
   tinygltf::TinyGLTF loader;
   tinygltf::Model model;
+  ImageBudget budget{&model, 0};
+  loader.SetImageLoader(&load_image_bounded, &budget);
+  FileScope scope;
+  if (!root.empty()) {
+    scope.root = fs::absolute(root).lexically_normal();
+    if (!scope.root.has_filename()) scope.root = scope.root.parent_path();  // "dir/." or "dir/"
+  }
+  loader.SetFsCallbacks({&scoped_file_exists, &scoped_expand, &scoped_read, &refuse_write, &scope});
   std::string err, warn;
-  const bool binary = lower(file.extension().string()) == ".glb";
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, file.string())
-                         : loader.LoadASCIIFromFile(&model, &err, &warn, file.string());
+  const std::string baseDir = root.string();
+  const auto length = static_cast<unsigned int>(size);  // below kMaxGltfFileBytes
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes, length, baseDir)
+                         : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes),
+                                                      length, baseDir);
   if (!ok) return fail(err.empty() ? "cannot load" : err);
+  if (model.nodes.size() > kMaxGltfNodes)
+    return fail(std::to_string(model.nodes.size()) + " nodes exceed kMaxGltfNodes (" +
+                std::to_string(kMaxGltfNodes) + ")");
+  if (!model.skins.empty() && model.skins.front().joints.size() > kMaxGltfJoints)
+    return fail(std::to_string(model.skins.front().joints.size()) + " joints exceed kMaxGltfJoints (" +
+                std::to_string(kMaxGltfJoints) + ")");
 
   Character c;
-  c.name = file.stem().string();
-  c.source = file.string();
+  c.name = characterName;
+  c.source = source;
+  std::uint64_t textureBytes = 0;
 
   // Textures and materials.
   for (const auto& tex : model.textures) {
@@ -309,10 +525,14 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
           img.component <= 4 &&
           img.image.size() >= static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) *
                                   static_cast<std::size_t>(img.component)) {
+        const std::size_t pixels = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+        // Textures may share an image: their copies count against the same budget.
+        if (pixels * 4 > kMaxGltfImageBytes - textureBytes)
+          return fail("decoded textures exceed kMaxGltfImageBytes (" + std::to_string(kMaxGltfImageBytes) + ")");
+        textureBytes += pixels * 4;
         t.width = img.width;
         t.height = img.height;
         t.channels = 4;
-        const std::size_t pixels = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
         t.pixels.resize(pixels * 4);
         for (std::size_t p = 0; p < pixels; ++p) {
           const unsigned char* s = img.image.data() + p * static_cast<std::size_t>(img.component);
@@ -354,18 +574,28 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
       if (ch >= 0 && static_cast<std::size_t>(ch) < model.nodes.size())
         nodeParent[static_cast<std::size_t>(ch)] = static_cast<int>(i);
   std::vector<glm::mat4> nodeWorld(model.nodes.size(), glm::mat4(1.0f));
-  std::vector<int> visit(model.nodes.size(), 0);
-  std::function<glm::mat4(int)> world_of = [&](int n) -> glm::mat4 {
-    const auto i = static_cast<std::size_t>(n);
-    if (visit[i] == 2) return nodeWorld[i];
-    if (visit[i] == 1) return glm::mat4(1.0f);  // a cycle: malformed, treat as root
-    visit[i] = 1;
-    const glm::mat4 parent = nodeParent[i] >= 0 ? world_of(nodeParent[i]) : glm::mat4(1.0f);
-    nodeWorld[i] = parent * node_local(model.nodes[i]);
-    visit[i] = 2;
-    return nodeWorld[i];
-  };
-  for (std::size_t i = 0; i < model.nodes.size(); ++i) world_of(static_cast<int>(i));
+  {
+    // Without recursion: a file may chain kMaxGltfNodes nodes. A cycle (malformed) is cut
+    // where it closes, the node there treated as a root.
+    std::vector<char> visit(model.nodes.size(), 0);  // 0 new, 1 on the current chain, 2 done
+    std::vector<std::size_t> chain;
+    for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+      chain.clear();
+      int n = static_cast<int>(i);
+      while (n >= 0 && visit[static_cast<std::size_t>(n)] == 0) {
+        visit[static_cast<std::size_t>(n)] = 1;
+        chain.push_back(static_cast<std::size_t>(n));
+        n = nodeParent[static_cast<std::size_t>(n)];
+      }
+      glm::mat4 parent = n >= 0 && visit[static_cast<std::size_t>(n)] == 2 ? nodeWorld[static_cast<std::size_t>(n)]
+                                                                          : glm::mat4(1.0f);
+      for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
+        nodeWorld[*k] = parent * node_local(model.nodes[*k]);
+        visit[*k] = 2;
+        parent = nodeWorld[*k];
+      }
+    }
+  }
 
   std::vector<int> skinJointToCharacter;  // skin.joints[k] -> Character::joints index
   if (!model.skins.empty()) {
@@ -383,23 +613,28 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
         return fail("skin joint out of range");
       nodeToSkin[skin.joints[k]] = k;
     }
+    // The nearest joint above a node; at most one step per node, so that a cycle ends.
     auto joint_parent = [&](int node) {
-      for (int p = nodeParent[static_cast<std::size_t>(node)]; p >= 0;
-           p = nodeParent[static_cast<std::size_t>(p)])
+      std::size_t steps = 0;
+      for (int p = nodeParent[static_cast<std::size_t>(node)]; p >= 0 && steps < model.nodes.size();
+           p = nodeParent[static_cast<std::size_t>(p)], ++steps)
         if (nodeToSkin.count(p)) return p;
       return -1;
     };
-    // Depth-first order so that a parent always precedes its children.
-    std::vector<std::size_t> order;
+    // Parents before their children, without recursion.
+    std::vector<std::size_t> order, chain;
     std::vector<char> placed(skin.joints.size(), 0);
-    std::function<void(std::size_t)> place = [&](std::size_t k) {
-      if (placed[k]) return;
-      placed[k] = 1;
-      const int p = joint_parent(skin.joints[k]);
-      if (p >= 0) place(nodeToSkin[p]);
-      order.push_back(k);
-    };
-    for (std::size_t k = 0; k < skin.joints.size(); ++k) place(k);
+    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+      chain.clear();
+      for (std::size_t j = k; !placed[j];) {
+        placed[j] = 1;
+        chain.push_back(j);
+        const int p = joint_parent(skin.joints[j]);
+        if (p < 0) break;
+        j = nodeToSkin[p];
+      }
+      order.insert(order.end(), chain.rbegin(), chain.rend());
+    }
     skinJointToCharacter.assign(skin.joints.size(), -1);
     for (std::size_t o = 0; o < order.size(); ++o) skinJointToCharacter[order[o]] = static_cast<int>(o);
     for (std::size_t k : order) {
@@ -409,6 +644,8 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
       j.name = n.name.empty() ? "joint" + std::to_string(node) : n.name;
       const int p = joint_parent(node);
       j.parent = p >= 0 ? skinJointToCharacter[nodeToSkin[p]] : -1;
+      // Parents first: a cycle of joints (malformed) is cut where it would break that.
+      if (j.parent >= static_cast<int>(c.joints.size())) j.parent = -1;
       // A root joint carries the transforms of its non-joint ancestors.
       const glm::mat4 local =
           p >= 0 ? glm::inverse(nodeWorld[static_cast<std::size_t>(p)]) * nodeWorld[static_cast<std::size_t>(node)]
@@ -446,6 +683,7 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
   std::vector<std::vector<std::pair<std::uint32_t, glm::vec3>>> targetEntries;
   std::vector<char> vagusIdentity;
   bool hasNormals = true;
+  std::uint64_t morphDeltas = 0;
   const tinygltf::Value* vagusExtras = nullptr;
 
   for (int nodeIdx : meshNodes) {
@@ -461,10 +699,17 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
       auto pos = prim.attributes.find("POSITION");
       if (pos == prim.attributes.end()) continue;
+      if (pos->second < 0 || static_cast<std::size_t>(pos->second) >= model.accessors.size())
+        return fail("POSITION accessor " + std::to_string(pos->second) + " missing");
+      if (c.submeshes.size() >= kMaxGltfPrimitives)
+        return fail("more than kMaxGltfPrimitives (" + std::to_string(kMaxGltfPrimitives) + ") primitives");
       auto [it, fresh] = sharedBase.try_emplace({nodeIdx, pos->second}, 0u);
       std::uint32_t base = it->second;
       std::size_t count = model.accessors[static_cast<std::size_t>(pos->second)].count;
       if (fresh) {
+        // Nodes may instance one accessor many times: the total is bounded before reading.
+        if (count > kMaxGltfVertices - c.positions.size())
+          return fail("more than kMaxGltfVertices (" + std::to_string(kMaxGltfVertices) + ") vertices");
         base = static_cast<std::uint32_t>(c.positions.size());
         it->second = base;
         std::vector<float> p, n, uv, jw, ji;
@@ -503,9 +748,8 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
             glm::vec4 w(0.0f);
             if (skinData)
               for (int k = 0; k < 4; ++k) {
-                const auto sj = static_cast<std::size_t>(ji[4 * i + static_cast<std::size_t>(k)]);
-                if (sj < skinJointToCharacter.size()) {
-                  j[k] = static_cast<std::uint16_t>(skinJointToCharacter[sj]);
+                if (const auto sj = as_index(ji[4 * i + static_cast<std::size_t>(k)], skinJointToCharacter.size())) {
+                  j[k] = static_cast<std::uint16_t>(skinJointToCharacter[*sj]);
                   w[k] = jw[4 * i + static_cast<std::size_t>(k)];
                 }
               }
@@ -518,17 +762,23 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
         for (std::size_t t = 0; t < prim.targets.size(); ++t) {
           auto tp = prim.targets[t].find("POSITION");
           if (tp == prim.targets[t].end()) continue;
+          if (tp->second < 0 || static_cast<std::size_t>(tp->second) >= model.accessors.size() ||
+              model.accessors[static_cast<std::size_t>(tp->second)].count != count)
+            return fail("morph target size differs from POSITION");
           std::vector<float> d;
           if (!read_floats(model, tp->second, 3, d, &err)) return fail(err);
-          if (d.size() != 3 * count) return fail("morph target size differs from POSITION");
           auto [ti, added] = targetIndex.try_emplace(names[t], targetEntries.size());
           if (added) targetEntries.emplace_back();
           auto& entries = targetEntries[ti->second];
           const glm::mat3 lxf(xf);
           for (std::size_t i = 0; i < count; ++i) {
             const glm::vec3 v = lxf * glm::vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
-            if (glm::dot(v, v) > kGltfDeltaEpsilon * kGltfDeltaEpsilon)
+            if (glm::dot(v, v) > kGltfDeltaEpsilon * kGltfDeltaEpsilon) {
+              if (++morphDeltas > kMaxGltfMorphDeltas)
+                return fail("more than kMaxGltfMorphDeltas (" + std::to_string(kMaxGltfMorphDeltas) +
+                            ") morph deltas");
               entries.emplace_back(base + static_cast<std::uint32_t>(i), v);
+            }
           }
         }
       }
@@ -542,6 +792,8 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
         std::iota(idx.begin(), idx.end(), 0u);
       }
       idx.resize(idx.size() / 3 * 3);
+      if (idx.size() > kMaxGltfIndices - c.indices.size())
+        return fail("more than kMaxGltfIndices (" + std::to_string(kMaxGltfIndices) + ") indices");
       std::uint32_t lo = UINT32_MAX, hi = 0;
       for (std::uint32_t i : idx) {
         if (i >= count) return fail("vertex index out of range");
@@ -629,20 +881,23 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
   std::vector<const Submesh*> scleras;
   for (const auto& s : c.submeshes)
     if (c.materials[static_cast<std::size_t>(s.material)].kind == MaterialKind::Sclera) scleras.push_back(&s);
+  std::vector<char> used(c.positions.size(), 0);  // one buffer: a file may have many scleras
   for (const Submesh* s : scleras) {
     std::vector<glm::vec3> pts;
-    std::vector<char> used(c.positions.size(), 0);
+    std::vector<std::uint32_t> touched;
     std::uint32_t lo = UINT32_MAX, hi = 0;
     for (std::uint32_t k = s->firstIndex; k < s->firstIndex + s->indexCount; ++k) {
       std::uint32_t v = c.indices[k];
       if (v >= originals) v = c.seamSources[v - originals];
       if (!used[v]) {
         used[v] = 1;
+        touched.push_back(v);
         pts.push_back(c.positions[v]);
         lo = std::min(lo, v);
         hi = std::max(hi, v);
       }
     }
+    for (std::uint32_t v : touched) used[v] = 0;
     Eye e;
     if (!fit_sphere(pts.data(), pts.size(), e.centre, e.radius)) continue;
     e.firstVertex = lo;
@@ -668,6 +923,38 @@ std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
     c.skinVertexCount = std::min(originals, c.submeshes.front().firstVertex + c.submeshes.front().vertexCount);
   if (!hasNormals) compute_smooth_normals(c.positions, c.indices, c.seamSources, c.normals);
   return c;
+}
+
+bool glb_magic(const unsigned char* bytes, std::size_t size) {
+  return size >= 4 && std::memcmp(bytes, "glTF", 4) == 0;
+}
+
+}  // namespace
+
+std::optional<Character> load_gltf(const fs::path& file, std::string* error) {
+  auto fail = [&](const std::string& m) -> std::optional<Character> {
+    if (error) *error = "glTF " + file.string() + ": " + m;
+    return std::nullopt;
+  };
+  std::error_code ec;
+  const auto size = fs::file_size(file, ec);
+  if (ec) return fail("cannot read: " + ec.message());
+  if (size > kMaxGltfFileBytes)
+    return fail("larger than kMaxGltfFileBytes (" + std::to_string(kMaxGltfFileBytes) + " bytes)");
+  std::vector<unsigned char> bytes(static_cast<std::size_t>(size));
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (!f) return fail("cannot read");
+  const bool read = std::fread(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  std::fclose(f);
+  if (!read) return fail("cannot read");
+  const bool binary = lower(file.extension().string()) == ".glb" || glb_magic(bytes.data(), bytes.size());
+  fs::path root = file.parent_path();
+  if (root.empty()) root = ".";
+  return load_gltf_bytes(bytes.data(), bytes.size(), binary, root, file.stem().string(), file.string(), error);
+}
+
+std::optional<Character> load_gltf_memory(const unsigned char* bytes, std::size_t size, std::string* error) {
+  return load_gltf_bytes(bytes, size, glb_magic(bytes, size), {}, "memory", "(memory)", error);
 }
 
 // ------------------------------------------------------------------------------------ Export
