@@ -13,6 +13,9 @@ option(VAGUS_WERROR "Treat warnings as errors" ON)
 option(VAGUS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VAGUS_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(VAGUS_BUILD_GL_TESTS "Build the tests that render through GL (tests/gl*)" ON)
+# libFuzzer targets (tests/fuzz, scripts/fuzz.sh): needs clang; every library of the tree is
+# then built with -fsanitize=fuzzer-no-link,address,undefined.
+option(VAGUS_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
 
 # Where the daemon and tests look for assets when VAGUS_ASSETS is not set.
 get_filename_component(VAGUS_SHARED_ASSETS "${CMAKE_SOURCE_DIR}/../shared/assets" ABSOLUTE)
@@ -40,6 +43,17 @@ add_compile_definitions(VAGUS_VERSION="${PROJECT_VERSION}"
                         VAGUS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                         VAGUS_DEFAULT_ASSETS="${VAGUS_SHARED_ASSETS}")
 
+if(VAGUS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "VAGUS_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14")
+  endif()
+  # Coverage and sanitizers in every library; tests/fuzz links the fuzzer's main.
+  # -Wshadow=local (cmake/VagusWarnings.cmake) is gcc's; clang has no such option.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-unknown-warning-option)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 enable_testing()
 add_subdirectory(realizer)
 add_subdirectory(renderer)
@@ -50,6 +64,9 @@ add_subdirectory(bml_schema)
 add_subdirectory(shaders)
 add_subdirectory(tools/vagus_render)
 add_subdirectory(tests)
+if(VAGUS_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(VAGUS_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -14,3 +14,8 @@ if [ "${VAGUS_SKIP_SANITIZE:-0}" != "1" ]; then
   (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure --timeout 900 -j 2 -L "$labels")
 fi
+if [ "${VAGUS_SKIP_FUZZ:-0}" != "1" ]; then
+  # A short run of every libFuzzer target (clang-14, ASan + UBSan), replaying the seed corpus
+  # with its known hostile inputs; a soak is `VAGUS_FUZZ_SECONDS=600 bash scripts/fuzz.sh`.
+  bash "$root/scripts/fuzz.sh" "${VAGUS_FUZZ_SMOKE_SECONDS:-20}"
+fi

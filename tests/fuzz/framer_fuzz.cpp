@@ -1,0 +1,45 @@
+// The stream framer (vagus::server::BmlFramer) on arbitrary bytes, split into reads where the
+// input says: the frames must not depend on the split, and the buffer stays within its limit.
+// fuzz-link: vagus_server
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "vagus/server/framer.h"
+
+namespace {
+
+std::vector<vagus::server::Frame> frame(std::string_view bytes, std::size_t chunk, std::size_t& maxBuffered) {
+  vagus::server::BmlFramer framer({.maxDocumentBytes = 4096});
+  std::vector<vagus::server::Frame> frames;
+  for (std::size_t i = 0; i < bytes.size(); i += chunk) {
+    framer.feed(bytes.substr(i, chunk), frames);
+    if (framer.buffered_bytes() > maxBuffered) maxBuffered = framer.buffered_bytes();
+  }
+  framer.finish(frames);
+  return frames;
+}
+
+bool same(const std::vector<vagus::server::Frame>& a, const std::vector<vagus::server::Frame>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].kind != b[i].kind || a[i].text != b[i].text || a[i].blockId != b[i].blockId) return false;
+  return true;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  // The first byte picks the read size (1 .. 256); the rest is the stream.
+  const std::size_t chunk = static_cast<std::size_t>(data[0]) + 1;
+  const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+  std::size_t bufferedWhole = 0, bufferedSplit = 0;
+  const auto whole = frame(bytes, bytes.size() + 1, bufferedWhole);
+  const auto split = frame(bytes, chunk, bufferedSplit);
+  if (!same(whole, split)) __builtin_trap();  // the framer promises split independence
+  // Memory stays within maxDocumentBytes plus one read.
+  if (bufferedSplit > 4096 + chunk) __builtin_trap();
+  return 0;
+}
