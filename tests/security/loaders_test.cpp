@@ -17,19 +17,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
+struct RenderRun {
   bool exited = false;  // false: killed by a signal (an abort)
   int status = -1;
   std::string output;
 };
 
-Run render_with_character(const fs::path& character, const fs::path& dir) {
+RenderRun render_with_character(const fs::path& character, const fs::path& dir) {
   const fs::path out = dir / "still.png", log = dir / "log.txt";
   const std::string command = std::string("'") + VAGUS_RENDER_PATH + "' --quiet --software --character '" +
                               character.string() + "' --still 0.1 -o '" + out.string() + "' '" +
                               VAGUS_EXAMPLES_DIR + "/nod.bml' >'" + log.string() + "' 2>&1";
   const int raw = std::system(command.c_str());
-  Run r;
+  RenderRun r;
   r.exited = raw != -1 && WIFEXITED(raw);
   r.status = r.exited ? WEXITSTATUS(raw) : -1;
   std::ifstream in(log);
@@ -61,7 +61,7 @@ TEST(LoaderAttacks, GltfAccessorCountOf2To40IsRefusedByVagusRender) {
     const fs::path file = dir / (withView ? "view.gltf" : "zeros.gltf");
     std::ofstream(file) << accessor_2e40(withView).dump();
     ASSERT_LT(fs::file_size(file), 1024u);
-    const Run r = render_with_character(file, dir);
+    const RenderRun r = render_with_character(file, dir);
     ASSERT_TRUE(r.exited) << "vagus-render was killed by a signal:\n" << r.output;
     EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_NE(r.output.find("kMaxGltfVertices"), std::string::npos) << r.output;  // the limit it broke
@@ -74,7 +74,7 @@ TEST(LoaderAttacks, MalformedGltfIsAClearErrorNotAnAbort) {
   fs::create_directories(dir);
   const fs::path file = dir / "broken.glb";
   std::ofstream(file, std::ios::binary) << "glTF\x02\0\0\0garbage";
-  const Run r = render_with_character(file, dir);
+  const RenderRun r = render_with_character(file, dir);
   ASSERT_TRUE(r.exited) << r.output;
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("glTF"), std::string::npos) << r.output;
