@@ -70,6 +70,12 @@ TEST(ClipHostile, TracksAndKeysPerTrackAreBounded) {
                  "kMaxKeysPerTrack");
 }
 
+TEST(ClipHostile, NumbersBeyondADoubleAreAnIssueNotAnException) {
+  // nlohmann::json throws out_of_range (not parse_error) for them.
+  expect_refused("{\"format\": \"vagus-clip\", \"version\": 2, \"note\": 1" + std::string(400, '7') + "}",
+                 "not a usable JSON clip");
+}
+
 TEST(ClipHostile, TextFromMemoryHasTheFileSizeLimit) {
   expect_refused(std::string(kMaxDataFileBytes + 1, ' '), "kMaxDataFileBytes");
 }

@@ -3,7 +3,10 @@
 #
 #   tests/fuzz/NAME_fuzz.cpp      one executable NAME_fuzz, defining LLVMFuzzerTestOneInput;
 #                                 a line "// fuzz-link: LIB [LIB...]" names the CMake targets
-#                                 it links (e.g. "// fuzz-link: vagus_server"), nothing else
+#                                 it links (e.g. "// fuzz-link: vagus_server"), nothing else;
+#                                 where one source file is enough, "// fuzz-sources: PATH..."
+#                                 and "// fuzz-include: DIR..." (from the repository root)
+#                                 compile it into the target instead of linking its library
 #   tests/fuzz/corpus/NAME_fuzz/  its seed corpus: a few tiny files (scripts/fuzz.sh copies
 #                                 it into build-fuzz, so new inputs never land in the tree)
 #   tests/fuzz/NAME_fuzz.dict     optional libFuzzer dictionary, passed when present
@@ -22,8 +25,20 @@ foreach(src ${VAGUS_FUZZ_SOURCES})
     separate_arguments(named UNIX_COMMAND "${line}")
     list(APPEND libs ${named})
   endforeach()
-  add_executable(${name} ${src})
+  foreach(kind sources include)
+    set(${kind})
+    file(STRINGS ${src} lines REGEX "^// fuzz-${kind}:")
+    foreach(line ${lines})
+      string(REGEX REPLACE "^// fuzz-${kind}:[ \t]*" "" line "${line}")
+      separate_arguments(named UNIX_COMMAND "${line}")
+      foreach(path ${named})
+        list(APPEND ${kind} ${CMAKE_SOURCE_DIR}/${path})
+      endforeach()
+    endforeach()
+  endforeach()
+  add_executable(${name} ${src} ${sources})
   target_link_libraries(${name} PRIVATE ${libs})
+  target_include_directories(${name} PRIVATE ${include})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   vagus_target_defaults(${name})

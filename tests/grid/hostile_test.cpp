@@ -58,5 +58,13 @@ TEST(GridHostile, YamlAndJsonGridsOverTheLimitAreRefused) {
   EXPECT_NE(j.errors.back().find("2000000 items: more than 100000"), std::string::npos) << j.errors.back();
 }
 
+TEST(GridHostile, NumbersBeyondADoubleAreAnErrorNotAnException) {
+  // Found by grid_json_fuzz: nlohmann::json throws out_of_range, not parse_error, for them.
+  const auto r = parse_grid(std::string(400, '7'), "long.json", GridSyntax::Json);
+  EXPECT_FALSE(r.grid.has_value());
+  ASSERT_FALSE(r.errors.empty());
+  EXPECT_NE(r.errors[0].find("not a usable JSON grid"), std::string::npos) << r.errors[0];
+}
+
 }  // namespace
 }  // namespace vagus::grid

@@ -524,6 +524,9 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
       errors.push_back(file + ":" + std::to_string(line_of_offset(text, e.byte > 0 ? e.byte - 1 : 0)) +
                        ": not JSON: " + e.what());
       return result;
+    } catch (const json::exception& e) {  // e.g. out_of_range: a number beyond a double
+      errors.push_back(file + ": not a usable JSON grid: " + e.what());
+      return result;
     }
   }
   Reader r(file, errors, syntax == GridSyntax::Yaml ? &lines : nullptr);
