@@ -29,7 +29,13 @@ cmake --build "$dir" -j "$jobs" --target vagus_fuzz
 
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  for src in "$root"/tests/fuzz/*_fuzz.cpp; do targets+=("$(basename "$src" .cpp)"); done
+  # VAGUS_FUZZ_SKIP: targets left out of this run (space-separated), e.g. one whose known
+  # finding is not fixed yet.
+  for src in "$root"/tests/fuzz/*_fuzz.cpp; do
+    t="$(basename "$src" .cpp)"
+    [[ " ${VAGUS_FUZZ_SKIP:-} " == *" $t "* ]] && { echo "fuzz: $t skipped (VAGUS_FUZZ_SKIP)"; continue; }
+    targets+=("$t")
+  done
 fi
 mkdir -p "$dir/artifacts"
 failed=()
