@@ -11,3 +11,9 @@ foreach(src ${VAGUS_BENCH_SOURCES})
   endif()
   vagus_target_defaults(bench_${name})
 endforeach()
+
+# bench/load.cpp runs the real vagusd (bench/vagusd_process.h).
+if(TARGET bench_load AND TARGET vagusd)
+  add_dependencies(bench_load vagusd)
+  target_compile_definitions(bench_load PRIVATE VAGUSD_PATH="$<TARGET_FILE:vagusd>")
+endif()

@@ -160,7 +160,7 @@ void BM_RecordSinkOnFrame(benchmark::State& state) {
   auto sink = std::make_shared<vagus::server::RecordSink>(o);
   sink->start();
   vagus::FaceState face;
-  sink->instruction(1, "record", "start onframe.mp4", 0.0, face);
+  sink->instruction(1, "tcp:1", "record", "start onframe.mp4", 0.0, face);
   vagus::Frame frame;
   frame.width = o.width;
   frame.height = o.height;
@@ -174,7 +174,7 @@ void BM_RecordSinkOnFrame(benchmark::State& state) {
     usleep(33333);  // the renderer's 30 fps
     state.ResumeTiming();
   }
-  sink->instruction(1, "record", "stop", k / 30.0, face);
+  sink->instruction(1, "tcp:1", "record", "stop", k / 30.0, face);
   sink->stop();
   const auto s = sink->stats();
   state.counters["dropped"] = static_cast<double>(s.framesDropped);

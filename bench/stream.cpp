@@ -40,6 +40,7 @@
 #include <nlohmann/json.hpp>
 
 #include "loopback.h"
+#include "vagusd_process.h"
 #include "vagus/http/raw_frame.h"
 
 namespace {
@@ -47,64 +48,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 using vagus::bench::connect_to;
+using vagus::bench::fill;
 using vagus::bench::send_all;
 
-// Reads until `want` bytes are buffered or the timeout passes; false on end of stream.
-bool fill(int fd, std::string& buf, std::size_t want, double timeout) {
-  auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(timeout));
-  char chunk[1 << 16];
-  while (buf.size() < want) {
-    auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (left.count() <= 0) return false;
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-    ssize_t n = ::read(fd, chunk, sizeof chunk);  // read(): also the daemon's stdout pipe
-    if (n <= 0) return false;
-    buf.append(chunk, static_cast<std::size_t>(n));
-  }
-  return true;
-}
-
-// vagusd with rendering and HTTP on free ports; killed with SIGTERM at the end.
-class Vagusd {
- public:
-  Vagusd() {
-    int out[2];
-    if (::pipe(out) != 0) return;
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(out[1], 1);
-      ::close(out[0]);
-      ::close(out[1]);
-      const char* env = std::getenv("VAGUSD");
-      const char* path = env && *env ? env : VAGUSD_PATH;
-      ::execl(path, path, "--bml-port", "0", "--http-port", "0", "--render-size",
-              "640x480", "--render-fps", "30", "--output-dir", "/tmp", nullptr);
-      std::_Exit(127);
-    }
-    ::close(out[1]);
-    std::string got;
-    while (got.find("http-port=") == std::string::npos || got.back() != '\n') {
-      if (!fill(out[0], got, got.size() + 1, 300.0)) break;
-    }
-    ::close(out[0]);
-    if (auto p = got.find("bml-port="); p != std::string::npos) bml = std::atoi(got.c_str() + p + 9);
-    if (auto p = got.find("http-port="); p != std::string::npos) http = std::atoi(got.c_str() + p + 10);
-  }
-  ~Vagusd() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-    }
-  }
-  bool ok() const { return bml > 0 && http > 0; }
-  pid_t pid() const { return pid_; }
-  int bml = 0, http = 0;
-
- private:
-  pid_t pid_ = -1;
+// vagusd with rendering and HTTP on free ports; stopped with SIGTERM at the end.
+struct Vagusd : vagus::bench::VagusdProcess {
+  Vagusd()
+      : VagusdProcess({"--render-size", "640x480", "--render-fps", "30", "--output-dir", "/tmp"}) {}
 };
 
 // A GET whose answer is a stream: returns the socket once the header has been read, with the
