@@ -11,6 +11,7 @@ endif()
 
 option(VAGUS_WERROR "Treat warnings as errors" ON)
 option(VAGUS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VAGUS_TSAN "Build with ThreadSanitizer (scripts/tsan.sh: the daemon and HTTP tests)" OFF)
 option(VAGUS_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(VAGUS_BUILD_GL_TESTS "Build the tests that render through GL (tests/gl*)" ON)
 # libFuzzer targets (tests/fuzz, scripts/fuzz.sh): needs clang; every library of the tree is

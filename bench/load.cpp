@@ -39,6 +39,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using vagus::bench::connect_to;
+using vagus::bench::attr;
 using vagus::bench::send_all;
 using vagus::bench::VagusdProcess;
 
@@ -47,14 +48,6 @@ constexpr const char* kNs = "http://www.bml-initiative.org/bml/bml-1.0";
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::string attr(const std::string& line, const char* name) {
-  std::string key = std::string(" ") + name + "=\"";
-  auto p = line.find(key);
-  if (p == std::string::npos) return {};
-  p += key.size();
-  return line.substr(p, line.find('"', p) - p);
 }
 
 double run_seconds() {

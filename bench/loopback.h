@@ -31,6 +31,15 @@ inline int connect_to(int port) {
   return fd;
 }
 
+// The value of attribute `name` in one feedback line ("" when absent).
+inline std::string attr(const std::string& line, const char* name) {
+  std::string key = std::string(" ") + name + "=\"";
+  auto p = line.find(key);
+  if (p == std::string::npos) return {};
+  p += key.size();
+  return line.substr(p, line.find('"', p) - p);
+}
+
 inline void send_all(int fd, const std::string& s) {
   std::size_t off = 0;
   while (off < s.size()) {

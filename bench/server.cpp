@@ -41,15 +41,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 using vagus::bench::connect_to;
+using vagus::bench::attr;
 using vagus::bench::send_all;
-
-std::string attr(const std::string& line, const char* name) {
-  std::string key = std::string(" ") + name + "=\"";
-  auto p = line.find(key);
-  if (p == std::string::npos) return {};
-  p += key.size();
-  return line.substr(p, line.find('"', p) - p);
-}
 
 vagus::server::DaemonOptions on_free_port(vagus::server::DaemonOptions o) {
   o.bmlPort = 0;

@@ -115,8 +115,6 @@ struct DaemonOptions {
   // Seconds a connection may send nothing while no block of it runs, 0: forever. Unset:
   // kDefaultIdleTimeout on a non-loopback bind, off on loopback.
   std::optional<double> idleTimeout;
-  // <?vagus clip stop?> and <?vagus record stop?> may stop another client's take.
-  bool allowForeignStop = false;
 };
 
 // Something that runs on the clock thread, next to the realizer: the live renderer, a
