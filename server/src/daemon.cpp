@@ -167,6 +167,18 @@ struct Session {
   bool inputEnded = false;
 };
 
+// One clip take (Impl::clipTake). At namespace scope, because clang cannot default-construct
+// a nested class with member initializers inside the class that encloses it.
+struct ClipTake {
+  ClientId client = 0;
+  std::string owner;       // who may stop it (take_owner.h)
+  std::filesystem::path file;
+  std::string asked;       // the path as the client wrote it, confined under outputDir
+  double start = 0.0;
+  ClipRecorder recorder;
+  bool full = false;       // maxClipSeconds reached: no more frames
+};
+
 }  // namespace
 
 struct Daemon::Impl {
@@ -241,15 +253,6 @@ struct Daemon::Impl {
   std::unordered_map<ClientId, std::size_t> owedReplies;
   // A performance being recorded as a clip (<?vagus clip start PATH?>): every state the
   // realizer produces, ticks and events alike, until <?vagus clip stop?> or shutdown.
-  struct ClipTake {
-    ClientId client = 0;
-    std::string owner;       // who may stop it (take_owner.h)
-    std::filesystem::path file;
-    std::string asked;       // the path as the client wrote it, confined under outputDir
-    double start = 0.0;
-    ClipRecorder recorder;
-    bool full = false;       // maxClipSeconds reached: no more frames
-  };
   std::optional<ClipTake> clipTake;
   std::thread clipWriter;    // writes the last finished take's file off the clock thread
   std::shared_ptr<const OutputDir> clipOutput;  // opened at the first take
