@@ -474,13 +474,7 @@ ClipReadResult read_clip(std::string_view text, const std::string& file) {
     return result;
   }
   detail::JsonContext ctx(text, file, result.issues);
-  std::optional<json> root;
-  try {
-    root = ctx.parse();
-  } catch (const json::exception& e) {  // not a parse_error: a number beyond a double (out_of_range)
-    result.issues.push_back({file, 1, "", std::string("not a usable JSON clip: ") + e.what()});
-    return result;
-  }
+  std::optional<json> root = ctx.parse();
   if (!root || !ctx.is_object(*root, "")) return result;
   int version = kClipVersion;
   if (!ctx.header(*root, kClipFormat, kClipVersion, kOldestClipVersion, &version)) return result;

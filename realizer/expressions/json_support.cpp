@@ -248,6 +248,12 @@ std::optional<json> JsonContext::parse() {
                        "not valid JSON: " + (pos != std::string::npos ? what.substr(pos) : what)});
     failed_ = true;
     return std::nullopt;
+  } catch (const json::exception& e) {
+    // Not a syntax error: a number beyond a double (out_of_range). Every reader of bundles,
+    // appraisal tables and clips comes through here, so none of them lets it escape.
+    issues_.push_back({file_, 1, "", std::string("not usable JSON: ") + e.what()});
+    failed_ = true;
+    return std::nullopt;
   }
 }
 

@@ -4,7 +4,9 @@
 
 #include <string>
 
+#include "vagus/appraisal.h"
 #include "vagus/clip.h"
+#include "vagus/expressions.h"
 
 namespace vagus {
 namespace {
@@ -73,7 +75,7 @@ TEST(ClipHostile, TracksAndKeysPerTrackAreBounded) {
 TEST(ClipHostile, NumbersBeyondADoubleAreAnIssueNotAnException) {
   // nlohmann::json throws out_of_range (not parse_error) for them.
   expect_refused("{\"format\": \"vagus-clip\", \"version\": 2, \"note\": 1" + std::string(400, '7') + "}",
-                 "not a usable JSON clip");
+                 "not usable JSON");
 }
 
 TEST(ClipHostile, TextFromMemoryHasTheFileSizeLimit) {
@@ -82,3 +84,17 @@ TEST(ClipHostile, TextFromMemoryHasTheFileSizeLimit) {
 
 }  // namespace
 }  // namespace vagus
+
+// The bundle and appraisal readers share the clip's JSON front end: a number beyond a double
+// is an issue for them too, never an exception on the thread that loads them.
+TEST(DataFilesHostile, NumbersBeyondADoubleAreAnIssueInBundlesAndAppraisalTables) {
+  const std::string huge = "1" + std::string(400, '7');
+  std::vector<vagus::DataIssue> issues;
+  EXPECT_FALSE(vagus::parse_bundle("{\"name\": \"x\", \"amount\": " + huge + "}", "x.json", issues));
+  ASSERT_FALSE(issues.empty());
+  EXPECT_NE(issues.back().message.find("not usable JSON"), std::string::npos);
+  issues.clear();
+  EXPECT_FALSE(vagus::parse_appraisal_table("{\"checks\": " + huge + "}", "a.json", issues));
+  ASSERT_FALSE(issues.empty());
+  EXPECT_NE(issues.back().message.find("not usable JSON"), std::string::npos);
+}
