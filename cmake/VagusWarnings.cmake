@@ -6,12 +6,15 @@ function(vagus_target_defaults target)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
   if(VAGUS_TSAN)
-    target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer)
+    target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer
+                           -Wno-maybe-uninitialized)
     target_link_options(${target} PRIVATE -fsanitize=thread)
   endif()
   if(VAGUS_SANITIZE)
+    # GCC's maybe-uninitialized analysis gives false positives under the sanitizers' extra
+    # code (Boost.Beast's basic_parser::put, for one); the optimised tree keeps the warning.
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-                           -fno-sanitize-recover=undefined)
+                           -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()
