@@ -1,6 +1,7 @@
 // libFuzzer target: the HTTP server's request reader (Beast's parser under the server's
 // limits) and the trust rules every request passes, on arbitrary bytes, delivered in two
 // pieces as a socket may deliver them.
+// fuzz-link: vagus_http
 #include <cstddef>
 #include <cstdint>
 #include <string>

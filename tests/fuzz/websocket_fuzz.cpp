@@ -2,6 +2,7 @@
 // server's configuration, vagus/http/websocket.h), on arbitrary bytes after a valid opening
 // handshake, over Beast's in-memory test stream. Every message is read until the stream
 // fails or ends.
+// fuzz-link: vagus_http
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
