@@ -51,7 +51,7 @@ if(VAGUS_FUZZ)
   # Coverage and sanitizers in every library; tests/fuzz links the fuzzer's main.
   # -Wshadow=local (cmake/VagusWarnings.cmake) is gcc's; clang has no such option.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined -Wno-unknown-warning-option)
+                      -fno-sanitize-recover=undefined -Wno-unknown-warning-option -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

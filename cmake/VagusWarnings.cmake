@@ -7,14 +7,16 @@ function(vagus_target_defaults target)
   endif()
   if(VAGUS_TSAN)
     target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer
-                           -Wno-maybe-uninitialized)
+                           -Wno-maybe-uninitialized -O1 -g1)
     target_link_options(${target} PRIVATE -fsanitize=thread)
   endif()
   if(VAGUS_SANITIZE)
     # GCC's maybe-uninitialized analysis gives false positives under the sanitizers' extra
     # code (Boost.Beast's basic_parser::put, for one); the optimised tree keeps the warning.
+    # -O1 -g1 (line tables: stack traces keep files and lines) compile two to three times faster
+    # than the build type's -O2 -g, and -O1 is what ASan's own guide advises.
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-                           -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
+                           -fno-sanitize-recover=undefined -Wno-maybe-uninitialized -O1 -g1)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -15,6 +15,11 @@ jobs="${VAGUS_JOBS:-$(nproc)}"
 # Per input: a slow one is a finding (-timeout), and so is memory past what the limits of the
 # loaders allow (-rss_limit_mb, -malloc_limit_mb).
 rss_mb="${VAGUS_FUZZ_RSS_MB:-2048}"
+# A smoke run that gates a commit must not depend on luck: VAGUS_FUZZ_SEED fixes libFuzzer's
+# random seed and VAGUS_FUZZ_RUNS bounds the inputs tried, so the same tree tries the same
+# inputs on every machine (SECONDS still caps the time). Unset, each run explores afresh.
+seed="${VAGUS_FUZZ_SEED:-0}"
+runs="${VAGUS_FUZZ_RUNS:--1}"
 timeout_s="${VAGUS_FUZZ_TIMEOUT:-10}"
 
 launcher=()
@@ -43,7 +48,7 @@ for t in "${targets[@]}"; do
   seeds="$root/tests/fuzz/corpus/$t"
   work="$dir/corpus/$t"
   mkdir -p "$work"
-  args=(-max_total_time="$seconds" -rss_limit_mb="$rss_mb" -malloc_limit_mb="$rss_mb"
+  args=(-max_total_time="$seconds" -seed="$seed" -runs="$runs" -rss_limit_mb="$rss_mb" -malloc_limit_mb="$rss_mb"
         -timeout="$timeout_s" -print_final_stats=1 -artifact_prefix="$dir/artifacts/$t-")
   [ -f "$root/tests/fuzz/$t.dict" ] && args+=(-dict="$root/tests/fuzz/$t.dict")
   dirs=("$work")

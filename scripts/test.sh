@@ -17,7 +17,8 @@ fi
 if [ "${VAGUS_SKIP_FUZZ:-0}" != "1" ]; then
   # A short run of every libFuzzer target (clang-14, ASan + UBSan), replaying the seed corpus
   # with its known hostile inputs; a soak is `VAGUS_FUZZ_SECONDS=600 bash scripts/fuzz.sh`.
-  # grid_yaml_fuzz is left out of the smoke: yaml-cpp 0.7 (Debian) loops on some 300-byte
-  # inputs inside YAML::LoadAll, which the soak still finds; see tests/fuzz/README.md.
-  VAGUS_FUZZ_SKIP="${VAGUS_FUZZ_SKIP-grid_yaml_fuzz}" bash "$root/scripts/fuzz.sh" "${VAGUS_FUZZ_SMOKE_SECONDS:-20}"
+  # The smoke is deterministic (a fixed seed and count of inputs), so that it passes or fails
+  # the same way on every run of the same tree.
+  VAGUS_FUZZ_SKIP="${VAGUS_FUZZ_SKIP-}" VAGUS_FUZZ_SEED="${VAGUS_FUZZ_SEED:-1}" \
+    VAGUS_FUZZ_RUNS="${VAGUS_FUZZ_RUNS:-60000}" bash "$root/scripts/fuzz.sh" "${VAGUS_FUZZ_SMOKE_SECONDS:-40}"
 fi

@@ -9,6 +9,7 @@
 
 #include "temp_dir.h"
 #include "vagus/character_io.h"
+#include "vagus/image_io.h"
 
 namespace vagus {
 namespace {
@@ -211,6 +212,35 @@ TEST(GltfHostile, ImageDimensionsAreBoundedBeforeDecoding) {
   j = triangle();
   j["images"] = {{{"uri", "data:image/png;base64," + base64(png)}}};
   expect_refused(j, "kMaxGltfImageSide");
+}
+
+// Found by gltf_fuzz under UBSan: a zero-length IDAT before the image data made stb_image
+// memcpy into a null buffer. Empty chunks carry no data, so the image still decodes.
+TEST(GltfHostile, EmptyPngDataChunksAreHarmless) {
+  std::string error;
+  const std::vector<std::uint8_t> rgba = {200, 100, 50, 255};
+  const auto encoded = encode_png(rgba, 1, 1, &error);
+  ASSERT_FALSE(encoded.empty()) << error;
+  std::string png(encoded.begin(), encoded.end());
+  const std::size_t idat = png.find("IDAT");
+  ASSERT_NE(idat, std::string::npos);
+  // length 0, "IDAT", the CRC-32 of "IDAT"
+  png.insert(idat - 4, std::string("\0\0\0\0IDAT\x35\xaf\x06\x1e", 12));
+  json j = triangle(png);
+  j["images"] = {{{"bufferView", 4}, {"mimeType", "image/png"}}};
+  j["textures"] = {{{"source", 0}}};
+  const auto c = load(j, error);
+  ASSERT_TRUE(c.has_value()) << error;
+  ASSERT_EQ(c->textures.size(), 1u);
+  ASSERT_EQ(c->textures[0].pixels.size(), 4u);
+  EXPECT_EQ(c->textures[0].pixels[0], 200);
+  EXPECT_EQ(c->textures[0].pixels[2], 50);
+  // A chunk whose length runs past the end is left to stb_image, which refuses it.
+  png = std::string(encoded.begin(), encoded.end());
+  png.insert(idat - 4, std::string("\0\0\0\0IDAT", 8));
+  j = triangle(png.substr(0, png.size() - 20));
+  j["images"] = {{{"bufferView", 4}, {"mimeType", "image/png"}}};
+  EXPECT_FALSE(load(j, error).has_value());
 }
 
 TEST(GltfHostile, ImageBufferViewsOutsideTheirBufferAreRefused) {

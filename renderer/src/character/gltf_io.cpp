@@ -331,6 +331,34 @@ struct ImageBudget {
   std::uint64_t decodedBytes = 0;  // RGBA8 bytes of the images decoded so far
 };
 
+// stb_image copies each IDAT chunk into a buffer it allocates on the first non-empty one, so a
+// zero-length IDAT first hands memcpy a null pointer (undefined, though zero bytes). Empty IDAT
+// chunks carry nothing (the image data is their concatenation), so they are dropped from a copy.
+// Chunks are walked only while their data lies inside the bytes; stb_image judges the rest.
+std::vector<unsigned char> without_empty_png_data(const unsigned char* bytes, std::size_t size) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (size < 8 || std::memcmp(bytes, kSignature, 8) != 0) return {};
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t{bytes[at]} << 24) | (std::uint32_t{bytes[at + 1]} << 16) |
+           (std::uint32_t{bytes[at + 2]} << 8) | std::uint32_t{bytes[at + 3]};
+  };
+  std::vector<unsigned char> out;
+  std::size_t at = 8, kept = 0;  // bytes before `kept` are copied, or due to be
+  while (at + 8 <= size) {  // length and type; the data and the CRC may be cut short
+    const std::uint64_t length = be32(at);
+    if (length > size - at - 8) break;
+    const std::size_t next = std::min(at + 12 + static_cast<std::size_t>(length), size);
+    if (length == 0 && std::memcmp(bytes + at + 4, "IDAT", 4) == 0) {
+      out.insert(out.end(), bytes + kept, bytes + at);
+      kept = next;
+    }
+    at = next;
+  }
+  if (kept == 0) return {};
+  out.insert(out.end(), bytes + kept, bytes + size);
+  return out;
+}
+
 // tinygltf's image callback: the image's buffer view checked against its buffer (tinygltf
 // 2.7 hands the view over unchecked), its dimensions read from the header and bounded before
 // anything is decoded, then decoded to RGBA8.
@@ -350,6 +378,11 @@ bool load_image_bounded(tinygltf::Image* image, const int index, std::string* er
     if (!view_span(*budget->model, image->bufferView, 0, 1, length, true, stride, why)) return fail(why);
   }
   if (size <= 0) return fail("empty");
+  const std::vector<unsigned char> cleaned = without_empty_png_data(bytes, static_cast<std::size_t>(size));
+  if (!cleaned.empty()) {
+    bytes = cleaned.data();
+    size = static_cast<int>(cleaned.size());
+  }
   int w = 0, h = 0, comp = 0;
   if (!stbi_info_from_memory(bytes, size, &w, &h, &comp)) return fail("its header cannot be read (an unknown format, or too large to decode)");
   if (w < 1 || h < 1 || w > kMaxGltfImageSide || h > kMaxGltfImageSide)
