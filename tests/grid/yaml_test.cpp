@@ -167,9 +167,18 @@ TEST(GridYaml, SyntaxErrorsCarryTheirLine) {
   const std::string tab = yaml_errors(kHead + "output:\n\tstill: 3\n");
   EXPECT_NE(tab.find("bad.yaml:4: not YAML: "), std::string::npos) << tab;
   EXPECT_NE(yaml_errors("").find("bad.yaml:1: not YAML: no document"), std::string::npos);
-  EXPECT_NE(yaml_errors(kHead + "---\n" + kHead).find("one document wanted, found 2"), std::string::npos);
+  EXPECT_NE(yaml_errors(kHead + "---\n" + kHead).find("one document wanted, found more"), std::string::npos);
   EXPECT_NE(yaml_errors("- format\n- vagus-grid\n").find("bad.yaml:1: /: a grid is a YAML mapping"),
             std::string::npos);
+}
+
+// yaml-cpp 0.7's YAML::LoadAll never returns on these (a document that consumes no token,
+// over and over); the reader counts documents itself and ends, with an error.
+TEST(GridYaml, InputsThatHangLoadAllEnd) {
+  for (const std::string& text : std::vector<std::string>{",\n", "[a]\n,\n,\n", ",\n,\n" + kHead}) {
+    const std::string e = yaml_errors(text);
+    EXPECT_NE(e.find("bad.yaml:"), std::string::npos) << text;
+  }
 }
 
 TEST(GridYaml, FieldErrorsNameThePointerAndTheLine) {

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 #include <openssl/evp.h>
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "vagus/assets.h"
@@ -456,13 +457,50 @@ class YamlConverter {
   bool failed_ = false;
 };
 
+// Counts documents and nothing else: the first pass over a YAML grid.
+class YamlEventsIgnored : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+// How many documents `text` holds, counting no further than 2. YAML::LoadAll is not used: in
+// yaml-cpp 0.7 (Debian's) it never returns on some malformed input (a stray `,` or `~` run),
+// where the parser reports a document without consuming a token, and it grows a vector of
+// null nodes until memory runs out (fixed upstream in yaml-cpp PR 1319). Parser exceptions
+// pass through.
+int yaml_documents_up_to_two(const std::string& text) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  YamlEventsIgnored ignored;
+  int documents = 0;
+  while (documents < 2 && parser.HandleNextDocument(ignored)) ++documents;
+  return documents;
+}
+
 // The YAML text as the JSON tree of the grid reader, with the line of every pointer.
 // nullopt when it is not YAML or breaks a rule above (the errors say why and where).
 std::optional<json> yaml_to_json(std::string_view text, const std::string& file, LineMap& lines,
                                  std::vector<std::string>& errors) {
   std::vector<YAML::Node> documents;
   try {
-    documents = YAML::LoadAll(std::string(text));
+    const std::string owned(text);
+    const int count = yaml_documents_up_to_two(owned);
+    if (count == 1) {
+      documents.push_back(YAML::Load(owned));
+    } else if (count > 1) {
+      errors.push_back(file + ":1: not YAML: one document wanted, found more");
+      return std::nullopt;
+    }
   } catch (const YAML::DeepRecursion& e) {  // its own message is not about the depth
     errors.push_back(file + ":" + std::to_string(e.mark.line >= 0 ? e.mark.line + 1 : 1) +
                      ": not YAML: collections nested deeper than the parser's limit (" +
@@ -477,7 +515,7 @@ std::optional<json> yaml_to_json(std::string_view text, const std::string& file,
   }
   if (documents.size() != 1) {
     errors.push_back(file + ":1: not YAML: " +
-                     (documents.empty() ? std::string("no document") : "one document wanted, found " + std::to_string(documents.size())));
+                     (documents.empty() ? std::string("no document") : "one document wanted"));
     return std::nullopt;
   }
   YamlConverter converter(file, lines, errors);
