@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
           },
           std::move(owner));
     };
+    hooks.owner_gone = [&daemon](std::string owner) { daemon.owner_gone(std::move(owner)); };
     hooks.status_json = [&daemon, &sink, &character] {
       auto d = daemon.stats();
       nlohmann::json j = {{"version", VAGUS_VERSION},

@@ -314,6 +314,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     lowest().close(ignored);
     unsubscribe();
     if (websocket_) {
+      if (server_->hooks.owner_gone) server_->hooks.owner_gone("ws:" + std::to_string(id_));
       server_->websockets.erase(id_);
       std::lock_guard lock(server_->stats_mutex);
       --server_->stats_.websockets;

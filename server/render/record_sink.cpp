@@ -185,6 +185,10 @@ void RecordSink::end(ClientId client, std::string_view asker, bool answer, doubl
   enqueue(std::move(c));
 }
 
+void RecordSink::owner_gone(std::string_view owner) {
+  if (active_ && owner_ == owner) owner_ = gone_owner(owner);
+}
+
 bool RecordSink::instruction(ClientId client, std::string_view owner, std::string_view command,
                              std::string_view argument, double time, const FaceState& /*state*/) {
   if (command != "record") return false;

@@ -52,6 +52,10 @@ constexpr std::string_view kAuthPrefix = "<?vagus auth ";
 constexpr int kRefusedDrainMs = 500;
 constexpr std::size_t kMaxRefusedDrainBytes = std::size_t{1} << 20;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The most the clock thread works through a backlog of input before it steps the realizer to
+// now and sends what is due: a burst of costly documents from one client (each bounded by the
+// parser's caps) then delays everyone else's feedback by about one document, not the burst.
+constexpr auto kClockSlice = std::chrono::milliseconds(1);
 
 std::string warning_line(std::string id, bml::WarningType type, std::string text) {
   return to_xml(Feedback{bml::Warning{std::move(id), type, std::move(text)}});
@@ -99,6 +103,7 @@ struct Input {
     SinkReply,    // a TickSink's late answer to an instruction it took
     Shutdown,
     Prepared,     // the speech pool has finished a document (Impl::speechDone)
+    OwnerGone,    // the connection `owner` names has closed (take_owner.h)
   };
   Input(Kind k, ClientId c, std::string t = {}, std::string o = {}, std::string q = {},
         std::string b = {})
@@ -107,7 +112,7 @@ struct Input {
   Kind kind;
   ClientId client;
   std::string text;
-  std::string owner;  // Instruction: who sent it ("tcp:N", or what submit() was given)
+  std::string owner;  // Instruction: who sent it ("tcp:N", or what submit() was given); OwnerGone: who left
   std::string quotaKey;  // Document: whose share of max-active-blocks its block counts against
   std::string blockId;   // Document: the root's id, when the framer read it
 };
@@ -642,6 +647,7 @@ struct Daemon::Impl {
       connectionsByAddress.erase(it);
     sessions.erase(s->id);
     clients = sessions.size();
+    post_owner_gone(s->owner);
     if (opt.logConnections) log("client " + std::to_string(s->id) + " disconnected");
     if (finalFlushing && sessions.empty()) finish();
   }
@@ -657,6 +663,20 @@ struct Daemon::Impl {
       }
       discard_input(s, timer, total + n);
     });
+  }
+
+  // Any thread: the takes of `owner` become anyone's to stop (take_owner.h).
+  void post_owner_gone(std::string owner) {
+    {
+      std::lock_guard lock(inMutex);
+      inbox.push_back({Input::Kind::OwnerGone, 0, {}, std::move(owner)});
+    }
+    inCv.notify_one();
+  }
+
+  void take_owner_gone(const Input& in) {
+    if (clipTake && clipTake->owner == in.owner) clipTake->owner = gone_owner(in.owner);
+    for (auto& sink : sinks) sink->owner_gone(in.owner);
   }
 
   // Performs a document or instruction for an in-process client (Daemon::submit).
@@ -1370,8 +1390,14 @@ struct Daemon::Impl {
       for (const auto& in : items)
         if (counts_as_input(in.kind)) takenBytes[in.client] += in.text.size();
       advance_to(current_time(), batch);
+      auto sliceStart = Clock::now();
       std::size_t done = 0;
       for (auto& in : items) {
+        if (!opt.virtualTime && Clock::now() - sliceStart > kClockSlice) {
+          advance_to(current_time(), batch);
+          hand_back(batch);
+          sliceStart = Clock::now();
+        }
         ++done;
         // Shutdown overtakes the backlog: what is still in hand is not performed.
         if (shutdownRequested && in.kind != Input::Kind::Shutdown &&
@@ -1389,6 +1415,7 @@ struct Daemon::Impl {
           case Input::Kind::Line: batch.push_back({in.client, std::move(in.text), false}); break;
           case Input::Kind::EndOfInput: inputEnded.insert(in.client); break;
           case Input::Kind::SinkReply: take_sink_reply(in, batch); break;
+          case Input::Kind::OwnerGone: take_owner_gone(in); break;
           case Input::Kind::Shutdown: {
             double now = std::max(current_time(), lastStep);
             advance_to(now, batch);
@@ -1493,6 +1520,13 @@ void Daemon::submit(std::string text, ExternalCallback callback, std::string own
     impl->submit(std::move(text), std::move(callback), std::move(owner));
   });
 }
+// Through the I/O thread, as submit() goes, so that it follows that owner's last submission.
+void Daemon::owner_gone(std::string owner) {
+  asio::post(impl_->io, [impl = impl_.get(), owner = std::move(owner)]() mutable {
+    impl->post_owner_gone(std::move(owner));
+  });
+}
+
 void Daemon::request_shutdown() {
   asio::post(impl_->io, [impl = impl_.get()] { impl->begin_shutdown(); });
 }

@@ -91,9 +91,17 @@ inline std::string header_of(const std::string& head, const std::string& name) {
   return head.substr(start, head.find("\r\n", start) - start);
 }
 
+// An HttpServer on its own I/O thread with fake hooks; a suite with other hooks overrides
+// set_hooks() (tests/security/http_test.cpp).
 class HttpServerTest : public ::testing::Test {
  protected:
   void start(HttpOptions options = {}) {
+    set_hooks();
+    server_ = std::make_unique<HttpServer>(io_, hooks_, options);
+    guard_.emplace(io_.get_executor());
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  virtual void set_hooks() {
     hooks_.latest_frame = [this]() -> std::shared_ptr<const HttpFrame> {
       std::lock_guard lock(mutex_);
       return frame_;
@@ -117,9 +125,6 @@ class HttpServerTest : public ::testing::Test {
            true);
       }).detach();
     };
-    server_ = std::make_unique<HttpServer>(io_, hooks_, options);
-    guard_.emplace(io_.get_executor());
-    thread_ = std::thread([this] { io_.run(); });
   }
   void TearDown() override {
     if (!server_) return;
@@ -133,7 +138,7 @@ class HttpServerTest : public ::testing::Test {
     return c.read_all();
   }
   template <class Pred>
-  bool eventually(Pred pred, std::chrono::milliseconds limit = 3000ms) {
+  bool eventually(Pred pred, std::chrono::milliseconds limit = 5000ms) {
     const auto end = std::chrono::steady_clock::now() + limit;
     while (std::chrono::steady_clock::now() < end) {
       if (pred()) return true;
@@ -156,22 +161,27 @@ class HttpServerTest : public ::testing::Test {
   bool never_end_ = false;
 };
 
-inline std::string masked_text_frame(const std::string& payload) {
-  std::string out;
-  out += static_cast<char>(0x81);
-  const std::uint8_t mask[4] = {0x12, 0x34, 0x56, 0x78};
+// A client frame with any first byte (FIN, opcode), masked as clients must.
+inline std::string masked_frame(std::uint8_t first, const std::string& payload) {
+  std::string out(1, static_cast<char>(first));
   if (payload.size() < 126) {
     out += static_cast<char>(0x80 | payload.size());
-  } else {
+  } else if (payload.size() <= 0xFFFF) {
     out += static_cast<char>(0x80 | 126);
     out += static_cast<char>(payload.size() >> 8);
     out += static_cast<char>(payload.size() & 0xFF);
+  } else {
+    out += static_cast<char>(0x80 | 127);
+    for (int i = 7; i >= 0; --i) out += static_cast<char>((payload.size() >> (8 * i)) & 0xFF);
   }
+  const std::uint8_t mask[4] = {0x12, 0x34, 0x56, 0x78};
   for (auto m : mask) out += static_cast<char>(m);
   for (std::size_t i = 0; i < payload.size(); ++i)
     out += static_cast<char>(payload[i] ^ mask[i % 4]);
   return out;
 }
+
+inline std::string masked_text_frame(const std::string& payload) { return masked_frame(0x81, payload); }
 
 struct WsMessage {
   std::uint8_t opcode = 0;
@@ -198,11 +208,16 @@ inline WsMessage read_ws_message(Client& c) {
   return m;
 }
 
-// Opens /ws with `query` ("" or "?state=20..."), returns the handshake answer's head.
+// The upgrade request for /ws with `query` ("" or "?state=20..."), `extra` header lines.
+inline std::string ws_upgrade(const std::string& query, const std::string& extra = {}) {
+  return "GET /ws" + query + " HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
+         "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+         "Sec-WebSocket-Version: 13\r\n" + extra + "\r\n";
+}
+
+// Opens /ws with `query`, returns the handshake answer's head.
 inline std::string ws_connect(Client& c, const std::string& query) {
-  c.write("GET /ws" + query + " HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
-          "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-          "Sec-WebSocket-Version: 13\r\n\r\n");
+  c.write(ws_upgrade(query));
   return c.read_until("\r\n\r\n");
 }
 

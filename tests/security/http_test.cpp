@@ -13,9 +13,11 @@ namespace {
 
 using namespace vagus::http::test;
 
-class HttpAttack : public ::testing::Test {
+// Hooks that record what was performed and answer each message with lines_per_message_
+// lines of line_pad_ extra bytes, at once.
+class HttpAttack : public HttpServerTest {
  protected:
-  void start(HttpOptions options = {}) {
+  void set_hooks() override {
     hooks_.latest_frame = [this]() -> std::shared_ptr<const HttpFrame> { return frame_; };
     hooks_.status_json = [] { return std::string("{}"); };
     hooks_.perform_bml = [this](std::string xml, std::string, FeedbackCallback cb) {
@@ -30,20 +32,6 @@ class HttpAttack : public ::testing::Test {
       cb(std::move(lines), true);
     };
     frame_ = make_frame(8, 8, 1);
-    server_ = std::make_unique<HttpServer>(io_, hooks_, options);
-    guard_.emplace(io_.get_executor());
-    thread_ = std::thread([this] { io_.run(); });
-  }
-  void TearDown() override {
-    if (!server_) return;
-    asio::post(io_, [this] { server_->stop(); guard_.reset(); });
-    thread_.join();
-    server_.reset();
-  }
-  std::string get(const std::string& raw) {
-    Client c(server_->port());
-    c.write(raw);
-    return c.read_all();
   }
   std::string post_bml(const std::string& headers, const std::string& body = "<bml id=\"b1\"/>") {
     return get("POST /bml HTTP/1.1\r\nHost: 127.0.0.1\r\n" + headers + "Content-Length: " +
@@ -53,47 +41,10 @@ class HttpAttack : public ::testing::Test {
     std::lock_guard lock(mutex_);
     return performed_.size();
   }
-  template <class Pred>
-  bool eventually(Pred pred, std::chrono::milliseconds limit = 5000ms) {
-    const auto end = std::chrono::steady_clock::now() + limit;
-    while (std::chrono::steady_clock::now() < end) {
-      if (pred()) return true;
-      std::this_thread::sleep_for(5ms);
-    }
-    return pred();
-  }
 
-  asio::io_context io_;
-  std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard_;
-  std::thread thread_;
-  HttpHooks hooks_;
-  std::unique_ptr<HttpServer> server_;
-  std::shared_ptr<const HttpFrame> frame_;
-  std::mutex mutex_;
-  std::vector<std::string> performed_;
   int lines_per_message_ = 1;
   std::size_t line_pad_ = 0;
 };
-
-// A client frame with any first byte (FIN, opcode), masked as clients must.
-std::string masked_frame(std::uint8_t first, const std::string& payload) {
-  std::string out(1, static_cast<char>(first));
-  if (payload.size() < 126) {
-    out += static_cast<char>(0x80 | payload.size());
-  } else if (payload.size() <= 0xFFFF) {
-    out += static_cast<char>(0x80 | 126);
-    out += static_cast<char>(payload.size() >> 8);
-    out += static_cast<char>(payload.size() & 0xFF);
-  } else {
-    out += static_cast<char>(0x80 | 127);
-    for (int i = 7; i >= 0; --i) out += static_cast<char>((payload.size() >> (8 * i)) & 0xFF);
-  }
-  const std::uint8_t mask[4] = {0x0f, 0xf0, 0x55, 0xaa};
-  for (auto m : mask) out += static_cast<char>(m);
-  for (std::size_t i = 0; i < payload.size(); ++i)
-    out += static_cast<char>(payload[i] ^ mask[i % 4]);
-  return out;
-}
 
 // The close code the server sends once it fails the connection (messages before it skipped).
 int close_code(Client& c) {
@@ -104,12 +55,6 @@ int close_code(Client& c) {
     return static_cast<std::uint8_t>(m.payload[0]) << 8 | static_cast<std::uint8_t>(m.payload[1]);
   }
   return -1;
-}
-
-std::string upgrade(const std::string& query, const std::string& extra = {}) {
-  return "GET /ws" + query + " HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
-         "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-         "Sec-WebSocket-Version: 13\r\n" + extra + "\r\n";
 }
 
 std::size_t rss_bytes() {
@@ -165,7 +110,7 @@ TEST_F(HttpAttack, FormContentTypesAreRefused) {
 TEST_F(HttpAttack, WebSocketFromAForeignOriginIsRefused) {
   start();
   Client c(server_->port());
-  c.write(upgrade("", "Origin: http://attacker.example\r\n"));
+  c.write(ws_upgrade("", "Origin: http://attacker.example\r\n"));
   EXPECT_EQ(status_of(c.read_all()), 403);
   EXPECT_EQ(server_->stats().websockets, 0u);
 }
@@ -175,11 +120,11 @@ TEST_F(HttpAttack, NoOriginIsAllowed) {  // programs, not pages
   EXPECT_EQ(status_of(post_bml("Content-Type: application/xml\r\n")), 200);
   EXPECT_EQ(status_of(post_bml("")), 200);  // no Content-Type either (nc, scripts)
   Client c(server_->port());
-  c.write(upgrade(""));
+  c.write(ws_upgrade(""));
   EXPECT_EQ(status_of(c.read_until("\r\n\r\n")), 101);
   const std::string own = "Origin: http://localhost:" + std::to_string(server_->port()) + "\r\n";
   Client d(server_->port());
-  d.write(upgrade("", own));
+  d.write(ws_upgrade("", own));
   EXPECT_EQ(status_of(d.read_until("\r\n\r\n")), 101);
 }
 
@@ -206,10 +151,10 @@ TEST_F(HttpAttack, TokenIsRequiredWhenSet) {
   EXPECT_EQ(status_of(post_bml("Content-Type: application/xml\r\n")), 401);
   EXPECT_EQ(performed(), 0u);
   Client c(server_->port());
-  c.write(upgrade("?token=s3cret-token"));
+  c.write(ws_upgrade("?token=s3cret-token"));
   EXPECT_EQ(status_of(c.read_until("\r\n\r\n")), 101);
   Client d(server_->port());
-  d.write(upgrade(""));
+  d.write(ws_upgrade(""));
   EXPECT_EQ(status_of(d.read_all()), 401);
 }
 
@@ -218,7 +163,7 @@ TEST_F(HttpAttack, UnreadPingsDoNotQueuePongs) {
   o.ws_status_interval_s = 0;
   start(o);
   Client c(server_->port(), 4096);
-  c.write(upgrade(""));
+  c.write(ws_upgrade(""));
   c.read_until("\r\n\r\n");
   c.socket().set_option(asio::socket_base::send_buffer_size(4096));
   c.socket().non_blocking(true);
@@ -267,13 +212,13 @@ TEST_F(HttpAttack, OverLongMessageClosesWith1009) {
   o.ws_status_interval_s = 0;
   start(o);
   Client c(server_->port());
-  c.write(upgrade(""));
+  c.write(ws_upgrade(""));
   c.read_until("\r\n\r\n");
   c.write(masked_frame(0x81, std::string(1001, 'a')));
   EXPECT_EQ(close_code(c), 1009);
   EXPECT_EQ(performed(), 0u);
   Client d(server_->port());  // in fragments, the whole message counts
-  d.write(upgrade(""));
+  d.write(ws_upgrade(""));
   d.read_until("\r\n\r\n");
   d.write(masked_frame(0x01, std::string(600, 'a')) + masked_frame(0x80, std::string(600, 'a')));
   EXPECT_EQ(close_code(d), 1009);
@@ -286,7 +231,7 @@ TEST_F(HttpAttack, FragmentedOrOversizedPingFailsTheConnection) {  // RFC 6455 5
   start(o);
   for (const std::string& frame : {masked_frame(0x09, "x"), masked_frame(0x89, std::string(126, 'p'))}) {
     Client c(server_->port());
-    c.write(upgrade(""));
+    c.write(ws_upgrade(""));
     c.read_until("\r\n\r\n");
     c.write(frame);
     EXPECT_EQ(close_code(c), 1002);
@@ -300,7 +245,7 @@ TEST_F(HttpAttack, InvalidUtf8TextClosesWith1007) {
   o.ws_status_interval_s = 0;
   start(o);
   Client c(server_->port());
-  c.write(upgrade(""));
+  c.write(ws_upgrade(""));
   c.read_until("\r\n\r\n");
   c.write(masked_frame(0x81, "<bml id=\"\xff\xfe\"/>"));
   EXPECT_EQ(close_code(c), 1007);
@@ -330,7 +275,7 @@ TEST_F(HttpAttack, ClientThatNeverReadsIsClosedAtTheOutputCap) {
   line_pad_ = 16 * 1024;
   start(o);
   Client c(server_->port(), 4096);
-  c.write(upgrade(""));
+  c.write(ws_upgrade(""));
   c.read_until("\r\n\r\n");
   ASSERT_TRUE(eventually([&] { return server_->stats().websockets == 1; }));
   // Each message brings 16 KiB of feedback that is never read.

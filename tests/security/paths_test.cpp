@@ -214,6 +214,26 @@ bool has(const std::vector<std::string>& lines, const std::string& text) {
   return false;
 }
 
+TEST(SecurityPaths, ATakeWhoseClientLeftMayBeStoppedByAnother) {
+  const fs::path dir = scratch("owner_gone");
+  DaemonProcess d(daemon_args(dir));
+  Connection b(d.port());
+  {
+    Connection a(d.port());
+    ASSERT_EQ(ask(a, "clip start left.json", "clip start").element, "?");
+    a.advance(0.2);
+  }  // a disconnects; its take goes on, with nobody left to stop it but another client
+  Feedback stopped;
+  for (int i = 0; i < 100; ++i) {  // the daemon sees the close a moment later
+    stopped = ask(b, "clip stop", "clip stop");
+    if (stopped.element == "?") break;
+    ASSERT_NE(stopped.raw.find("started by another client (tcp:"), std::string::npos) << stopped.raw;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(stopped.element, "?") << stopped.raw;
+  EXPECT_TRUE(fs::exists(dir / "out/left.json"));
+}
+
 TEST(SecurityPaths, AWebSocketTakeIsStoppedOnlyByThatWebSocket) {
   const fs::path dir = scratch("ws_owner");
   InProcess d(dir / "out", false);
@@ -222,6 +242,16 @@ TEST(SecurityPaths, AWebSocketTakeIsStoppedOnlyByThatWebSocket) {
   EXPECT_TRUE(has(foreign, "started by another client (ws:1)"))
       << (foreign.empty() ? std::string("no answer") : foreign.front());
   EXPECT_TRUE(has(d.submit("<?vagus clip stop?>", "ws:1"), "<?vagus clip stop "));
+}
+
+TEST(SecurityPaths, AWebSocketThatClosedLeavesItsTakeToOthers) {
+  const fs::path dir = scratch("ws_gone");
+  InProcess d(dir / "out", false);
+  ASSERT_TRUE(has(d.submit("<?vagus clip start gone.json?>", "ws:1"), "<?vagus clip start "));
+  d.daemon->owner_gone("ws:9");  // someone else's close changes nothing
+  EXPECT_TRUE(has(d.submit("<?vagus clip stop?>", "ws:2"), "started by another client (ws:1)"));
+  d.daemon->owner_gone("ws:1");  // as the HTTP server reports a closed WebSocket
+  EXPECT_TRUE(has(d.submit("<?vagus clip stop?>", "ws:2"), "<?vagus clip stop "));
 }
 
 TEST(SecurityPaths, APostTakeMayBeStoppedByTheNextPost) {

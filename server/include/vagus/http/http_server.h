@@ -62,6 +62,9 @@ struct HttpHooks {
   // `owner` names who sent it, for the ownership of takes: "ws:N" for the Nth WebSocket
   // (all of its messages), "http:N" for the Nth POST connection.
   std::function<void(std::string xml, std::string owner, FeedbackCallback)> perform_bml;
+  // A WebSocket ("ws:N", as given to perform_bml) has closed, so the takes it started may be
+  // stopped by others (Daemon::owner_gone). Null: nothing is told.
+  std::function<void(std::string owner)> owner_gone;
   // The daemon's status as a JSON object; null or invalid JSON is reported as null.
   std::function<std::string()> status_json;
   // The face's state now (tones, effectors, AUs, gaze, head, time) as a JSON object, for /ws

@@ -153,6 +153,9 @@ class TickSink {
                            double /*time*/, const FaceState& /*state*/) {
     return false;
   }
+  // The connection `owner` names ("tcp:N", "ws:N") has closed: a take it started may now be
+  // stopped by any client (vagus/server/take_owner.h). Clock thread; must not block.
+  virtual void owner_gone(std::string_view /*owner*/) {}
   // Fields appended to the <?vagus status ...?> answer: " key=value" pairs. Clock thread.
   virtual std::string status() const { return {}; }
   // A sink that records or plays speech audio says so here; it then gets speech() after every
@@ -206,6 +209,9 @@ class Daemon {
   // `owner` names the sender across submits (one WebSocket), for the ownership of takes;
   // empty: this submit alone ("local:N").
   void submit(std::string text, ExternalCallback callback, std::string owner = {});
+  // The in-process client `owner` (one WebSocket) has gone: its takes may be stopped by any
+  // client, as those of a closed TCP connection may. Thread-safe.
+  void owner_gone(std::string owner);
 
   // The I/O thread's context, for servers that share it (vagus::http::HttpServer); run()
   // runs it. Hooks added by on_shutdown() run on it after the final feedback has gone out,

@@ -109,6 +109,8 @@ class RecordSink : public TickSink {
   void stop() override;
   bool instruction(ClientId client, std::string_view owner, std::string_view command, std::string_view argument,
                    double time, const FaceState& state) override;
+  // The current recording's owner has disconnected: any client may stop it now.
+  void owner_gone(std::string_view owner) override;
   // " recording=0|1 recordFrames=N recordDropped=N"
   std::string status() const override;
   bool wants_speech() const override { return options_.audio; }
