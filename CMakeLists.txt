@@ -44,6 +44,13 @@ add_compile_definitions(VAGUS_VERSION="${PROJECT_VERSION}"
                         VAGUS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                         VAGUS_DEFAULT_ASSETS="${VAGUS_SHARED_ASSETS}")
 
+if(VAGUS_TSAN)
+  # ThreadSanitizer does not model standalone fences (GCC refuses them with -Wtsan): Asio's
+  # fenced blocks become no-ops in this tree, whose handlers are ordered by the scheduler's
+  # mutex anyway. Every target of the tree gets it, so that Asio's types agree across files.
+  add_compile_definitions(BOOST_ASIO_DISABLE_FENCED_BLOCK)
+endif()
+
 if(VAGUS_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "VAGUS_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14")

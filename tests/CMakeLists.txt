@@ -3,6 +3,18 @@
 # tree). A folder may add further ctest entries (schema validation, shader lint, integration
 # runs) in its own extra.cmake.
 include(GoogleTest)
+
+# A test binary that starts the real vagusd and vagus-send (tests/server/daemon_process.h):
+# built after them, told where they are and where the examples lie.
+function(vagus_test_runs_daemon target)
+  add_dependencies(${target} vagusd vagus-send)
+  target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR}/tests/server)
+  target_compile_definitions(${target} PRIVATE
+    VAGUSD_PATH="$<TARGET_FILE:vagusd>"
+    VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
+    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+endfunction()
+
 file(GLOB VAGUS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${VAGUS_TEST_DIRS})
   if(NOT IS_DIRECTORY ${dir})

@@ -106,6 +106,7 @@ void AudioOut::writer_loop() {
     const auto nowSample = std::llround(now * rate);
     if (next < nowSample - blockSamples) {
       // Behind the clock (a write blocked, or a virtual clock jumped): what is past is past.
+      stats_.skippedSamples += static_cast<std::uint64_t>(nowSample - next);
       next = nowSample;
       ++stats_.skips;
     }

@@ -61,8 +61,9 @@ TEST_F(GlRender, FrameHasRequestedSizeAndSequence) {
   EXPECT_EQ(a.rgba.size(), std::size_t(kW) * kH * 4);
   EXPECT_EQ(b.sequence, a.sequence + 1);
   EXPECT_EQ(a.rgba, b.rgba) << "same state, same frame";
+  // Any device: llvmpipe here, a GPU where one is lent.
   const RendererInfo info = renderer_->info();
-  EXPECT_NE(info.device.find("llvmpipe"), std::string::npos) << info.device;
+  EXPECT_FALSE(info.device.empty());
 }
 
 TEST_F(GlRender, FaceIsUprightAndCentred) {
@@ -210,6 +211,15 @@ TEST_F(GlRender, OutOfRangeStateIsClampedNotACrash) {
   s.actionUnits.set(12, Side::Left, 5.0f);
   const Frame f = draw(s);
   EXPECT_EQ(f.width, kW);
+  // The same picture as the state clamped by hand: each value to its range's end, NaN to
+  // neutral, the inconsistent sweat buffer dropped.
+  FaceState clamped = test::neutral_state(*character_);
+  clamped.effectors.pupil = 1.0f;
+  clamped.effectors.skinTone = 0.0f;
+  clamped.effectors.scleraRedness = 0.5f;
+  clamped.actionUnits.set(12, Side::Left, 1.0f);
+  EXPECT_EQ(f.rgba, draw(clamped).rgba) << "out-of-range values are clamped, not ignored";
+  EXPECT_NE(f.rgba, draw(test::neutral_state(*character_)).rgba);
 }
 
 TEST(GlRenderCreate, BadSizeAndShaderDirAreErrors) {

@@ -35,6 +35,19 @@ std::vector<std::string> args(const fs::path& dir, std::vector<std::string> more
   return a;
 }
 
+// Waits until the open recording holds a few frames (a loaded machine draws slowly), so that
+// the file its stop writes has something to play.
+void wait_for_frames(Connection& c) {
+  const std::regex frames(R"(recordFrames=([0-9]+))");
+  for (int i = 0; i < 300; ++i) {
+    std::smatch m;
+    const std::string s = c.status();
+    if (std::regex_search(s, m, frames) && std::stoi(m[1]) >= 3) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ADD_FAILURE() << "the recording got no frames in 30 s";
+}
+
 Feedback ask(Connection& c, const std::string& text, const std::string& answer,
              double timeout = 60.0) {
   c.send("<?vagus " + text + "?>\n");
@@ -133,7 +146,7 @@ TEST(GlSecurityPaths, RecordingPathsAreConfined) {
   expect_refused(ask(c, "record start \xfe.mp4", "record start"), "UTF-8");
 
   ASSERT_EQ(ask(c, "record start take.mp4", "record start").element, "?");
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  wait_for_frames(c);
   Feedback stopped = ask(c, "record stop", "record stop", 120.0);
   ASSERT_EQ(stopped.element, "?") << stopped.raw;
   EXPECT_TRUE(plays(dir / "out/take.mp4"));
@@ -141,7 +154,7 @@ TEST(GlSecurityPaths, RecordingPathsAreConfined) {
 
   // A destination that is a symlink: the recording fails at the end, the link is left alone.
   ASSERT_EQ(ask(c, "record start dest.mp4", "record start").element, "?");
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  wait_for_frames(c);
   expect_refused(ask(c, "record stop", "record stop", 120.0), "symlink");
   EXPECT_EQ(file_text(dir / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(dir / "out/dest.mp4"));
@@ -160,7 +173,7 @@ TEST(GlSecurityPaths, AnotherClientCannotStopARecording) {
   ASSERT_EQ(ask(a, "record start mine.mp4", "record start").element, "?");
   expect_refused(ask(b, "record stop", "record stop"),
                  "only the client that started a take may stop it");
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  wait_for_frames(a);
   Feedback stopped = ask(a, "record stop", "record stop", 120.0);
   ASSERT_EQ(stopped.element, "?") << stopped.raw;
   EXPECT_TRUE(plays(dir / "out/mine.mp4"));

@@ -161,13 +161,15 @@ TEST_F(ChannelsTest, WsStateRateIsClampedToTheMaximum) {
   read_ws_text(c);  // the first state, at once
   const auto t0 = std::chrono::steady_clock::now();
   int count = 0;
-  while (std::chrono::steady_clock::now() - t0 < 600ms) {
+  while (std::chrono::steady_clock::now() - t0 < 1000ms) {
     read_ws_text(c);
     ++count;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Clamped to the maximum: not above it, and not to nothing either.
   EXPECT_LT(count / seconds, 10 * 1.5) << count << " in " << seconds << " s";
+  EXPECT_GT(count / seconds, 10 * 0.5) << count << " in " << seconds << " s";
 }
 
 TEST_F(ChannelsTest, WsWithoutStateHookSendsNoState) {

@@ -87,18 +87,18 @@ TEST_F(AudioOutTest, SpeechIsWrittenAtItsTimeInRealTime) {
   // machine can hold the writer thread back for a while, so the lower bound leaves room.
   EXPECT_GE(pcm.size(), static_cast<std::size_t>(0.5 * kRate));
   EXPECT_LE(pcm.size(), static_cast<std::size_t>((0.8 + 0.1 + 0.06) * kRate));
-  // Every sample of the utterance once (fewer only if the shared machine made the writer skip).
+  // Every sample of the utterance once, but for those a loaded machine made the writer jump
+  // over: the skipped samples are counted, so the accounting is exact either way.
+  EXPECT_EQ(stats.skips == 0, stats.skippedSamples == 0);
   const std::size_t heard = count_of(pcm, 1000);
   EXPECT_LE(heard, u->samples.size());
-  if (stats.skips == 0) {
-    EXPECT_EQ(heard, u->samples.size());
-  }
-  // The first sample written is time 0 (start(0.0)), so the utterance begins at 0.1 s exactly
-  // unless the writer had to skip.
-  if (stats.skips == 0) {
-    const auto first = std::find(pcm.begin(), pcm.end(), 1000);
-    EXPECT_EQ(first - pcm.begin(), static_cast<std::ptrdiff_t>(0.1 * kRate + 0.5));
-  }
+  EXPECT_GE(heard + stats.skippedSamples, u->samples.size());
+  // The first sample written is time 0 (start(0.0)), so the utterance begins 0.1 s into the
+  // stream, less whatever was skipped before it (exactly 0.1 s without a skip).
+  const std::ptrdiff_t at = std::find(pcm.begin(), pcm.end(), 1000) - pcm.begin();
+  const auto due = static_cast<std::ptrdiff_t>(0.1 * kRate + 0.5);
+  EXPECT_LE(at, due);
+  EXPECT_GE(at + static_cast<std::ptrdiff_t>(stats.skippedSamples), due);
 }
 
 TEST_F(AudioOutTest, AnInterruptionStopsTheAudioWithinTheLead) {
@@ -111,9 +111,8 @@ TEST_F(AudioOutTest, AnInterruptionStopsTheAudioWithinTheLead) {
   const std::size_t heard = count_of(read_pcm(file), 1000);
   // Written ahead by at most lead + one block, plus the observation period.
   EXPECT_LE(heard, static_cast<std::size_t>((0.3 + 0.1 + 0.02 + 0.03) * kRate));
-  if (out.stats().skips == 0) {
-    EXPECT_GE(heard, static_cast<std::size_t>(0.25 * kRate));
-  }
+  // Until the interruption everything is heard, or counted as skipped.
+  EXPECT_GE(heard + out.stats().skippedSamples, static_cast<std::size_t>(0.25 * kRate));
 }
 
 TEST_F(AudioOutTest, NoPlayerIsAnErrorNotAFailure) {

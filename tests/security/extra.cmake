@@ -1,13 +1,8 @@
 # tests/security: one test per attack class of docs/SECURITY.md, against the real vagusd and
 # its libraries; run in both trees (scripts/test.sh). Attacks that need GL are in gl_security.
 if(TARGET test_security)
-  add_dependencies(test_security vagusd vagus-send)
+  vagus_test_runs_daemon(test_security)
   target_link_libraries(test_security PRIVATE vagus_http nlohmann_json::nlohmann_json)
-  target_include_directories(test_security PRIVATE ${CMAKE_SOURCE_DIR}/tests/server)
-  target_compile_definitions(test_security PRIVATE
-    VAGUSD_PATH="$<TARGET_FILE:vagusd>"
-    VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
-    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
   # loaders_test.cpp runs the real vagus-render on hostile character files.
   add_dependencies(test_security vagus_render)
   target_compile_definitions(test_security PRIVATE VAGUS_RENDER_PATH="$<TARGET_FILE:vagus_render>")

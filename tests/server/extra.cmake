@@ -1,10 +1,6 @@
 # tests/server: the integration tests start the real vagusd and vagus-send binaries.
 if(TARGET test_server)
-  add_dependencies(test_server vagusd vagus-send)
-  target_compile_definitions(test_server PRIVATE
-    VAGUSD_PATH="$<TARGET_FILE:vagusd>"
-    VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
-    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+  vagus_test_runs_daemon(test_server)
 endif()
 
 # Every recorded example that holds one document is valid against the BML schema.

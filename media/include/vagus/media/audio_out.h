@@ -51,6 +51,7 @@ struct AudioOutStats {
   std::string error;             // why the player could not start or stopped
   std::uint64_t samplesWritten = 0;
   std::uint64_t skips = 0;       // times the writer fell behind the clock and jumped ahead
+  std::uint64_t skippedSamples = 0;  // samples of the grid jumped over, never written
 };
 
 class AudioOut {
