@@ -1069,11 +1069,11 @@ struct Daemon::Impl {
 
   // Any thread: a TickSink's answer goes through the inbox so that it keeps its place after
   // the feedback the clock thread has already produced for that client.
+  // Notified under the lock: once the clock thread has taken the reply, the sink's thread is
+  // done with this object, so a daemon that has delivered every reply may be destroyed.
   void sink_reply(ClientId client, std::string line) {
-    {
-      std::lock_guard lock(inMutex);
-      inbox.push_back({Input::Kind::SinkReply, client, std::move(line)});
-    }
+    std::lock_guard lock(inMutex);
+    inbox.push_back({Input::Kind::SinkReply, client, std::move(line)});
     inCv.notify_one();
   }
 
@@ -1170,11 +1170,9 @@ struct Daemon::Impl {
         SpeechPoolOptions{},
         [this](std::string_view xml) { return realizer.prepare(xml); },
         [this](SpeechPool::Result result) {
-          {
-            std::lock_guard lock(inMutex);
-            speechDone.push_back(std::move(result));
-            inbox.push_back({Input::Kind::Prepared, 0, {}});
-          }
+          std::lock_guard lock(inMutex);  // notified under it, as sink_reply() is
+          speechDone.push_back(std::move(result));
+          inbox.push_back({Input::Kind::Prepared, 0, {}});
           inCv.notify_one();
         });
   }

@@ -346,8 +346,9 @@ TEST(DaemonSecurity, PipelinedBigDocumentsAreHeldBackAndShutdownOvertakesThem) {
   // Bounded: the default input queue (4 MiB) plus the framer's document and the documents in
   // the clock thread's hands (about 11 MB measured), far from the 270 MB sent.
   // Under AddressSanitizer freed memory is held in quarantine (256 MB), so RSS says nothing
-  // there; pausedReads below still shows the socket was held back.
-#if !defined(__SANITIZE_ADDRESS__)
+  // there; ThreadSanitizer's shadow memory grows with every byte touched. pausedReads below
+  // still shows the socket was held back.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   EXPECT_LT(peak - before, 48 * 1024) << "RSS grew from " << before << " KiB to " << peak
                                        << " KiB; documents sent: " << sent.load();
 #endif
