@@ -584,13 +584,32 @@ struct Realizer::Impl {
 
   // REPLACE and end_all: every block ends now; shifts they were making stop where they are.
   void interrupt_all(double t) {
-    for (auto& rb : blocks) {
-      if (!rb.started) emit(rb.client, BlockProgress{rb.tb.id + ":start", t, rb.characterId});
-      emit(rb.client, BlockProgress{rb.tb.id + ":end", t, rb.characterId});
-      for (Ramp* r : all_ramps())
-        if (r->set && r->owner == rb.seq && t < r->end) r->freeze(t);
-    }
+    for (auto& rb : blocks) interrupt(rb, t);
     blocks.clear();
+  }
+
+  // end_blocks_of: the blocks of `client` after its first `keep` end now.
+  std::size_t interrupt_client(ClientId client, double t, std::size_t keep) {
+    std::size_t seen = 0, ended = 0;
+    std::vector<RunBlock> kept;
+    kept.reserve(blocks.size());
+    for (auto& rb : blocks) {
+      if (rb.client == client && seen++ >= keep) {
+        interrupt(rb, t);
+        ++ended;
+      } else {
+        kept.push_back(std::move(rb));
+      }
+    }
+    blocks = std::move(kept);
+    return ended;
+  }
+
+  void interrupt(const RunBlock& rb, double t) {
+    if (!rb.started) emit(rb.client, BlockProgress{rb.tb.id + ":start", t, rb.characterId});
+    emit(rb.client, BlockProgress{rb.tb.id + ":end", t, rb.characterId});
+    for (Ramp* r : all_ramps())
+      if (r->set && r->owner == rb.seq && t < r->end) r->freeze(t);
   }
 
   std::vector<Ramp*> all_ramps() {
@@ -914,6 +933,13 @@ void Realizer::end_all(double t) {
   impl_->advance_events(at);
   impl_->interrupt_all(at);
   impl_->now = at;
+}
+std::size_t Realizer::end_blocks_of(ClientId client, double t, std::size_t keep) {
+  const double at = impl_->clamp_time(t);
+  impl_->advance_events(at);
+  const std::size_t ended = impl_->interrupt_client(client, at, keep);
+  impl_->now = at;
+  return ended;
 }
 std::vector<FeedbackEvent> Realizer::take_feedback() {
   std::vector<FeedbackEvent> out;

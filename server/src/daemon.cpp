@@ -56,6 +56,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // now and sends what is due: a burst of costly documents from one client (each bounded by the
 // parser's caps) then delays everyone else's feedback by about one document, not the burst.
 constexpr auto kClockSlice = std::chrono::milliseconds(1);
+// The quota key of the blocks left behind by loopback connections that have closed: together
+// they hold one share of max-active-blocks (a connection's own key is per connection there).
+constexpr std::string_view kDepartedLoopbackKey = "departed:loopback";
 
 std::string warning_line(std::string id, bml::WarningType type, std::string text) {
   return to_xml(Feedback{bml::Warning{std::move(id), type, std::move(text)}});
@@ -647,7 +650,7 @@ struct Daemon::Impl {
       connectionsByAddress.erase(it);
     sessions.erase(s->id);
     clients = sessions.size();
-    post_owner_gone(s->owner);
+    post_owner_gone(s->owner, s->id);
     if (opt.logConnections) log("client " + std::to_string(s->id) + " disconnected");
     if (finalFlushing && sessions.empty()) finish();
   }
@@ -666,17 +669,45 @@ struct Daemon::Impl {
   }
 
   // Any thread: the takes of `owner` become anyone's to stop (take_owner.h).
-  void post_owner_gone(std::string owner) {
-    {
-      std::lock_guard lock(inMutex);
-      inbox.push_back({Input::Kind::OwnerGone, 0, {}, std::move(owner)});
-    }
+  // `client`: the BML connection that closed, 0 for an in-process one.
+  void post_owner_gone(std::string owner, ClientId client = 0) {
+    std::lock_guard lock(inMutex);
+    inbox.push_back({Input::Kind::OwnerGone, client, {}, std::move(owner)});
     inCv.notify_one();
   }
 
-  void take_owner_gone(const Input& in) {
+  void take_owner_gone(const Input& in, std::vector<Output>& batch) {
     if (clipTake && clipTake->owner == in.owner) clipTake->owner = gone_owner(in.owner);
     for (auto& sink : sinks) sink->owner_gone(in.owner);
+    if (in.client != 0) depart(in.client, batch);
+  }
+
+  // A connection that closed keeps its blocks running (docs/DAEMON.md). Beyond loopback they
+  // go on counting against its address. On loopback, where each connection has its own share,
+  // they move to one share for all the connections that have gone, and those beyond it end
+  // now: connecting, leaving endless blocks and going again cannot fill max-active-blocks.
+  void depart(ClientId client, std::vector<Output>& batch) {
+    auto key = clientKey.find(client);
+    if (key == clientKey.end() || key->second.starts_with("address:")) return;
+    auto live = liveBlocks.find(client);
+    const std::size_t mine = live == liveBlocks.end() ? 0 : live->second.size();
+    if (auto it = blocksByKey.find(key->second); it != blocksByKey.end()) {
+      it->second -= std::min(mine, it->second);
+      if (it->second == 0) blocksByKey.erase(it);
+    }
+    key->second = std::string(kDepartedLoopbackKey);
+    std::size_t& pool = blocksByKey[key->second];
+    pool += mine;
+    if (pool > blocksShare) {
+      const std::size_t over = std::min(pool - blocksShare, mine);
+      realizer.end_blocks_of(client, lastStep, mine - over);
+      collect(batch);  // their end feedback, for nobody; count_block() lowers the pool
+    }
+    if (mine == 0) {
+      if (auto it = blocksByKey.find(key->second); it != blocksByKey.end() && it->second == 0)
+        blocksByKey.erase(it);
+      clientKey.erase(key);
+    }
   }
 
   // Performs a document or instruction for an in-process client (Daemon::submit).
@@ -1413,7 +1444,7 @@ struct Daemon::Impl {
           case Input::Kind::Line: batch.push_back({in.client, std::move(in.text), false}); break;
           case Input::Kind::EndOfInput: inputEnded.insert(in.client); break;
           case Input::Kind::SinkReply: take_sink_reply(in, batch); break;
-          case Input::Kind::OwnerGone: take_owner_gone(in); break;
+          case Input::Kind::OwnerGone: take_owner_gone(in, batch); break;
           case Input::Kind::Shutdown: {
             double now = std::max(current_time(), lastStep);
             advance_to(now, batch);

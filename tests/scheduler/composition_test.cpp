@@ -243,6 +243,27 @@ TEST(Realizer, EndAllEndsEverything) {
   EXPECT_EQ(r.active_blocks(), 0u);
 }
 
+TEST(Realizer, EndBlocksOfEndsOneClientsLatestBlocks) {
+  Realizer r;
+  const std::string wait = R"(<wait id="w" end="100"/>)";
+  r.perform(block_xml(wait, "a1", "MERGE"), 1, 0.0);
+  r.perform(block_xml(wait, "b1", "MERGE"), 2, 0.0);
+  r.perform(block_xml(wait, "a2", "MERGE"), 1, 0.0);
+  r.perform(block_xml(wait, "a3", "MERGE"), 1, 0.0);
+  r.step(0.5);
+  r.take_feedback();
+  EXPECT_EQ(r.end_blocks_of(1, 0.6, 1), 2u);  // a1, the earliest, is kept
+  auto fb = r.take_feedback();
+  EXPECT_EQ(block_progress(fb, "a1:end"), nullptr);
+  EXPECT_EQ(block_progress(fb, "b1:end"), nullptr);
+  ASSERT_NE(block_progress(fb, "a2:end"), nullptr);
+  EXPECT_NEAR(block_progress(fb, "a3:end")->globalTime, 0.6, kTol);
+  EXPECT_EQ(r.active_blocks(), 2u);
+  EXPECT_EQ(r.end_blocks_of(3, 0.7, 0), 0u);  // a client with no blocks: nothing
+  EXPECT_EQ(r.end_blocks_of(1, 0.7, 0), 1u);
+  EXPECT_EQ(r.active_blocks(), 1u);
+}
+
 // Random workloads: every accepted block gets exactly one start, then its sync points, then
 // exactly one end; no feedback element is ever sent twice.
 TEST(Feedback, NothingTwiceOverRandomWorkloads) {

@@ -399,6 +399,39 @@ TEST(DaemonSecurity, OneClientsWaitsTakeOnlyItsShareOfActiveBlocks) {
   EXPECT_TRUE(ended) << "another client's block was not performed";
 }
 
+// The same from a client that comes back again and again on fresh loopback connections (each
+// has its own share there): what the gone connections left behind holds one share in all, the
+// rest of each leaver's blocks end, and the agent stays free for the others.
+TEST(DaemonSecurity, ClientsThatComeAndGoHoldOneShareInAll) {
+  DaemonProcess d({"--virtual-time", "--no-http", "--max-active-blocks", "40"});  // share 10
+  for (int round = 0; round < 8; ++round) {
+    Connection hog(d.port());
+    std::string all;
+    for (int i = 0; i < 25; ++i)
+      all += bml("r" + std::to_string(round) + "w" + std::to_string(i), "<wait id=\"w\" end=\"1000000\"/>");
+    hog.send(all);
+    hog.barrier();
+    hog.abort();
+  }
+  Connection other(d.port());
+  std::size_t active = 0;
+  for (int i = 0; i < 100; ++i) {  // the daemon sees the last close a moment later
+    active = static_cast<std::size_t>(vagus::testing::status_value(other.status(), "activeBlocks"));
+    if (active <= 10) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(active, 10u) << "one share kept for the connections that have gone";
+  std::string mine;
+  for (int i = 0; i < 10; ++i) mine += bml("mine" + std::to_string(i), "<wait id=\"w\" end=\"1\"/>");
+  other.send(mine);
+  int ended = 0;
+  for (const auto& f : other.advance(2.0)) {
+    ended += f.element == "blockProgress" && f.id.starts_with("mine") && f.id.ends_with(":end") ? 1 : 0;
+    EXPECT_NE(f.element, "warningFeedback") << f.raw;
+  }
+  EXPECT_EQ(ended, 10) << "another client's share was free";
+}
+
 // Per-address connection cap (on by default beyond loopback; forced here on loopback).
 TEST(DaemonSecurity, ConnectionsPerAddressAreCapped) {
   DaemonProcess d({"--no-http", "--max-clients-per-address", "2"});

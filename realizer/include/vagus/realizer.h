@@ -107,6 +107,10 @@ class Realizer {
 
   // Ends every running and pending block at time t with its end feedback (shutdown).
   void end_all(double t);
+  // Ends the blocks of `client` beyond its `keep` earliest (in arrival order) at time t, with
+  // their end feedback; the number ended. vagusd uses it to hold the blocks left behind by
+  // clients that have gone to their share.
+  std::size_t end_blocks_of(ClientId client, double t, std::size_t keep);
 
   // Feedback queued since the last call, in the order it happened.
   std::vector<FeedbackEvent> take_feedback();
