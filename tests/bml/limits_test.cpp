@@ -5,10 +5,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <string>
 
 #include "bml_test_util.h"
+#include "cpu_time.h"
 #include "hostile_bml.h"
 #include "vagus/utf8.h"
 
@@ -25,21 +25,13 @@ using vagus::test::many_attributes;
 constexpr WarningType kParsing = WarningType::ParsingFailure;
 
 // Shortest of a few parses, in seconds: the least disturbed by other work on the machine.
-// This thread's CPU time, so that a busy machine (ctest -j, a build beside it) preempting
-// the parse does not count as parse time.
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 double parse_seconds(const std::string& xml) {
   double best = 1e9;
   for (int i = 0; i < 5; ++i) {
-    const double start = thread_cpu_seconds();
+    const double start = test::thread_cpu_seconds();
     const ParseResult r = parse_block(xml);
     static_cast<void>(r);
-    best = std::min(best, thread_cpu_seconds() - start);
+    best = std::min(best, test::thread_cpu_seconds() - start);
   }
   return best;
 }

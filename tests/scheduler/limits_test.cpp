@@ -8,6 +8,7 @@
 #include <chrono>
 #include <string>
 
+#include "cpu_time.h"
 #include "helpers.h"
 
 namespace vagus {
@@ -27,15 +28,15 @@ std::string synchronized_block(int n, int points) {
 }
 
 double schedule_seconds(const bml::Block& block) {
-  // The shortest of several runs: the least disturbed by other work on the machine.
+  // The shortest of several runs, in this thread's CPU time: the least disturbed by other
+  // work on the machine.
   double best = 1e9;
   for (int i = 0; i < 7; ++i) {
-    const auto start = std::chrono::steady_clock::now();
+    const double start = test::thread_cpu_seconds();
     ScheduleContext ctx;
     const ScheduleResult r = schedule_block(block, ctx);
     static_cast<void>(r);
-    const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
-    best = std::min(best, took.count());
+    best = std::min(best, test::thread_cpu_seconds() - start);
   }
   return best;
 }
