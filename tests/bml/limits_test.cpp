@@ -28,10 +28,10 @@ constexpr WarningType kParsing = WarningType::ParsingFailure;
 double parse_seconds(const std::string& xml) {
   double best = 1e9;
   for (int i = 0; i < 5; ++i) {
-    const double start = test::thread_cpu_seconds();
+    const double start = vagus::test::thread_cpu_seconds();
     const ParseResult r = parse_block(xml);
     static_cast<void>(r);
-    best = std::min(best, test::thread_cpu_seconds() - start);
+    best = std::min(best, vagus::test::thread_cpu_seconds() - start);
   }
   return best;
 }
