@@ -14,9 +14,12 @@ function(vagus_target_defaults target)
     # GCC's maybe-uninitialized analysis gives false positives under the sanitizers' extra
     # code (Boost.Beast's basic_parser::put, for one); the optimised tree keeps the warning.
     # -O1 -g1 (line tables: stack traces keep files and lines) compile two to three times faster
-    # than the build type's -O2 -g, and -O1 is what ASan's own guide advises.
+    # than the build type's -O2 -g, and -O1 is what ASan's own guide advises. At -O1 under ASan,
+    # GCC's clobbered analysis flags std::string internals around libpng's setjmp (image_io.cpp),
+    # which the optimised tree's -O2 does not: that warning is also off here.
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-                           -fno-sanitize-recover=undefined -Wno-maybe-uninitialized -O1 -g1)
+                           -fno-sanitize-recover=undefined -Wno-maybe-uninitialized
+                           -Wno-clobbered -O1 -g1)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()
