@@ -1416,8 +1416,6 @@ struct Daemon::Impl {
         }
         items.swap(inbox);
       }
-      for (const auto& in : items)
-        if (counts_as_input(in.kind)) takenBytes[in.client] += in.text.size();
       advance_to(current_time(), batch);
       auto sliceStart = Clock::now();
       std::size_t done = 0;
@@ -1428,6 +1426,9 @@ struct Daemon::Impl {
           sliceStart = Clock::now();
         }
         ++done;
+        // Input counts as taken (backpressure) once it is handled, not when the batch is: a
+        // slice handed back early must not let the I/O thread read past the client's cap.
+        if (counts_as_input(in.kind)) takenBytes[in.client] += in.text.size();
         // Shutdown overtakes the backlog: what is still in hand is not performed.
         if (shutdownRequested && in.kind != Input::Kind::Shutdown &&
             in.kind != Input::Kind::SinkReply)
