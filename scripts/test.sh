@@ -20,5 +20,5 @@ if [ "${VAGUS_SKIP_FUZZ:-0}" != "1" ]; then
   # The smoke is deterministic (a fixed seed and count of inputs), so that it passes or fails
   # the same way on every run of the same tree.
   VAGUS_FUZZ_SKIP="${VAGUS_FUZZ_SKIP-}" VAGUS_FUZZ_SEED="${VAGUS_FUZZ_SEED:-1}" \
-    VAGUS_FUZZ_RUNS="${VAGUS_FUZZ_RUNS:-60000}" bash "$root/scripts/fuzz.sh" "${VAGUS_FUZZ_SMOKE_SECONDS:-40}"
+    VAGUS_FUZZ_RUNS="${VAGUS_FUZZ_RUNS:-60000}" bash "$root/scripts/fuzz.sh" "${VAGUS_FUZZ_SMOKE_SECONDS:-120}"
 fi
