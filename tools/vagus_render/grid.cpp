@@ -474,7 +474,7 @@ class YamlEventsIgnored : public YAML::EventHandler {
 };
 
 // How many documents `text` holds, counting no further than 2. YAML::LoadAll is not used: in
-// yaml-cpp 0.7 (Debian's) it never returns on some malformed input (a stray `,` or `~` run),
+// yaml-cpp 0.7 (Debian's) it never returns on some malformed input (a `,` on a line of its own),
 // where the parser reports a document without consuming a token, and it grows a vector of
 // null nodes until memory runs out (fixed upstream in yaml-cpp PR 1319). Parser exceptions
 // pass through.
@@ -491,16 +491,17 @@ int yaml_documents_up_to_two(const std::string& text) {
 // nullopt when it is not YAML or breaks a rule above (the errors say why and where).
 std::optional<json> yaml_to_json(std::string_view text, const std::string& file, LineMap& lines,
                                  std::vector<std::string>& errors) {
-  std::vector<YAML::Node> documents;
+  YAML::Node root;
   try {
     const std::string owned(text);
     const int count = yaml_documents_up_to_two(owned);
-    if (count == 1) {
-      documents.push_back(YAML::Load(owned));
-    } else if (count > 1) {
-      errors.push_back(file + ":1: not YAML: one document wanted, found more");
+    if (count != 1) {
+      // More than one, or input the parser keeps reporting as documents without reading on.
+      errors.push_back(file + ":1: not YAML: " +
+                       (count == 0 ? std::string("no document") : "one document wanted, found more"));
       return std::nullopt;
     }
+    root = YAML::Load(owned);
   } catch (const YAML::DeepRecursion& e) {  // its own message is not about the depth
     errors.push_back(file + ":" + std::to_string(e.mark.line >= 0 ? e.mark.line + 1 : 1) +
                      ": not YAML: collections nested deeper than the parser's limit (" +
@@ -513,14 +514,8 @@ std::optional<json> yaml_to_json(std::string_view text, const std::string& file,
     errors.push_back(file + ":1: not YAML: " + e.msg);
     return std::nullopt;
   }
-  if (documents.size() != 1) {
-    errors.push_back(file + ":1: not YAML: " +
-                     (documents.empty() ? std::string("no document") : "one document wanted"));
-    return std::nullopt;
-  }
   YamlConverter converter(file, lines, errors);
   try {
-    const YAML::Node& root = documents[0];
     std::size_t nodes = 0;
     if (!yaml_size_ok(root, 0, nodes, 1, file, errors)) return std::nullopt;
     json out = converter.convert(root, "", line_of(root, 1));
