@@ -13,7 +13,9 @@
 //    within 2x of the run without, and under 20 ms; nothing lost or duplicated.
 //
 // VAGUS_LOAD_SECONDS sets the length of each run (default 20; the soak figures in
-// bench/README.md are 600). The machine is shared with the clients: figures include them.
+// bench/README.md are 600). VAGUS_LOAD_ATTACK=N makes the hostile client repeat attack N only
+// (0-7, in the order of hostile() below), to see what each one costs the others. The machine
+// is shared with the clients: figures include them.
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -48,6 +50,14 @@ constexpr const char* kNs = "http://www.bml-initiative.org/bml/bml-1.0";
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The one attack to repeat, or -1 for all in turn.
+int only_attack() {
+  const char* env = std::getenv("VAGUS_LOAD_ATTACK");
+  if (!env || !*env) return -1;
+  const int n = std::atoi(env);
+  return n >= 0 && n < 8 ? n : -1;
 }
 
 double run_seconds() {
@@ -201,8 +211,9 @@ void hostile(const VagusdProcess& d, std::atomic<bool>& stop, int& attacks) {
   const std::string crossOrigin =
       "POST /bml HTTP/1.1\r\nHost: 127.0.0.1\r\nOrigin: http://evil.example\r\n"
       "Content-Type: text/plain\r\nContent-Length: 40\r\n\r\n<?vagus clip start ../../evil.json?>\n   ";
+  const int only = only_attack();
   for (int round = 0; !stop; ++round) {
-    switch (round % 8) {
+    switch (only >= 0 ? only : round % 8) {
       case 0: hit(d.bml, flood, 2); break;
       case 1: hit(d.bml, talk, 2); break;
       case 2: {

@@ -110,11 +110,8 @@ std::string fifty_behaviours(bool tones = true) {
          body + "</bml>";
 }
 
-void step_bench(benchmark::State& state, bool instant, bool tones = true) {
-  vagus::RealizerOptions o;
-  o.instantPhysiology = instant;
-  vagus::Realizer r(o);
-  r.perform(fifty_behaviours(tones), 1, 0.0);
+// Steps at 60 Hz, one step per iteration, from what `r` holds at time 0.
+void step_at_60hz(benchmark::State& state, vagus::Realizer& r) {
   double t = 0.0;
   r.step(t);
   r.take_feedback();
@@ -125,6 +122,28 @@ void step_bench(benchmark::State& state, bool instant, bool tones = true) {
   }
   state.counters["active_blocks"] = static_cast<double>(r.active_blocks());
 }
+
+void step_bench(benchmark::State& state, bool instant, bool tones = true) {
+  vagus::RealizerOptions o;
+  o.instantPhysiology = instant;
+  vagus::Realizer r(o);
+  r.perform(fifty_behaviours(tones), 1, 0.0);
+  step_at_60hz(state, r);
+}
+
+// The hostile client of bench_load: many blocks of one endless wait each (a quarter of
+// max-active-blocks per client, another quarter for the clients that have left), stepped as
+// the daemon steps them between everyone else's feedback.
+void BM_StepEndlessWaits(benchmark::State& state) {
+  vagus::Realizer r;
+  const int blocks = static_cast<int>(state.range(0));
+  for (int i = 0; i < blocks; ++i)
+    r.perform("<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" id=\"forever" +
+                  std::to_string(i) + "\"><wait id=\"w\" end=\"1000000\"/></bml>",
+              1, 0.0);
+  step_at_60hz(state, r);
+}
+BENCHMARK(BM_StepEndlessWaits)->Arg(0)->Arg(256)->Arg(512)->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_Step50Active(benchmark::State& state) { step_bench(state, false); }
 BENCHMARK(BM_Step50Active)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);

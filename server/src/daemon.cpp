@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "vagus/server/asio.h"
-#include "vagus/server/speech_pool.h"
+#include "vagus/server/prepare_pool.h"
 
 #include "vagus/clip.h"
 #include "vagus/feedback.h"
@@ -105,7 +105,7 @@ struct Input {
     EndOfInput,   // the client will send nothing more (it may still read)
     SinkReply,    // a TickSink's late answer to an instruction it took
     Shutdown,
-    Prepared,     // the speech pool has finished a document (Impl::speechDone)
+    Prepared,     // a prepare pool has finished a document (Impl::preparedDocs)
     OwnerGone,    // the connection `owner` names has closed (take_owner.h)
   };
   Input(Kind k, ClientId c, std::string t = {}, std::string o = {}, std::string q = {},
@@ -118,6 +118,9 @@ struct Input {
   std::string owner;  // Instruction: who sent it ("tcp:N", or what submit() was given); OwnerGone: who left
   std::string quotaKey;  // Document: whose share of max-active-blocks its block counts against
   std::string blockId;   // Document: the root's id, when the framer read it
+  // Held behind a preparation: input bytes not yet reported taken, so that the client's
+  // socket stays paused by its input cap until this input is performed.
+  std::size_t untakenBytes = 0;
 };
 
 // Input bytes a client has waiting for the clock thread (the backpressure count).
@@ -199,7 +202,7 @@ struct Daemon::Impl {
     clientsPerAddress =
         opt.maxClientsPerAddress.value_or(loopbackBind ? 0 : kDefaultMaxClientsPerAddress);
     idleTimeout = opt.idleTimeout.value_or(loopbackBind ? 0.0 : kDefaultIdleTimeout);
-    if (opt.realizer.synthesizeSpeech) start_speech_pool();
+    start_prepare_pools();
   }
 
   DaemonOptions opt;
@@ -275,25 +278,26 @@ struct Daemon::Impl {
   std::atomic<bool> shutdownRequested{false};
   std::atomic<double> clockTime{0.0};
 
-  // ---- speech synthesis off the clock thread (speech_pool.h) -------------------------------
-  // Documents the pool has prepared, guarded by inMutex; an Input::Kind::Prepared in the inbox
-  // wakes the clock thread for them.
-  std::deque<SpeechPool::Result> speechDone;
+  // ---- speech synthesis and large parses off the clock thread (prepare_pool.h) -------------
+  // Documents the pools have prepared, guarded by inMutex; an Input::Kind::Prepared in the
+  // inbox wakes the clock thread for them.
+  std::deque<PreparePool::Result> preparedDocs;
   // Clock thread: a client with a document in the pool, and its later inputs held behind it
   // so that they are performed in the order it sent them.
-  struct SpeechWait {
-    bool synthesising = false;
-    std::size_t documentBytes = 0;  // of the document in the pool
+  struct PrepareWait {
+    bool preparing = false;
+    std::size_t documentBytes = 0;  // of the document in the pool, when it mentions speech
     std::size_t pendingBytes = 0;   // of it and of the held documents that mention speech
     std::deque<Input> held;
     std::size_t heldBytes = 0;      // at most kMaxHeldInputBytesPerClient
     std::size_t dropped = 0;        // inputs that did not fit, told once the wait ends
   };
-  std::unordered_map<ClientId, SpeechWait> speechWaits;
-  std::size_t synthesising = 0;  // documents in the pool, all clients together
-  bool settling = false;         // settle_speech() is running (it does not nest)
-  // Last member: its workers are stopped before anything they hand results to goes.
-  std::unique_ptr<SpeechPool> speechPool;
+  std::unordered_map<ClientId, PrepareWait> prepareWaits;
+  std::size_t preparing = 0;  // documents in the pools, all clients together
+  bool settling = false;      // settle_prepared() is running (it does not nest)
+  // Last members: their workers are stopped before anything they hand results to goes.
+  std::unique_ptr<PreparePool> speechPool;  // documents with <speech>, when synthesis is on
+  std::unique_ptr<PreparePool> largePool;   // documents of kMinLargeDocumentBytes or more
 
   void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
@@ -1143,7 +1147,7 @@ struct Daemon::Impl {
               batch);
         return;
       }
-      settle_speech(batch);
+      settle_prepared(batch);
       virtualNow += dt;
       advance_to(virtualNow, batch);
       reply(in.client, "<?vagus time " + format_time(virtualNow) + "?>", batch);
@@ -1190,22 +1194,32 @@ struct Daemon::Impl {
     }
   }
 
-  // ---- speech off the clock thread ----
-  // A document that holds <speech> is prepared (parsed, synthesised) by the speech pool, and
-  // performed when it comes back, at the time it comes back: a block with speech starts after
-  // its synthesis. Until then that client's later inputs are held, so that its documents keep
-  // their order (composition, APPEND and REPLACE depend on it); other clients are not held.
+  // ---- speech and large documents off the clock thread ----
+  // A document that holds <speech> is prepared (parsed, synthesised) by the speech pool, one
+  // of kMinLargeDocumentBytes or more (parsed) by the large-document pool. It is performed when
+  // it comes back, at the time it comes back: a block with speech starts after its synthesis.
+  // Until then that client's later inputs are held, so that its documents keep their order
+  // (composition, APPEND and REPLACE depend on it); other clients are not held.
 
-  void start_speech_pool() {
-    speechPool = std::make_unique<SpeechPool>(
-        SpeechPoolOptions{},
-        [this](std::string_view xml) { return realizer.prepare(xml); },
-        [this](SpeechPool::Result result) {
-          std::lock_guard lock(inMutex);  // notified under it, as sink_reply() is
-          speechDone.push_back(std::move(result));
-          inbox.push_back({Input::Kind::Prepared, 0, {}});
-          inCv.notify_one();
-        });
+  void start_prepare_pools() {
+    auto prepare = [this](std::string_view xml) { return realizer.prepare(xml); };
+    auto done = [this](PreparePool::Result result) {
+      std::lock_guard lock(inMutex);  // notified under it, as sink_reply() is
+      preparedDocs.push_back(std::move(result));
+      inbox.push_back({Input::Kind::Prepared, 0, {}});
+      inCv.notify_one();
+    };
+    if (opt.realizer.synthesizeSpeech)
+      speechPool = std::make_unique<PreparePool>(PreparePoolOptions{}, prepare, done);
+    largePool = std::make_unique<PreparePool>(
+        PreparePoolOptions{.workers = 1, .maxQueued = kMaxQueuedLargeDocuments}, prepare, done);
+  }
+
+  // The pool that prepares this document, or null: performed at once.
+  PreparePool* pool_for(std::string_view xml) const {
+    if (speechPool && mentions_speech(xml)) return speechPool.get();
+    if (xml.size() >= kMinLargeDocumentBytes) return largePool.get();
+    return nullptr;
   }
 
   // Performs a document at the current time; `prepared`: its speech already synthesised.
@@ -1228,38 +1242,47 @@ struct Daemon::Impl {
   }
 
   // An input of a client whose document is being synthesised waits behind it.
-  bool hold_for_speech(Input& in) {
+  bool hold_behind_prepared(Input& in) {
     if (in.kind != Input::Kind::Instruction && in.kind != Input::Kind::Line &&
         in.kind != Input::Kind::EndOfInput)
       return false;
-    auto it = speechWaits.find(in.client);
-    if (it == speechWaits.end()) return false;
+    auto it = prepareWaits.find(in.client);
+    if (it == prepareWaits.end()) return false;
     hold(it->second, std::move(in));
     return true;
   }
 
   // Held input is taken out of the inbox, so it is bounded here: what does not fit is dropped
-  // (and counted); the end of input always fits, so that the client is still closed.
-  static void hold(SpeechWait& wait, Input in) {
+  // (and counted); the end of input always fits, so that the client is still closed. Client
+  // input (`fromClient`) is reported taken only when it is performed (backpressure).
+  void hold(PrepareWait& wait, Input in, bool fromClient = true) {
     const std::size_t bytes = in.text.size() + kHeldInputOverheadBytes;
     if (in.kind != Input::Kind::EndOfInput &&
         wait.heldBytes + bytes > kMaxHeldInputBytesPerClient) {
       ++wait.dropped;
       return;
     }
+    if (fromClient && counts_as_input(in.kind)) {
+      in.untakenBytes = in.text.size();
+      // Counted as taken when the clock loop took it from the inbox, just before.
+      auto taken = takenBytes.find(in.client);
+      if (taken != takenBytes.end()) taken->second -= std::min(taken->second, in.untakenBytes);
+    }
     wait.heldBytes += bytes;
     wait.held.push_back(std::move(in));
   }
 
   void document(Input& in, std::vector<Output>& batch) {
-    if (!speechPool || !mentions_speech(in.text)) {
-      auto it = speechWaits.find(in.client);
-      if (it != speechWaits.end()) hold(it->second, std::move(in));
+    PreparePool* pool = pool_for(in.text);
+    if (pool != speechPool.get() || !pool) {
+      auto it = prepareWaits.find(in.client);
+      if (it != prepareWaits.end()) hold(it->second, std::move(in));
+      else if (pool) submit(*pool, in, batch);
       else perform_document(in.client, in.text, nullptr, batch);
       return;
     }
-    auto it = speechWaits.find(in.client);
-    const std::size_t pending = it == speechWaits.end() ? 0 : it->second.pendingBytes;
+    auto it = prepareWaits.find(in.client);
+    const std::size_t pending = it == prepareWaits.end() ? 0 : it->second.pendingBytes;
     if (pending + in.text.size() > kMaxPendingSpeechBytesPerClient) {
       Input refusal{Input::Kind::Line, in.client,
                     warning_line(root_id(in.text), bml::WarningType::CannotCreateBehavior,
@@ -1269,61 +1292,65 @@ struct Daemon::Impl {
                                      std::to_string(in.text.size()) +
                                      " bytes) would pass max-pending-speech-bytes=" +
                                      std::to_string(kMaxPendingSpeechBytesPerClient))};
-      if (it != speechWaits.end()) hold(it->second, std::move(refusal));
+      if (it != prepareWaits.end()) hold(it->second, std::move(refusal), false);
       else batch.push_back({in.client, std::move(refusal.text), false});
       return;
     }
-    if (it != speechWaits.end()) {
+    if (it != prepareWaits.end()) {
       const std::size_t before = it->second.held.size();
       const std::size_t bytes = in.text.size();
       hold(it->second, std::move(in));
       if (it->second.held.size() > before) it->second.pendingBytes += bytes;
       return;
     }
-    synthesise(in, batch);
+    submit(*pool, in, batch);
   }
 
-  // Hands a document to the pool; the client's inputs are held until it is back.
-  void synthesise(Input& in, std::vector<Output>& batch) {
-    const std::size_t bytes = in.text.size();
-    const std::string id = speechPool->queued() >= kMaxQueuedSpeechDocuments ? root_id(in.text) : "";
-    if (!speechPool->submit(in.client, std::move(in.text))) {
-      batch.push_back({in.client,
-                       warning_line(id, bml::WarningType::CannotCreateBehavior,
-                                    "document with speech refused: " +
-                                        std::to_string(kMaxQueuedSpeechDocuments) +
-                                        " documents of all clients are waiting for synthesis "
-                                        "(kMaxQueuedSpeechDocuments)"),
-                       false});
+  // Hands a document to a pool; the client's inputs are held until it is back.
+  void submit(PreparePool& pool, Input& in, std::vector<Output>& batch) {
+    const bool speech = &pool == speechPool.get();
+    const std::size_t bytes = speech ? in.text.size() : 0;
+    const std::size_t cap = speech ? kMaxQueuedSpeechDocuments : kMaxQueuedLargeDocuments;
+    const std::string id = pool.queued() >= cap ? root_id(in.text) : "";
+    if (!pool.submit(in.client, std::move(in.text))) {
+      const std::string why =
+          speech ? "document with speech refused: " + std::to_string(cap) +
+                       " documents of all clients are waiting for synthesis "
+                       "(kMaxQueuedSpeechDocuments)"
+                 : "large document refused: " + std::to_string(cap) +
+                       " documents of all clients are waiting to be parsed "
+                       "(kMaxQueuedLargeDocuments)";
+      batch.push_back(
+          {in.client, warning_line(id, bml::WarningType::CannotCreateBehavior, why), false});
       return;
     }
-    ++synthesising;
-    SpeechWait& wait = speechWaits[in.client];
-    wait.synthesising = true;
+    ++preparing;
+    PrepareWait& wait = prepareWaits[in.client];
+    wait.preparing = true;
     wait.documentBytes = bytes;
     wait.pendingBytes += bytes;
   }
 
   // Performs the documents the pool has finished, each followed by the inputs its client sent
-  // after it, up to the next document that needs synthesis.
-  // One at a time from the shared queue, so that a settle_speech() reached from one of them
+  // after it, up to the next document that goes to a pool.
+  // One at a time from the shared queue, so that a settle_prepared() reached from one of them
   // (an advance held behind it) finds the others there.
   void take_prepared(std::vector<Output>& batch) {
     while (true) {
-      SpeechPool::Result result;
+      PreparePool::Result result;
       {
         std::lock_guard lock(inMutex);
-        if (speechDone.empty()) return;
-        result = std::move(speechDone.front());
-        speechDone.pop_front();
+        if (preparedDocs.empty()) return;
+        result = std::move(preparedDocs.front());
+        preparedDocs.pop_front();
       }
       prepared(result, batch);
     }
   }
 
-  void prepared(SpeechPool::Result& result, std::vector<Output>& batch) {
+  void prepared(PreparePool::Result& result, std::vector<Output>& batch) {
     const ClientId client = result.client;
-    --synthesising;
+    --preparing;
     if (!result.error.empty()) {
       batch.push_back({client,
                        warning_line("", bml::WarningType::CannotCreateBehavior,
@@ -1332,24 +1359,25 @@ struct Daemon::Impl {
     } else {
       perform_document(client, {}, &result.document, batch);
     }
-    auto it = speechWaits.find(client);
-    if (it == speechWaits.end()) return;
-    it->second.synthesising = false;
+    auto it = prepareWaits.find(client);
+    if (it == prepareWaits.end()) return;
+    it->second.preparing = false;
     it->second.pendingBytes -= it->second.documentBytes;
     it->second.documentBytes = 0;
     // Found again each time: an instruction (advance) may settle other clients meanwhile.
-    while ((it = speechWaits.find(client)) != speechWaits.end() && !it->second.synthesising &&
+    while ((it = prepareWaits.find(client)) != prepareWaits.end() && !it->second.preparing &&
            !it->second.held.empty()) {
       Input in = std::move(it->second.held.front());
       it->second.held.pop_front();
       it->second.heldBytes -= in.text.size() + kHeldInputOverheadBytes;
+      if (in.untakenBytes > 0) takenBytes[client] += in.untakenBytes;
       switch (in.kind) {
         case Input::Kind::Document:
           if (over_block_share(in, batch)) break;
           ++documents;
-          if (speechPool && mentions_speech(in.text)) {
-            it->second.pendingBytes -= in.text.size();
-            synthesise(in, batch);
+          if (PreparePool* pool = pool_for(in.text)) {
+            if (pool == speechPool.get()) it->second.pendingBytes -= in.text.size();
+            submit(*pool, in, batch);
           } else {
             perform_document(client, in.text, nullptr, batch);
           }
@@ -1360,31 +1388,31 @@ struct Daemon::Impl {
         default: break;
       }
     }
-    if (it != speechWaits.end() && !it->second.synthesising && it->second.held.empty()) {
+    if (it != prepareWaits.end() && !it->second.preparing && it->second.held.empty()) {
       if (it->second.dropped > 0)
         batch.push_back({client,
                          warning_line("", bml::WarningType::CannotCreateBehavior,
                                       std::to_string(it->second.dropped) +
                                           " documents or instructions sent while a document "
-                                          "was being synthesised were dropped: more than "
+                                          "was being prepared were dropped: more than "
                                           "kMaxHeldInputBytesPerClient=" +
                                           std::to_string(kMaxHeldInputBytesPerClient) +
                                           " bytes were waiting behind it"),
                          false});
-      speechWaits.erase(it);
+      prepareWaits.erase(it);
     }
   }
 
   // --virtual-time: the clock moves only by <?vagus advance?>, which first waits for every
-  // synthesis in flight (all clients, so that runs are deterministic) and performs those
-  // documents at the current time, as if synthesis took no time.
-  void settle_speech(std::vector<Output>& batch) {
+  // preparation in flight (all clients, so that runs are deterministic) and performs those
+  // documents at the current time, as if synthesis and parsing took no time.
+  void settle_prepared(std::vector<Output>& batch) {
     if (settling) return;
     settling = true;
-    while (synthesising > 0) {
+    while (preparing > 0) {
       {
         std::unique_lock lock(inMutex);
-        inCv.wait(lock, [this] { return !speechDone.empty(); });
+        inCv.wait(lock, [this] { return !preparedDocs.empty(); });
       }
       take_prepared(batch);
     }
@@ -1433,7 +1461,7 @@ struct Daemon::Impl {
         if (shutdownRequested && in.kind != Input::Kind::Shutdown &&
             in.kind != Input::Kind::SinkReply)
           continue;
-        if (hold_for_speech(in)) continue;
+        if (hold_behind_prepared(in)) continue;
         switch (in.kind) {
           case Input::Kind::Document:
             if (over_block_share(in, batch)) break;

@@ -15,7 +15,7 @@
 
 #include "daemon_process.h"
 #include "vagus/realizer.h"
-#include "vagus/server/speech_pool.h"
+#include "vagus/server/prepare_pool.h"
 #include "vagus/speech.h"
 
 using vagus::testing::Clock;

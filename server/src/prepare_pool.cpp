@@ -1,4 +1,4 @@
-#include "vagus/server/speech_pool.h"
+#include "vagus/server/prepare_pool.h"
 
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -10,14 +10,14 @@
 
 namespace vagus::server {
 
-SpeechPool::SpeechPool(SpeechPoolOptions options, Prepare prepare, Done done)
+PreparePool::PreparePool(PreparePoolOptions options, Prepare prepare, Done done)
     : options_(options), prepare_(std::move(prepare)), done_(std::move(done)) {
   const std::size_t n = std::max<std::size_t>(1, options_.workers);
   workers_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) workers_.emplace_back([this] { work(); });
 }
 
-SpeechPool::~SpeechPool() {
+PreparePool::~PreparePool() {
   {
     std::lock_guard lock(mutex_);
     stopping_ = true;
@@ -27,7 +27,7 @@ SpeechPool::~SpeechPool() {
   for (auto& w : workers_) w.join();
 }
 
-bool SpeechPool::submit(ClientId client, std::string xml) {
+bool PreparePool::submit(ClientId client, std::string xml) {
   {
     std::lock_guard lock(mutex_);
     if (stopping_ || jobs_.size() >= options_.maxQueued) return false;
@@ -37,12 +37,12 @@ bool SpeechPool::submit(ClientId client, std::string xml) {
   return true;
 }
 
-std::size_t SpeechPool::queued() const {
+std::size_t PreparePool::queued() const {
   std::lock_guard lock(mutex_);
   return jobs_.size();
 }
 
-void SpeechPool::work() {
+void PreparePool::work() {
   // Per-thread on Linux: only this worker is lowered.
   if (options_.niceness != 0)
     ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), options_.niceness);

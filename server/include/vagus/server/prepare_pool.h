@@ -1,9 +1,11 @@
-// SpeechPool: the daemon's speech synthesis off the clock thread. Documents that hold <speech>
-// are prepared (parsed and synthesised, Realizer::prepare) by a few worker threads; each result
-// is handed to a callback on the worker thread, which passes it to the clock thread's inbox.
+// PreparePool: the daemon's costly document work off the clock thread. A few worker threads
+// prepare documents (parse them and synthesise their speech, Realizer::prepare); each result is
+// handed to a callback on the worker thread, which passes it to the clock thread's inbox. vagusd
+// runs two: one for documents with <speech> (seconds of espeak-ng each), one for large
+// documents without (milliseconds of parsing), so that a long synthesis never holds up a parse.
 //
-//   SpeechPool pool({}, [&](std::string_view xml) { return realizer.prepare(xml); },
-//                   [&](SpeechPool::Result r) { hand to the clock thread });
+//   PreparePool pool({}, [&](std::string_view xml) { return realizer.prepare(xml); },
+//                    [&](PreparePool::Result r) { hand to the clock thread });
 //   if (!pool.submit(client, std::move(xml))) refuse;  // queue full
 //
 // The pool keeps no order between jobs: the daemon submits one document per client at a time,
@@ -34,24 +36,33 @@ inline constexpr std::size_t kMaxQueuedSpeechDocuments = 256;
 // synthesised, or held behind that one). A document beyond it is refused with a warning. The
 // whole document counts: the clock thread does not parse it to find its speech text.
 inline constexpr std::size_t kMaxPendingSpeechBytesPerClient = 256u << 10;
-// Input of one client held behind its document in synthesis (documents, instructions), bytes;
+// A document without speech of at least this many bytes is parsed on the large-document pool:
+// on the clock thread it would delay every client's feedback by its parse. bench_parse reads
+// 17-20 MB/s of dense behaviours (1,000 chained faceFacs: 2.9 ms), so below this a parse
+// costs the clock thread at most about 0.4 ms; the bench_load clients send 0.3 KB.
+inline constexpr std::size_t kMinLargeDocumentBytes = 8u << 10;
+// Large documents waiting for the parse worker, all clients together (one per client).
+inline constexpr std::size_t kMaxQueuedLargeDocuments = 256;
+// Input of one client held behind its document in a pool (documents, instructions), bytes;
 // each held input also counts kHeldInputOverheadBytes, so that empty ones are bounded too.
-// Beyond: dropped, with one warning when the wait ends. Held input has left the inbox, so the
-// input caps there do not see it.
+// Held input still counts against the client's input cap (--max-input-queue) until it is
+// performed, so its socket is not read meanwhile and this bound is reached only with a cap set
+// above it. Beyond: dropped, with one warning when the wait ends.
 inline constexpr std::size_t kMaxHeldInputBytesPerClient = 8u << 20;
 inline constexpr std::size_t kHeldInputOverheadBytes = 64;
 
 // The workers' nice value relative to the daemon, as for the render thread: the clock and I/O
-// threads, which carry feedback, win a contested core while a long text is synthesised.
-inline constexpr int kSpeechWorkerNiceness = 10;
+// threads, which carry feedback, win a contested core while a long text is synthesised or a
+// large document parsed.
+inline constexpr int kPrepareWorkerNiceness = 10;
 
-struct SpeechPoolOptions {
+struct PreparePoolOptions {
   std::size_t workers = kDefaultSpeechWorkers;
   std::size_t maxQueued = kMaxQueuedSpeechDocuments;
-  int niceness = kSpeechWorkerNiceness;
+  int niceness = kPrepareWorkerNiceness;
 };
 
-class SpeechPool {
+class PreparePool {
  public:
   struct Result {
     ClientId client = 0;
@@ -61,12 +72,12 @@ class SpeechPool {
   using Prepare = std::function<PreparedDocument(std::string_view xml)>;
   using Done = std::function<void(Result)>;  // called on a worker thread
 
-  SpeechPool(SpeechPoolOptions options, Prepare prepare, Done done);
+  PreparePool(PreparePoolOptions options, Prepare prepare, Done done);
   // Drops the jobs still queued and waits for the ones being prepared (their results are
   // still handed to `done`).
-  ~SpeechPool();
-  SpeechPool(const SpeechPool&) = delete;
-  SpeechPool& operator=(const SpeechPool&) = delete;
+  ~PreparePool();
+  PreparePool(const PreparePool&) = delete;
+  PreparePool& operator=(const PreparePool&) = delete;
 
   // Queues the document; false when maxQueued documents are already waiting.
   bool submit(ClientId client, std::string xml);
@@ -79,7 +90,7 @@ class SpeechPool {
   };
   void work();
 
-  SpeechPoolOptions options_;
+  PreparePoolOptions options_;
   Prepare prepare_;
   Done done_;
   mutable std::mutex mutex_;
