@@ -86,7 +86,7 @@ void BM_RigEvaluate(benchmark::State& state) {
   }
   Rig rig(c, *mapping);
   FaceState s;
-  for (int au = 1; au < kMaxActionUnit; ++au) s.actionUnits.set(au, Side::Both, 0.3f);
+  for (int au = 1; au <= kMaxActionUnit; ++au) s.actionUnits.set(au, Side::Both, 0.3f);
   RigPose pose;
   for (auto _ : state) {
     rig.evaluate(s, pose);

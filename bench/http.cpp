@@ -9,8 +9,8 @@
 //    to the I/O thread), at a 60 Hz pace as a renderer would call it. Counters: frames
 //    encoded, skipped (I/O thread behind), delivered and dropped over all viewers.
 //  BM_FramePath/<w>/<h>/<viewers>/<mjpeg>: vagusd's whole per-frame path on the render thread,
-//    from the Frame the renderer returns to the viewer queues and the /frame.* slot, exactly as
-//    RenderSink and server/main.cpp do it: the Frame becomes one shared frame, an HttpFrame on
+//    from the Image the renderer returns to the viewer queues and the /frame.* slot, exactly as
+//    RenderSink and server/main.cpp do it: the Image becomes one shared frame, an HttpFrame on
 //    its pixels, publish(), the latest-frame slot. Viewers read /stream.raw?format=rgba (no
 //    encode: what is left is the hand-off, where copies would show) or /stream.mjpg (one JPEG
 //    encode). Counters: CPU microseconds per frame of the publishing thread (producer_cpu_us)
@@ -226,7 +226,7 @@ void BM_FramePath(benchmark::State& state) {
   auto next = std::chrono::steady_clock::now();
   for (auto _ : state) {
     // Untimed: the renderer's read-back, a new buffer each frame as draw() returns it.
-    vagus::Frame drawn;
+    vagus::Image drawn;
     drawn.width = w;
     drawn.height = h;
     drawn.rgba = *source.rgba;
@@ -235,7 +235,7 @@ void BM_FramePath(benchmark::State& state) {
     const double c0 = thread_cpu_seconds(CLOCK_THREAD_CPUTIME_ID);
     const auto t0 = std::chrono::steady_clock::now();
     // RenderSink: the read-back becomes the one shared frame.
-    auto frame = std::make_shared<const vagus::Frame>(std::move(drawn));
+    auto frame = std::make_shared<const vagus::Image>(std::move(drawn));
     // vagusd's frame listener.
     auto shared = vagus::http::share_frame(frame, time);
     server.publish(*shared);

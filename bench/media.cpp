@@ -105,8 +105,8 @@ void BM_VideoWriterEncode(benchmark::State& state) {
   o.fps = 30.0;
   o.crf = vagus::server::kDefaultRecordCrf;
   o.preset = preset;
-  if (auto error = writer.open(dir / "encode.mp4", o); !error.empty()) {
-    state.SkipWithError(error.c_str());
+  if (vagus::Status opened = writer.open(dir / "encode.mp4", o); !opened.ok()) {
+    state.SkipWithError(opened.message().c_str());
     return;
   }
   std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
@@ -161,7 +161,7 @@ void BM_RecordSinkOnFrame(benchmark::State& state) {
   sink->start();
   vagus::FaceState face;
   sink->instruction(1, "tcp:1", "record", "start onframe.mp4", 0.0, face);
-  vagus::Frame frame;
+  vagus::Image frame;
   frame.width = o.width;
   frame.height = o.height;
   frame.rgba.resize(static_cast<std::size_t>(o.width) * o.height * 4);

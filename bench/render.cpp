@@ -89,7 +89,7 @@ void BM_Frame(benchmark::State& state) {
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
-    vagus::Frame f = made.renderer->draw(busy_state(t));
+    vagus::Image f = made.renderer->draw(busy_state(t));
     benchmark::DoNotOptimize(f.rgba.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
@@ -125,7 +125,7 @@ void BM_FrameFxaa(benchmark::State& state) {
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
-    vagus::Frame f = made.renderer->draw(busy_state(t));
+    vagus::Image f = made.renderer->draw(busy_state(t));
     benchmark::DoNotOptimize(f.rgba.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
@@ -160,7 +160,7 @@ void BM_FrameStages(benchmark::State& state) {
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
-    vagus::Frame f = made.renderer->draw(busy_state(t));
+    vagus::Image f = made.renderer->draw(busy_state(t));
     benchmark::DoNotOptimize(f.rgba.data());
     const vagus::FrameTimings ft = made.renderer->last_timings();
     sum.rig += ft.rig;
@@ -209,7 +209,7 @@ void BM_FrameStill(benchmark::State& state) {
   made.renderer->draw(still);
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
-    vagus::Frame f = made.renderer->draw(still);
+    vagus::Image f = made.renderer->draw(still);
     benchmark::DoNotOptimize(f.rgba.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
@@ -245,7 +245,7 @@ void startup(benchmark::State& state, bool warm) {
       state.SkipWithError(made.error.c_str());
       break;
     }
-    vagus::Frame f = made.renderer->draw(busy_state(0.0));
+    vagus::Image f = made.renderer->draw(busy_state(0.0));
     benchmark::DoNotOptimize(f.rgba.data());
   }
   if (!warm) std::filesystem::remove_all(dir);

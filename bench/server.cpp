@@ -55,7 +55,7 @@ struct LiveDaemon {
   explicit LiveDaemon(vagus::server::DaemonOptions o,
                       std::shared_ptr<vagus::server::TickSink> sink = nullptr)
       : daemon(on_free_port(std::move(o))) {
-    if (!daemon.listen().empty()) std::abort();
+    if (!daemon.listen().ok()) std::abort();
     if (sink) daemon.add_tick_sink(std::move(sink));
     io = std::thread([this] { daemon.run(); });
   }

@@ -68,7 +68,7 @@ void BM_Still4kEveryEffect(benchmark::State& state) {
   double drawMs = 0, pngMs = 0;
   for (auto _ : state) {
     auto t0 = Clock::now();
-    const vagus::Frame frame = made.renderer->draw(s);
+    const vagus::Image frame = made.renderer->draw(s);
     drawMs += ms_since(t0);
     t0 = Clock::now();
     std::string error;

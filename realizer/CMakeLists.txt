@@ -10,6 +10,7 @@ vagus_glob_sources(REALIZER_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/core)
 add_library(vagus_realizer STATIC ${REALIZER_SOURCES})
 target_include_directories(vagus_realizer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vagus_realizer PUBLIC pugixml::pugixml nlohmann_json::nlohmann_json glm::glm
-  PRIVATE PkgConfig::ESPEAK)
+# No realizer header needs pugixml or nlohmann-json: they stay private (and nothing here uses glm).
+target_link_libraries(vagus_realizer PUBLIC vagus_core
+  PRIVATE pugixml::pugixml nlohmann_json::nlohmann_json PkgConfig::ESPEAK)
 vagus_target_defaults(vagus_realizer)

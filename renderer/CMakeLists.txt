@@ -4,9 +4,8 @@ vagus_glob_sources(RENDERER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src)
 add_library(vagus_renderer STATIC ${RENDERER_SOURCES})
 target_include_directories(vagus_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# FaceState is the one header the renderer shares with the realizer.
-target_include_directories(vagus_renderer PUBLIC ${CMAKE_SOURCE_DIR}/realizer/include)
-target_link_libraries(vagus_renderer PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw PNG::PNG PkgConfig::TURBOJPEG Threads::Threads)
+# FaceState comes from vagus_core, which the realizer shares; the renderer sees nothing else of it.
+target_link_libraries(vagus_renderer PUBLIC vagus_core vagus_image glm::glm nlohmann_json::nlohmann_json
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw Threads::Threads)
 target_compile_definitions(vagus_renderer PRIVATE VAGUS_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
 vagus_target_defaults(vagus_renderer)

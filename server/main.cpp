@@ -15,6 +15,7 @@
 #include "vagus/http/live_frame.h"
 #include "vagus/server/daemon.h"
 #include "vagus/server/options.h"
+#include "vagus/server/audio_out_sink.h"
 #include "vagus/server/record_sink.h"
 #include "vagus/server/render_sink.h"
 #include "vagus/server/speech_stream_sink.h"
@@ -169,14 +170,14 @@ int main(int argc, char** argv) {
     // One frame, one buffer: the recorder's queue, the viewers' queues, the JPEG encoder and
     // the latest-frame slot all hold the renderer's read-back itself (docs/HTTP.md).
     sink->set_frame_listener([&latestFrame, &http, recorder](
-                                 const std::shared_ptr<const vagus::Frame>& frame, double time) {
+                                 const std::shared_ptr<const vagus::Image>& frame, double time) {
       if (recorder) recorder->on_frame(frame, time);
       if (!http) return;  // without HTTP nobody asks for the latest frame
       auto shared = vagus::http::share_frame(frame, time);
       http->publish(*shared);
       latestFrame.set(std::move(shared));
     });
-    sink->open();  // a renderer that cannot start is logged; feedback is served regardless
+    static_cast<void>(sink->open());  // a renderer that cannot start is logged; feedback is served regardless
     daemon.add_tick_sink(sink);
     daemon.add_tick_sink(recorder);  // after the renderer: it stops once the last frame is drawn
   }
@@ -186,8 +187,8 @@ int main(int argc, char** argv) {
     if (!cl.audioPlayer.empty()) ao.player = cl.audioPlayer;
     daemon.add_tick_sink(std::make_shared<vagus::server::AudioOutSink>(ao));
   }
-  if (auto error = daemon.listen(); !error.empty()) {
-    std::fprintf(stderr, "vagusd: %s\n", error.c_str());
+  if (vagus::Status listening = daemon.listen(); !listening.ok()) {
+    std::fprintf(stderr, "vagusd: %s\n", listening.message().c_str());
     return 2;
   }
   std::fprintf(stderr, "vagusd: listening on %s:%u (%s time, character '%s', rendering %s)\n",

@@ -47,8 +47,10 @@
 #include <string>
 #include <vector>
 
-#include "vagus/server/asio.h"
+#include "vagus/asio.h"
 #include <pugixml.hpp>
+
+#include "vagus/cli.h"
 
 #include "vagus/server/framer.h"
 #include "vagus/server/token.h"
@@ -78,99 +80,72 @@ struct Args {
   std::string token;       // --token T; empty: VAGUS_TOKEN, else the daemon's token file
 };
 
-void usage(std::FILE* to) {
-  std::fputs(
-      "usage: vagus-send [options] [FILE.bml ... | -]\n"
+// The command line (CLI11, vagus/cli.h); false: exit with `status`, the message printed.
+bool parse_args(int argc, char** argv, Args& a, int& status) {
+  CLI::App app(
       "Sends BML documents to vagusd and prints its feedback, one element per line; waits\n"
-      "until every block sent has ended (blockProgress <id>:end).\n"
-      "  --host H        daemon address (127.0.0.1)\n"
-      "  --port P        BML port (7500)\n"
-      "  --token T       the daemon's token (default: $VAGUS_TOKEN, else the token file\n"
-      "                  $XDG_RUNTIME_DIR/vagus/token-PORT or ~/.cache/vagus/token-PORT)\n"
-      "  --strict        exit 1 if any warningFeedback arrives\n"
-      "  --timeout S     give up after S seconds, exit 2 (60)\n"
-      "  --advance S     for a --virtual-time daemon: advance its clock by S while waiting\n"
-      "  --quiet         print only warnings\n"
-      "  --verbose       also print the daemon's <?vagus ...?> answers\n"
-      "  --still PATH    after every block has ended, ask for a still (PNG + JSON sidecar;\n"
-      "                  relative paths go under the daemon's --output-dir); repeatable\n"
-      "  --still-at SYNC=PATH  ask for a still when the feedback for SYNC arrives\n"
-      "                  (e.g. demo:joy:attackPeak=peak.png); repeatable\n"
-      "  --record PATH   record an MP4 (video + speech audio) from before the first document\n"
-      "                  until every block has ended; waits until the file is final\n"
-      "  --clip PATH     the same as a key-frame clip (.json; replay with vg:animation)\n"
-      "  --frame PATH    at the end, fetch the latest frame over HTTP (.png or .jpg)\n"
-      "  --http-port P   the daemon's HTTP port for --frame (7580)\n"
-      "  -               read BML from stdin (the default without files)\n",
-      to);
-}
-
-bool parse_args(int argc, char** argv, Args& a) {
-  for (int i = 1; i < argc; ++i) {
-    std::string s = argv[i];
-    auto value = [&](std::string& out) {
-      if (auto eq = s.find('='); s.starts_with("--") && eq != std::string::npos) {
-        out = s.substr(eq + 1);
-        return true;
-      }
-      if (i + 1 >= argc) return false;
-      out = argv[++i];
-      return true;
-    };
-    auto number = [&](double& out) {
-      std::string v;
-      if (!value(v)) return false;
-      char* end = nullptr;
-      out = std::strtod(v.c_str(), &end);
-      return !v.empty() && *end == '\0' && out >= 0;
-    };
-    std::string key = s.substr(0, s.find('='));
-    if (key == "--help" || key == "-h") {
-      usage(stdout);
-      std::exit(kExitOk);
-    } else if (key == "--host") {
-      if (!value(a.host)) return false;
-    } else if (key == "--port") {
-      if (!value(a.port)) return false;
-    } else if (key == "--token") {
-      if (!value(a.token) || a.token.empty()) return false;
-    } else if (key == "--strict") {
-      a.strict = true;
-    } else if (key == "--quiet") {
-      a.quiet = true;
-    } else if (key == "--verbose") {
-      a.verbose = true;
-    } else if (key == "--timeout") {
-      if (!number(a.timeout)) return false;
-    } else if (key == "--advance") {
-      if (!number(a.advance)) return false;
-    } else if (key == "--still") {
-      std::string v;
-      if (!value(v) || v.empty()) return false;
-      a.stillsAtEnd.push_back(v);
-    } else if (key == "--still-at") {
-      std::string v;
-      if (!value(v)) return false;
-      auto eq = v.find('=');
-      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) {
-        std::fprintf(stderr, "vagus-send: --still-at wants SYNC=PATH, got '%s'\n", v.c_str());
-        return false;
-      }
-      a.stillsAt.emplace_back(v.substr(0, eq), v.substr(eq + 1));
-    } else if (key == "--record") {
-      if (!value(a.record) || a.record.empty()) return false;
-    } else if (key == "--clip") {
-      if (!value(a.clip) || a.clip.empty()) return false;
-    } else if (key == "--frame") {
-      if (!value(a.frame) || a.frame.empty()) return false;
-    } else if (key == "--http-port") {
-      if (!value(a.httpPort) || a.httpPort.empty()) return false;
-    } else if (s == "-" || !s.starts_with("-")) {
-      a.files.push_back(s);
-    } else {
-      std::fprintf(stderr, "vagus-send: unknown option %s\n", s.c_str());
+      "until every block sent has ended (blockProgress <id>:end).",
+      "vagus-send");
+  vagus::cli::configure(app);
+  std::vector<std::string> stillsAt;
+  app.add_option("files", a.files, "BML files to send; - reads stdin (the default without files)")
+      ->type_name("FILE.bml ... | -")->default_str("");
+  app.add_option("--host", a.host, "daemon address")->type_name("H");
+  app.add_option("--port", a.port, "BML port")->check(CLI::Range(1, 65535))->type_name("P");
+  app.add_option("--token", a.token,
+                 "the daemon's token (default: $VAGUS_TOKEN, else the token file "
+                 "$XDG_RUNTIME_DIR/vagus/token-PORT or ~/.cache/vagus/token-PORT)")
+      ->check(vagus::cli::kNonEmpty)->type_name("T");
+  app.add_flag("--strict", a.strict, "exit 1 if any warningFeedback arrives");
+  app.add_option("--timeout", a.timeout, "give up after S seconds, exit 2")
+      ->check(vagus::cli::finite_range(0.0, 1e9))->type_name("S");
+  app.add_option("--advance", a.advance,
+                 "for a --virtual-time daemon: advance its clock by S while waiting")
+      ->check(vagus::cli::finite_range(0.0, 1e6))->type_name("S");
+  app.add_flag("--quiet", a.quiet, "print only warnings");
+  app.add_flag("--verbose", a.verbose, "also print the daemon's <?vagus ...?> answers");
+  app.add_option("--still", a.stillsAtEnd,
+                 "after every block has ended, ask for a still (PNG + JSON sidecar; relative "
+                 "paths go under the daemon's --output-dir); repeatable")
+      ->check(vagus::cli::kNonEmpty)->type_name("PATH")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  app.add_option("--still-at", stillsAt,
+                 "ask for a still when the feedback for SYNC arrives (e.g. "
+                 "demo:joy:attackPeak=peak.png); repeatable")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            const auto eq = v.find('=');
+            return eq == std::string::npos || eq == 0 || eq + 1 == v.size()
+                       ? "wants SYNC=PATH, got '" + v + "'"
+                       : "";
+          },
+          ""))
+      ->type_name("SYNC=PATH")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  app.add_option("--record", a.record,
+                 "record an MP4 (video + speech audio) from before the first document until "
+                 "every block has ended; waits until the file is final")
+      ->check(vagus::cli::kNonEmpty)->type_name("PATH");
+  app.add_option("--clip", a.clip, "the same as a key-frame clip (.json; replay with vg:animation)")
+      ->check(vagus::cli::kNonEmpty)->type_name("PATH");
+  app.add_option("--frame", a.frame, "at the end, fetch the latest frame over HTTP (.png or .jpg)")
+      ->check(vagus::cli::kNonEmpty)->type_name("PATH");
+  app.add_option("--http-port", a.httpPort, "the daemon's HTTP port for --frame")
+      ->check(CLI::Range(1, 65535))->type_name("P");
+  std::string message;
+  switch (vagus::cli::parse(app, argc, argv, message)) {
+    case vagus::cli::Parsed::Help:
+    case vagus::cli::Parsed::Version:
+      std::fputs(message.c_str(), stdout);
+      status = kExitOk;
       return false;
-    }
+    case vagus::cli::Parsed::Error:
+      std::fprintf(stderr, "vagus-send: %s\n", message.c_str());
+      status = kExitError;
+      return false;
+    case vagus::cli::Parsed::Run: break;
+  }
+  for (const auto& v : stillsAt) {
+    const auto eq = v.find('=');
+    a.stillsAt.emplace_back(v.substr(0, eq), v.substr(eq + 1));
   }
   if (a.files.empty()) a.files.push_back("-");
   return true;
@@ -285,10 +260,7 @@ Line classify(const std::string& text) {
 
 int main(int argc, char** argv) {
   Args args;
-  if (!parse_args(argc, argv, args)) {
-    usage(stderr);
-    return kExitError;
-  }
+  if (int status = kExitOk; !parse_args(argc, argv, args, status)) return status;
 
   // Frame the input here too: to know the block ids, and to send one document at a time
   // followed by a barrier.
@@ -301,19 +273,19 @@ int main(int argc, char** argv) {
       return kExitError;
     }
     vagus::server::BmlFramer framer({.maxDocumentBytes = std::size_t{1} << 30});
-    std::vector<vagus::server::Frame> frames;
+    std::vector<vagus::server::BmlMessage> frames;
     framer.feed(text, frames);
     if (framer.finish(frames) > 0)
       std::fprintf(stderr, "vagus-send: %s ends inside a document; that part is not sent\n",
                    f.c_str());
     for (auto& fr : frames) {
-      if (fr.kind == vagus::server::Frame::Kind::Document) {
+      if (fr.kind == vagus::server::BmlMessage::Kind::Document) {
         documents.push_back(std::move(fr.text));
         ids.push_back(fr.blockId);
-      } else if (fr.kind == vagus::server::Frame::Kind::Instruction) {
+      } else if (fr.kind == vagus::server::BmlMessage::Kind::Instruction) {
         documents.push_back("<?vagus " + fr.text + "?>");
         ids.emplace_back();
-      } else if (fr.kind == vagus::server::Frame::Kind::StrayText) {
+      } else if (fr.kind == vagus::server::BmlMessage::Kind::StrayText) {
         std::fprintf(stderr, "vagus-send: %s: text outside a document skipped: %s\n", f.c_str(),
                      fr.text.c_str());
       }

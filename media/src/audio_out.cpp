@@ -29,13 +29,13 @@ double AudioOut::now_locked() const {
          std::chrono::duration<double>(std::chrono::steady_clock::now() - anchorWall_).count();
 }
 
-std::string AudioOut::start(double time) {
+Status AudioOut::start(double time) {
   std::lock_guard lock(m_);
-  if (started_) return stats_.error;
+  if (started_) return Status::from_error(stats_.error);
   started_ = true;
   if (!options_.enabled) {
     stats_.error = "audio output is off";
-    return stats_.error;
+    return Status::from_error(stats_.error);
   }
   std::vector<std::string> args = {options_.player};
   for (std::string a : options_.arguments) {
@@ -46,7 +46,7 @@ std::string AudioOut::start(double time) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) {
     stats_.error = detail::errno_text("pipe", errno);
-    return stats_.error;
+    return Status::from_error(stats_.error);
   }
   std::string error;
   pid_ = detail::spawn(args, fds[0], -1, {}, error);
@@ -54,7 +54,7 @@ std::string AudioOut::start(double time) {
   if (pid_ < 0) {
     ::close(fds[1]);
     stats_.error = error;
-    return stats_.error;
+    return Status::from_error(stats_.error);
   }
   fd_ = fds[1];
   startTime_ = time;
@@ -71,7 +71,7 @@ void AudioOut::observe(double time, const std::vector<SpeechAudio>& utterances) 
     std::lock_guard lock(m_);
     needStart = !started_;
   }
-  if (needStart) start(time);
+  if (needStart) static_cast<void>(start(time));  // a failure stays in stats()
   std::lock_guard lock(m_);
   if (!stats_.running) return;
   track_.observe(time, utterances);

@@ -58,16 +58,16 @@ std::string check(const VideoOptions& options) {
 
 VideoWriter::~VideoWriter() { abort(); }
 
-std::string VideoWriter::open(const fs::path& path, const VideoOptions& options) {
-  if (is_open()) return "already open";
-  if (std::string e = check(options); !e.empty()) return e;
-  if (path.empty()) return "no output path";
+Status VideoWriter::open(const fs::path& path, const VideoOptions& options) {
+  if (is_open()) return Status::failure("already open");
+  if (std::string e = check(options); !e.empty()) return Status::failure(e);
+  if (path.empty()) return Status::failure("no output path");
   {
     // ffmpeg's log goes beside the output: a missing folder would otherwise look like a
     // missing ffmpeg (posix_spawn reports both as ENOENT).
     std::error_code ec;
     const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(folder, ec)) return "folder " + folder.string() + " does not exist";
+    if (!fs::is_directory(folder, ec)) return Status::failure("folder " + folder.string() + " does not exist");
   }
   folder_ = -1;
   path_ = path;
@@ -78,10 +78,10 @@ std::string VideoWriter::open(const fs::path& path, const VideoOptions& options)
   return start(options);
 }
 
-std::string VideoWriter::open_in(int folder, const VideoOptions& options) {
-  if (is_open()) return "already open";
-  if (folder < 0) return "no output folder";
-  if (std::string e = check(options); !e.empty()) return e;
+Status VideoWriter::open_in(int folder, const VideoOptions& options) {
+  if (is_open()) return Status::failure("already open");
+  if (folder < 0) return Status::failure("no output folder");
+  if (std::string e = check(options); !e.empty()) return Status::failure(e);
   folder_ = folder;
   const fs::path base = "/proc/self/fd/" + std::to_string(folder);
   path_ = base / kFinishedVideoName;
@@ -92,7 +92,7 @@ std::string VideoWriter::open_in(int folder, const VideoOptions& options) {
   return start(options);
 }
 
-std::string VideoWriter::start(const VideoOptions& options) {
+Status VideoWriter::start(const VideoOptions& options) {
   options_ = options;
   result_ = {};
   result_.path = path_;
@@ -101,7 +101,7 @@ std::string VideoWriter::start(const VideoOptions& options) {
   last_.clear();
 
   int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0) return errno_text("pipe", errno);
+  if (pipe2(fds, O_CLOEXEC) != 0) return Status::failure(errno_text("pipe", errno));
   std::vector<std::string> args = {
       options.ffmpeg, "-hide_banner", "-nostats", "-loglevel", "error", "-y",
       "-f", "rawvideo", "-pix_fmt", "rgba",
@@ -117,7 +117,7 @@ std::string VideoWriter::start(const VideoOptions& options) {
   if (pid_ < 0) {
     ::close(fds[1]);
     cleanup();
-    return error;
+    return Status::failure(error);
   }
   fd_ = fds[1];
   // Non-blocking, so a write can give up on an ffmpeg that has stopped reading (write_all).

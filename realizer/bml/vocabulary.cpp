@@ -4,8 +4,8 @@
 // listed in bml_schema/README.md.
 #include "vocabulary.h"
 
-#include "vagus/clip.h"
-#include "vagus/oculomotor.h"
+#include "vagus/face_state.h"
+#include "vagus/limits.h"
 
 namespace vagus::bml::vocabulary {
 
@@ -19,7 +19,6 @@ constexpr double kMaxRepetition = 20;        // head nods/shakes in one behaviou
 constexpr double kMaxTearFrequency = 10.0;   // tears per second
 constexpr double kMaxLuminance = 1.0e5;      // cd/m2, about direct sunlight on snow
 constexpr double kMaxAnimationRepeat = 1000;  // clip repetitions in one vg:animation
-constexpr double kMaxActionUnit = 99;        // FACS numbers AUs 1..99 (head/eye codes 51..)
 
 // Sync points, in temporal order.
 constexpr SV kStartEnd[] = {"start", "end"};

@@ -9,10 +9,10 @@ const char* warning_type_name(WarningType type) {
     case WarningType::ParsingFailure: return "PARSING_FAILURE";
     case WarningType::NoSuchTarget: return "NO_SUCH_TARGET";
     case WarningType::ImpossibleToSchedule: return "IMPOSSIBLE_TO_SCHEDULE";
-    case WarningType::BehaviorTypeNotSupported: return "BEHAVIOR_TYPE_NOT_SUPPORTED";
+    case WarningType::BehaviourTypeNotSupported: return "BEHAVIOR_TYPE_NOT_SUPPORTED";
     case WarningType::CustomBehaviourNotSupported: return "CUSTOM_BEHAVIOUR_NOT_SUPPORTED";
     case WarningType::CustomAttributeNotSupported: return "CUSTOM_ATTRIBUTE_NOT_SUPPORTED";
-    case WarningType::CannotCreateBehavior: return "CANNOT_CREATE_BEHAVIOR";
+    case WarningType::CannotCreateBehaviour: return "CANNOT_CREATE_BEHAVIOR";
   }
   return "PARSING_FAILURE";
 }

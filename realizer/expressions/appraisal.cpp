@@ -59,7 +59,7 @@ void parse_outcome(detail::JsonContext& ctx, const json& parent, const std::stri
         const json& entry = (*units)[i];
         if (!ctx.is_object(entry, e)) continue;
         ctx.unknown_fields(entry, e, {"au", "weight", "side", "note"});
-        const auto au = ctx.number(entry, e, "au", true, 1, kMaxActionUnit - 1);
+        const auto au = ctx.number(entry, e, "au", true, 1, kMaxActionUnit);
         const auto weight = ctx.number(entry, e, "weight", true, 0, 100);
         const auto side = ctx.side(entry, e, "side");
         if (au && std::floor(*au) != *au) {
@@ -211,7 +211,7 @@ AppraisalExpansion expand_appraisal(const bml::Behaviour& appraisal, const Appra
     out.warnings.push_back({appraisal.id, type, std::move(text)});
   };
   if (appraisal.id.empty()) {
-    warn(bml::WarningType::CannotCreateBehavior,
+    warn(bml::WarningType::CannotCreateBehaviour,
          "vg:appraisal needs an id: its checks are timed from its sync points");
     return out;
   }

@@ -18,12 +18,21 @@ std::optional<AnsMode> parse_ans_mode(std::string_view text) {
   return std::nullopt;
 }
 
+const char* ans_mode_name(AnsMode mode) {
+  switch (mode) {
+    case AnsMode::Consistent: return "consistent";
+    case AnsMode::Inconsistent: return "inconsistent";
+    case AnsMode::None: break;
+  }
+  return "none";
+}
+
 ExpressionValue evaluate_bundle(const ExpressionBundle& bundle, float amount, AnsMode mode) {
   amount = std::clamp(amount, 0.0f, 1.0f);
   ExpressionValue out;
   std::set<int> units;
   for (const auto& unit : bundle.actionUnits) {
-    if (unit.au <= 0 || unit.au >= kMaxActionUnit) continue;
+    if (unit.au <= 0 || unit.au > kMaxActionUnit) continue;
     const float add = unit.weight / 100.0f * amount;
     if (unit.side != Side::Right) {
       out.actionUnits.left[unit.au] = std::min(1.0f, out.actionUnits.left[unit.au] + add);
@@ -82,7 +91,7 @@ std::optional<ExpressionBundle> parse_bundle(std::string_view text, const std::s
         const json& entry = (*units)[i];
         if (!ctx.is_object(entry, where)) continue;
         ctx.unknown_fields(entry, where, {"au", "weight", "side", "note"});
-        const auto au = ctx.number(entry, where, "au", true, 1, kMaxActionUnit - 1);
+        const auto au = ctx.number(entry, where, "au", true, 1, kMaxActionUnit);
         const auto weight = ctx.number(entry, where, "weight", true, 0, 100);
         const auto side = ctx.side(entry, where, "side");
         if (au && static_cast<double>(static_cast<int>(*au)) != *au) {

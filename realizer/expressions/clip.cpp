@@ -278,7 +278,7 @@ void parse_track(detail::JsonContext& ctx, const json& object, const std::string
   const std::string t = detail::lower(*type);
   if (t == "au") {
     track.kind = TrackKind::ActionUnit;
-    const auto au = ctx.number(object, where, "au", true, 1, kMaxActionUnit - 1);
+    const auto au = ctx.number(object, where, "au", true, 1, kMaxActionUnit);
     if (au && std::floor(*au) != *au) ctx.error(pointer_append(where, "au"), "AU number must be an integer");
     if (au) track.au = static_cast<int>(*au);
     track.side = ctx.side(object, where, "side").value_or(Side::Both);

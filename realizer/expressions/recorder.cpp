@@ -51,7 +51,7 @@ std::vector<std::size_t> reduce_linear_keys(const std::vector<double>& times,
 ClipRecorder::ClipRecorder(RecorderOptions options) : options_(options) {}
 
 void ClipRecorder::add(const FaceState& state) {
-  Frame f;
+  RecordedState f;
   f.actionUnits = state.actionUnits;
   f.sympathetic = state.sympathetic;
   f.parasympathetic = state.parasympathetic;
@@ -92,7 +92,7 @@ Clip ClipRecorder::finish(const std::string& name) const {
   };
 
   if (options_.actionUnits) {
-    for (int au = 1; au < kMaxActionUnit; ++au) {
+    for (int au = 1; au <= kMaxActionUnit; ++au) {
       bool symmetric = true;
       for (const auto& f : frames_) symmetric = symmetric && f.actionUnits.left[au] == f.actionUnits.right[au];
       ClipTrack track;
@@ -101,12 +101,12 @@ Clip ClipRecorder::finish(const std::string& name) const {
       const float tol = options_.actionUnitTolerance;
       if (symmetric) {
         track.side = Side::Both;
-        scalar([au](const Frame& f) { return f.actionUnits.left[au]; }, 0.0f, tol, track);
+        scalar([au](const RecordedState& f) { return f.actionUnits.left[au]; }, 0.0f, tol, track);
       } else {
         track.side = Side::Left;
-        scalar([au](const Frame& f) { return f.actionUnits.left[au]; }, 0.0f, tol, track);
+        scalar([au](const RecordedState& f) { return f.actionUnits.left[au]; }, 0.0f, tol, track);
         track.side = Side::Right;
-        scalar([au](const Frame& f) { return f.actionUnits.right[au]; }, 0.0f, tol, track);
+        scalar([au](const RecordedState& f) { return f.actionUnits.right[au]; }, 0.0f, tol, track);
       }
     }
   }
@@ -114,16 +114,16 @@ Clip ClipRecorder::finish(const std::string& name) const {
     ClipTrack track;
     track.kind = TrackKind::Tone;
     track.tone = Tone::Sympathetic;
-    scalar([](const Frame& f) { return f.sympathetic; }, 0.0f, options_.toneTolerance, track);
+    scalar([](const RecordedState& f) { return f.sympathetic; }, 0.0f, options_.toneTolerance, track);
     track.tone = Tone::Parasympathetic;
-    scalar([](const Frame& f) { return f.parasympathetic; }, 0.0f, options_.toneTolerance, track);
+    scalar([](const RecordedState& f) { return f.parasympathetic; }, 0.0f, options_.toneTolerance, track);
   }
   if (options_.effectors) {
     for (int e = 0; e < kEffectorCount; ++e) {
       ClipTrack track;
       track.kind = TrackKind::Effector;
       track.effector = static_cast<Effector>(e);
-      scalar([e](const Frame& f) { return f.effectors[static_cast<Effector>(e)]; },
+      scalar([e](const RecordedState& f) { return f.effectors[static_cast<Effector>(e)]; },
              effector_neutral(track.effector), options_.effectorTolerance, track);
     }
   }
@@ -133,11 +133,11 @@ Clip ClipRecorder::finish(const std::string& name) const {
     track.kind = TrackKind::Head;
     const float tol = options_.headToleranceDegrees;
     track.axis = HeadAxis::Yaw;
-    scalar([](const Frame& f) { return f.head.yaw * kDeg; }, 0.0f, tol, track);
+    scalar([](const RecordedState& f) { return f.head.yaw * kDeg; }, 0.0f, tol, track);
     track.axis = HeadAxis::Pitch;
-    scalar([](const Frame& f) { return f.head.pitch * kDeg; }, 0.0f, tol, track);
+    scalar([](const RecordedState& f) { return f.head.pitch * kDeg; }, 0.0f, tol, track);
     track.axis = HeadAxis::Roll;
-    scalar([](const Frame& f) { return f.head.roll * kDeg; }, 0.0f, tol, track);
+    scalar([](const RecordedState& f) { return f.head.roll * kDeg; }, 0.0f, tol, track);
   }
   if (options_.eyes) {
     constexpr float kDeg = static_cast<float>(180.0 / std::numbers::pi);
@@ -146,15 +146,15 @@ Clip ClipRecorder::finish(const std::string& name) const {
       ClipTrack track;
       track.kind = TrackKind::Eye;
       track.eye = eye;
-      auto of = [eye](const Frame& f) -> const EyeState& {
+      auto of = [eye](const RecordedState& f) -> const EyeState& {
         return eye == Side::Right ? f.rightEye : f.leftEye;
       };
       track.eyeAxis = EyeAxis::Yaw;
-      scalar([&](const Frame& f) { return of(f).yaw * kDeg; }, 0.0f, angle, track);
+      scalar([&](const RecordedState& f) { return of(f).yaw * kDeg; }, 0.0f, angle, track);
       track.eyeAxis = EyeAxis::Pitch;
-      scalar([&](const Frame& f) { return of(f).pitch * kDeg; }, 0.0f, angle, track);
+      scalar([&](const RecordedState& f) { return of(f).pitch * kDeg; }, 0.0f, angle, track);
       track.eyeAxis = EyeAxis::Lid;
-      scalar([&](const Frame& f) { return of(f).lidClosure; }, 0.0f, lid, track);
+      scalar([&](const RecordedState& f) { return of(f).lidClosure; }, 0.0f, lid, track);
     }
   }
   if (options_.gaze) {

@@ -47,7 +47,7 @@ std::optional<EmotionRequest> resolve_emotion(const bml::Behaviour& emotion,
                                               std::vector<bml::Warning>& warnings) {
   const auto name = emotion.attributes.find("name");
   if (name == emotion.attributes.end() || name->second.empty()) {
-    warnings.push_back({emotion.id, bml::WarningType::CannotCreateBehavior,
+    warnings.push_back({emotion.id, bml::WarningType::CannotCreateBehaviour,
                         "vg:emotion needs a name (" + [&] {
                           std::string known;
                           for (const auto& n : library.names()) known += (known.empty() ? "" : ", ") + n;
@@ -58,7 +58,7 @@ std::optional<EmotionRequest> resolve_emotion(const bml::Behaviour& emotion,
   std::string reason;
   const ExpressionBundle* bundle = library.find(name->second, &reason);
   if (bundle == nullptr) {
-    warnings.push_back({emotion.id, bml::WarningType::CannotCreateBehavior, reason});
+    warnings.push_back({emotion.id, bml::WarningType::CannotCreateBehaviour, reason});
     return std::nullopt;
   }
   EmotionRequest request;
@@ -89,7 +89,7 @@ std::optional<AnimationRequest> resolve_animation(const bml::Behaviour& animatio
     clip = library.find(name->second, &reason);
   }
   if (clip == nullptr) {
-    warnings.push_back({animation.id, bml::WarningType::CannotCreateBehavior, reason});
+    warnings.push_back({animation.id, bml::WarningType::CannotCreateBehaviour, reason});
     return std::nullopt;
   }
   AnimationRequest request;

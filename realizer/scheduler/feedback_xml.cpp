@@ -4,6 +4,7 @@
 
 #include "vagus/bml/ast.h"
 #include "vagus/feedback.h"
+#include "vagus/xml_escape.h"
 
 namespace vagus {
 
@@ -16,30 +17,11 @@ std::string time_text(double t) {
   return buf;
 }
 
-void escape_into(std::string& out, std::string_view text) {
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      case '\n': out += "&#10;"; break;  // keep the element on one line
-      case '\r': out += "&#13;"; break;
-      case '\t': out += "&#9;"; break;
-      default:
-        // Control characters are not allowed in XML 1.0 at all.
-        if (static_cast<unsigned char>(c) < 0x20) break;
-        out += c;
-    }
-  }
-}
-
 void attr(std::string& out, const char* name, std::string_view value) {
   out += ' ';
   out += name;
   out += "=\"";
-  escape_into(out, value);
+  append_xml_escaped(out, value);
   out += '"';
 }
 
@@ -85,7 +67,7 @@ struct Writer {
     attr(out, "id", f.id);
     attr(out, "type", bml::warning_type_name(f.type));
     out += '>';
-    escape_into(out, f.description);
+    append_xml_escaped(out, f.description);
     out += "</warningFeedback>";
   }
   void operator()(const PredictionFeedback& f) {

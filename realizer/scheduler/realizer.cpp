@@ -157,7 +157,7 @@ struct Realizer::Impl {
   std::map<std::string, Vec3f, std::less<>> targets;
 
   // Persistent (shift) channels.
-  std::array<Ramp, kMaxActionUnit> auLeft{}, auRight{};
+  std::array<Ramp, kActionUnitSlots> auLeft{}, auRight{};
   Ramp sympathetic, parasympathetic;
   std::array<Ramp, kEffectorCount> effector{};
   Ramp headYaw, headPitch, headRoll;
@@ -246,13 +246,13 @@ struct Realizer::Impl {
     }
     for (const auto& b : blocks) {
       if (b.tb.id == block.id) {
-        emit(client, bml::Warning{block.id, WarningType::CannotCreateBehavior,
+        emit(client, bml::Warning{block.id, WarningType::CannotCreateBehaviour,
                                   "a block with this id is still scheduled or running: block refused"});
         return;
       }
     }
     if (block.composition != bml::Composition::Replace && blocks.size() >= options.maxActiveBlocks) {
-      emit(client, bml::Warning{block.id, WarningType::CannotCreateBehavior,
+      emit(client, bml::Warning{block.id, WarningType::CannotCreateBehaviour,
                                 std::to_string(blocks.size()) +
                                     " blocks are scheduled or running, the limit maxActiveBlocks: "
                                     "block refused"});
@@ -350,7 +350,7 @@ struct Realizer::Impl {
   // A bundle's AUs (one entry per side where the sides differ) and, when it has them, tones.
   static void add_expression(Effect& e, const ExpressionValue& v) {
     for (int au : v.units) {
-      if (au <= 0 || au >= kMaxActionUnit) continue;
+      if (au <= 0 || au > kMaxActionUnit) continue;
       const float l = v.actionUnits.left[au], r = v.actionUnits.right[au];
       if (l == r) {
         e.actionUnits.push_back({au, Side::Both, l});
@@ -518,7 +518,7 @@ struct Realizer::Impl {
     switch (b.source.type) {
       case BehaviourType::FaceShift:
         for (const auto& a : e.actionUnits) {
-          if (a.au <= 0 || a.au >= kMaxActionUnit) continue;
+          if (a.au <= 0 || a.au > kMaxActionUnit) continue;
           if (a.side != Side::Right) shift(auLeft[a.au], a.weight, auLeft[a.au].value(t));
           if (a.side != Side::Left) shift(auRight[a.au], a.weight, auRight[a.au].value(t));
         }
@@ -656,7 +656,7 @@ struct Realizer::Impl {
 
   void evaluate(double t, ChannelTargets& out) {
     constexpr float kNone = -1.0f;
-    std::array<float, kMaxActionUnit> reqL, reqR;
+    std::array<float, kActionUnitSlots> reqL, reqR;
     reqL.fill(kNone);
     reqR.fill(kNone);
     float reqS = kNone, reqP = kNone;
@@ -683,7 +683,7 @@ struct Realizer::Impl {
     double eyeStart = -kInfinity;
     out.eyeOverride = EyeOverride{};
     auto intensity = [&](int au, Side side, float value, float w) {
-      if (au <= 0 || au >= kMaxActionUnit) return;
+      if (au <= 0 || au > kMaxActionUnit) return;
       if (side != Side::Right) {
         const float base = auLeft[au].value(t);
         reqL[au] = std::max(reqL[au], base + (value - base) * w);
@@ -807,7 +807,7 @@ struct Realizer::Impl {
         }
       }
     }
-    for (int au = 1; au < kMaxActionUnit; ++au) {
+    for (int au = 1; au <= kMaxActionUnit; ++au) {
       const float l = reqL[au] >= 0 ? reqL[au] : auLeft[au].value(t);
       const float r = reqR[au] >= 0 ? reqR[au] : auRight[au].value(t);
       out.actionUnits.left[au] = std::clamp(l, 0.0f, 1.0f);

@@ -781,7 +781,7 @@ class Scheduler {
       case BehaviourType::Locomotion:
         if (ctx_.headOnly) {
           b.supported = false;
-          warnings.push_back({id, WarningType::BehaviorTypeNotSupported,
+          warnings.push_back({id, WarningType::BehaviourTypeNotSupported,
                               std::string(name) + " needs a body; the character has only a head "
                               "(timed, no motion)"});
         }
@@ -790,7 +790,7 @@ class Scheduler {
       case BehaviourType::GazeShift: {
         const std::string inf = attr("influence");
         if (ctx_.headOnly && (inf == "SHOULDER" || inf == "WAIST" || inf == "WHOLE")) {
-          warnings.push_back({id, WarningType::BehaviorTypeNotSupported,
+          warnings.push_back({id, WarningType::BehaviourTypeNotSupported,
                               "gaze influence " + inf + " realized with eyes, head and neck only"});
         }
         break;
@@ -799,7 +799,7 @@ class Scheduler {
         // The anchor of its expansion: its own feedback, no effect of its own.
         if (!res_.appraisal) {
           b.supported = false;
-          warnings.push_back({id, WarningType::CannotCreateBehavior,
+          warnings.push_back({id, WarningType::CannotCreateBehaviour,
                               res_.appraisalProblem + " (timed, no effect)"});
         }
         break;
@@ -816,7 +816,7 @@ class Scheduler {
           const ExpressionBundle* bundle = res_.expressions->find(lex.substr(3), &reason);
           if (!bundle) {
             b.supported = false;
-            warnings.push_back({id, WarningType::CannotCreateBehavior, reason + " (timed, no effect)"});
+            warnings.push_back({id, WarningType::CannotCreateBehaviour, reason + " (timed, no effect)"});
           } else {
             const float amount = std::clamp(
                 a.count("amount") ? std::strtof(attr("amount").c_str(), nullptr) : 0.5f, 0.0f, 1.0f);
@@ -824,11 +824,11 @@ class Scheduler {
           }
         } else if (!lex.empty() && lexeme_action_units(lex).empty()) {
           b.supported = false;
-          warnings.push_back({id, WarningType::CannotCreateBehavior,
+          warnings.push_back({id, WarningType::CannotCreateBehaviour,
                               "unknown lexeme '" + lex + "' (timed, no effect)"});
         } else if (lex.empty() && attr("au").empty()) {
           b.supported = false;
-          warnings.push_back({id, WarningType::CannotCreateBehavior,
+          warnings.push_back({id, WarningType::CannotCreateBehaviour,
                               std::string(name) + " without lexeme or au (timed, no effect)"});
         }
         break;
@@ -849,7 +849,7 @@ class Scheduler {
         const std::string lex = attr("lexeme");
         if (lex != "NOD" && lex != "SHAKE" && lex != "TILT") {
           b.supported = false;
-          warnings.push_back({id, WarningType::CannotCreateBehavior,
+          warnings.push_back({id, WarningType::CannotCreateBehaviour,
                               "unknown head lexeme '" + lex + "' (timed, no motion)"});
         }
         break;
@@ -861,7 +861,7 @@ class Scheduler {
         for (const char* e : kEffectorNames) known = known || n == e;
         if (!known) {
           b.supported = false;
-          warnings.push_back({id, WarningType::CannotCreateBehavior,
+          warnings.push_back({id, WarningType::CannotCreateBehaviour,
                               "unknown effector '" + n + "' (timed, no effect)"});
         }
         break;
@@ -990,7 +990,7 @@ ScheduleResult schedule_block(const bml::Block& block, const ScheduleContext& co
       push(b, appraisal_layout(expansion.minimumDuration));
       for (auto& e : expansion.behaviours) {
         if (!ids.insert(e.id).second) {
-          extras.warnings.push_back({block.id + ":" + e.id, WarningType::CannotCreateBehavior,
+          extras.warnings.push_back({block.id + ":" + e.id, WarningType::CannotCreateBehaviour,
                                      "id of an expanded appraisal behaviour is already used in "
                                      "the block: that check's action dropped"});
           continue;
@@ -1020,7 +1020,7 @@ ScheduleResult schedule_block(const bml::Block& block, const ScheduleContext& co
     } else if (b.type == BehaviourType::Speech && context.speech) {
       const auto found = context.speech->byId.find(b.id);
       if (found == context.speech->byId.end() || !found->second) {
-        extras.warnings.push_back({block.id + ":" + b.id, WarningType::CannotCreateBehavior,
+        extras.warnings.push_back({block.id + ":" + b.id, WarningType::CannotCreateBehaviour,
                                    "speech synthesis is unavailable: timed by the text "
                                    "estimate, no audio and no mouth movement"});
         push(b, std::nullopt);

@@ -332,7 +332,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       ++stats_.framesDropped;
     } else {
       Pending p;
-      p.kind = Sends::Frame;
+      p.kind = Sends::Image;
       if (carrier_ == Carrier::Mjpeg)
         p.pieces = {piece(f.mjpeg_head), piece(payload), piece(crlf())};
       else  // raw frames back to back, or one binary WebSocket message each
@@ -367,7 +367,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // How frames reach this connection: MJPEG parts, raw VGFR frames, WebSocket messages.
   enum class Carrier { Mjpeg, Raw, Ws };
   // What a queued write is, for the bookkeeping once it is written.
-  enum class Sends { Other, Frame, Audio, State, Status };
+  enum class Sends { Other, Image, Audio, State, Status };
   struct Pending {
     std::vector<Piece> pieces;
     Sends kind = Sends::Other;
@@ -868,7 +868,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // the connection streams (a one-off answer has its own bound): beyond it, it is closed.
   void send(Pending p) {
     if (state_ == State::Closed) return;
-    if (p.kind != Sends::Frame && p.kind != Sends::Audio && state_ != State::Closing) {
+    if (p.kind != Sends::Image && p.kind != Sends::Audio && state_ != State::Closing) {
       for (const auto& piece : p.pieces) p.counted += piece.buffer.size();
       queued_output_ += p.counted;
       if (queued_output_ > server_->options.max_output_bytes) {
@@ -905,7 +905,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     Pending& p = out_.front();
     queued_output_ -= p.counted;
     switch (p.kind) {
-      case Sends::Frame:
+      case Sends::Image:
         --frames_queued_;
         ++stats_.framesSent;
         server_->update_viewer(stats_);

@@ -14,7 +14,7 @@ namespace vagus::server::detail {
 // renderer, a full queue, already recording, a write or encoder error) is
 // CANNOT_CREATE_BEHAVIOR.
 inline std::string warning(std::string text,
-                           bml::WarningType type = bml::WarningType::CannotCreateBehavior) {
+                           bml::WarningType type = bml::WarningType::CannotCreateBehaviour) {
   return to_xml(Feedback{bml::Warning{"", type, std::move(text)}});
 }
 

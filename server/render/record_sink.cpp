@@ -110,12 +110,12 @@ void RecordSink::begin(ClientId client, std::string_view owner, bool answer,
       current = stats_.path;
     }
     return refuse("already recording " + current + " (one recording at a time)",
-                  bml::WarningType::CannotCreateBehavior);
+                  bml::WarningType::CannotCreateBehaviour);
   }
   if (asked.empty()) return refuse("<?vagus record start PATH?> needs a path (an .mp4 file)",
                                    bml::WarningType::ParsingFailure);
-  if (std::string rule = check_output_path(asked); !rule.empty())
-    return refuse("recording " + quote_output_path(asked) + " not started: " + rule,
+  if (Status rule = check_output_path(asked); !rule.ok())
+    return refuse("recording " + quote_output_path(asked) + " not started: " + rule.message(),
                   bml::WarningType::ParsingFailure);
   const fs::path file = resolve_path(asked);
   if (!has_mp4_extension(file))
@@ -123,7 +123,7 @@ void RecordSink::begin(ClientId client, std::string_view owner, bool answer,
                   bml::WarningType::ParsingFailure);
   if (!ensure_thread())
     return refuse("recording " + std::string(asked) + " not started: the recorder has stopped",
-                  bml::WarningType::CannotCreateBehavior);
+                  bml::WarningType::CannotCreateBehaviour);
   ++generation_;
   active_ = true;
   owner_ = std::string(owner);
@@ -256,25 +256,25 @@ bool RecordSink::admit_frame(std::uint64_t& generation) {
   return true;
 }
 
-void RecordSink::on_frame(std::shared_ptr<const vagus::Frame> frame, double time) {
+void RecordSink::on_frame(std::shared_ptr<const vagus::Image> frame, double time) {
   std::uint64_t generation = 0;
   if (!frame || !admit_frame(generation)) return;
   Command c;
-  c.kind = Command::Kind::Frame;
+  c.kind = Command::Kind::Image;
   c.generation = generation;
   c.time = time;
   c.frame = std::move(frame);
   enqueue(std::move(c));
 }
 
-void RecordSink::on_frame(const vagus::Frame& frame, double time) {
+void RecordSink::on_frame(const vagus::Image& frame, double time) {
   std::uint64_t generation = 0;
   if (!admit_frame(generation)) return;
   Command c;
-  c.kind = Command::Kind::Frame;
+  c.kind = Command::Kind::Image;
   c.generation = generation;
   c.time = time;
-  c.frame = std::make_shared<const vagus::Frame>(frame);  // outside the lock: 1.2 MB at 640x480
+  c.frame = std::make_shared<const vagus::Image>(frame);  // outside the lock: 1.2 MB at 640x480
   enqueue(std::move(c));
 }
 
@@ -335,9 +335,9 @@ bool RecordSink::encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& wait
     if (queue_.empty()) break;  // quit_, and everything queued before it is done
     Command c = std::move(queue_.front());
     queue_.pop_front();
-    if (c.kind == Command::Kind::Frame) --queuedFrames_;
+    if (c.kind == Command::Kind::Image) --queuedFrames_;
     lock.unlock();
-    if (c.kind != Command::Kind::Frame) {
+    if (c.kind != Command::Kind::Image) {
       waiting = c.client;
       answer = c.answer;
       generation_seen_ = c.generation;
@@ -369,7 +369,7 @@ bool RecordSink::encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& wait
           vo.niceness = kRecordEncoderNiceness;
           vo.stallTimeout = kRecordStallTimeout;
           vo.finishTimeout = kRecordFinishTimeout;
-          error = writer.open_in(work.folder.get(), vo);
+          error = writer.open_in(work.folder.get(), vo).message();
         }
         if (!error.empty() && place.folder) OutputDir::remove_work_folder(place.folder.get(), work);
         if (!error.empty()) {
@@ -393,9 +393,9 @@ bool RecordSink::encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& wait
                        : "recording to " + c.file.string());
         break;
       }
-      case Command::Kind::Frame: {
+      case Command::Kind::Image: {
         if (cur.live && c.generation == cur.generation && writer.is_open()) {
-          const vagus::Frame& f = *c.frame;
+          const vagus::Image& f = *c.frame;
           if (f.width != options_.width || f.height != options_.height) {
             if (cur.sizeRejected++ == 0)
               log("recording " + cur.file.string() + ": frames of " + std::to_string(f.width) +
@@ -424,7 +424,8 @@ bool RecordSink::encoder_loop(std::unique_ptr<OutputDir>& output, ClientId& wait
         if (r.ok) {
           // Replaces an earlier recording of that name only when it is a regular file.
           r.error = OutputDir::commit(cur.work.folder.get(), media::kFinishedVideoName,
-                                      cur.place.folder.get(), cur.place.name);
+                                      cur.place.folder.get(), cur.place.name)
+                        .message();
           r.ok = r.error.empty();
           r.path = cur.file;
         }
@@ -472,26 +473,6 @@ std::string RecordSink::status() const {
   return std::string(" recording=") + (recording ? "1" : "0") +
          " recordFrames=" + std::to_string(s.frames) +
          " recordDropped=" + std::to_string(s.framesDropped);
-}
-
-void AudioOutSink::speech(double time, const std::vector<SpeechAudio>& utterances) {
-  out_.observe(time, utterances);
-  if (!reported_) {
-    reported_ = true;
-    const media::AudioOutStats s = out_.stats();
-    log(s.running ? "playing speech through " + out_.options().player
-                  : "speech is not played: " + s.error);
-  }
-}
-
-void AudioOutSink::stop() {
-  out_.stop();
-  const media::AudioOutStats s = out_.stats();
-  if (!s.error.empty() && s.samplesWritten > 0) log("speech playback ended: " + s.error);
-}
-
-std::string AudioOutSink::status() const {
-  return std::string(" audioOut=") + (out_.stats().running ? "1" : "0");
 }
 
 }  // namespace vagus::server

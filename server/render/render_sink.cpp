@@ -65,12 +65,12 @@ RenderSink::~RenderSink() {
 
 void RenderSink::attach(LineSender send) { send_ = std::move(send); }
 
-void RenderSink::start() { open(); }
+void RenderSink::start() { static_cast<void>(open()); }  // open() logs a failure itself
 
-std::string RenderSink::open() {
+Status RenderSink::open() {
   if (thread_.joinable()) {
     std::lock_guard lock(m_);
-    return stats_.error;
+    return stats_.error.empty() ? Status() : Status::failure(stats_.error);
   }
   thread_ = std::thread([this] { render_main(); });
   std::unique_lock lock(m_);
@@ -82,7 +82,7 @@ std::string RenderSink::open() {
   } else {
     log("rendering is off: " + stats_.error);
   }
-  return stats_.error;
+  return stats_.error.empty() ? Status() : Status::failure(stats_.error);
 }
 
 void RenderSink::render_main() {
@@ -202,10 +202,10 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
       if (nextFrame <= now) nextFrame = now + period;
       lock.unlock();
       auto t0 = Clock::now();
-      std::shared_ptr<const vagus::Frame> frame;
+      std::shared_ptr<const vagus::Image> frame;
       try {
         // The read-back's buffer becomes the one shared frame: moved, never copied.
-        frame = std::make_shared<const vagus::Frame>(renderer->draw(state));
+        frame = std::make_shared<const vagus::Image>(renderer->draw(state));
         if (listener_) listener_(frame, state.time);
       } catch (const std::exception& e) {
         log(std::string("live frame not drawn: ") + e.what());  // the next one may be
@@ -258,8 +258,8 @@ bool RenderSink::instruction(ClientId client, std::string_view /*owner*/, std::s
   while (!argument.empty() && std::isspace(static_cast<unsigned char>(argument.back())))
     argument.remove_suffix(1);
   if (argument.empty()) return refuse("<?vagus still PATH?> needs a path (a .png file)");
-  if (std::string rule = check_output_path(argument); !rule.empty())
-    return refuse("still " + quote_output_path(argument) + " not written: " + rule);
+  if (Status rule = check_output_path(argument); !rule.ok())
+    return refuse("still " + quote_output_path(argument) + " not written: " + rule.message());
   std::filesystem::path file = resolve_still_path(argument);
   if (!has_png_extension(file))
     return refuse("still " + std::string(argument) + " not written: the path must end in .png");
@@ -289,8 +289,9 @@ bool RenderSink::instruction(ClientId client, std::string_view /*owner*/, std::s
 
 void RenderSink::shutting_down(double time, const FaceState& state) {
   if (options_.stillOnExit.empty()) return;
-  if (std::string rule = check_output_path(options_.stillOnExit); !rule.empty()) {
-    log("--still-on-exit " + quote_output_path(options_.stillOnExit) + " not written: " + rule);
+  if (Status rule = check_output_path(options_.stillOnExit); !rule.ok()) {
+    log("--still-on-exit " + quote_output_path(options_.stillOnExit) + " not written: " +
+        rule.message());
     return;
   }
   Still still{0, false, resolve_still_path(options_.stillOnExit), options_.stillOnExit, time, state};
@@ -332,13 +333,14 @@ std::string sidecar_path(const std::string& asked) {
 }  // namespace
 
 void RenderSink::write_still(Renderer& renderer, const Still& still) {
-  vagus::Frame frame = renderer.draw(still.state);
+  vagus::Image frame = renderer.draw(still.state);
   std::string error;
   const std::vector<std::uint8_t> png = encode_png(frame, &error);
   bool ok = !png.empty();
   if (ok) {
-    error = output_->write_file(
-        still.asked, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+    error = output_->write_file(still.asked, std::string_view(reinterpret_cast<const char*>(png.data()),
+                                                              png.size()))
+                .message();
     ok = error.empty();
   }
   if (ok) {
@@ -354,7 +356,8 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
     info.camera = renderer.camera();
     info.view = kCameraViewNames[0];
     error = output_->write_file(sidecar_path(still.asked),
-                                sidecar_text(make_sidecar(still.state, info)));
+                                sidecar_text(make_sidecar(still.state, info)))
+                .message();
     ok = error.empty();
   }
   {
@@ -388,7 +391,7 @@ std::string RenderSink::status() const {
          " character=" + status_word(s.character);
 }
 
-std::shared_ptr<const vagus::Frame> RenderSink::latest_frame() const {
+std::shared_ptr<const vagus::Image> RenderSink::latest_frame() const {
   std::lock_guard lock(m_);
   return latest_;
 }

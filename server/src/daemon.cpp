@@ -26,7 +26,7 @@
 #include <variant>
 #include <vector>
 
-#include "vagus/server/asio.h"
+#include "vagus/asio.h"
 #include "vagus/server/prepare_pool.h"
 
 #include "vagus/clip.h"
@@ -87,11 +87,11 @@ bool mentions_speech(std::string_view xml) { return xml.find("speech") != std::s
 // (the framer reads it on the way).
 std::string root_id(std::string_view xml) {
   BmlFramer framer;
-  std::vector<Frame> frames;
+  std::vector<BmlMessage> frames;
   framer.feed(xml, frames);
   framer.finish(frames);
-  for (const Frame& f : frames)
-    if (f.kind == Frame::Kind::Document || f.kind == Frame::Kind::Oversize)
+  for (const BmlMessage& f : frames)
+    if (f.kind == BmlMessage::Kind::Document || f.kind == BmlMessage::Kind::Oversize)
       return printable(f.blockId);
   return {};
 }
@@ -223,7 +223,7 @@ struct Daemon::Impl {
   bool stopping = false;       // shutdown begun: accept nothing, perform nothing new
   bool finalFlushing = false;  // the clock thread is done; close sessions once flushed
   std::uint16_t boundPort = 0;
-  std::vector<Frame> frames;   // scratch
+  std::vector<BmlMessage> frames;   // scratch
   // Clients inside the process (the HTTP side): their lines go to a callback, not a socket.
   std::unordered_map<ClientId, ExternalCallback> externals;
   std::vector<std::function<void()>> shutdownHooks;
@@ -303,14 +303,14 @@ struct Daemon::Impl {
 
   // ===== I/O thread ==========================================================================
 
-  std::string listen() {
+  Status listen() {
     boost::system::error_code ec;
     auto address = asio::ip::make_address(opt.bindAddress, ec);
-    if (ec) return "bad bind address '" + opt.bindAddress + "': " + ec.message();
+    if (ec) return Status::failure("bad bind address '" + opt.bindAddress + "': " + ec.message());
     if (!opt.token.empty()) {
-      if (auto problem = token_problem(opt.token); !problem.empty()) return "--token: " + problem;
+      if (Status s = check_token(opt.token); !s.ok()) return Status::failure("--token: " + s.message());
     } else if (!loopbackBind) {
-      return protected_mode_refusal(opt.bindAddress);
+      return Status::failure(protected_mode_refusal(opt.bindAddress));
     }
     tcp::endpoint endpoint(address, opt.bmlPort);
     if (acceptor.is_open()) acceptor.close(ec);
@@ -321,8 +321,8 @@ struct Daemon::Impl {
     if (ec) {
       boost::system::error_code ignored;
       acceptor.close(ignored);
-      return "cannot listen on " + opt.bindAddress + ":" + std::to_string(opt.bmlPort) + ": " +
-             ec.message();
+      return Status::failure("cannot listen on " + opt.bindAddress + ":" + std::to_string(opt.bmlPort) + ": " +
+             ec.message());
     }
     boundPort = acceptor.local_endpoint().port();
     if (opt.handleSignals) {
@@ -336,8 +336,8 @@ struct Daemon::Impl {
       if (path.empty()) {
         log("no XDG_RUNTIME_DIR or HOME: the token is in no file; clients need --token or " +
             std::string(kTokenEnvironment));
-      } else if (auto error = write_token_file(path, opt.token); !error.empty()) {
-        log("token file not written (" + error + "); clients need --token or " +
+      } else if (Status written = write_token_file(path, opt.token); !written.ok()) {
+        log("token file not written (" + written.message() + "); clients need --token or " +
             std::string(kTokenEnvironment));
       } else {
         tokenFile = path;
@@ -394,7 +394,7 @@ struct Daemon::Impl {
     ++refused;
     auto sock = std::make_shared<tcp::socket>(std::move(socket));
     auto line = std::make_shared<std::string>(
-        warning_line("", bml::WarningType::CannotCreateBehavior, why) + "\n");
+        warning_line("", bml::WarningType::CannotCreateBehaviour, why) + "\n");
     if (opt.logConnections) log("connection refused: " + why);
     asio::async_write(*sock, asio::buffer(*line), [sock, line](boost::system::error_code, std::size_t) {
       boost::system::error_code ignored;
@@ -514,7 +514,7 @@ struct Daemon::Impl {
     ++refusedAuth;
     if (opt.logConnections) log("client " + std::to_string(s->id) + " from " + s->peer + ": " + why);
     s->drainBeforeClose = drain;
-    say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehavior, why));
+    say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehaviour, why));
   }
 
   // One last line, then the connection closes once it is written; nothing more is read.
@@ -553,7 +553,7 @@ struct Daemon::Impl {
             now - s->lastInput > idleLimit) {
           ++idleClosed;
           if (opt.logConnections) log("client " + std::to_string(s->id) + " idle: closed");
-          say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehavior,
+          say_and_close(s, warning_line("", bml::WarningType::CannotCreateBehaviour,
                                         "nothing sent for idle-timeout=" +
                                             format_time(idleTimeout) +
                                             " s and no block running: connection closed"));
@@ -564,23 +564,23 @@ struct Daemon::Impl {
   }
 
   // Hands frames to the clock thread; returns the input bytes queued (the backpressure count).
-  std::size_t hand_over(ClientId client, std::vector<Frame>& list, const std::string& owner,
+  std::size_t hand_over(ClientId client, std::vector<BmlMessage>& list, const std::string& owner,
                         const std::string& quotaKey) {
     if (list.empty()) return 0;
     std::size_t bytes = 0;
     {
       std::lock_guard lock(inMutex);
       for (auto& f : list) {
-        if (f.kind == Frame::Kind::Instruction && is_auth_instruction(f.text)) continue;
+        if (f.kind == BmlMessage::Kind::Instruction && is_auth_instruction(f.text)) continue;
         switch (f.kind) {
-          case Frame::Kind::Document:
+          case BmlMessage::Kind::Document:
             inbox.push_back({Input::Kind::Document, client, std::move(f.text), owner, quotaKey,
                              f.blockId});
             break;
-          case Frame::Kind::Instruction:
+          case BmlMessage::Kind::Instruction:
             inbox.push_back({Input::Kind::Instruction, client, std::move(f.text), owner});
             break;
-          case Frame::Kind::Oversize:
+          case BmlMessage::Kind::Oversize:
             inbox.push_back(
                 {Input::Kind::Line, client,
                  warning_line(f.blockId, bml::WarningType::ParsingFailure,
@@ -588,7 +588,7 @@ struct Daemon::Impl {
                                   std::to_string(opt.maxDocumentBytes) +
                                   " refused; input skipped to the next <bml")});
             break;
-          case Frame::Kind::StrayText:
+          case BmlMessage::Kind::StrayText:
             inbox.push_back({Input::Kind::Line, client,
                              warning_line("", bml::WarningType::ParsingFailure,
                                           "text outside any <bml> document ignored (" +
@@ -717,7 +717,7 @@ struct Daemon::Impl {
   // Performs a document or instruction for an in-process client (Daemon::submit).
   void submit(std::string text, ExternalCallback done, std::string owner) {
     if (stopping) {
-      done({warning_line("", bml::WarningType::CannotCreateBehavior,
+      done({warning_line("", bml::WarningType::CannotCreateBehaviour,
                          "the daemon is shutting down: not performed")},
            true);
       return;
@@ -936,7 +936,7 @@ struct Daemon::Impl {
     }
     ++quotaRefused;
     reply(in.client,
-          warning_line(in.blockId, bml::WarningType::CannotCreateBehavior,
+          warning_line(in.blockId, bml::WarningType::CannotCreateBehaviour,
                        "block refused: this client already has " + std::to_string(it->second) +
                            " blocks scheduled or running (max-blocks-per-client=" +
                            std::to_string(blocksShare) + ")"),
@@ -1001,7 +1001,7 @@ struct Daemon::Impl {
     if (lastStep - clipTake->start > opt.maxClipSeconds) {
       clipTake->full = true;
       reply(clipTake->client,
-            warning_line("", bml::WarningType::CannotCreateBehavior,
+            warning_line("", bml::WarningType::CannotCreateBehaviour,
                          "clip " + clipTake->asked + " is full: max-clip-seconds=" +
                              format_time(opt.maxClipSeconds) +
                              " reached, later frames are not recorded"),
@@ -1026,15 +1026,15 @@ struct Daemon::Impl {
     if (verb == "start") {
       if (clipTake) return refuse("a clip is already being recorded (" + clipTake->asked + ")");
       if (path.empty()) return refuse("<?vagus clip start PATH?> needs a path (a .json file)");
-      if (std::string rule = check_output_path(path); !rule.empty())
-        return refuse("clip " + quote_output_path(path) + " not recorded: " + rule);
+      if (Status rule = check_output_path(path); !rule.ok())
+        return refuse("clip " + quote_output_path(path) + " not recorded: " + rule.message());
       std::filesystem::path file(path);
       if (file.extension() != ".json")
         return refuse("clip " + path + " not recorded: the path must end in .json");
       if (!clipOutput) clipOutput = std::make_shared<const OutputDir>(opt.outputDir);
       if (!clipOutput->error().empty())
         return refuse("clip " + path + " not recorded: " + clipOutput->error(),
-                      bml::WarningType::CannotCreateBehavior);
+                      bml::WarningType::CannotCreateBehaviour);
       file = (std::filesystem::path(opt.outputDir) / file).lexically_normal();
       clipTake.emplace();
       clipTake->client = client;
@@ -1049,7 +1049,7 @@ struct Daemon::Impl {
       if (std::string why = foreign_stop_refusal("clip take " + clipTake->asked, clipTake->owner,
                                                  owner, opt.allowForeignStop);
           !why.empty())
-        return refuse(why, bml::WarningType::CannotCreateBehavior);
+        return refuse(why, bml::WarningType::CannotCreateBehaviour);
       finish_clip(client);
     } else {
       refuse("<?vagus clip " + printable(argument) + "?>: expected clip start PATH or clip stop");
@@ -1080,13 +1080,13 @@ struct Daemon::Impl {
       // written through a symlink. Nothing may end this thread: the client gets a warning.
       std::string error;
       try {
-        error = output->write_file(asked, text);
+        error = output->write_file(asked, text).message();
       } catch (const std::exception& e) {
         error = e.what();
         log("clip " + file.string() + ": " + error);
       }
       if (!error.empty()) {
-        sink_reply(client, warning_line("", bml::WarningType::CannotCreateBehavior,
+        sink_reply(client, warning_line("", bml::WarningType::CannotCreateBehaviour,
                                         "clip " + file.string() + " not written (" + summary +
                                             "): " + error));
         return;
@@ -1234,7 +1234,7 @@ struct Daemon::Impl {
       // The realizer answers bad BML with feedback; should anything still escape
       // (out of memory), only this document fails, not the daemon.
       batch.push_back({client,
-                       warning_line("", bml::WarningType::CannotCreateBehavior,
+                       warning_line("", bml::WarningType::CannotCreateBehaviour,
                                     std::string("document not performed: ") + e.what()),
                        false});
     }
@@ -1285,7 +1285,7 @@ struct Daemon::Impl {
     const std::size_t pending = it == prepareWaits.end() ? 0 : it->second.pendingBytes;
     if (pending + in.text.size() > kMaxPendingSpeechBytesPerClient) {
       Input refusal{Input::Kind::Line, in.client,
-                    warning_line(root_id(in.text), bml::WarningType::CannotCreateBehavior,
+                    warning_line(root_id(in.text), bml::WarningType::CannotCreateBehaviour,
                                  "document with speech refused: " + std::to_string(pending) +
                                      " bytes of this client's speech documents are waiting "
                                      "for synthesis, and this one (" +
@@ -1321,7 +1321,7 @@ struct Daemon::Impl {
                        " documents of all clients are waiting to be parsed "
                        "(kMaxQueuedLargeDocuments)";
       batch.push_back(
-          {in.client, warning_line(id, bml::WarningType::CannotCreateBehavior, why), false});
+          {in.client, warning_line(id, bml::WarningType::CannotCreateBehaviour, why), false});
       return;
     }
     ++preparing;
@@ -1353,7 +1353,7 @@ struct Daemon::Impl {
     --preparing;
     if (!result.error.empty()) {
       batch.push_back({client,
-                       warning_line("", bml::WarningType::CannotCreateBehavior,
+                       warning_line("", bml::WarningType::CannotCreateBehaviour,
                                     "document not performed: " + result.error),
                        false});
     } else {
@@ -1391,7 +1391,7 @@ struct Daemon::Impl {
     if (it != prepareWaits.end() && !it->second.preparing && it->second.held.empty()) {
       if (it->second.dropped > 0)
         batch.push_back({client,
-                         warning_line("", bml::WarningType::CannotCreateBehavior,
+                         warning_line("", bml::WarningType::CannotCreateBehaviour,
                                       std::to_string(it->second.dropped) +
                                           " documents or instructions sent while a document "
                                           "was being prepared were dropped: more than "
@@ -1522,8 +1522,8 @@ struct Daemon::Impl {
 
   int run() {
     if (!acceptor.is_open()) {
-      if (auto error = listen(); !error.empty()) {
-        log(error);
+      if (Status listening = listen(); !listening.ok()) {
+        log(listening.message());
         return 2;
       }
     }
@@ -1559,7 +1559,7 @@ Daemon::~Daemon() {
   impl_->remove_token_file();
 }
 
-std::string Daemon::listen() { return impl_->listen(); }
+Status Daemon::listen() { return impl_->listen(); }
 std::uint16_t Daemon::bml_port() const { return impl_->boundPort; }
 std::string Daemon::token_file() const { return impl_->tokenFile; }
 void Daemon::add_tick_sink(std::shared_ptr<TickSink> sink) {

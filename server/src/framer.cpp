@@ -57,12 +57,12 @@ int bml_tag_at(std::string_view s, std::size_t i) {
 
 }  // namespace
 
-const char* frame_kind_name(Frame::Kind kind) {
+const char* message_kind_name(BmlMessage::Kind kind) {
   switch (kind) {
-    case Frame::Kind::Document: return "document";
-    case Frame::Kind::Instruction: return "instruction";
-    case Frame::Kind::Oversize: return "oversize";
-    case Frame::Kind::StrayText: break;
+    case BmlMessage::Kind::Document: return "document";
+    case BmlMessage::Kind::Instruction: return "instruction";
+    case BmlMessage::Kind::Oversize: return "oversize";
+    case BmlMessage::Kind::StrayText: break;
   }
   return "stray text";
 }
@@ -73,7 +73,7 @@ BmlFramer::BmlFramer(FramerOptions options) : options_(options) {
 
 bool BmlFramer::in_document() const { return !buf_.empty() || cur_ != Construct::None; }
 
-void BmlFramer::feed(std::string_view bytes, std::vector<Frame>& out) {
+void BmlFramer::feed(std::string_view bytes, std::vector<BmlMessage>& out) {
   if (bytes.empty()) return;
   if (skipping_) {
     skip(bytes);
@@ -118,9 +118,9 @@ void BmlFramer::skip(std::string_view bytes) {
 }
 
 void BmlFramer::begin_skip(std::size_t bytes, std::size_t searchFrom,
-                           std::vector<Frame>& out) {
-  Frame f;
-  f.kind = Frame::Kind::Oversize;
+                           std::vector<BmlMessage>& out) {
+  BmlMessage f;
+  f.kind = BmlMessage::Kind::Oversize;
   f.bytes = bytes;
   f.blockId = rootId_;
   out.push_back(std::move(f));
@@ -149,10 +149,10 @@ void BmlFramer::add_stray(std::string_view run) {
   strayBytes_ += run.size();
 }
 
-void BmlFramer::flush_stray(std::vector<Frame>& out) {
+void BmlFramer::flush_stray(std::vector<BmlMessage>& out) {
   if (strayBytes_ == 0) return;
-  Frame f;
-  f.kind = Frame::Kind::StrayText;
+  BmlMessage f;
+  f.kind = BmlMessage::Kind::StrayText;
   f.text = std::string(trim(straySample_));
   f.bytes = strayBytes_;
   out.push_back(std::move(f));
@@ -160,15 +160,15 @@ void BmlFramer::flush_stray(std::vector<Frame>& out) {
   strayBytes_ = 0;
 }
 
-void BmlFramer::emit_document(std::size_t end, std::vector<Frame>& out) {
+void BmlFramer::emit_document(std::size_t end, std::vector<BmlMessage>& out) {
   if (end > options_.maxDocumentBytes) {
     // Refused the same way whether its end arrived in the same read or not: framing
     // resumes at the next <bml after it.
     begin_skip(end, end, out);
     return;
   }
-  Frame f;
-  f.kind = Frame::Kind::Document;
+  BmlMessage f;
+  f.kind = BmlMessage::Kind::Document;
   f.text = buf_.substr(0, end);
   f.bytes = end;
   f.blockId = rootId_;
@@ -177,7 +177,7 @@ void BmlFramer::emit_document(std::size_t end, std::vector<Frame>& out) {
   reset_document();
 }
 
-void BmlFramer::pump(std::vector<Frame>& out) {
+void BmlFramer::pump(std::vector<BmlMessage>& out) {
   while (!skipping_) {
     if (cur_ != Construct::None) {
       if (!finish_construct(out)) break;
@@ -238,7 +238,7 @@ void BmlFramer::pump(std::vector<Frame>& out) {
   }
 }
 
-bool BmlFramer::finish_construct(std::vector<Frame>& out) {
+bool BmlFramer::finish_construct(std::vector<BmlMessage>& out) {
   std::size_t end = std::string::npos;  // one past the construct's final '>'
   auto find_terminator = [&](std::string_view term) {
     std::size_t i = buf_.find(term, searchFrom_);
@@ -293,8 +293,8 @@ bool BmlFramer::finish_construct(std::vector<Frame>& out) {
       std::size_t t = 0;
       while (t < body.size() && !is_space(body[t])) ++t;
       if (body.substr(0, t) != "vagus") break;  // <?xml ...?> and others stay in the prolog
-      Frame f;
-      f.kind = Frame::Kind::Instruction;
+      BmlMessage f;
+      f.kind = BmlMessage::Kind::Instruction;
       f.text = std::string(trim(body.substr(t)));
       f.bytes = end - start;
       out.push_back(std::move(f));
@@ -334,7 +334,7 @@ bool BmlFramer::finish_construct(std::vector<Frame>& out) {
   return true;
 }
 
-std::size_t BmlFramer::finish(std::vector<Frame>& out) {
+std::size_t BmlFramer::finish(std::vector<BmlMessage>& out) {
   flush_stray(out);
   std::size_t dropped = 0;
   if (skipping_) {

@@ -1,12 +1,13 @@
 #include "vagus/server/options.h"
 
 #include <charconv>
-#include <cmath>
-#include <cstdlib>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string_view>
 
+#include "vagus/cli.h"
 #include "vagus/server/token.h"
 
 namespace vagus::server {
@@ -19,300 +20,200 @@ std::optional<unsigned long long> parse_unsigned(std::string_view s) {
   return v;
 }
 
-std::optional<double> parse_double(const std::string& s) {
-  if (s.empty()) return std::nullopt;
-  char* end = nullptr;
-  double v = std::strtod(s.c_str(), &end);
-  if (*end != '\0' || !std::isfinite(v)) return std::nullopt;
-  return v;
+constexpr auto kHuge = std::numeric_limits<std::uint32_t>::max();
+
+// What the options set besides the option structs themselves.
+struct Extra {
+  std::string renderSize;
+  std::size_t maxClientsPerAddress = 0;
+  double idleTimeout = 0;
+  bool noRender = false, noHttp = false;
+};
+
+template <typename T>
+CLI::Range range(T lo, T hi) {
+  return CLI::Range(lo, hi);
+}
+
+// vagusd's whole command line, written onto `out` and `extra` as CLI11 parses it. The help is
+// generated from it, with every default.
+std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
+  DaemonOptions& d = out.daemon;
+  LiveRenderOptions& r = out.render;
+  auto app = std::make_unique<CLI::App>(
+      "Vagus behaviour realizer daemon: BML 1.0 in, BML feedback out, one document after\n"
+      "another on a TCP connection (see docs/DAEMON.md).",
+      "vagusd");
+  cli::configure(*app);
+  CLI::App& a = *app;
+  using Size = std::size_t;
+
+  const std::string listen = "Listening";
+  a.add_option("--bind", d.bindAddress, "address to listen on")->group(listen)->type_name("ADDR");
+  a.add_option("--bml-port", d.bmlPort,
+               "BML port, 0 picks a free one; prints bml-port=N once listening")
+      ->check(range(0, 65535))->group(listen)->type_name("N");
+  a.add_flag("--virtual-time", d.virtualTime, "clock moves only by <?vagus advance S?>")
+      ->group(listen);
+  a.add_option("--tick-rate", d.tickRate, "steps per second besides events, 0: events only")
+      ->check(cli::finite_range(0.0, 1000.0))->group(listen)->type_name("HZ");
+  a.add_option("--character", d.realizer.characterId, "characterId in feedback")
+      ->check(cli::kNonEmpty)->group(listen)->type_name("ID");
+  a.add_option("--seed", d.realizer.seed, "seed of blinks, saccades, particles")
+      ->group(listen)->type_name("N");
+  a.add_flag("--instant-physiology", d.realizer.instantPhysiology,
+             "effectors follow the tones at once (tests)")
+      ->group(listen);
+
+  const std::string limits = "Limits";
+  a.add_option("--max-document-bytes", d.maxDocumentBytes, "longest BML document")
+      ->check(range(Size{64}, Size{1} << 30))->group(limits)->type_name("N");
+  a.add_option("--max-behaviours-per-block", d.realizer.maxBehavioursPerBlock,
+               "behaviours in one block")
+      ->check(range(1u, kHuge))->group(limits)->type_name("N");
+  a.add_option("--max-active-blocks", d.realizer.maxActiveBlocks,
+               "blocks scheduled or running at once")
+      ->check(range(1u, kHuge))->group(limits)->type_name("N");
+  a.add_option("--max-clients", d.maxClients, "connections at once")
+      ->check(range(Size{1}, Size{100000}))->group(limits)->type_name("N");
+  a.add_option("--max-output-queue", d.maxOutputQueueBytes,
+               "unread feedback bytes before a client is cut off")
+      ->check(range(Size{1024}, Size{1} << 32))->group(limits)->type_name("BYTES");
+  a.add_option("--max-input-queue", d.maxInputQueueBytes,
+               "framed input waiting per client before its socket is no longer read")
+      ->check(range(Size{1024}, Size{1} << 32))->group(limits)->type_name("BYTES");
+  a.add_option("--max-total-input", d.maxTotalInputBytes, "the same across all clients")
+      ->check(range(Size{1024}, Size{1} << 36))->group(limits)->type_name("BYTES");
+  a.add_option("--max-blocks-per-client", d.maxBlocksPerClient,
+               "one client's share of max-active-blocks, per peer address beyond loopback, per "
+               "connection on loopback; 0: max-active-blocks/" +
+                   std::to_string(kDefaultBlocksShareDivisor))
+      ->check(range(0u, kHuge))->group(limits)->type_name("N");
+  a.add_option("--max-clients-per-address", extra.maxClientsPerAddress,
+               "connections from one address, 0: no cap (" +
+                   std::to_string(kDefaultMaxClientsPerAddress) +
+                   " on a non-loopback bind, none on loopback)")
+      ->check(range(Size{0}, Size{100000}))->group(limits)->type_name("N")->default_str("");
+  a.add_option("--idle-timeout", extra.idleTimeout,
+               "close a connection silent for S seconds with no block running, 0: never (" +
+                   cli::number_text(kDefaultIdleTimeout) +
+                   " on a non-loopback bind, 0 on loopback)")
+      ->check(cli::finite_range(0.0, 1e6))->group(limits)->type_name("S")->default_str("");
+  a.add_option("--max-advance", d.maxAdvance, "longest single virtual-time advance")
+      ->check(cli::finite_range(0.0, 1e6))->group(limits)->type_name("S");
+  a.add_option("--shutdown-timeout", d.shutdownTimeout,
+               "time clients get to read final feedback")
+      ->check(cli::finite_range(0.0, 600.0))->group(limits)->type_name("S");
+
+  const std::string expressions = "Expressions and clips (docs/EXPRESSIONS.md)";
+  a.add_option("--expressions", d.realizer.expressionDirectories,
+               "user expression bundles (vg:emotion); repeatable, a later directory wins a name")
+      ->check(cli::kNonEmpty)->group(expressions)->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  a.add_option("--clips", d.realizer.clipDirectories,
+               "key-frame clips (vg:animation); repeatable")
+      ->check(cli::kNonEmpty)->group(expressions)->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  a.add_option("--max-clip-seconds", d.maxClipSeconds, "longest <?vagus clip start PATH?> take")
+      ->check(cli::finite_range(1.0, 86400.0))->group(expressions)->type_name("S");
+
+  const std::string rendering = "Live rendering (the default character, drawn at the rate below)";
+  a.add_flag("--no-render", extra.noRender, "no character, no GL; stills are refused")
+      ->group(rendering);
+  a.add_option("--render-size", extra.renderSize, "frame size, within 1x1..3840x2160")
+      ->group(rendering)->type_name("WxH")
+      ->default_str(std::to_string(r.width) + "x" + std::to_string(r.height));
+  a.add_option("--render-fps", r.fps, "frames per second, 0: no rendering")
+      ->check(cli::finite_range(0.0, kMaxRenderFps))->group(rendering)->type_name("FPS");
+  a.add_flag("--window", r.window, "draw into a GLFW window instead of offscreen")
+      ->group(rendering);
+  a.add_option("--output-dir", r.outputDir, "where relative still, record and clip paths go")
+      ->check(cli::kNonEmpty)->group(rendering)->type_name("DIR");
+  a.add_option("--still-on-exit", r.stillOnExit,
+               "a still (PNG + JSON sidecar) of the face at shutdown")
+      ->check(cli::kNonEmpty)->group(rendering)->type_name("PATH");
+  a.add_option("--max-pending-stills", r.maxPendingStills,
+               "stills queued at once before refusing")
+      ->check(range(Size{1}, Size{1024}))->group(rendering)->type_name("N");
+
+  const std::string http =
+      "HTTP (frames, status, POST /bml, WebSocket, the control panel; docs/HTTP.md)";
+  a.add_option("--http-port", out.http.port,
+               "HTTP port, 0 picks a free one; prints http-port=N once listening")
+      ->check(range(0, 65535))->group(http)->type_name("N");
+  a.add_flag("--no-http", extra.noHttp, "no HTTP server")->group(http);
+  a.add_option("--web-root", out.http.webRoot,
+               "the control panel's files (VAGUS_WEB_ROOT, else clients/web of the source tree)")
+      ->check(cli::kNonEmpty)->group(http)->type_name("DIR");
+
+  const std::string recording = "Recording (docs/RECORDING.md)";
+  a.add_option("--record", out.record,
+               "record MP4 (video + speech audio) from start-up; finalized at shutdown")
+      ->check(cli::kNonEmpty)->group(recording)->type_name("PATH");
+  a.add_flag("--audio-out", out.audioOut, "play speech on the sound device (aplay; optional)")
+      ->group(recording);
+  a.add_option("--audio-player", out.audioPlayer, "the player program instead of aplay")
+      ->check(cli::kNonEmpty)->group(recording)->type_name("CMD");
+
+  const std::string trust = "Trust (docs/DAEMON.md, \"Token and protected mode\")";
+  a.add_option("--token", d.token,
+               "the BML port's first line must be <?vagus auth TOKEN?>, HTTP needs ?token= or a "
+               "header; 'auto': a random one, printed with the panel URL. Left for local "
+               "clients in $XDG_RUNTIME_DIR/vagus/token-PORT (or ~/.cache/vagus/). A --bind "
+               "beyond loopback refuses to start without one")
+      ->check(cli::kNonEmpty)->group(trust)->type_name("TOKEN");
+  a.add_option("--token-file", out.tokenFile, "the token is the first line of PATH")
+      ->check(cli::kNonEmpty)->group(trust)->type_name("PATH");
+  a.add_option("--allow-host", out.http.allowHosts,
+               "an HTTP Host served besides loopback names; repeatable")
+      ->check(cli::kNonEmpty)->group(trust)->type_name("HOST")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  a.add_option("--allow-origin", out.http.allowOrigins,
+               "an Origin accepted on POST /bml and /ws besides the daemon's own; repeatable")
+      ->check(cli::kNonEmpty)->group(trust)->type_name("ORIGIN")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  a.add_flag("--allow-foreign-stop", d.allowForeignStop,
+             "clip stop and record stop may end another client's take")
+      ->group(trust);
+
+  a.add_flag("--log-connections", d.logConnections, "one stderr line per connect/disconnect")
+      ->group("Other");
+  return app;
 }
 
 }  // namespace
 
 std::string daemon_usage() {
-  DaemonOptions d;
-  LiveRenderOptions r;
-  RealizerOptions ro;
-  auto num = [](double v) {
-    std::string s = std::to_string(v);
-    while (s.size() > 1 && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-    return s;
-  };
-  return "usage: vagusd [options]\n"
-         "Vagus behaviour realizer daemon: BML 1.0 in, BML feedback out, one document after\n"
-         "another on a TCP connection (see docs/DAEMON.md).\n\n"
-         "  --bind ADDR                  address to listen on (" + d.bindAddress + ")\n"
-         "  --bml-port N                 BML port, 0 picks a free one (" +
-         std::to_string(d.bmlPort) + "); prints bml-port=N once listening\n"
-         "  --virtual-time               clock moves only by <?vagus advance S?>\n"
-         "  --tick-rate HZ               steps per second besides events, 0: events only (" +
-         num(d.tickRate) + ")\n"
-         "  --character ID               characterId in feedback (" + d.realizer.characterId +
-         ")\n"
-         "  --seed N                     seed of blinks, saccades, particles (" +
-         std::to_string(d.realizer.seed) + ")\n"
-         "  --instant-physiology         effectors follow the tones at once (tests)\n"
-         "limits:\n"
-         "  --max-document-bytes N       longest BML document (" +
-         std::to_string(d.maxDocumentBytes) + ")\n"
-         "  --max-behaviours-per-block N behaviours in one block (" +
-         std::to_string(d.realizer.maxBehavioursPerBlock) + ")\n"
-         "  --max-active-blocks N        blocks scheduled or running at once (" +
-         std::to_string(d.realizer.maxActiveBlocks) + ")\n"
-         "  --max-clients N              connections at once (" + std::to_string(d.maxClients) +
-         ")\n"
-         "  --max-output-queue BYTES     unread feedback bytes before a client is cut off (" +
-         std::to_string(d.maxOutputQueueBytes) + ")\n"
-         "  --max-input-queue BYTES      framed input waiting per client before its socket is\n"
-         "                               no longer read (" + std::to_string(d.maxInputQueueBytes) + ")\n"
-         "  --max-total-input BYTES      the same across all clients (" +
-         std::to_string(d.maxTotalInputBytes) + ")\n"
-         "  --max-blocks-per-client N    one client's share of max-active-blocks, per peer\n"
-         "                               address beyond loopback, per connection on loopback\n"
-         "                               (0: max-active-blocks/" +
-         std::to_string(kDefaultBlocksShareDivisor) + " = " +
-         std::to_string(ro.maxActiveBlocks / kDefaultBlocksShareDivisor) + ")\n"
-         "  --max-clients-per-address N  connections from one address, 0: no cap (" +
-         std::to_string(kDefaultMaxClientsPerAddress) + " on a\n"
-         "                               non-loopback bind, none on loopback)\n"
-         "  --idle-timeout S             close a connection silent for S seconds with no block\n"
-         "                               running, 0: never (" + num(kDefaultIdleTimeout) +
-         " on a non-loopback bind, 0 on loopback)\n"
-         "  --max-advance S              longest single virtual-time advance (" +
-         num(d.maxAdvance) + ")\n"
-         "  --shutdown-timeout S         time clients get to read final feedback (" +
-         num(d.shutdownTimeout) + ")\n"
-         "expressions and clips (docs/EXPRESSIONS.md):\n"
-         "  --expressions DIR            user expression bundles (vg:emotion); repeatable,\n"
-         "                               a later directory wins a name\n"
-         "  --clips DIR                  key-frame clips (vg:animation); repeatable\n"
-         "  --max-clip-seconds S         longest <?vagus clip start PATH?> take (" +
-         num(d.maxClipSeconds) + ")\n"
-         "live rendering (the default character, drawn at the rate below):\n"
-         "  --no-render                  no character, no GL; stills are refused\n"
-         "  --render-size WxH            frame size (" + std::to_string(r.width) + "x" +
-         std::to_string(r.height) + ")\n"
-         "  --render-fps FPS             frames per second, 0: no rendering (" + num(r.fps) +
-         ")\n"
-         "  --window                     draw into a GLFW window instead of offscreen\n"
-         "  --output-dir DIR             where relative still, record and clip paths go (" +
-         r.outputDir + ")\n"
-         "  --still-on-exit PATH         a still (PNG + JSON sidecar) of the face at shutdown\n"
-         "  --max-pending-stills N       stills queued at once before refusing (" +
-         std::to_string(r.maxPendingStills) + ")\n"
-         "HTTP (frames, status, POST /bml, WebSocket, the control panel; docs/HTTP.md):\n"
-         "  --http-port N                HTTP port, 0 picks a free one (" +
-         std::to_string(kDefaultHttpPort) + "); prints http-port=N once listening\n"
-         "  --no-http                    no HTTP server\n"
-         "  --web-root DIR               the control panel's files (VAGUS_WEB_ROOT, else\n"
-         "                               clients/web of the source tree)\n"
-         "recording (docs/RECORDING.md):\n"
-         "  --record PATH                record MP4 (video + speech audio) from start-up;\n"
-         "                               finalized at shutdown\n"
-         "  --audio-out                  play speech on the sound device (aplay; optional)\n"
-         "  --audio-player CMD           the player program instead of aplay\n"
-         "trust (docs/DAEMON.md, \"Token and protected mode\"):\n"
-         "  --token TOKEN                the BML port's first line must be <?vagus auth TOKEN?>,\n"
-         "                               HTTP needs ?token= or a header; 'auto': a random one,\n"
-         "                               printed with the panel URL. Left for local clients in\n"
-         "                               $XDG_RUNTIME_DIR/vagus/token-PORT (or ~/.cache/vagus/)\n"
-         "  --token-file PATH            the token is the first line of PATH\n"
-         "                               A --bind beyond loopback refuses to start without one.\n"
-         "  --allow-host HOST            an HTTP Host served besides loopback names; repeatable\n"
-         "  --allow-origin ORIGIN        an Origin accepted on POST /bml and /ws besides the\n"
-         "                               daemon's own; repeatable\n"
-         "  --allow-foreign-stop         clip stop and record stop may end another client's take\n"
-         "other:\n"
-         "  --log-connections            one stderr line per connect/disconnect\n"
-         "  --help, --version\n";
+  CommandLine cl;
+  Extra extra;
+  return make_app(cl, extra)->help();
 }
 
 CommandLineResult parse_command_line(int argc, const char* const* argv, CommandLine& out) {
+  Extra extra;
+  auto app = make_app(out, extra);
+  switch (cli::parse(*app, argc, argv, out.message)) {
+    case cli::Parsed::Help: return CommandLineResult::Help;
+    case cli::Parsed::Version: return CommandLineResult::Version;
+    case cli::Parsed::Error: return CommandLineResult::Error;
+    case cli::Parsed::Run: break;
+  }
   DaemonOptions& d = out.daemon;
   LiveRenderOptions& r = out.render;
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    std::string value;
-    bool hasValue = false;
-    if (auto eq = arg.find('='); arg.starts_with("--") && eq != std::string::npos) {
-      value = arg.substr(eq + 1);
-      arg = arg.substr(0, eq);
-      hasValue = true;
-    }
-    auto flag = [&](bool& target) {
-      if (hasValue) {
-        out.message = arg + " takes no value";
-        return false;
-      }
-      target = true;
-      return true;
-    };
-    auto need = [&]() -> bool {
-      if (hasValue) return true;
-      if (i + 1 >= argc) {
-        out.message = arg + " needs a value";
-        return false;
-      }
-      value = argv[++i];
-      return true;
-    };
-    auto count = [&](auto& target, unsigned long long lo, unsigned long long hi) {
-      if (!need()) return false;
-      auto v = parse_unsigned(value);
-      if (!v || *v < lo || *v > hi) {
-        out.message = arg + ": expected an integer in [" + std::to_string(lo) + ", " +
-                      std::to_string(hi) + "], got '" + value + "'";
-        return false;
-      }
-      target = static_cast<std::remove_reference_t<decltype(target)>>(*v);
-      return true;
-    };
-    auto seconds = [&](double& target, double lo, double hi) {
-      if (!need()) return false;
-      auto v = parse_double(value);
-      if (!v || *v < lo || *v > hi) {
-        out.message = arg + ": expected a number in [" + std::to_string(lo) + ", " +
-                      std::to_string(hi) + "], got '" + value + "'";
-        return false;
-      }
-      target = *v;
-      return true;
-    };
-    constexpr auto kHuge = std::numeric_limits<std::uint32_t>::max();
-    bool ok = true;
-    if (arg == "--help" || arg == "-h") {
-      out.message = daemon_usage();
-      return CommandLineResult::Help;
-    } else if (arg == "--version") {
-      out.message = std::string("vagusd ") + VAGUS_VERSION + "\n";
-      return CommandLineResult::Version;
-    } else if (arg == "--bind") {
-      ok = need();
-      d.bindAddress = value;
-    } else if (arg == "--bml-port") {
-      ok = count(d.bmlPort, 0, 65535);
-    } else if (arg == "--virtual-time") {
-      ok = flag(d.virtualTime);
-    } else if (arg == "--tick-rate") {
-      ok = seconds(d.tickRate, 0.0, 1000.0);
-    } else if (arg == "--character") {
-      ok = need();
-      d.realizer.characterId = value;
-      out.characterGiven = true;
-      if (ok && value.empty()) ok = false, out.message = "--character needs a non-empty id";
-    } else if (arg == "--seed") {
-      ok = count(d.realizer.seed, 0, std::numeric_limits<std::uint64_t>::max());
-    } else if (arg == "--instant-physiology") {
-      ok = flag(d.realizer.instantPhysiology);
-    } else if (arg == "--max-document-bytes") {
-      ok = count(d.maxDocumentBytes, 64, std::size_t{1} << 30);
-    } else if (arg == "--max-behaviours-per-block") {
-      ok = count(d.realizer.maxBehavioursPerBlock, 1, kHuge);
-    } else if (arg == "--max-active-blocks") {
-      ok = count(d.realizer.maxActiveBlocks, 1, kHuge);
-    } else if (arg == "--max-clients") {
-      ok = count(d.maxClients, 1, 100000);
-    } else if (arg == "--max-output-queue") {
-      ok = count(d.maxOutputQueueBytes, 1024, std::size_t{1} << 32);
-    } else if (arg == "--max-advance") {
-      ok = seconds(d.maxAdvance, 0.0, 1e6);
-    } else if (arg == "--shutdown-timeout") {
-      ok = seconds(d.shutdownTimeout, 0.0, 600.0);
-    } else if (arg == "--no-render") {
-      bool off = false;
-      ok = flag(off);
-      if (ok) r.enabled = false;
-    } else if (arg == "--render-size") {
-      ok = need();
-      if (ok) {
-        auto x = value.find('x');
-        auto w = x == std::string::npos ? std::nullopt : parse_unsigned(value.substr(0, x));
-        auto h = x == std::string::npos ? std::nullopt : parse_unsigned(value.substr(x + 1));
-        if (!w || !h || *w < 1 || *h < 1 || *w > 3840 || *h > 2160) {
-          ok = false;
-          out.message = "--render-size: expected WxH within 1x1..3840x2160, got '" + value + "'";
-        } else {
-          r.width = static_cast<int>(*w);
-          r.height = static_cast<int>(*h);
-        }
-      }
-    } else if (arg == "--render-fps") {
-      ok = seconds(r.fps, 0.0, kMaxRenderFps);
-    } else if (arg == "--window") {
-      ok = flag(r.window);
-    } else if (arg == "--output-dir") {
-      ok = need();
-      r.outputDir = value;
-      d.outputDir = value;
-      if (ok && value.empty()) ok = false, out.message = "--output-dir needs a directory";
-    } else if (arg == "--clips" || arg == "--expressions") {
-      ok = need();
-      if (ok && value.empty()) ok = false, out.message = arg + " needs a directory";
-      if (ok) (arg == "--clips" ? d.realizer.clipDirectories : d.realizer.expressionDirectories).push_back(value);
-    } else if (arg == "--max-clip-seconds") {
-      ok = seconds(d.maxClipSeconds, 1.0, 86400.0);
-    } else if (arg == "--still-on-exit") {
-      ok = need();
-      r.stillOnExit = value;
-      if (ok && value.empty()) ok = false, out.message = "--still-on-exit needs a path";
-    } else if (arg == "--max-pending-stills") {
-      ok = count(r.maxPendingStills, 1, 1024);
-    } else if (arg == "--http-port") {
-      ok = count(out.http.port, 0, 65535);
-    } else if (arg == "--no-http") {
-      bool off = false;
-      ok = flag(off);
-      if (ok) out.http.enabled = false;
-    } else if (arg == "--web-root") {
-      ok = need();
-      out.http.webRoot = value;
-      if (ok && value.empty()) ok = false, out.message = "--web-root needs a directory";
-    } else if (arg == "--record") {
-      ok = need();
-      out.record = value;
-      if (ok && value.empty()) ok = false, out.message = "--record needs a path";
-    } else if (arg == "--audio-out") {
-      ok = flag(out.audioOut);
-    } else if (arg == "--audio-player") {
-      ok = need();
-      out.audioPlayer = value;
-      if (ok && value.empty()) ok = false, out.message = "--audio-player needs a program";
-    } else if (arg == "--log-connections") {
-      ok = flag(d.logConnections);
-    } else if (arg == "--max-input-queue") {
-      ok = count(d.maxInputQueueBytes, 1024, std::size_t{1} << 32);
-    } else if (arg == "--max-total-input") {
-      ok = count(d.maxTotalInputBytes, 1024, std::size_t{1} << 36);
-    } else if (arg == "--max-blocks-per-client") {
-      ok = count(d.maxBlocksPerClient, 0, kHuge);
-    } else if (arg == "--max-clients-per-address") {
-      std::size_t n = 0;
-      ok = count(n, 0, 100000);
-      if (ok) d.maxClientsPerAddress = n;
-    } else if (arg == "--idle-timeout") {
-      double t = 0;
-      ok = seconds(t, 0.0, 1e6);
-      if (ok) d.idleTimeout = t;
-    } else if (arg == "--token") {
-      ok = need();
-      d.token = value;
-      if (ok && value.empty()) ok = false, out.message = "--token needs a value (or 'auto')";
-    } else if (arg == "--token-file") {
-      ok = need();
-      out.tokenFile = value;
-      if (ok && value.empty()) ok = false, out.message = "--token-file needs a path";
-    } else if (arg == "--allow-host" || arg == "--allow-origin") {
-      ok = need();
-      if (ok && value.empty()) ok = false, out.message = arg + " needs a value";
-      if (ok) (arg == "--allow-host" ? out.http.allowHosts : out.http.allowOrigins).push_back(value);
-    } else if (arg == "--allow-foreign-stop") {
-      ok = flag(d.allowForeignStop);
-    } else {
-      out.message = "unknown option '" + std::string(argv[i]) + "' (see --help)";
+  out.characterGiven = app->count("--character") > 0;
+  if (app->count("--max-clients-per-address")) d.maxClientsPerAddress = extra.maxClientsPerAddress;
+  if (app->count("--idle-timeout")) d.idleTimeout = extra.idleTimeout;
+  if (extra.noRender) r.enabled = false;
+  if (extra.noHttp) out.http.enabled = false;
+  if (app->count("--output-dir")) d.outputDir = r.outputDir;
+  if (!extra.renderSize.empty()) {
+    const std::string_view v = extra.renderSize;
+    const auto x = v.find('x');
+    auto w = x == std::string_view::npos ? std::nullopt : parse_unsigned(v.substr(0, x));
+    auto h = x == std::string_view::npos ? std::nullopt : parse_unsigned(v.substr(x + 1));
+    if (!w || !h || *w < 1 || *h < 1 || *w > 3840 || *h > 2160) {
+      out.message = "--render-size: expected WxH within 1x1..3840x2160, got '" +
+                    extra.renderSize + "'";
       return CommandLineResult::Error;
     }
-    if (!ok) return CommandLineResult::Error;
+    r.width = static_cast<int>(*w);
+    r.height = static_cast<int>(*h);
   }
   if (r.fps == 0.0) r.enabled = false;
   if (!out.tokenFile.empty()) {
@@ -334,8 +235,8 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
       return CommandLineResult::Error;
     }
   } else if (!d.token.empty()) {
-    if (auto problem = token_problem(d.token); !problem.empty()) {
-      out.message = "--token: " + problem;
+    if (Status s = check_token(d.token); !s.ok()) {
+      out.message = "--token: " + s.message();
       return CommandLineResult::Error;
     }
   }

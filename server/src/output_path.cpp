@@ -79,28 +79,28 @@ void UniqueFd::reset(int fd) {
   fd_ = fd;
 }
 
-std::string check_output_path(std::string_view asked) {
-  if (asked.empty()) return "empty output path refused";
+Status check_output_path(std::string_view asked) {
+  if (asked.empty()) return Status::failure("empty output path refused");
   if (asked.size() > kMaxOutputPathBytes)
-    return "output path longer than " + std::to_string(kMaxOutputPathBytes) +
-           " bytes refused (max output path length)";
-  if (!valid_utf8(asked)) return "output path that is not valid UTF-8 refused";
-  if (has_control_characters(asked)) return "output path with control characters refused";
-  if (asked.find("?>") != std::string_view::npos) return "output path containing ?> refused";
+    return Status::failure("output path longer than " + std::to_string(kMaxOutputPathBytes) +
+           " bytes refused (max output path length)");
+  if (!valid_utf8(asked)) return Status::failure("output path that is not valid UTF-8 refused");
+  if (has_control_characters(asked)) return Status::failure("output path with control characters refused");
+  if (asked.find("?>") != std::string_view::npos) return Status::failure("output path containing ?> refused");
   if (asked.front() == '/')
-    return "absolute output path refused: paths are relative to --output-dir";
+    return Status::failure("absolute output path refused: paths are relative to --output-dir");
   const auto parts = components(asked);
   if (parts.size() > kMaxOutputPathDepth)
-    return "output path of more than " + std::to_string(kMaxOutputPathDepth) +
-           " components refused (max output path depth)";
+    return Status::failure("output path of more than " + std::to_string(kMaxOutputPathDepth) +
+           " components refused (max output path depth)");
   for (std::string_view part : parts) {
     if (part.empty())
-      return "output path with an empty component (// or a trailing /) refused";
-    if (part == "..") return "output path with a parent (..) component refused: paths stay under --output-dir";
-    if (part == ".") return "output path with a current-folder (.) component refused";
+      return Status::failure("output path with an empty component (// or a trailing /) refused");
+    if (part == "..") return Status::failure("output path with a parent (..) component refused: paths stay under --output-dir");
+    if (part == ".") return Status::failure("output path with a current-folder (.) component refused");
     if (part.size() > kMaxOutputNameBytes)
-      return "output path component longer than " + std::to_string(kMaxOutputNameBytes) +
-             " bytes refused";
+      return Status::failure("output path component longer than " + std::to_string(kMaxOutputNameBytes) +
+             " bytes refused");
   }
   return {};
 }
@@ -126,7 +126,10 @@ OutputDir::OutputDir(const fs::path& root) {
 
 OutputPlace OutputDir::place(std::string_view asked) const {
   OutputPlace out;
-  if (out.error = check_output_path(asked); !out.error.empty()) return out;
+  if (Status s = check_output_path(asked); !s.ok()) {
+    out.error = s.message();
+    return out;
+  }
   if (!fd_) {
     out.error = error_;
     return out;
@@ -166,28 +169,28 @@ OutputPlace OutputDir::place(std::string_view asked) const {
   return out;
 }
 
-std::string OutputDir::commit(int fromFolder, const std::string& from, int toFolder,
+Status OutputDir::commit(int fromFolder, const std::string& from, int toFolder,
                               const std::string& to) {
   struct stat st{};
   if (::fstatat(toFolder, to.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0) {
-    if (!S_ISREG(st.st_mode)) return not_regular(quote_output_path(to), st);
+    if (!S_ISREG(st.st_mode)) return Status::failure(not_regular(quote_output_path(to), st));
   } else if (errno != ENOENT) {
-    return "cannot inspect " + quote_output_path(to) + ": " + errno_text(errno);
+    return Status::failure("cannot inspect " + quote_output_path(to) + ": " + errno_text(errno));
   }
   // rename() replaces a name, never what a link points at; a folder planted since the check
   // makes it fail (EISDIR).
   if (::renameat(fromFolder, from.c_str(), toFolder, to.c_str()) != 0)
-    return "cannot rename into " + quote_output_path(to) + ": " + errno_text(errno);
+    return Status::failure("cannot rename into " + quote_output_path(to) + ": " + errno_text(errno));
   return {};
 }
 
-std::string OutputDir::write_file(std::string_view asked, std::string_view bytes) const {
+Status OutputDir::write_file(std::string_view asked, std::string_view bytes) const {
   OutputPlace p = place(asked);
-  if (!p.error.empty()) return p.error;
+  if (!p.error.empty()) return Status::failure(p.error);
   struct stat st{};
   if (::fstatat(p.folder.get(), p.name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 &&
       !S_ISREG(st.st_mode))
-    return not_regular(quote_output_path(asked), st);
+    return Status::failure(not_regular(quote_output_path(asked), st));
   std::string temporary;
   UniqueFd file;
   for (int attempt = 0; attempt < kTemporaryNameAttempts && !file; ++attempt) {
@@ -195,10 +198,10 @@ std::string OutputDir::write_file(std::string_view asked, std::string_view bytes
     file.reset(::openat(p.folder.get(), temporary.c_str(),
                         O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644));
     if (!file && errno != EEXIST)
-      return "cannot create a temporary file beside " + quote_output_path(asked) + ": " +
-             errno_text(errno);
+      return Status::failure("cannot create a temporary file beside " +
+                             quote_output_path(asked) + ": " + errno_text(errno));
   }
-  if (!file) return "no fresh temporary name beside " + quote_output_path(asked);
+  if (!file) return Status::failure("no fresh temporary name beside " + quote_output_path(asked));
   std::string error;
   for (std::size_t done = 0; done < bytes.size() && error.empty();) {
     const ssize_t n = ::write(file.get(), bytes.data() + done, bytes.size() - done);
@@ -213,9 +216,14 @@ std::string OutputDir::write_file(std::string_view asked, std::string_view bytes
   if (error.empty() && ::fsync(file.get()) != 0)
     error = "cannot write " + quote_output_path(asked) + ": " + errno_text(errno);
   file.reset();
-  if (error.empty()) error = commit(p.folder.get(), temporary, p.folder.get(), p.name);
-  if (!error.empty()) ::unlinkat(p.folder.get(), temporary.c_str(), 0);
-  return error;
+  if (error.empty()) {
+    if (Status committed = commit(p.folder.get(), temporary, p.folder.get(), p.name);
+        !committed.ok())
+      error = committed.message();
+  }
+  if (error.empty()) return {};
+  ::unlinkat(p.folder.get(), temporary.c_str(), 0);
+  return Status::failure(error);
 }
 
 WorkFolder OutputDir::make_work_folder(const OutputPlace& place) {

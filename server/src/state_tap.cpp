@@ -75,7 +75,7 @@ std::string state_json(const FaceState& s) {
   number(out, s.luminance);
   out += ",\"actionUnits\":{";
   bool first = true;
-  for (int au = 1; au < kMaxActionUnit; ++au) {
+  for (int au = 1; au <= kMaxActionUnit; ++au) {
     float l = s.actionUnits.left[au], r = s.actionUnits.right[au];
     if (l == 0.0f && r == 0.0f) continue;
     if (!first) out += ',';

@@ -48,12 +48,12 @@ class Fd {
 
 }  // namespace
 
-std::string token_problem(std::string_view token) {
-  if (token.empty()) return "the token is empty";
+Status check_token(std::string_view token) {
+  if (token.empty()) return Status::failure("the token is empty");
   if (token.size() > kMaxTokenBytes)
-    return "the token is longer than " + std::to_string(kMaxTokenBytes) + " characters";
+    return Status::failure("the token is longer than " + std::to_string(kMaxTokenBytes) + " characters");
   for (char c : token)
-    if (!token_char(c)) return "a token holds only letters, digits and . _ ~ -";
+    if (!token_char(c)) return Status::failure("a token holds only letters, digits and . _ ~ -");
   return {};
 }
 
@@ -99,17 +99,17 @@ std::string token_file_path(std::uint16_t bmlPort) {
   return {};
 }
 
-std::string write_token_file(const std::string& path, std::string_view token) {
+Status write_token_file(const std::string& path, std::string_view token) {
   const std::filesystem::path file(path);
   const std::filesystem::path dir = file.parent_path();
-  if (dir.empty() || !file.has_filename()) return "no directory in token path " + path;
-  if (auto error = make_directories(dir); !error.empty()) return error;
+  if (dir.empty() || !file.has_filename()) return Status::failure("no directory in token path " + path);
+  if (auto error = make_directories(dir); !error.empty()) return Status::failure(error);
   Fd dirFd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC));
-  if (dirFd.get() < 0) return "cannot open " + dir.string() + ": " + errno_text();
+  if (dirFd.get() < 0) return Status::failure("cannot open " + dir.string() + ": " + errno_text());
   struct stat st {};
-  if (::fstat(dirFd.get(), &st) != 0) return "cannot stat " + dir.string() + ": " + errno_text();
+  if (::fstat(dirFd.get(), &st) != 0) return Status::failure("cannot stat " + dir.string() + ": " + errno_text());
   if (st.st_uid != ::geteuid() || (st.st_mode & 077) != 0)
-    return dir.string() + " must belong to this user and be closed to others (mode 0700)";
+    return Status::failure(dir.string() + " must belong to this user and be closed to others (mode 0700)");
   const std::string name = file.filename().string();
   const int flags = O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC;
   int fd = ::openat(dirFd.get(), name.c_str(), flags, 0600);
@@ -119,14 +119,14 @@ std::string write_token_file(const std::string& path, std::string_view token) {
     if (::unlinkat(dirFd.get(), name.c_str(), 0) == 0)
       fd = ::openat(dirFd.get(), name.c_str(), flags, 0600);
   }
-  if (fd < 0) return "cannot create " + path + ": " + errno_text();
+  if (fd < 0) return Status::failure("cannot create " + path + ": " + errno_text());
   Fd out(fd);
   std::string text(token);
   text += '\n';
   if (::fchmod(out.get(), 0600) != 0 ||
       ::write(out.get(), text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
     ::unlinkat(dirFd.get(), name.c_str(), 0);
-    return "cannot write " + path + ": " + errno_text();
+    return Status::failure("cannot write " + path + ": " + errno_text());
   }
   return {};
 }
@@ -151,7 +151,7 @@ std::string read_token_file(const std::string& path, std::string* error) {
   text = text.substr(0, text.find('\n'));
   while (!text.empty() && (text.back() == '\r' || text.back() == ' ' || text.back() == '\t'))
     text.remove_suffix(1);
-  if (auto problem = token_problem(text); !problem.empty()) return fail(path + ": " + problem);
+  if (Status s = check_token(text); !s.ok()) return fail(path + ": " + s.message());
   return std::string(text);
 }
 

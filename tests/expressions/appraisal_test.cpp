@@ -254,7 +254,7 @@ TEST(ExpandAppraisal, WithoutAnIdNothingCanBeTimed) {
   const auto e = expand_appraisal(appraisal({{"novelty", "1"}}, ""), table());
   EXPECT_TRUE(e.behaviours.empty());
   ASSERT_EQ(e.warnings.size(), 1u);
-  EXPECT_EQ(e.warnings[0].type, bml::WarningType::CannotCreateBehavior);
+  EXPECT_EQ(e.warnings[0].type, bml::WarningType::CannotCreateBehaviour);
 }
 
 TEST(AppraisalTableFile, ErrorsNameTheField) {

@@ -145,7 +145,7 @@ TEST(ExpressionLibrary, EvaluateGivesWhatEachFileSays) {
       if (side != "RIGHT") expected.left[au] += value;
       if (side != "LEFT") expected.right[au] += value;
     }
-    for (int au = 1; au < kMaxActionUnit; ++au) {
+    for (int au = 1; au <= kMaxActionUnit; ++au) {
       EXPECT_FLOAT_EQ(v->actionUnits.left[au], expected.left[au]) << entry.path() << " AU" << au;
       EXPECT_FLOAT_EQ(v->actionUnits.right[au], expected.right[au]) << entry.path() << " AU" << au;
     }

@@ -118,7 +118,7 @@ TEST(Replay, RecordedPerformanceReplaysThroughVgAnimation) {
       EXPECT_FALSE(std::holds_alternative<bml::Warning>(ev.feedback)) << to_xml(ev.feedback);
     const FaceState& got = replay.state();
     const std::string at = "t = " + std::to_string(want.time);
-    for (int au = 1; au < kMaxActionUnit; ++au) {
+    for (int au = 1; au <= kMaxActionUnit; ++au) {
       ASSERT_NEAR(got.actionUnits.left[au], want.actionUnits.left[au], tol.actionUnitTolerance + slack) << "AU" << au << "L " << at;
       ASSERT_NEAR(got.actionUnits.right[au], want.actionUnits.right[au], tol.actionUnitTolerance + slack) << "AU" << au << "R " << at;
     }

@@ -44,7 +44,7 @@ TEST(ResolveEmotion, BadValuesWarnUnknownNamesFail) {
   warnings.clear();
   EXPECT_FALSE(resolve_emotion(behaviour(bml::BehaviourType::Emotion, {{"name", "ennui"}}), library, warnings));
   ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_EQ(warnings[0].type, bml::WarningType::CannotCreateBehavior);
+  EXPECT_EQ(warnings[0].type, bml::WarningType::CannotCreateBehaviour);
   EXPECT_NE(warnings[0].description.find("ennui"), std::string::npos);
   warnings.clear();
   EXPECT_FALSE(resolve_emotion(behaviour(bml::BehaviourType::Emotion, {}), library, warnings));
@@ -72,7 +72,7 @@ TEST(ResolveAnimation, UnknownClipAndBadSpeed) {
   EXPECT_FALSE(resolve_animation(behaviour(bml::BehaviourType::Animation, {{"name", "moonwalk"}}),
                                  library, warnings));
   ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_EQ(warnings[0].type, bml::WarningType::CannotCreateBehavior);
+  EXPECT_EQ(warnings[0].type, bml::WarningType::CannotCreateBehaviour);
   EXPECT_NE(warnings[0].description.find("no clip named \"moonwalk\""), std::string::npos);
   warnings.clear();
   const auto r = resolve_animation(

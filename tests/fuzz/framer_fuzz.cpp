@@ -12,9 +12,9 @@
 
 namespace {
 
-std::vector<vagus::server::Frame> frame(std::string_view bytes, std::size_t chunk, std::size_t& maxBuffered) {
+std::vector<vagus::server::BmlMessage> frame(std::string_view bytes, std::size_t chunk, std::size_t& maxBuffered) {
   vagus::server::BmlFramer framer({.maxDocumentBytes = 4096});
-  std::vector<vagus::server::Frame> frames;
+  std::vector<vagus::server::BmlMessage> frames;
   for (std::size_t i = 0; i < bytes.size(); i += chunk) {
     framer.feed(bytes.substr(i, chunk), frames);
     if (framer.buffered_bytes() > maxBuffered) maxBuffered = framer.buffered_bytes();
@@ -23,7 +23,7 @@ std::vector<vagus::server::Frame> frame(std::string_view bytes, std::size_t chun
   return frames;
 }
 
-bool same(const std::vector<vagus::server::Frame>& a, const std::vector<vagus::server::Frame>& b) {
+bool same(const std::vector<vagus::server::BmlMessage>& a, const std::vector<vagus::server::BmlMessage>& b) {
   if (a.size() != b.size()) return false;
   // Kinds and block ids only. The texts are not compared yet: a byte between a stray run and
   // a document that starts with a comment can land on either side depending on the split

@@ -45,7 +45,7 @@ TEST(DeferredSkin, MatchesForwardShading) {
                                 0, 0, kW, kH),
             2.0);
   for (const FaceState& s : {test::neutral_state(c), smile(c)}) {
-    const Frame a = forward->draw(s), b = deferred->draw(s);
+    const Image a = forward->draw(s), b = deferred->draw(s);
     ASSERT_EQ(a.rgba.size(), b.rgba.size());
     std::size_t far = 0;
     for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
@@ -89,9 +89,9 @@ TEST(Teeth, IvoryNotGrey) {
   cam.nearPlane = 0.01f;
   r->set_camera(cam);
   r->set_debug_view(DebugView::MaterialId);
-  const Frame ids = r->draw(fear);
+  const Image ids = r->draw(fear);
   r->set_debug_view(DebugView::Shaded);
-  const Frame shaded = r->draw(fear);
+  const Image shaded = r->draw(fear);
   const auto teeth = test::mask_of(ids, MaterialKind::Teeth);
   const auto tongue = test::mask_of(ids, MaterialKind::GumsTongue);
   ASSERT_GT(test::count(teeth), 200u);
@@ -124,20 +124,20 @@ TEST(KeyShadow, PenumbraOnTheNeckWidensWithDistance) {
   r->set_debug_view(DebugView::MaterialId);
   const auto skin = test::mask_of(r->draw(s), MaterialKind::Skin);
   r->set_debug_view(DebugView::Shaded);
-  const Frame soft = r->draw(s);
+  const Image soft = r->draw(s);
   LightRig point;
   point.keySpread = -1.0f;
   r->set_light(point);
-  const Frame hard = r->draw(s);
+  const Image hard = r->draw(s);
   r->set_light({});
-  auto luma = [](const Frame& f, int x, int y) {
+  auto luma = [](const Image& f, int x, int y) {
     const std::uint8_t* p = f.rgba.data() + (std::size_t(y) * f.width + x) * 4;
     return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
   };
   // Mean over the rows of a band across the neck of the steepest rise over 8 pixels, away
   // from the silhouette (its rim light) by 10 pixels.
   constexpr int kStep = 8, kMargin = 10;
-  auto steepest = [&](const Frame& f) {
+  auto steepest = [&](const Image& f) {
     double sum = 0.0;
     int rows = 0;
     for (int y = kH * 3 / 10; y < kH * 6 / 10; ++y, ++rows) {

@@ -32,7 +32,7 @@ inline std::shared_ptr<const Character> shared_character() {
                << (character).name << ")"
 
 // A mask of the pixels whose MaterialId colour is `kind`.
-inline std::vector<bool> mask_of(const Frame& ids, MaterialKind kind) {
+inline std::vector<bool> mask_of(const Image& ids, MaterialKind kind) {
   const auto want = material_id_colour(kind);
   std::vector<bool> mask(static_cast<std::size_t>(ids.width) * ids.height);
   for (std::size_t i = 0; i < mask.size(); ++i) {
@@ -54,7 +54,7 @@ struct Rgb {
   std::size_t n = 0;
 };
 
-inline Rgb mean_over(const Frame& f, const std::vector<bool>& mask) {
+inline Rgb mean_over(const Image& f, const std::vector<bool>& mask) {
   Rgb m;
   for (std::size_t i = 0; i < mask.size(); ++i) {
     if (!mask[i]) continue;
@@ -72,7 +72,7 @@ inline Rgb mean_over(const Frame& f, const std::vector<bool>& mask) {
 }
 
 // Mean absolute RGB difference of two frames over a box (pixels, clamped to the frame).
-inline double mean_diff_box(const Frame& a, const Frame& b, int x0, int y0, int x1, int y1) {
+inline double mean_diff_box(const Image& a, const Image& b, int x0, int y0, int x1, int y1) {
   x0 = std::max(x0, 0);
   y0 = std::max(y0, 0);
   x1 = std::min(x1, a.width);

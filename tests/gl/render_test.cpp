@@ -32,9 +32,9 @@ class GlRender : public ::testing::Test {
     renderer_->set_debug_view(DebugView::Shaded);
     renderer_->set_skin(SkinDesc{});
   }
-  Frame draw(const FaceState& s, DebugView view = DebugView::Shaded) {
+  Image draw(const FaceState& s, DebugView view = DebugView::Shaded) {
     renderer_->set_debug_view(view);
-    Frame f = renderer_->draw(s);
+    Image f = renderer_->draw(s);
     renderer_->set_debug_view(DebugView::Shaded);
     return f;
   }
@@ -54,8 +54,8 @@ std::shared_ptr<const Character> GlRender::character_;
 std::unique_ptr<Renderer> GlRender::renderer_;
 
 TEST_F(GlRender, FrameHasRequestedSizeAndSequence) {
-  const Frame a = draw(test::neutral_state(*character_));
-  const Frame b = draw(test::neutral_state(*character_));
+  const Image a = draw(test::neutral_state(*character_));
+  const Image b = draw(test::neutral_state(*character_));
   EXPECT_EQ(a.width, kW);
   EXPECT_EQ(a.height, kH);
   EXPECT_EQ(a.rgba.size(), std::size_t(kW) * kH * 4);
@@ -68,7 +68,7 @@ TEST_F(GlRender, FrameHasRequestedSizeAndSequence) {
 
 TEST_F(GlRender, FaceIsUprightAndCentred) {
   // Top row first: the skin's first rows lie in the upper half, the eyes above the mouth.
-  const Frame ids = draw(test::neutral_state(*character_), DebugView::MaterialId);
+  const Image ids = draw(test::neutral_state(*character_), DebugView::MaterialId);
   const auto skin = mask_of(ids, MaterialKind::Skin);
   ASSERT_GT(count(skin), std::size_t(kW * kH / 8));
   const auto sclera = mask_of(ids, MaterialKind::Sclera);
@@ -88,7 +88,7 @@ TEST_F(GlRender, Au12ChangesTheMouthCornersNotTheForehead) {
   const Character& c = *character_;
   FaceState neutral = test::neutral_state(c), smile = neutral;
   smile.actionUnits.set(12, Side::Both, 1.0f);
-  const Frame a = draw(neutral), b = draw(smile);
+  const Image a = draw(neutral), b = draw(smile);
   const glm::vec3 mid = 0.5f * (c.leftEye.centre + c.rightEye.centre);
   const float iod = glm::length(c.leftEye.centre - c.rightEye.centre);
   const Camera cam = renderer_->camera();
@@ -128,7 +128,7 @@ TEST_F(GlRender, PupilChangesTheDarkAreaInsideTheIrisByTheDiameterRatio) {
   ASSERT_GT(count(iris), 2000u);
   auto dark_pixels = [&](float pupil) {
     s.effectors.pupil = pupil;
-    const Frame f = draw(s);
+    const Image f = draw(s);
     std::size_t n = 0;
     for (std::size_t i = 0; i < iris.size(); ++i) {
       const std::uint8_t* p = f.rgba.data() + i * 4;
@@ -186,9 +186,9 @@ TEST_F(GlRender, SweatMakesTheSkinShinier) {
   wet.sweatTear.rg.assign(64 * 64 * 2, 0);
   for (std::size_t i = 0; i < 64 * 64; ++i) wet.sweatTear.rg[i * 2 + 1] = 255;  // sweat
   wet.sweatTear.revision = 1;
-  const Frame a = draw(dry), b = draw(wet);
+  const Image a = draw(dry), b = draw(wet);
   EXPECT_GT(test::mean_diff_box(a, b, 0, 0, kW, kH), 0.5);
-  const Frame c = draw(dry);
+  const Image c = draw(dry);
   EXPECT_EQ(a.rgba, c.rgba) << "dry again after the texture goes away";
 }
 
@@ -196,7 +196,7 @@ TEST_F(GlRender, ResizeAndLimits) {
   EXPECT_FALSE(renderer_->resize(0, 10));
   EXPECT_FALSE(renderer_->resize(kMaxFrameWidth + 1, 10));
   ASSERT_TRUE(renderer_->resize(200, 100));
-  const Frame f = draw(test::neutral_state(*character_));
+  const Image f = draw(test::neutral_state(*character_));
   EXPECT_EQ(f.width, 200);
   EXPECT_EQ(f.height, 100);
   EXPECT_EQ(f.rgba.size(), 200u * 100u * 4u);
@@ -209,7 +209,7 @@ TEST_F(GlRender, OutOfRangeStateIsClampedNotACrash) {
   s.effectors.scleraRedness = std::nanf("");
   s.sweatTear.width = 10;  // inconsistent with the empty buffer: ignored
   s.actionUnits.set(12, Side::Left, 5.0f);
-  const Frame f = draw(s);
+  const Image f = draw(s);
   EXPECT_EQ(f.width, kW);
   // The same picture as the state clamped by hand: each value to its range's end, NaN to
   // neutral, the inconsistent sweat buffer dropped.

@@ -147,19 +147,19 @@ TEST(FrameSkipping, SamePoseSameFrameAndStagesSkipped) {
   b.actionUnits.set(12, Side::Both, 1.0f);
   b.actionUnits.set(26, Side::Both, 0.6f);
   b.head.yaw = 0.3f;
-  const Frame first = made.renderer->draw(a);
+  const Image first = made.renderer->draw(a);
   const FrameTimings t1 = made.renderer->last_timings();
   EXPECT_GT(t1.total, 0.0);
-  const Frame again = made.renderer->draw(a);
+  const Image again = made.renderer->draw(a);
   const FrameTimings t2 = made.renderer->last_timings();
   EXPECT_TRUE(t2.rigSkipped);
   EXPECT_TRUE(t2.shadowReused);
   EXPECT_EQ(first.rgba, again.rgba);
-  const Frame other = made.renderer->draw(b);
+  const Image other = made.renderer->draw(b);
   EXPECT_FALSE(made.renderer->last_timings().rigSkipped);
   EXPECT_FALSE(made.renderer->last_timings().shadowReused);
   EXPECT_NE(first.rgba, other.rgba);
-  const Frame back = made.renderer->draw(a);
+  const Image back = made.renderer->draw(a);
   EXPECT_EQ(first.rgba, back.rgba);
 }
 

@@ -65,7 +65,7 @@ TEST(GlWindow, WindowAndOffscreenRendersAgree) {
   FaceState s = test::neutral_state(*character);
   s.actionUnits.set(12, Side::Both, 0.6f);
   s.effectors.skinTone = 0.8f;
-  const Frame fw = window.renderer->draw(s);
+  const Image fw = window.renderer->draw(s);
   EXPECT_FALSE(window.renderer->poll_close());
   window.renderer.reset();
   if (oldDisplay.empty()) unsetenv("DISPLAY");
@@ -74,7 +74,7 @@ TEST(GlWindow, WindowAndOffscreenRendersAgree) {
   desc.backend = Backend::Offscreen;
   auto offscreen = create_renderer(desc, character);
   ASSERT_NE(offscreen.renderer, nullptr) << offscreen.error;
-  const Frame fo = offscreen.renderer->draw(s);
+  const Image fo = offscreen.renderer->draw(s);
   ASSERT_EQ(fw.rgba.size(), fo.rgba.size());
   const double diff = test::mean_diff_box(fw, fo, 0, 0, fw.width, fw.height);
   EXPECT_LT(diff, 0.5) << "same draw path, same image";
@@ -103,11 +103,11 @@ TEST(GlFallback, BuiltinHeadRendersWithNoAssets) {
   ASSERT_NE(made.renderer, nullptr) << made.error;
   FaceState s = test::neutral_state(*character);
   made.renderer->set_debug_view(DebugView::MaterialId);
-  const Frame ids = made.renderer->draw(s);
+  const Image ids = made.renderer->draw(s);
   EXPECT_GT(count(mask_of(ids, MaterialKind::Skin)), std::size_t(240 * 180 / 10));
   EXPECT_GT(count(mask_of(ids, MaterialKind::Iris)), 4u);
   made.renderer->set_debug_view(DebugView::Shaded);
-  const Frame shaded = made.renderer->draw(s);
+  const Image shaded = made.renderer->draw(s);
   // Lit skin is brighter than the backdrop and reddish, not grey.
   const test::Rgb m = test::mean_over(shaded, mask_of(ids, MaterialKind::Skin));
   EXPECT_GT(m.r, 90.0);
@@ -124,7 +124,7 @@ TEST(NullBackend, FramesOfTheRightSizeWithDocumentedContent) {
   FaceState s = test::neutral_state(*test::shared_character());
   s.effectors.skinTone = 1.0f;
   s.effectors.pupil = 0.0f;
-  const Frame f = made.renderer->draw(s);
+  const Image f = made.renderer->draw(s);
   ASSERT_EQ(f.rgba.size(), 8u * 5u * 4u);
   EXPECT_EQ(f.sequence, 1u);
   EXPECT_EQ(f.rgba[0], 255);  // R = skinTone

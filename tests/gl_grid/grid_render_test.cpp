@@ -108,7 +108,7 @@ TEST_F(GridRender, RendersEveryItemWithSidecarRecordAndManifest) {
     EXPECT_NEAR(j["time"].get<double>(), 2.0, 1e-9);
     EXPECT_NEAR(j["skin"]["melanin"].get<double>(), 0.8, 1e-6);
     const bool happy = items[i].emotion == "happiness";
-    const bool consistent = items[i].autonomic.kind == Autonomic::Kind::Consistent;
+    const bool consistent = items[i].autonomic.mode == AnsMode::Consistent;
     // Happiness consistent and fear inconsistent are parasympathetic; the others sympathetic.
     EXPECT_NEAR(j["autonomic"]["parasympathetic"].get<double>(), happy == consistent ? 100.0 : 0.0, 1e-3);
   }

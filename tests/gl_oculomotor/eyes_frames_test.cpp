@@ -69,7 +69,7 @@ class EyesInFrames : public ::testing::Test {
     FaceState s = test::neutral_state(*character_);
     for (int i = 0; i <= 60; ++i) eyes.step(i / 60.0, targets, s);
     renderer_->set_debug_view(DebugView::MaterialId);
-    const Frame f = renderer_->draw(s);
+    const Image f = renderer_->draw(s);
     renderer_->set_debug_view(DebugView::Shaded);
     return centroid(test::mask_of(f, MaterialKind::Iris), f.width);
   }

@@ -45,9 +45,9 @@ class AutonomicFrames : public ::testing::Test {
     iod_ = glm::length(c.leftEye.centre - c.rightEye.centre);
   }
 
-  Frame draw(const FaceState& s, DebugView view = DebugView::Shaded) {
+  Image draw(const FaceState& s, DebugView view = DebugView::Shaded) {
     renderer_->set_debug_view(view);
-    Frame f = renderer_->draw(s);
+    Image f = renderer_->draw(s);
     renderer_->set_debug_view(DebugView::Shaded);
     return f;
   }
@@ -120,7 +120,7 @@ TEST_F(AutonomicFrames, SkinRednessOrdersParasympatheticNeutralSympatheticFromSy
     st.effectors = synergy(s, p);
     st.sympathetic = s;
     st.parasympathetic = p;
-    const Frame f = draw(st);
+    const Image f = draw(st);
     frames::dump(f, std::string("synergy_") + name);
     return frames::redness(f, skin);
   };
@@ -176,7 +176,7 @@ TEST_F(AutonomicFrames, SweatFromPhysiologyRaisesHighlightEnergyOnTheForehead) {
                                            face_point(0.55f, 0.55f));
   const Mask region = frames::within(skin, forehead, kW);
   ASSERT_GT(frames::count(region), 2000u);
-  const Frame a = draw(plain), b = draw(wet);
+  const Image a = draw(plain), b = draw(wet);
   frames::dump(a, "forehead_dry");
   frames::dump(b, "forehead_wet");
   const double dryEnergy = frames::highlight_energy(a, region);
@@ -202,7 +202,7 @@ void AutonomicFrames::expect_tears_below_inner_corners(const FaceState& wet, con
   ASSERT_FALSE(wet.sweatTear.rg.empty());
   const FaceState plain = dry(wet);
   const Mask skin = frames::mask_of(draw(plain, DebugView::MaterialId), MaterialKind::Skin);
-  const Frame a = draw(plain), b = draw(wet);
+  const Image a = draw(plain), b = draw(wet);
   frames::dump(a, tag + "_dry");
   frames::dump(b, tag + "_wet");
   const Character& c = *character_;
@@ -339,7 +339,7 @@ TEST(Figure6Bml, HoldsExactlyTheFigureActionUnitsAndSettledTones) {
       EXPECT_NEAR(s.actionUnits.get(au, Side::Left), amount, 1e-4) << "AU" << au;
       EXPECT_NEAR(s.actionUnits.get(au, Side::Right), amount, 1e-4) << "AU" << au;
     }
-    for (int au = 1; au < kMaxActionUnit; ++au)
+    for (int au = 1; au <= kMaxActionUnit; ++au)
       if (!expected.count(au)) {
         EXPECT_EQ(s.actionUnits.left[static_cast<std::size_t>(au)], 0.0f) << "AU" << au;
         EXPECT_EQ(s.actionUnits.right[static_cast<std::size_t>(au)], 0.0f) << "AU" << au;
@@ -394,14 +394,14 @@ TEST_F(AutonomicFrames, Figure6ConditionsDifferInSkinRednessAndPupilArea) {
     s.sweatTear.revision = ++revision_;
     renderer_->set_view(CameraView::Front);
     const Mask skin = frames::mask_of(draw(s, DebugView::MaterialId), MaterialKind::Skin);
-    const Frame f = draw(s);
+    const Image f = draw(s);
     frames::dump(f, std::string("figure6_") + std::to_string(i));
     m[i].redness = frames::redness(f, skin);
     const Character& c = *character_;
     close_up(c.leftEye.centre + glm::vec3(0.0f, 0.0f, c.leftEye.radius), 9.0f);
     const Mask iris = frames::mask_of(draw(s, DebugView::MaterialId), MaterialKind::Iris);
     ASSERT_GT(frames::count(iris), 500u);
-    const Frame eye = draw(s);
+    const Image eye = draw(s);
     frames::dump(eye, std::string("figure6_eye_") + std::to_string(i));
     m[i].pupil = static_cast<double>(frames::dark_pixels(eye, iris));
   }

@@ -42,7 +42,7 @@ inline std::shared_ptr<const Character> shared_character() {
 using Mask = std::vector<bool>;
 
 // Pixels whose MaterialId colour is `kind`.
-inline Mask mask_of(const Frame& ids, MaterialKind kind) {
+inline Mask mask_of(const Image& ids, MaterialKind kind) {
   const auto want = material_id_colour(kind);
   Mask mask(static_cast<std::size_t>(ids.width) * static_cast<std::size_t>(ids.height));
   for (std::size_t i = 0; i < mask.size(); ++i) {
@@ -101,7 +101,7 @@ inline double linear(std::uint8_t v) {
 
 // Mean redness R / ((G + B) / 2) of the masked pixels, in linear light (a flush raises red
 // against green and blue; a pallor lowers it).
-inline double redness(const Frame& f, const Mask& mask) {
+inline double redness(const Image& f, const Mask& mask) {
   double r = 0.0, gb = 0.0;
   for (std::size_t i = 0; i < mask.size(); ++i) {
     if (!mask[i]) continue;
@@ -112,7 +112,7 @@ inline double redness(const Frame& f, const Mask& mask) {
 }
 
 // Relative luminance (linear, Rec. 709) of every pixel.
-inline std::vector<double> luminance(const Frame& f) {
+inline std::vector<double> luminance(const Image& f) {
   std::vector<double> y(static_cast<std::size_t>(f.width) * static_cast<std::size_t>(f.height));
   for (std::size_t i = 0; i < y.size(); ++i)
     y[i] = 0.2126 * linear(f.rgba[i * 4]) + 0.7152 * linear(f.rgba[i * 4 + 1]) +
@@ -123,7 +123,7 @@ inline std::vector<double> luminance(const Frame& f) {
 // High-frequency energy: the mean squared 4-neighbour Laplacian of the luminance over the
 // masked pixels whose neighbours are all masked. Specular highlights and the normal
 // perturbation of droplets put energy there; smooth diffuse shading does not.
-inline double highlight_energy(const Frame& f, const Mask& mask) {
+inline double highlight_energy(const Image& f, const Mask& mask) {
   const std::vector<double> y = luminance(f);
   const auto w = static_cast<std::size_t>(f.width);
   double sum = 0.0;
@@ -140,7 +140,7 @@ inline double highlight_energy(const Frame& f, const Mask& mask) {
 }
 
 // Mean absolute difference of two frames over the masked pixels, 0..255 per channel.
-inline double mean_abs_diff(const Frame& a, const Frame& b, const Mask& mask) {
+inline double mean_abs_diff(const Image& a, const Image& b, const Mask& mask) {
   double sum = 0.0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < mask.size(); ++i) {
@@ -154,7 +154,7 @@ inline double mean_abs_diff(const Frame& a, const Frame& b, const Mask& mask) {
 
 // Rows of the frame in which some masked pixel differs between a and b by more than
 // `threshold` levels in a channel: the vertical extent of a change such as a tear's path.
-inline int changed_rows(const Frame& a, const Frame& b, const Mask& mask, int threshold = 4) {
+inline int changed_rows(const Image& a, const Image& b, const Mask& mask, int threshold = 4) {
   int rows = 0;
   for (int y = 0; y < a.height; ++y) {
     bool changed = false;
@@ -172,7 +172,7 @@ inline int changed_rows(const Frame& a, const Frame& b, const Mask& mask, int th
 
 // Pixels of `mask` darker than `threshold` (sum of the three sRGB bytes / 3): the pupil
 // inside the iris.
-inline std::size_t dark_pixels(const Frame& f, const Mask& mask, int threshold = 22) {
+inline std::size_t dark_pixels(const Image& f, const Mask& mask, int threshold = 22) {
   std::size_t n = 0;
   for (std::size_t i = 0; i < mask.size(); ++i) {
     const std::uint8_t* p = f.rgba.data() + i * 4;
@@ -189,7 +189,7 @@ inline void report(const std::string& what, double value) {
 
 // With VAGUS_TEST_DUMP set to a directory, writes the frame there (to look at what a test
 // measured); otherwise does nothing.
-inline void dump(const Frame& f, const std::string& name) {
+inline void dump(const Image& f, const std::string& name) {
   const char* dir = std::getenv("VAGUS_TEST_DUMP");
   if (!dir || !*dir) return;
   std::error_code ec;

@@ -8,6 +8,8 @@
 #include <set>
 #include <string>
 
+#include <pugixml.hpp>
+
 #include "grid.h"
 #include "temp_dir.h"
 #include "vagus/bml/ast.h"
@@ -45,7 +47,7 @@ TEST(GridParse, DefaultsOfAMinimalGrid) {
   const Grid g = parse_ok(header(""));
   EXPECT_EQ(g.emotions, std::vector<std::string>{"neutral"});
   ASSERT_EQ(g.autonomic.size(), 1u);
-  EXPECT_EQ(g.autonomic[0].kind, Autonomic::Kind::Consistent);
+  EXPECT_EQ(g.autonomic[0].mode, AnsMode::Consistent);
   ASSERT_EQ(g.identities.size(), 1u);
   EXPECT_EQ(g.identities[0].kind, Identity::Kind::Mean);
   ASSERT_EQ(g.views.size(), 1u);
@@ -88,11 +90,11 @@ TEST(GridExpand, Figure6IsHappinessAndFearConsistentAndInconsistent) {
   const auto items = expand(*r.grid);
   ASSERT_EQ(items.size(), 4u);
   EXPECT_EQ(items[0].emotion, "happiness");
-  EXPECT_EQ(items[0].autonomic.kind, Autonomic::Kind::Consistent);
+  EXPECT_EQ(items[0].autonomic.mode, AnsMode::Consistent);
   EXPECT_EQ(items[1].emotion, "happiness");
-  EXPECT_EQ(items[1].autonomic.kind, Autonomic::Kind::Inconsistent);
+  EXPECT_EQ(items[1].autonomic.mode, AnsMode::Inconsistent);
   EXPECT_EQ(items[2].emotion, "fear");
-  EXPECT_EQ(items[3].autonomic.kind, Autonomic::Kind::Inconsistent);
+  EXPECT_EQ(items[3].autonomic.mode, AnsMode::Inconsistent);
   // The manifest states the tones of each condition: Figure 6's values.
   const std::size_t s = std::find(manifest_columns().begin(), manifest_columns().end(), "sympathetic") -
                         manifest_columns().begin();
@@ -132,7 +134,7 @@ TEST(GridExpand, NeutralCollapsesIntensitiesAndBundleTones) {
   const auto items = expand(g);
   // neutral: one face without tones and one with explicit tones; sadness: 2 x 4.
   ASSERT_EQ(items.size(), 2u + 8u);
-  EXPECT_EQ(items[0].autonomic.kind, Autonomic::Kind::None);
+  EXPECT_EQ(items[0].autonomic.mode, AnsMode::None);
   EXPECT_EQ(items[1].autonomic.name, "aroused");
   EXPECT_EQ(items[0].intensity, 0.0f);
 }
@@ -233,11 +235,15 @@ TEST(GridBml, ItemsAskForTheirEmotionTonesAndLight) {
     EXPECT_NEAR(s.actionUnits.get(12), happy ? 0.5f : 0.0f, 1e-4f) << it.id;
     EXPECT_NEAR(s.actionUnits.get(6), happy ? 0.5f : 0.0f, 1e-4f) << it.id;
     float S = 0, P = 0;
-    switch (it.autonomic.kind) {
-      case Autonomic::Kind::Consistent: P = happy ? 50 : 0; break;
-      case Autonomic::Kind::Inconsistent: S = happy ? 50 : 0; break;
-      case Autonomic::Kind::None: break;
-      case Autonomic::Kind::Explicit: S = 30; P = 70; break;
+    if (!it.autonomic.mode) {  // explicit tones
+      S = 30;
+      P = 70;
+    } else {
+      switch (*it.autonomic.mode) {
+        case AnsMode::Consistent: P = happy ? 50 : 0; break;
+        case AnsMode::Inconsistent: S = happy ? 50 : 0; break;
+        case AnsMode::None: break;
+      }
     }
     EXPECT_NEAR(s.sympathetic, S, 1e-3f) << it.id;
     EXPECT_NEAR(s.parasympathetic, P, 1e-3f) << it.id;
@@ -436,6 +442,22 @@ TEST_F(ManifestMerge, CompleteItemsNeedTheirRecordAndEveryFile) {
   put(f.record, record.substr(0, record.size() / 2));  // a torn record
   EXPECT_FALSE(item_complete(dir, grid, it, r));
   EXPECT_FALSE(item_complete(dir, grid, items[1], r));
+}
+
+TEST(GridBml, GazeTargetTextIsEscapedNotRefused) {
+  // Markup characters in a user's target name are escaped into the generated BML: the gaze
+  // asks for exactly that name, and the document still parses.
+  const std::string name = "lab \"A\" <&> 'B'";
+  const Grid g = parse_ok(header(R"("performance": {"gaze": "lab \"A\" <&> 'B'"})"));
+  ASSERT_EQ(g.gaze, name);
+  const auto items = expand(g);
+  ASSERT_FALSE(items.empty());
+  const std::string xml = item_bml(g, items[0]);
+  pugi::xml_document doc;
+  ASSERT_TRUE(doc.load_string(xml.c_str())) << xml;
+  const auto gaze = doc.document_element().child("gazeShift");
+  ASSERT_TRUE(gaze) << xml;
+  EXPECT_EQ(std::string(gaze.attribute("target").value()), name);
 }
 
 }  // namespace

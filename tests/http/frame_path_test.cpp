@@ -1,5 +1,5 @@
 // The live frame's path without copies: the span encoders, the HttpFrame made on a renderer
-// Frame's own pixels, and one JPEG per frame shared by the streams and /frame.jpg.
+// Image's own pixels, and one JPEG per frame shared by the streams and /frame.jpg.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -14,8 +14,8 @@ namespace {
 
 using namespace vagus::http::test;
 
-vagus::Frame renderer_frame(int w, int h, std::uint64_t seq) {
-  vagus::Frame f;
+vagus::Image renderer_frame(int w, int h, std::uint64_t seq) {
+  vagus::Image f;
   f.width = w;
   f.height = h;
   f.sequence = seq;
@@ -27,8 +27,8 @@ vagus::Frame renderer_frame(int w, int h, std::uint64_t seq) {
 
 TEST(FrameCodec, SpanEncodersGiveTheFrameEncodersBytes) {
   // The HTTP side encodes from a shared buffer through the span overloads; a pixel range
-  // inside a larger buffer must encode exactly like the Frame that holds those pixels.
-  const vagus::Frame f = renderer_frame(37, 21, 1);  // odd sizes: 4:2:0 edges, row strides
+  // inside a larger buffer must encode exactly like the Image that holds those pixels.
+  const vagus::Image f = renderer_frame(37, 21, 1);  // odd sizes: 4:2:0 edges, row strides
   std::vector<std::uint8_t> padded(f.rgba.size() + 64, 0xAB);
   std::copy(f.rgba.begin(), f.rgba.end(), padded.begin() + 32);
   const std::span<const std::uint8_t> inside(padded.data() + 32, f.rgba.size());
@@ -59,9 +59,9 @@ TEST(FrameCodec, InconsistentOrOversizedFramesAreRefusedWithAReason) {
 }
 
 TEST(LiveFrame, ShareFrameUsesTheFramesOwnPixelsAndKeepsItAlive) {
-  auto frame = std::make_shared<const vagus::Frame>(renderer_frame(8, 4, 9));
+  auto frame = std::make_shared<const vagus::Image>(renderer_frame(8, 4, 9));
   const std::uint8_t* pixels = frame->rgba.data();
-  std::weak_ptr<const vagus::Frame> watch = frame;
+  std::weak_ptr<const vagus::Image> watch = frame;
   auto shared = share_frame(frame, 1.25);
   ASSERT_TRUE(shared);
   EXPECT_EQ(shared->rgba->data(), pixels);  // no copy
@@ -71,7 +71,7 @@ TEST(LiveFrame, ShareFrameUsesTheFramesOwnPixelsAndKeepsItAlive) {
   EXPECT_EQ(shared->sequence, 9u);
   EXPECT_EQ(shared->time, 1.25);
   frame.reset();
-  EXPECT_FALSE(watch.expired());  // the HttpFrame holds the renderer's Frame
+  EXPECT_FALSE(watch.expired());  // the HttpFrame holds the renderer's Image
   shared.reset();
   EXPECT_TRUE(watch.expired());
   EXPECT_EQ(share_frame(nullptr, 0.0), nullptr);
@@ -80,7 +80,7 @@ TEST(LiveFrame, ShareFrameUsesTheFramesOwnPixelsAndKeepsItAlive) {
 TEST(LiveFrame, LatestFrameSwapsPointersOnly) {
   LatestFrame latest;
   EXPECT_EQ(latest.get(), nullptr);
-  auto a = share_frame(std::make_shared<const vagus::Frame>(renderer_frame(2, 2, 1)), 0.0);
+  auto a = share_frame(std::make_shared<const vagus::Image>(renderer_frame(2, 2, 1)), 0.0);
   latest.set(a);
   EXPECT_EQ(latest.get(), a);
   EXPECT_EQ(latest.get()->rgba, a->rgba);
@@ -169,8 +169,8 @@ TEST_F(HttpServerTest, PublishedPixelsAreReleasedOnceSent) {
   c.write("GET /stream.raw?format=rgba HTTP/1.1\r\n\r\n");
   c.read_until("\r\n\r\n");
   ASSERT_TRUE(eventually([&] { return server_->stats().viewers.size() == 1; }));
-  auto frame = std::make_shared<const vagus::Frame>(renderer_frame(32, 16, 1));
-  std::weak_ptr<const vagus::Frame> watch = frame;
+  auto frame = std::make_shared<const vagus::Image>(renderer_frame(32, 16, 1));
+  std::weak_ptr<const vagus::Image> watch = frame;
   server_->publish(*share_frame(frame, 0.5));
   frame.reset();
   // The viewer's queue holds the renderer's buffer itself until it is written.

@@ -14,7 +14,7 @@
 #include "media_test_support.h"
 #include "temp_dir.h"
 #include "vagus/media/audio_out.h"
-#include "vagus/server/record_sink.h"
+#include "vagus/server/audio_out_sink.h"
 
 namespace vagus::media {
 namespace {
@@ -50,7 +50,7 @@ std::size_t count_of(const std::vector<std::int16_t>& pcm, std::int16_t value) {
 template <class Listed>
 void drive(AudioOut& out, double seconds, Listed listed) {
   const auto begin = Clock::now();
-  ASSERT_EQ(out.start(0.0), "");
+  ASSERT_TRUE(out.start(0.0).ok());
   for (;;) {
     const double t = std::chrono::duration<double>(Clock::now() - begin).count();
     if (t >= seconds) break;
@@ -119,13 +119,13 @@ TEST_F(AudioOutTest, NoPlayerIsAnErrorNotAFailure) {
   AudioOutOptions o = capture_to(dir_ / "never.raw");
   o.player = "vagus-no-such-player";
   AudioOut out(o);
-  EXPECT_NE(out.start(0.0).find("not found"), std::string::npos);
+  EXPECT_NE(out.start(0.0).message().find("not found"), std::string::npos);
   out.observe(0.1, {test::listed(test::constant_utterance(0.1, 5), 0.0)});
   EXPECT_FALSE(out.stats().running);
   out.stop();
 
   AudioOut off(AudioOutOptions{});  // enabled = false
-  EXPECT_NE(off.start(0.0), "");
+  EXPECT_FALSE(off.start(0.0).ok());
   off.stop();
 
   server::AudioOutSink sink(o);

@@ -46,8 +46,8 @@ struct Answers {
   }
 };
 
-vagus::Frame frame_of(std::uint8_t level) {
-  vagus::Frame f;
+vagus::Image frame_of(std::uint8_t level) {
+  vagus::Image f;
   f.width = kW;
   f.height = kH;
   f.rgba = test::solid_rgba(kW, kH, level);

@@ -52,7 +52,7 @@ class VideoWriterTest : public ::testing::Test {
 TEST_F(VideoWriterTest, FramesArePlacedByTheirTime) {
   VideoWriter w;
   const fs::path file = dir_ / "placed.mp4";
-  ASSERT_EQ(w.open(file, options(10.0)), "");
+  ASSERT_TRUE(w.open(file, options(10.0)).ok());
   // Slot k shows time k / 10. Gray levels name the frames.
   EXPECT_TRUE(add(w, 40, 0.0));    // slot 0
   EXPECT_TRUE(add(w, 80, 0.1));    // slot 1
@@ -91,7 +91,7 @@ TEST_F(VideoWriterTest, TheOriginShiftsEverySlotAndFirstFramesStandForTheStart) 
   VideoOptions o = options(10.0);
   o.timeOrigin = 5.0;
   const fs::path file = dir_ / "origin.mp4";
-  ASSERT_EQ(w.open(file, o), "");
+  ASSERT_TRUE(w.open(file, o).ok());
   EXPECT_TRUE(add(w, 30, 4.0));   // before the origin: dropped
   EXPECT_TRUE(add(w, 90, 5.3));   // first frame at slot 3: slots 0..2 show it too
   EXPECT_TRUE(add(w, 200, 5.4));
@@ -109,7 +109,7 @@ TEST_F(VideoWriterTest, TheOriginShiftsEverySlotAndFirstFramesStandForTheStart) 
 TEST_F(VideoWriterTest, AudioIsMuxedWithTheVideosDuration) {
   VideoWriter w;
   const fs::path file = dir_ / "talk.mp4";
-  ASSERT_EQ(w.open(file, options(25.0)), "");
+  ASSERT_TRUE(w.open(file, options(25.0)).ok());
   for (int k = 0; k < 50; ++k) ASSERT_TRUE(add(w, static_cast<std::uint8_t>(k * 4), k / 25.0));
   // 1.5 s of a 440 Hz tone for a 2 s video: padded with silence to 2 s.
   std::vector<std::int16_t> tone(static_cast<std::size_t>(1.5 * 22050));
@@ -144,20 +144,20 @@ TEST_F(VideoWriterTest, BadRequestsAreErrors) {
   VideoWriter w;
   VideoOptions odd = options();
   odd.width = 63;
-  EXPECT_NE(w.open(dir_ / "odd.mp4", odd), "");
+  EXPECT_FALSE(w.open(dir_ / "odd.mp4", odd).ok());
   VideoOptions slow = options();
   slow.fps = 0.0;
-  EXPECT_NE(w.open(dir_ / "slow.mp4", slow), "");
+  EXPECT_FALSE(w.open(dir_ / "slow.mp4", slow).ok());
   VideoOptions missing = options();
   missing.ffmpeg = "vagus-no-such-ffmpeg";
-  const std::string error = w.open(dir_ / "missing.mp4", missing);
+  const std::string error = w.open(dir_ / "missing.mp4", missing).message();
   EXPECT_NE(error.find("not found"), std::string::npos) << error;
   EXPECT_FALSE(w.is_open());
   EXPECT_FALSE(w.finish().ok);
-  const std::string noFolder = w.open(dir_ / "no" / "such" / "folder.mp4", options());
+  const std::string noFolder = w.open(dir_ / "no" / "such" / "folder.mp4", options()).message();
   EXPECT_NE(noFolder.find("does not exist"), std::string::npos) << noFolder;
 
-  ASSERT_EQ(w.open(dir_ / "sizes.mp4", options()), "");
+  ASSERT_TRUE(w.open(dir_ / "sizes.mp4", options()).ok());
   const auto small = test::solid_rgba(32, 32, 10);
   EXPECT_FALSE(w.add_frame(small.data(), small.size(), 0.0));
   EXPECT_FALSE(add(w, 10, 1e9));  // beyond kMaxVideoDuration
@@ -175,7 +175,7 @@ TEST_F(VideoWriterTest, AnEncoderThatDiesIsAnErrorNotASignal) {
   VideoWriter w;
   VideoOptions o = options();
   o.ffmpeg = "false";  // exits at once without reading
-  ASSERT_EQ(w.open(dir_ / "dead.mp4", o), "");
+  ASSERT_TRUE(w.open(dir_ / "dead.mp4", o).ok());
   bool failed = false;
   for (int k = 0; k < 200 && !failed; ++k) failed = !add(w, 50, k * 0.1);
   EXPECT_TRUE(failed);
@@ -201,7 +201,7 @@ TEST_F(VideoWriterTest, AHungEncoderIsStoppedAfterItsTimeout) {
     VideoOptions o = options();
     o.ffmpeg = script("deaf.sh", "exec sleep 60");  // never reads its input
     o.stallTimeout = 0.3;
-    ASSERT_EQ(w.open(dir_ / "deaf.mp4", o), "");
+    ASSERT_TRUE(w.open(dir_ / "deaf.mp4", o).ok());
     const auto t0 = Clock::now();
     bool failed = false;
     for (int k = 0; k < 200 && !failed; ++k) failed = !add(w, 50, k * 0.1);  // the pipe fills
@@ -218,7 +218,7 @@ TEST_F(VideoWriterTest, AHungEncoderIsStoppedAfterItsTimeout) {
     VideoOptions o = options();
     o.ffmpeg = script("stuck.sh", "cat >/dev/null\nexec sleep 60");  // reads, never exits
     o.finishTimeout = 0.5;
-    ASSERT_EQ(w.open(dir_ / "stuck.mp4", o), "");
+    ASSERT_TRUE(w.open(dir_ / "stuck.mp4", o).ok());
     for (int k = 0; k < 5; ++k) ASSERT_TRUE(add(w, 50, k * 0.1));
     const auto t0 = Clock::now();
     const VideoResult r = w.finish();
@@ -235,7 +235,7 @@ TEST_F(VideoWriterTest, AHungEncoderIsStoppedAfterItsTimeout) {
 TEST_F(VideoWriterTest, AnAbandonedWriterLeavesNothing) {
   {
     VideoWriter w;
-    ASSERT_EQ(w.open(dir_ / "gone.mp4", options()), "");
+    ASSERT_TRUE(w.open(dir_ / "gone.mp4", options()).ok());
     ASSERT_TRUE(add(w, 50, 0.0));
   }  // destroyed without finish()
   EXPECT_FALSE(fs::exists(dir_ / "gone.mp4"));

@@ -1,8 +1,11 @@
 // PNG/JPEG writing and the sidecar, without GL.
+#include <csetjmp>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <png.h>
 #include <unistd.h>
 
 #include "vagus/image_io.h"
@@ -17,8 +20,8 @@ fs::path temp_file(const std::string& name) {
   return fs::temp_directory_path() / ("vagus-render-output-" + std::to_string(getpid()) + "-" + name);
 }
 
-Frame gradient(int w, int h) {
-  Frame f;
+Image gradient(int w, int h) {
+  Image f;
   f.width = w;
   f.height = h;
   f.rgba.resize(std::size_t(w) * h * 4);
@@ -34,7 +37,7 @@ Frame gradient(int w, int h) {
 }
 
 TEST(Png, RoundTripIsLosslessAndTopRowFirst) {
-  const Frame f = gradient(37, 21);
+  const Image f = gradient(37, 21);
   const auto file = temp_file("a.png");
   std::string error;
   ASSERT_TRUE(write_png(file, f, &error)) << error;
@@ -47,8 +50,40 @@ TEST(Png, RoundTripIsLosslessAndTopRowFirst) {
   fs::remove(file);
 }
 
+// An Adam7-interlaced PNG, written here with libpng, reads back pixel for pixel (rows are read
+// one at a time, once per interlace pass).
+TEST(Png, InterlacedFilesReadBackExactly) {
+  const Image f = gradient(29, 17);
+  const auto file = temp_file("interlaced.png");
+  {
+    std::FILE* fp = std::fopen(file.c_str(), "wb");
+    ASSERT_NE(fp, nullptr);
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png_create_info_struct(png);
+    ASSERT_FALSE(setjmp(png_jmpbuf(png)));
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, f.width, f.height, 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_ADAM7,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    const int passes = png_set_interlace_handling(png);
+    for (int pass = 0; pass < passes; ++pass)
+      for (int y = 0; y < f.height; ++y)
+        png_write_row(png, f.rgba.data() + std::size_t(y) * f.width * 4);
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+    std::fclose(fp);
+  }
+  std::string error;
+  auto back = read_png(file, &error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(back->width, f.width);
+  EXPECT_EQ(back->height, f.height);
+  EXPECT_EQ(back->rgba, f.rgba);
+  fs::remove(file);
+}
+
 TEST(Png, LargestSizeIsWritten) {
-  Frame f;
+  Image f;
   f.width = kMaxFrameWidth;
   f.height = kMaxFrameHeight;
   f.rgba.assign(std::size_t(f.width) * f.height * 4, 128);
@@ -60,7 +95,7 @@ TEST(Png, LargestSizeIsWritten) {
 
 TEST(Png, RefusesBadFramesAndFiles) {
   std::string error;
-  Frame f;
+  Image f;
   EXPECT_FALSE(write_png(temp_file("bad.png"), f, &error));
   EXPECT_NE(error.find("outside"), std::string::npos);
   f.width = f.height = 4;
@@ -70,7 +105,7 @@ TEST(Png, RefusesBadFramesAndFiles) {
   f.width = kMaxFrameWidth + 1;
   f.height = 1;
   f.rgba.resize(std::size_t(f.width) * 4);
-  EXPECT_FALSE(valid_frame(f, &error));
+  EXPECT_FALSE(valid_image(f, &error));
   EXPECT_FALSE(write_png("/nonexistent-dir/x.png", gradient(2, 2), &error));
   EXPECT_FALSE(read_png("/nonexistent-dir/x.png", &error));
   const auto junk = temp_file("junk.png");
@@ -80,7 +115,7 @@ TEST(Png, RefusesBadFramesAndFiles) {
 }
 
 TEST(Jpeg, EncodesAndDecodesCloseToTheSource) {
-  const Frame f = gradient(64, 48);
+  const Image f = gradient(64, 48);
   std::string error;
   const auto bytes = encode_jpeg(f, 95, &error);
   ASSERT_GT(bytes.size(), 100u) << error;

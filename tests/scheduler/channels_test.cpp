@@ -142,7 +142,7 @@ TEST(Channels, EmotionsComeFromTheExpressionLibrary) {
     const auto& t = run.at(1.0);  // sustain
     const auto expected = library.evaluate(name, 0.6f, AnsMode::Consistent);
     ASSERT_TRUE(expected.has_value()) << name;
-    for (int au = 1; au < kMaxActionUnit; ++au) {
+    for (int au = 1; au <= kMaxActionUnit; ++au) {
       EXPECT_NEAR(t.actionUnits.left[au], expected->actionUnits.left[au], kEps) << name << " AU" << au;
       EXPECT_NEAR(t.actionUnits.right[au], expected->actionUnits.right[au], kEps) << name << " AU" << au;
     }
@@ -184,13 +184,13 @@ TEST(Channels, UnknownEmotionGivesTheLibraryReason) {
   bool found = false;
   for (const auto& ev : r.take_feedback())
     if (const auto* w = std::get_if<bml::Warning>(&ev.feedback))
-      if (w->type == bml::WarningType::CannotCreateBehavior && w->id == "b1:e") {
+      if (w->type == bml::WarningType::CannotCreateBehaviour && w->id == "b1:e") {
         found = true;
         EXPECT_NE(w->description.find("happiness"), std::string::npos) << w->description;
       }
   EXPECT_TRUE(found);
   r.step(1.0);
-  for (int au = 1; au < kMaxActionUnit; ++au) EXPECT_EQ(r.channel_targets().actionUnits.get(au), 0.0f);
+  for (int au = 1; au <= kMaxActionUnit; ++au) EXPECT_EQ(r.channel_targets().actionUnits.get(au), 0.0f);
 }
 
 TEST(Channels, FaceLexemeCanPlayABundle) {
@@ -296,7 +296,7 @@ TEST(Channels, HeadDirectionShiftPersists) {
 TEST(Channels, UnsupportedBehavioursLeaveTheFaceAlone) {
   Timeline run(R"(<vg:animation id="a" name="no_such_clip"/><gesture id="g" lexeme="BEAT"/>)");
   const auto& t = run.at(0.5);
-  for (int au = 1; au < kMaxActionUnit; ++au) EXPECT_EQ(t.actionUnits.get(au), 0.0f) << au;
+  for (int au = 1; au <= kMaxActionUnit; ++au) EXPECT_EQ(t.actionUnits.get(au), 0.0f) << au;
 }
 
 TEST(Determinism, SameInputSameStates) {

@@ -149,7 +149,7 @@ TEST(Feedback, UnsupportedBehaviourStillGetsEverySyncPoint) {
   r.perform(block_xml(R"(<gesture id="g" lexeme="BEAT"/>)", "b1"), 1, 0.0);
   r.step(2.0);
   auto fb = r.take_feedback();
-  EXPECT_EQ(count_warnings(fb, WarningType::BehaviorTypeNotSupported), 1);
+  EXPECT_EQ(count_warnings(fb, WarningType::BehaviourTypeNotSupported), 1);
   EXPECT_EQ(progress_ids(fb).size(), 2u + 7u);
 }
 
@@ -182,7 +182,7 @@ TEST(Limits, TooManyActiveBlocksRefusesTheBlock) {
   r.perform(block_xml(kFace, "b"), 1, 0.0);
   r.perform(block_xml(kFace, "c"), 1, 0.0);
   auto fb = r.take_feedback();
-  EXPECT_EQ(count_warnings(fb, WarningType::CannotCreateBehavior), 1);
+  EXPECT_EQ(count_warnings(fb, WarningType::CannotCreateBehaviour), 1);
   EXPECT_EQ(block_progress(fb, "c:start"), nullptr);
   EXPECT_EQ(r.active_blocks(), 2u);
   // REPLACE is always possible: it makes room.
@@ -195,7 +195,7 @@ TEST(Limits, DuplicateActiveBlockIdIsRefused) {
   r.perform(block_xml(kFace, "a"), 1, 0.0);
   r.perform(block_xml(kFace, "a"), 1, 0.1);
   auto fb = r.take_feedback();
-  EXPECT_EQ(count_warnings(fb, WarningType::CannotCreateBehavior), 1);
+  EXPECT_EQ(count_warnings(fb, WarningType::CannotCreateBehaviour), 1);
   int starts = 0;
   for (const auto& id : progress_ids(fb)) starts += id == "a:start";
   EXPECT_EQ(starts, 1);

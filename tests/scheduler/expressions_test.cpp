@@ -197,7 +197,7 @@ TEST(Animation, MissingClipIsCannotCreateWithTheReason) {
   EXPECT_NEAR(at(r, "a", "end"), 1.0, kTol);  // timed like a 1 s face behaviour
   bool reason = false;
   for (const auto& w : r.warnings)
-    reason = reason || (w.type == WarningType::CannotCreateBehavior && w.id == "bml1:a" &&
+    reason = reason || (w.type == WarningType::CannotCreateBehaviour && w.id == "bml1:a" &&
                         w.description.find("nod_smile") != std::string::npos);
   EXPECT_TRUE(reason);
 }
@@ -210,7 +210,7 @@ TEST(Animation, BadClipFileGivesItsError) {
   o.clipDirectories = {dir.string()};
   Realizer r(o);
   const auto events = perform(r, R"(<vg:animation id="a" name="broken"/>)");
-  const bml::Warning* w = warning_of(events, WarningType::CannotCreateBehavior, "b1:a");
+  const bml::Warning* w = warning_of(events, WarningType::CannotCreateBehaviour, "b1:a");
   ASSERT_NE(w, nullptr);
   EXPECT_NE(w->description.find("broken"), std::string::npos) << w->description;
   std::filesystem::remove_all(dir);
@@ -220,7 +220,7 @@ TEST(Animation, SamplingFillsTheChannels) {
   ClipDir clips;
   Realizer r(clips.options());
   const auto events = perform(r, R"(<vg:animation id="a" name="ramp" amount="0.5" start="1"/>)");
-  EXPECT_EQ(warning_of(events, WarningType::CannotCreateBehavior, "b1:a"), nullptr);
+  EXPECT_EQ(warning_of(events, WarningType::CannotCreateBehaviour, "b1:a"), nullptr);
   r.step(1.5);
   const ChannelTargets& t = r.channel_targets();
   EXPECT_NEAR(t.actionUnits.left[12], 0.25f, kEps);  // 0.5 along the ramp, amount 0.5

@@ -232,7 +232,7 @@ TEST(Timing, GestureTimedEvenWithoutBody) {
   auto r = schedule(R"(<gesture id="g" lexeme="BEAT"/>)");
   EXPECT_NEAR(at(r, "g", "stroke"), 0.75, kTol);
   EXPECT_NEAR(at(r, "g", "end"), 1.5, kTol);
-  EXPECT_TRUE(has_warning(r, WarningType::BehaviorTypeNotSupported, "bml1:g"));
+  EXPECT_TRUE(has_warning(r, WarningType::BehaviourTypeNotSupported, "bml1:g"));
   EXPECT_FALSE(find(r, "g")->supported);
 }
 
@@ -554,7 +554,7 @@ TEST(Targets, TargetDefinedInTheSameBlockIsKnown) {
 TEST(Targets, PartialGazeInfluenceWarns) {
   auto r = schedule(R"(<gaze id="g" target="camera" influence="WAIST"/>)");
   EXPECT_NE(find(r, "g"), nullptr);
-  EXPECT_TRUE(has_warning(r, WarningType::BehaviorTypeNotSupported, "bml1:g"));
+  EXPECT_TRUE(has_warning(r, WarningType::BehaviourTypeNotSupported, "bml1:g"));
 }
 
 TEST(Layout, SyllableEstimate) {

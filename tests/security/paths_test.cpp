@@ -174,7 +174,7 @@ struct InProcess {
     o.allowForeignStop = allowForeignStop;
     o.realizer.synthesizeSpeech = false;
     daemon = std::make_unique<vagus::server::Daemon>(o);
-    EXPECT_EQ(daemon->listen(), "");
+    EXPECT_TRUE(daemon->listen().ok());
     io = std::thread([this] { daemon->run(); });
   }
   ~InProcess() {

@@ -33,7 +33,7 @@ struct RunningDaemon {
     o.maxClipSeconds = maxClipSeconds;
     o.realizer.synthesizeSpeech = false;
     daemon = std::make_unique<vagus::server::Daemon>(o);
-    EXPECT_EQ(daemon->listen(), "");
+    EXPECT_TRUE(daemon->listen().ok());
     io = std::thread([this] { daemon->run(); });
   }
   ~RunningDaemon() {

@@ -163,7 +163,7 @@ TEST(DaemonOptions, TokenFileGivesTheFirstLine) {
 
 TEST(DaemonLibrary, NonLoopbackBindWithoutTokenDoesNotListen) {
   vagus::server::Daemon daemon({.bindAddress = "0.0.0.0", .bmlPort = 0});
-  EXPECT_NE(daemon.listen().find("protected mode"), std::string::npos);
+  EXPECT_NE(daemon.listen().message().find("protected mode"), std::string::npos);
 }
 
 TEST(DaemonOptions, BadValuesAreErrorsNotClamps) {
@@ -183,7 +183,7 @@ TEST(DaemonOptions, BadValuesAreErrorsNotClamps) {
 
 TEST(DaemonLibrary, BadBindAddressIsAnErrorValue) {
   vagus::server::Daemon daemon({.bindAddress = "not an address", .bmlPort = 0});
-  EXPECT_NE(daemon.listen(), "");
+  EXPECT_FALSE(daemon.listen().ok());
 }
 
 TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
@@ -193,7 +193,7 @@ TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
   o.tickRate = 10.0;
   o.handleSignals = false;
   vagus::server::Daemon daemon(o);
-  ASSERT_EQ(daemon.listen(), "");
+  ASSERT_TRUE(daemon.listen().ok());
   auto sink = std::make_shared<RecordingSink>();
   daemon.add_tick_sink(sink);
   int rc = -1;
@@ -226,7 +226,7 @@ TEST(DaemonLibrary, RealTimeClockStartsAtOrigin) {
   o.bmlPort = 0;
   o.handleSignals = false;
   vagus::server::Daemon daemon(o);
-  ASSERT_EQ(daemon.listen(), "");
+  ASSERT_TRUE(daemon.listen().ok());
   std::thread io([&] { daemon.run(); });
   {
     vagus::testing::Connection c(daemon.bml_port());
@@ -309,7 +309,7 @@ TEST(DaemonLibrary, SinkInstructionsAreAnsweredLaterAndKeepTheConnectionOpen) {
   o.virtualTime = true;
   o.handleSignals = false;
   vagus::server::Daemon daemon(o);
-  ASSERT_EQ(daemon.listen(), "");
+  ASSERT_TRUE(daemon.listen().ok());
   daemon.add_tick_sink(std::make_shared<InstructionSink>());
   std::thread io([&] { daemon.run(); });
   {

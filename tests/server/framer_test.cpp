@@ -8,31 +8,31 @@
 #include "vagus/server/framer.h"
 
 using vagus::server::BmlFramer;
-using vagus::server::Frame;
+using vagus::server::BmlMessage;
 
 namespace {
 
-using Kind = Frame::Kind;
+using Kind = BmlMessage::Kind;
 
-std::vector<Frame> feed_all(std::string_view stream, std::size_t chunk,
+std::vector<BmlMessage> feed_all(std::string_view stream, std::size_t chunk,
                             std::size_t maxBytes = vagus::server::kDefaultMaxDocumentBytes) {
   BmlFramer framer({.maxDocumentBytes = maxBytes});
-  std::vector<Frame> out;
+  std::vector<BmlMessage> out;
   for (std::size_t i = 0; i < stream.size(); i += chunk) framer.feed(stream.substr(i, chunk), out);
   framer.finish(out);
   return out;
 }
 
-std::vector<Frame> feed_split(std::string_view stream, std::size_t at) {
+std::vector<BmlMessage> feed_split(std::string_view stream, std::size_t at) {
   BmlFramer framer;
-  std::vector<Frame> out;
+  std::vector<BmlMessage> out;
   framer.feed(stream.substr(0, at), out);
   framer.feed(stream.substr(at), out);
   framer.finish(out);
   return out;
 }
 
-void expect_same(const std::vector<Frame>& a, const std::vector<Frame>& b,
+void expect_same(const std::vector<BmlMessage>& a, const std::vector<BmlMessage>& b,
                  const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -101,7 +101,7 @@ TEST(BmlFramer, RandomChunksMatchWholeFeed) {
   std::mt19937 rng(7);
   for (int trial = 0; trial < 200; ++trial) {
     BmlFramer framer;
-    std::vector<Frame> out;
+    std::vector<BmlMessage> out;
     for (std::size_t i = 0; i < stream.size();) {
       std::size_t n = 1 + rng() % 40;
       framer.feed(std::string_view(stream).substr(i, n), out);
@@ -175,7 +175,7 @@ TEST(BmlFramer, GarbageNeverWedgesIt) {
   const std::string alphabet(kAlphabet, sizeof kAlphabet - 1);
   for (int trial = 0; trial < 300; ++trial) {
     BmlFramer framer({.maxDocumentBytes = 512});
-    std::vector<Frame> out;
+    std::vector<BmlMessage> out;
     std::string junk;
     for (int i = 0; i < 2000; ++i) junk += alphabet[rng() % alphabet.size()];
     framer.feed(junk, out);
@@ -212,7 +212,7 @@ TEST(BmlFramer, OversizeDocumentResynchronisesAtTheNextBml) {
   std::string stream = big + "<bmlx/> <bml id=\"after\"><wait id=\"w\"/></bml>";
   for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{100}, std::string::npos}) {
     BmlFramer framer({.maxDocumentBytes = 1000});
-    std::vector<Frame> out;
+    std::vector<BmlMessage> out;
     std::size_t peak = 0;
     for (std::size_t i = 0; i < stream.size(); i += chunk) {
       framer.feed(std::string_view(stream).substr(i, chunk), out);
@@ -231,7 +231,7 @@ TEST(BmlFramer, OversizeDocumentResynchronisesAtTheNextBml) {
 
 TEST(BmlFramer, EndlessDocumentStaysBounded) {
   BmlFramer framer({.maxDocumentBytes = 4096});
-  std::vector<Frame> out;
+  std::vector<BmlMessage> out;
   framer.feed("<bml id=\"endless\"><speech id=\"s\"><text>", out);
   const std::string words(1000, 'a');
   for (int i = 0; i < 10000; ++i) {  // 10 MB, never closed
@@ -250,7 +250,7 @@ TEST(BmlFramer, EndlessDocumentStaysBounded) {
 
 TEST(BmlFramer, UnclosedQuoteIsCaughtByTheLimit) {
   BmlFramer framer({.maxDocumentBytes = 256});
-  std::vector<Frame> out;
+  std::vector<BmlMessage> out;
   framer.feed("<bml id=\"q\" note=\"never closed>", out);
   framer.feed(std::string(300, 'z'), out);
   framer.feed(" <bml id=\"r\"/>", out);
@@ -273,7 +273,7 @@ TEST(BmlFramer, HugeDocumentWithinLimitIsFramedWhole) {
 
 TEST(BmlFramer, FinishReportsAnUnfinishedDocument) {
   BmlFramer framer;
-  std::vector<Frame> out;
+  std::vector<BmlMessage> out;
   framer.feed("<bml id=\"cut\"><gaze id=\"g\" tar", out);
   EXPECT_TRUE(framer.in_document());
   EXPECT_EQ(framer.finish(out), std::string("<bml id=\"cut\"><gaze id=\"g\" tar").size());

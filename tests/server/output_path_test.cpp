@@ -29,8 +29,9 @@ void spit(const fs::path& file, const std::string& text) {
   std::ofstream(file, std::ios::binary) << text;
 }
 
-bool mentions(const std::string& text, const std::string& word) {
-  return text.find(word) != std::string::npos;
+// A refusal whose message names `word`.
+bool mentions(const vagus::Status& status, const std::string& word) {
+  return !status.ok() && status.message().find(word) != std::string::npos;
 }
 
 // Names in `folder` other than `keep`: a temporary left behind shows here.
@@ -42,11 +43,11 @@ std::size_t others(const fs::path& folder, const std::string& keep) {
 }
 
 TEST(OutputPath, RelativePathsInsideTheOutputDirPass) {
-  EXPECT_EQ(check_output_path("take.mp4"), "");
-  EXPECT_EQ(check_output_path("panel/recording.mp4"), "");
-  EXPECT_EQ(check_output_path("takes/2026/one.json"), "");
-  EXPECT_EQ(check_output_path("caf\xc3\xa9/still.png"), "");  // UTF-8 is fine
-  EXPECT_EQ(check_output_path(".hidden.png"), "");
+  EXPECT_TRUE(check_output_path("take.mp4").ok());
+  EXPECT_TRUE(check_output_path("panel/recording.mp4").ok());
+  EXPECT_TRUE(check_output_path("takes/2026/one.json").ok());
+  EXPECT_TRUE(check_output_path("caf\xc3\xa9/still.png").ok());  // UTF-8 is fine
+  EXPECT_TRUE(check_output_path(".hidden.png").ok());
 }
 
 TEST(OutputPath, EachBrokenRuleIsNamed) {
@@ -75,7 +76,7 @@ TEST(OutputPath, LengthAndDepthAreBounded) {
   EXPECT_TRUE(mentions(check_output_path(deep + "x.png"), "components"));
   std::string ok;
   for (std::size_t i = 0; i + 1 < kMaxOutputPathDepth; ++i) ok += "d/";
-  EXPECT_EQ(check_output_path(ok + "x.png"), "");
+  EXPECT_TRUE(check_output_path(ok + "x.png").ok());
   EXPECT_TRUE(mentions(check_output_path(std::string(kMaxOutputPathBytes + 1, 'a')), "longer"));
   EXPECT_TRUE(mentions(check_output_path(std::string(kMaxOutputNameBytes + 1, 'a')), "longer"));
 }
@@ -84,7 +85,7 @@ TEST(OutputPath, MissingFoldersAreCreatedInside) {
   const fs::path root = scratch("folders");
   OutputDir out(root / "out");
   ASSERT_EQ(out.error(), "");
-  ASSERT_EQ(out.write_file("a/b/c.json", "{}\n"), "");
+  ASSERT_TRUE(out.write_file("a/b/c.json", "{}\n").ok());
   EXPECT_EQ(file_text(root / "out/a/b/c.json"), "{}\n");
   EXPECT_EQ(others(root / "out/a/b", "c.json"), 0u) << "no temporary left behind";
   EXPECT_EQ(out.root(), fs::canonical(root / "out"));
@@ -106,8 +107,8 @@ TEST(OutputPath, SymlinkedFolderInsideTheOutputDirIsNotFollowed) {
   fs::create_directories(root / "elsewhere");
   OutputDir out(root / "out");
   fs::create_directory_symlink(root / "elsewhere", root / "out/link");
-  const std::string why = out.write_file("link/x.json", "x");
-  EXPECT_TRUE(mentions(why, "symlink")) << why;
+  const vagus::Status why = out.write_file("link/x.json", "x");
+  EXPECT_TRUE(mentions(why, "symlink")) << why.message();
   EXPECT_TRUE(fs::is_empty(root / "elsewhere"));
   // Nor deeper down, nor when the missing part would be created beyond the link.
   EXPECT_TRUE(mentions(out.write_file("link/new/x.json", "x"), "symlink"));
@@ -120,7 +121,7 @@ TEST(OutputPath, PlantedPartSymlinkRedirectsNothing) {
   OutputDir out(root / "out");
   for (const char* planted : {"x.json.part", "x.json.part.0000000000000000", "x.json.tmp"})
     fs::create_symlink(root / "victim", root / "out" / planted);
-  ASSERT_EQ(out.write_file("x.json", "new"), "");
+  ASSERT_TRUE(out.write_file("x.json", "new").ok());
   EXPECT_EQ(file_text(root / "victim"), "precious");
   EXPECT_EQ(file_text(root / "out/x.json"), "new");
   EXPECT_TRUE(fs::is_symlink(root / "out/x.json.part")) << "the planted link is left alone";
@@ -132,8 +133,8 @@ TEST(OutputPath, SymlinkDestinationIsRefused) {
   spit(root / "victim", "precious");
   OutputDir out(root / "out");
   fs::create_symlink(root / "victim", root / "out/d.png");
-  const std::string why = out.write_file("d.png", "new");
-  EXPECT_TRUE(mentions(why, "symlink")) << why;
+  const vagus::Status why = out.write_file("d.png", "new");
+  EXPECT_TRUE(mentions(why, "symlink")) << why.message();
   EXPECT_EQ(file_text(root / "victim"), "precious");
   EXPECT_TRUE(fs::is_symlink(root / "out/d.png"));
   EXPECT_EQ(others(root / "out", "d.png"), 0u);
@@ -147,8 +148,8 @@ TEST(OutputPath, FolderDestinationIsRefused) {
   const fs::path root = scratch("folder_destination");
   OutputDir out(root / "out");
   fs::create_directories(root / "out/d.json/inner");
-  const std::string why = out.write_file("d.json", "new");
-  EXPECT_TRUE(mentions(why, "folder")) << why;
+  const vagus::Status why = out.write_file("d.json", "new");
+  EXPECT_TRUE(mentions(why, "folder")) << why.message();
   EXPECT_TRUE(fs::is_directory(root / "out/d.json/inner"));
   EXPECT_EQ(others(root / "out", "d.json"), 0u);
 }
@@ -162,7 +163,7 @@ TEST(OutputPath, ExistingRegularFileIsReplacedAtomically) {
   // A reader that has the old file open keeps reading the whole old file: it was renamed
   // over, never truncated in place.
   std::ifstream reader(root / "out/panel.png", std::ios::binary);
-  ASSERT_EQ(out.write_file("panel.png", "new and longer"), "");
+  ASSERT_TRUE(out.write_file("panel.png", "new and longer").ok());
   std::stringstream old;
   old << reader.rdbuf();
   EXPECT_EQ(old.str(), "old");
@@ -172,7 +173,7 @@ TEST(OutputPath, ExistingRegularFileIsReplacedAtomically) {
   EXPECT_NE(before.st_ino, after.st_ino);
   EXPECT_EQ(others(root / "out", "panel.png"), 0u);
   // The demo and the panel reuse their names: again and again.
-  for (int i = 0; i < 3; ++i) ASSERT_EQ(out.write_file("panel.png", std::to_string(i)), "");
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(out.write_file("panel.png", std::to_string(i)).ok());
   EXPECT_EQ(file_text(root / "out/panel.png"), "2");
 }
 
@@ -181,7 +182,7 @@ TEST(OutputPath, HardLinkedDestinationOnlyLosesItsName) {
   spit(root / "victim", "precious");
   OutputDir out(root / "out");
   fs::create_hard_link(root / "victim", root / "out/h.json");
-  ASSERT_EQ(out.write_file("h.json", "new"), "");
+  ASSERT_TRUE(out.write_file("h.json", "new").ok());
   EXPECT_EQ(file_text(root / "victim"), "precious");
   EXPECT_EQ(file_text(root / "out/h.json"), "new");
 }
@@ -199,7 +200,7 @@ TEST(OutputPath, WorkFolderIsPrivateAndRemoved) {
   EXPECT_EQ(fs::status(folder).permissions() & fs::perms::all, fs::perms::owner_all);
   spit(OutputDir::fd_path(work.folder.get()) + "/video.mp4", "frames");
   EXPECT_EQ(file_text(folder / "video.mp4"), "frames");
-  ASSERT_EQ(OutputDir::commit(work.folder.get(), "video.mp4", place.folder.get(), place.name), "");
+  ASSERT_TRUE(OutputDir::commit(work.folder.get(), "video.mp4", place.folder.get(), place.name).ok());
   EXPECT_EQ(file_text(root / "out/rec/take.mp4"), "frames");
   OutputDir::remove_work_folder(place.folder.get(), work);
   EXPECT_FALSE(fs::exists(folder));
@@ -211,7 +212,7 @@ TEST(OutputPath, TheOutputDirIsPinnedWhenOpened) {
   OutputDir out(root / "out");
   fs::rename(root / "out", root / "moved");
   fs::create_directories(root / "out");
-  ASSERT_EQ(out.write_file("x.json", "x"), "");
+  ASSERT_TRUE(out.write_file("x.json", "x").ok());
   EXPECT_TRUE(fs::exists(root / "moved/x.json"));
   EXPECT_FALSE(fs::exists(root / "out/x.json"));
 }

@@ -48,7 +48,7 @@ struct Answer {
 
 struct Running {
   explicit Running(vagus::server::DaemonOptions o) : daemon(o) {
-    EXPECT_EQ(daemon.listen(), "");
+    EXPECT_TRUE(daemon.listen().ok());
   }
   void start() {
     io = std::thread([this] { rc = daemon.run(); });

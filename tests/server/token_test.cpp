@@ -47,12 +47,12 @@ class TokenFiles : public ::testing::Test {
 }  // namespace
 
 TEST(Token, RulesAndComparison) {
-  EXPECT_EQ(vs::token_problem("abc-DEF_0.9~"), "");
-  EXPECT_NE(vs::token_problem(""), "");
-  EXPECT_NE(vs::token_problem("with space"), "");
-  EXPECT_NE(vs::token_problem("a?>b"), "");
-  EXPECT_NE(vs::token_problem(std::string(vs::kMaxTokenBytes + 1, 'a')), "");
-  EXPECT_EQ(vs::token_problem(std::string(vs::kMaxTokenBytes, 'a')), "");
+  EXPECT_TRUE(vs::check_token("abc-DEF_0.9~").ok());
+  EXPECT_FALSE(vs::check_token("").ok());
+  EXPECT_FALSE(vs::check_token("with space").ok());
+  EXPECT_FALSE(vs::check_token("a?>b").ok());
+  EXPECT_FALSE(vs::check_token(std::string(vs::kMaxTokenBytes + 1, 'a')).ok());
+  EXPECT_TRUE(vs::check_token(std::string(vs::kMaxTokenBytes, 'a')).ok());
   EXPECT_TRUE(vs::tokens_equal("secret", "secret"));
   EXPECT_FALSE(vs::tokens_equal("secret", "secreT"));
   EXPECT_FALSE(vs::tokens_equal("secret", "secre"));
@@ -60,7 +60,7 @@ TEST(Token, RulesAndComparison) {
   EXPECT_FALSE(vs::tokens_equal("secret", ""));
   const std::string a = vs::generate_token(), b = vs::generate_token();
   EXPECT_EQ(a.size(), 2 * vs::kAutoTokenBytes);
-  EXPECT_EQ(vs::token_problem(a), "");
+  EXPECT_TRUE(vs::check_token(a).ok());
   EXPECT_NE(a, b);
   EXPECT_EQ(vs::auth_line("t0k"), "<?vagus auth t0k?>\n");
 }
@@ -82,7 +82,7 @@ TEST_F(TokenFiles, PathIsPerPortUnderTheRuntimeDirElseTheCache) {
 
 TEST_F(TokenFiles, WrittenPrivateReadBackAndFoundByClients) {
   const std::string path = vs::token_file_path(4242);
-  ASSERT_EQ(vs::write_token_file(path, "tok-1"), "");
+  ASSERT_TRUE(vs::write_token_file(path, "tok-1").ok());
   struct stat st {};
   ASSERT_EQ(::stat(path.c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0600u);
@@ -90,7 +90,7 @@ TEST_F(TokenFiles, WrittenPrivateReadBackAndFoundByClients) {
   EXPECT_EQ(st.st_mode & 0777, 0700u);
   EXPECT_EQ(vs::read_token_file(path), "tok-1");
   // A stale file (a killed daemon on the same port) is replaced.
-  ASSERT_EQ(vs::write_token_file(path, "tok-2"), "");
+  ASSERT_TRUE(vs::write_token_file(path, "tok-2").ok());
   EXPECT_EQ(vs::read_token_file(path), "tok-2");
 
   EXPECT_EQ(vs::find_client_token("", 4242), "tok-2");
@@ -105,11 +105,11 @@ TEST_F(TokenFiles, ADirectoryOpenToOthersIsRefused) {
   const std::string open = dir + "/shared";
   ASSERT_EQ(::mkdir(open.c_str(), 0777), 0);
   ASSERT_EQ(::chmod(open.c_str(), 0777), 0);
-  EXPECT_NE(vs::write_token_file(open + "/token-1", "t"), "");
+  EXPECT_FALSE(vs::write_token_file(open + "/token-1", "t").ok());
   EXPECT_FALSE(std::filesystem::exists(open + "/token-1"));
   // A symlinked directory is not followed either.
   std::filesystem::create_directory_symlink(open, dir + "/link");
-  EXPECT_NE(vs::write_token_file(dir + "/link/token-1", "t"), "");
+  EXPECT_FALSE(vs::write_token_file(dir + "/link/token-1", "t").ok());
 }
 
 TEST_F(TokenFiles, ReadingChecksTheToken) {

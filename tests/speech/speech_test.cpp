@@ -470,7 +470,7 @@ TEST(LipSync, BlendingRule) {
   MouthPose idle;
   out = face;
   blend_mouth(out, idle);
-  for (int au = 1; au < kMaxActionUnit; ++au) EXPECT_EQ(out.get(au), face.get(au)) << au;
+  for (int au = 1; au <= kMaxActionUnit; ++au) EXPECT_EQ(out.get(au), face.get(au)) << au;
 }
 
 // ---- audio helpers ------------------------------------------------------------------

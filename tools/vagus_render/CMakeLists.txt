@@ -13,15 +13,6 @@ vagus_target_defaults(vagus_grid)
 add_executable(vagus_render main.cpp render_job.cpp)
 set_target_properties(vagus_render PROPERTIES OUTPUT_NAME vagus-render)
 target_include_directories(vagus_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vagus_render PRIVATE vagus_grid vagus_media vagus_realizer vagus_renderer
+target_link_libraries(vagus_render PRIVATE vagus_grid vagus_media vagus_realizer vagus_renderer vagus_cli
                       Threads::Threads)
 vagus_target_defaults(vagus_render)
-
-# bench/stimuli.cpp measures the grid runner; bench/ is added after this folder, so link it
-# once the whole tree is configured.
-function(vagus_grid_link_bench)
-  if(TARGET bench_stimuli)
-    target_link_libraries(bench_stimuli PRIVATE vagus_grid)
-  endif()
-endfunction()
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL vagus_grid_link_bench)

@@ -36,6 +36,7 @@
 #include "vagus/realizer.h"
 #include "vagus/rig.h"
 #include "vagus/sidecar.h"
+#include "vagus/xml_escape.h"
 
 namespace vagus::grid {
 namespace {
@@ -85,15 +86,8 @@ int line_of_offset(std::string_view text, std::size_t offset) {
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(offset), '\n'));
 }
 
-const char* kind_name(Autonomic::Kind k) {
-  switch (k) {
-    case Autonomic::Kind::Consistent: return "consistent";
-    case Autonomic::Kind::Inconsistent: return "inconsistent";
-    case Autonomic::Kind::None: return "none";
-    case Autonomic::Kind::Explicit: break;
-  }
-  return "explicit";
-}
+// The manifest's word for an item's autonomic signs.
+const char* autonomic_kind(const Autonomic& a) { return a.mode ? ans_mode_name(*a.mode) : "explicit"; }
 
 const char* kind_name(Identity::Kind k) {
   switch (k) {
@@ -654,13 +648,11 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
                          "' is not consistent, inconsistent or none (or an object with tones)");
           return;
         }
-        a.kind = *mode == AnsMode::Consistent     ? Autonomic::Kind::Consistent
-                 : *mode == AnsMode::Inconsistent ? Autonomic::Kind::Inconsistent
-                                                  : Autonomic::Kind::None;
-        a.name = kind_name(a.kind);
+        a.mode = *mode;
+        a.name = ans_mode_name(*mode);
       } else if (v.is_object()) {
         r.only(v, p, {"name", "sympathetic", "parasympathetic"});
-        a.kind = Autonomic::Kind::Explicit;
+        a.mode = std::nullopt;
         std::optional<double> s, q;
         if (v.contains("sympathetic")) s = r.number(v["sympathetic"], p + "/sympathetic", 0, 100);
         else r.error(p + "/sympathetic", "required (0..100)");
@@ -680,7 +672,7 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     });
     unique_names(r, g.autonomic, "/autonomic");
   }
-  if (g.autonomic.empty()) g.autonomic.push_back({"consistent", Autonomic::Kind::Consistent, 0, 0});
+  if (g.autonomic.empty()) g.autonomic.push_back({"consistent", AnsMode::Consistent, 0, 0});
 
   if (root.contains("identities")) {
     r.axis(root["identities"], "/identities", [&](const json& v, const std::string& p) {
@@ -905,9 +897,6 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
   }
   if (!g.blinks && g.gaze.empty())
     r.error("/performance", "blinks off needs a gaze target (the gazeShift carries vg:blinkRate)");
-  for (char c : g.gaze)
-    if (c == '"' || c == '<' || c == '&' || c == '\'')
-      r.error("/performance/gaze", "a target name cannot hold quotes, '<' or '&'");
 
   if (errors.empty()) {
     const std::uint64_t n = item_count(g);
@@ -957,7 +946,7 @@ std::string item_parameters(const Grid& g, const Item& item) {
   j["emotion"] = item.emotion;
   j["intensity"] = num(item.intensity);
   j["autonomic"] = {{"name", item.autonomic.name},
-                    {"kind", kind_name(item.autonomic.kind)},
+                    {"kind", autonomic_kind(item.autonomic)},
                     {"sympathetic", num(item.autonomic.sympathetic)},
                     {"parasympathetic", num(item.autonomic.parasympathetic)}};
   json w = json::array();
@@ -1004,7 +993,7 @@ std::uint64_t item_count(const Grid& g) {
   const double rest = static_cast<double>(g.identities.size()) * static_cast<double>(g.views.size()) *
                       static_cast<double>(g.lights.size()) * static_cast<double>(g.seeds.size());
   const auto explicitTones = static_cast<double>(std::count_if(
-      g.autonomic.begin(), g.autonomic.end(), [](const Autonomic& a) { return a.kind == Autonomic::Kind::Explicit; }));
+      g.autonomic.begin(), g.autonomic.end(), [](const Autonomic& a) { return !a.mode; }));
   double n = 0.0;
   for (const auto& e : g.emotions)
     n += e == "neutral" ? explicitTones + (explicitTones < static_cast<double>(g.autonomic.size()) ? 1.0 : 0.0)
@@ -1027,7 +1016,7 @@ std::vector<Item> expand(const Grid& g) {
       for (const auto& ans : g.autonomic) {
         // A neutral face has no bundle tones: consistent, inconsistent and none are one item.
         Autonomic a = ans;
-        if (neutral && a.kind != Autonomic::Kind::Explicit) a = {"none", Autonomic::Kind::None, 0, 0};
+        if (neutral && a.mode) a = {"none", AnsMode::None, 0, 0};
         for (const auto& identity : g.identities)
           for (const auto& view : g.views)
             for (const auto& light : g.lights)
@@ -1063,7 +1052,7 @@ std::string item_bml(const Grid& g, const Item& item) {
   const double peak = std::min(g.attack, hold - 0.01);
   std::ostringstream b;
   b << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<!-- Stimulus " << item.id << " of grid '" << slug(g.name) << "': " << item.emotion;
+    << "<!-- Stimulus " << item.id << " of grid '" << slug(g.name) << "': " << slug(item.emotion);
   if (item.emotion != "neutral") b << " at " << num(item.intensity);
   // Slugs only inside the comment: a user's name could hold "--", which ends an XML comment.
   b << ", autonomic " << slug(item.autonomic.name) << ", seed " << item.seed
@@ -1072,19 +1061,17 @@ std::string item_bml(const Grid& g, const Item& item) {
     << "     xmlns:vg=\"urn:vagus:bml:1.0\"\n"
     << "     id=\"" << item.id << "\" characterId=\"vagus\">\n";
   if (!g.gaze.empty()) {
-    b << "  <gazeShift id=\"look\" target=\"" << g.gaze << "\" influence=\"EYES\"";
+    b << "  <gazeShift id=\"look\" target=\"" << vagus::xml_escaped(g.gaze) << "\" influence=\"EYES\"";
     if (!g.blinks) b << " vg:blinkRate=\"0\" vg:fixation=\"1\"";
     b << " start=\"0\" end=\"0.25\"/>\n";
   }
-  if (item.autonomic.kind == Autonomic::Kind::Explicit)
+  if (!item.autonomic.mode)
     b << "  <vg:ansShift id=\"tones\" sympathetic=\"" << num(item.autonomic.sympathetic)
       << "\" parasympathetic=\"" << num(item.autonomic.parasympathetic) << "\" start=\"0\" end=\""
       << num(peak) << "\"/>\n";
   if (item.emotion != "neutral") {
-    const char* ans = item.autonomic.kind == Autonomic::Kind::Consistent     ? "consistent"
-                      : item.autonomic.kind == Autonomic::Kind::Inconsistent ? "inconsistent"
-                                                                             : "none";
-    b << "  <vg:emotion id=\"emotion\" name=\"" << item.emotion << "\" amount=\"" << num(item.intensity)
+    const char* ans = ans_mode_name(item.autonomic.mode.value_or(AnsMode::None));
+    b << "  <vg:emotion id=\"emotion\" name=\"" << vagus::xml_escaped(item.emotion) << "\" amount=\"" << num(item.intensity)
       << "\" ans=\"" << ans << "\" start=\"0\" attackPeak=\"" << num(peak) << "\" relax=\""
       << num(hold) << "\" end=\"" << num(hold + 1.0) << "\"/>\n";
   }
@@ -1183,13 +1170,12 @@ ManifestRow manifest_row(const Grid& g, std::size_t gridItems, const Item& item,
   const ItemFiles files = item_files(g, item);
   // The tones the item asks for: the bundle's (scaled, maybe swapped), explicit ones, or none.
   std::string s, p;
-  if (item.autonomic.kind == Autonomic::Kind::Explicit) {
+  if (!item.autonomic.mode) {
     s = num(item.autonomic.sympathetic);
     p = num(item.autonomic.parasympathetic);
-  } else if (item.autonomic.kind != Autonomic::Kind::None && item.emotion != "neutral") {
+  } else if (*item.autonomic.mode != AnsMode::None && item.emotion != "neutral") {
     static const ExpressionLibrary library = ExpressionLibrary::with_builtin();
-    const AnsMode mode = item.autonomic.kind == Autonomic::Kind::Consistent ? AnsMode::Consistent
-                                                                             : AnsMode::Inconsistent;
+    const AnsMode mode = *item.autonomic.mode;
     std::optional<ExpressionValue> v;
     for (const auto& b : g.userBundles)
       if (b.name == item.emotion) v = evaluate_bundle(b, item.intensity, mode);
@@ -1215,7 +1201,7 @@ ManifestRow manifest_row(const Grid& g, std::size_t gridItems, const Item& item,
           item.emotion,
           num(item.intensity),
           item.autonomic.name,
-          kind_name(item.autonomic.kind),
+          autonomic_kind(item.autonomic),
           s,
           p,
           item.identity.name,
@@ -1766,7 +1752,7 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
       return result;
     }
     const FaceState s = m.finish_state(realizer, item);
-    const Frame frame = m.renderer->draw(s);
+    const Image frame = m.renderer->draw(s);
     if (!write_png(dir / files.png, frame, &error)) {
       result.error = error;
       return result;
@@ -1795,8 +1781,8 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
     vo.fps = g.frameRate;
     vo.crf = g.crf;
     vo.threads = 1;  // the same frames always give the same bytes
-    if (error = videoOut.open(dir / files.mp4, vo); !error.empty()) {
-      result.error = error;
+    if (vagus::Status opened = videoOut.open(dir / files.mp4, vo); !opened.ok()) {
+      result.error = opened.message();
       return result;
     }
     json timeline = json::array();
@@ -1807,7 +1793,7 @@ ItemResult StimulusRenderer::render(const Item& item, const std::filesystem::pat
       if (t > g.videoDuration - 1e-9) break;  // S seconds give S * fps frames
       realizer.step(t);
       last = m.finish_state(realizer, item);
-      const Frame drawn = m.renderer->draw(last);
+      const Image drawn = m.renderer->draw(last);
       if (!videoOut.add_frame(drawn.rgba.data(), drawn.rgba.size(), t)) {
         result.error = "writing to ffmpeg failed: " + videoOut.finish().error;
         return result;

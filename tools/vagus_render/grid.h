@@ -51,10 +51,10 @@ inline constexpr double kMaxItemTime = 600.0;
 
 // How the autonomic signs accompany the expression.
 struct Autonomic {
-  enum class Kind { Consistent, Inconsistent, None, Explicit };
-  std::string name;                // "consistent", "inconsistent", "none" or the given name
-  Kind kind = Kind::Consistent;
-  float sympathetic = 0.0f;        // Explicit only, 0..100
+  std::string name;  // "consistent", "inconsistent", "none" or the given name
+  // How the bundle's tones go with its AUs; empty: the explicit tones below instead.
+  std::optional<AnsMode> mode = AnsMode::Consistent;
+  float sympathetic = 0.0f;  // explicit tones only, 0..100
   float parasympathetic = 0.0f;
 };
 

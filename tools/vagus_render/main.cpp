@@ -5,51 +5,23 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "grid.h"
 #include "render_job.h"
+#include "vagus/cli.h"
 
 namespace {
 
-void usage() {
-  std::puts(
-      "usage: vagus-render [options] [file.bml]\n"
-      "Plays the BML file in virtual time through the realizer and renders it.\n"
-      "  -o, --out PATH        still.png | frames_%05d.png | video.mp4 | still.jpg\n"
-      "      --still T         one still at time T seconds (default: a sequence/video)\n"
-      "      --duration S      seconds to render (default: until nothing is scheduled + 0.5)\n"
-      "      --fps N           frame rate (default 30)\n"
-      "      --size WxH        frame size (default 1280x720; at most 3840x2160)\n"
-      "      --seed N          seed of every stochastic process (default 1)\n"
-      "      --clips DIR       key-frame clips for vg:animation (e.g. a recorded session);\n"
-      "                        repeatable, a later directory wins a name\n"
-      "      --expressions DIR expression bundles for vg:emotion; repeatable\n"
-      "      --view V          front | three-quarter | profile (default front)\n"
-      "      --character C     ict | builtin | file.gltf/.glb (default: ICT-FaceKit\n"
-      "                        if found, else the built-in head)\n"
-      "      --au AU=V         hold an Action Unit at V (0..1) on top of the BML; AU may\n"
-      "                        carry a side: 12L=0.5, 12R=0.5\n"
-      "      --effector E=V    hold an effector (skinTone, pupil, scleraRedness, sweat,\n"
-      "                        tearLine) at V\n"
-      "      --melanin V       skin melanin 0 (light) .. 1 (dark), default 0.3\n"
-      "      --samples N       MSAA samples (default: by size)\n"
-      "      --zoom F          move the camera F times closer (default 1)\n"
-      "      --target X,Y,Z    aim the camera at a point (character space, metres)\n"
-      "      --no-fxaa         leave out the FXAA pass (on by default here)\n"
-      "      --debug-view V    shaded | material-id | normals\n"
-      "      --software        force the software rasteriser (llvmpipe)\n"
-      "      --crf N           libx264 quality for MP4 (default 18)\n"
-      "      --no-sidecar      do not write the .json sidecar\n"
-      "  -q, --quiet\n"
-      "Stimulus sets (docs/STIMULI.md):\n"
-      "  vagus-render --grid FILE --out DIR [--shard i/N] [--dry-run] [--software]\n"
-      "                        render every item of a grid (or of shard i of N: item index\n"
-      "                        mod N = i-1) into DIR with DIR/manifest.csv (a shard writes\n"
-      "                        manifest-i-of-N.csv); complete items are skipped; --dry-run\n"
-      "                        prints the manifest it would write and writes nothing;\n"
-      "                        the grid file holds every other setting\n"
-      "  vagus-render --merge-manifests DIR\n"
-      "                        join DIR/manifest-*-of-N.csv into DIR/manifest.csv\n");
+// A CLI11 check built from one of the tool's own parsers: `ok(text)` says whether it reads.
+template <typename Ok>
+CLI::Validator reads_as(Ok ok, std::string want) {
+  return CLI::Validator(
+      [ok, want](std::string& v) -> std::string {
+        return ok(v) ? "" : "wants " + want + ", got '" + v + "'";
+      },
+      "");
 }
 
 }  // namespace
@@ -58,141 +30,147 @@ void usage() {
 static int render_main(int argc, char** argv) {
   using namespace vagus::render_tool;
   Job job;
-  std::string gridFile, mergeDir, jobOptions;
-  vagus::grid::Shard shard;
-  bool shardGiven = false, dryRun = false;
+  std::string gridFile, mergeDir, shardText, size, view, debugView, target;
+  std::vector<std::string> aus, effectors;
+  bool dryRun = false, noFxaa = false, software = false, noSidecar = false;
+  float melanin = job.renderer.skin.melanin;
+  int samples = 0;
   job.renderer.width = 1280;
   job.renderer.height = 720;
   job.renderer.fxaa = true;  // offline: quality over speed
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "vagus-render: %s needs a value\n", name);
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    auto number = [&](const char* name, double lo, double hi) {
-      const char* v = value(name);
-      char* end = nullptr;
-      const double d = std::strtod(v, &end);
-      if (end == v || *end != '\0' || !(d >= lo && d <= hi)) {
-        std::fprintf(stderr, "vagus-render: %s wants a number in [%g, %g], got '%s'\n", name,
-                     lo, hi, v);
-        std::exit(2);
-      }
-      return d;
-    };
-    // Settings of a single job; a grid file holds its own.
-    for (const char* o : {"--still", "--duration", "--fps", "--size", "--seed", "--clips", "--expressions", "--view", "--character",
-                          "--au", "--effector", "--melanin", "--samples", "--zoom", "--target",
-                          "--no-fxaa", "--debug-view", "--crf", "--no-sidecar"})
-      if (a == o) jobOptions += (jobOptions.empty() ? "" : " ") + a;
-    if (a == "-h" || a == "--help") {
-      usage();
+
+  CLI::App app("Plays the BML file in virtual time through the realizer and renders it "
+               "(docs/RENDERING.md).",
+               "vagus-render");
+  vagus::cli::configure(app);
+  app.footer(
+      "Stimulus sets (docs/STIMULI.md):\n"
+      "  vagus-render --grid FILE --out DIR [--shard i/N] [--dry-run] [--software]\n"
+      "      renders every item of a grid (or of shard i of N: item index mod N = i-1) into DIR\n"
+      "      with DIR/manifest.csv (a shard writes manifest-i-of-N.csv); complete items are\n"
+      "      skipped; --dry-run prints the manifest it would write and writes nothing; the grid\n"
+      "      file holds every other setting\n"
+      "  vagus-render --merge-manifests DIR\n"
+      "      joins DIR/manifest-*-of-N.csv into DIR/manifest.csv");
+  const std::string single = "One job (a grid file holds its own)";
+  // Every option of a single job, so that one given with --grid is refused by name.
+  std::vector<CLI::Option*> jobOptions;
+  auto jobOption = [&](CLI::Option* o) {
+    jobOptions.push_back(o->group(single));
+    return o;
+  };
+  app.add_option("file", job.bmlFile, "the BML file")->type_name("FILE.bml");
+  app.add_option("-o,--out", job.output, "still.png | frames_%05d.png | video.mp4 | still.jpg")
+      ->type_name("PATH");
+  jobOption(app.add_option("--still", job.stillTime,
+                           "one still at time T seconds (default: a sequence/video)"))
+      ->check(vagus::cli::finite_range(0.0, kMaxDuration))->type_name("T")->default_str("");
+  jobOption(app.add_option("--duration", job.duration,
+                           "seconds to render (default: until nothing is scheduled + 0.5)"))
+      ->check(vagus::cli::finite_range(0.0, kMaxDuration))->type_name("S")->default_str("");
+  jobOption(app.add_option("--fps", job.frameRate, "frame rate"))
+      ->check(vagus::cli::finite_range(1.0, kMaxFrameRate))->type_name("N");
+  jobOption(app.add_option("--size", size, "frame size, at most " +
+                                               std::to_string(vagus::kMaxFrameWidth) + "x" +
+                                               std::to_string(vagus::kMaxFrameHeight)))
+      ->check(reads_as([](const std::string& v) { int w, h; return parse_size(v, w, h); },
+                       "WxH within 1x1 .. " + std::to_string(vagus::kMaxFrameWidth) + "x" +
+                           std::to_string(vagus::kMaxFrameHeight)))
+      ->type_name("WxH")->default_str("1280x720");
+  jobOption(app.add_option("--seed", job.seed, "seed of every stochastic process"))
+      ->type_name("N");
+  jobOption(app.add_option("--clips", job.clipDirectories,
+                           "key-frame clips for vg:animation (e.g. a recorded session); "
+                           "repeatable, a later directory wins a name"))
+      ->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  jobOption(app.add_option("--expressions", job.expressionDirectories,
+                           "expression bundles for vg:emotion; repeatable"))
+      ->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  jobOption(app.add_option("--view", view, "front | three-quarter | profile"))
+      ->check(reads_as([](const std::string& v) { vagus::CameraView c; return vagus::parse_camera_view(v, c); },
+                       "front, three-quarter or profile"))
+      ->type_name("V")->default_str("front");
+  jobOption(app.add_option("--character", job.character,
+                           "ict | builtin | file.gltf/.glb (default: ICT-FaceKit if found, else "
+                           "the built-in head)"))
+      ->type_name("C")->default_str("");
+  jobOption(app.add_option("--au", aus,
+                           "hold an Action Unit at V (0..1) on top of the BML; AU may carry a "
+                           "side: 12L=0.5, 12R=0.5; repeatable"))
+      ->check(reads_as([](const std::string& v) { AuOverride o; return parse_au_override(v, o); },
+                       "e.g. 12=1 or 12L=0.5"))
+      ->type_name("AU=V")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  jobOption(app.add_option("--effector", effectors,
+                           "hold an effector (skinTone, pupil, scleraRedness, sweat, tearLine) "
+                           "at V; repeatable"))
+      ->check(reads_as([](const std::string& v) { std::pair<vagus::Effector, float> o; return parse_effector_override(v, o); },
+                       "e.g. pupil=0.8"))
+      ->type_name("E=V")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  jobOption(app.add_option("--melanin", melanin, "skin melanin 0 (light) .. 1 (dark)"))
+      ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V");
+  jobOption(app.add_option("--samples", samples, "MSAA samples (default: by size)"))
+      ->check(CLI::Range(1, 16))->type_name("N")->default_str("");
+  jobOption(app.add_option("--zoom", job.zoom, "move the camera F times closer"))
+      ->check(vagus::cli::finite_range(0.1, 100.0))->type_name("F");
+  jobOption(app.add_option("--target", target,
+                           "aim the camera at a point (character space, metres)"))
+      ->check(reads_as([](const std::string& v) { float x, y, z; char end; return std::sscanf(v.c_str(), "%f,%f,%f%c", &x, &y, &z, &end) == 3; },
+                       "x,y,z in metres"))
+      ->type_name("X,Y,Z");
+  jobOption(app.add_flag("--no-fxaa", noFxaa, "leave out the FXAA pass (on by default here)"));
+  jobOption(app.add_option("--debug-view", debugView, "shaded | material-id | normals"))
+      ->check(CLI::IsMember({"shaded", "material-id", "normals"}))->type_name("V")
+      ->default_str("shaded");
+  jobOption(app.add_option("--crf", job.crf, "libx264 quality for MP4"))
+      ->check(CLI::Range(0, 51))->type_name("N");
+  jobOption(app.add_flag("--no-sidecar", noSidecar, "do not write the .json sidecar"));
+  app.add_flag("--software", software, "force the software rasteriser (llvmpipe)");
+  app.add_flag("-q,--quiet", job.quiet, "print nothing but errors");
+  const std::string sets = "Stimulus sets";
+  app.add_option("--grid", gridFile, "render every item of this grid file into --out DIR")
+      ->group(sets)->type_name("FILE");
+  app.add_option("--shard", shardText, "only shard i of N of the grid's items")
+      ->check(reads_as([](const std::string& v) { return vagus::grid::parse_shard(v).has_value(); },
+                       "i/N with 1 <= i <= N <= " + std::to_string(vagus::grid::kMaxShards)))
+      ->group(sets)->type_name("i/N");
+  app.add_flag("--dry-run", dryRun, "print the manifest the grid would write, write nothing")
+      ->group(sets);
+  app.add_option("--merge-manifests", mergeDir, "join DIR/manifest-*-of-N.csv into DIR/manifest.csv")
+      ->group(sets)->type_name("DIR");
+
+  std::string message;
+  switch (vagus::cli::parse(app, argc, argv, message)) {
+    case vagus::cli::Parsed::Help:
+    case vagus::cli::Parsed::Version:
+      std::fputs(message.c_str(), stdout);
       return 0;
-    } else if (a == "--grid") {
-      gridFile = value("--grid");
-    } else if (a == "--shard") {
-      const char* v = value("--shard");
-      const auto parsed = vagus::grid::parse_shard(v);
-      if (!parsed) {
-        std::fprintf(stderr, "vagus-render: --shard wants i/N with 1 <= i <= N <= %d, got '%s'\n",
-                     vagus::grid::kMaxShards, v);
-        return 2;
-      }
-      shard = *parsed;
-      shardGiven = true;
-    } else if (a == "--dry-run") {
-      dryRun = true;
-    } else if (a == "--merge-manifests") {
-      mergeDir = value("--merge-manifests");
-    } else if (a == "-o" || a == "--out") {
-      job.output = value("--out");
-    } else if (a == "--still") {
-      job.stillTime = number("--still", 0.0, kMaxDuration);
-    } else if (a == "--duration") {
-      job.duration = number("--duration", 0.0, kMaxDuration);
-    } else if (a == "--fps") {
-      job.frameRate = number("--fps", 1.0, kMaxFrameRate);
-    } else if (a == "--size") {
-      if (!parse_size(value("--size"), job.renderer.width, job.renderer.height)) {
-        std::fprintf(stderr, "vagus-render: --size wants WxH within 1x1 .. %dx%d\n",
-                     vagus::kMaxFrameWidth, vagus::kMaxFrameHeight);
-        return 2;
-      }
-    } else if (a == "--seed") {
-      job.seed = static_cast<std::uint64_t>(number("--seed", 0.0, 1.8e19));
-    } else if (a == "--clips") {
-      job.clipDirectories.emplace_back(value("--clips"));
-    } else if (a == "--expressions") {
-      job.expressionDirectories.emplace_back(value("--expressions"));
-    } else if (a == "--view") {
-      if (!vagus::parse_camera_view(value("--view"), job.renderer.view)) {
-        std::fprintf(stderr, "vagus-render: --view is front, three-quarter or profile\n");
-        return 2;
-      }
-    } else if (a == "--character") {
-      job.character = value("--character");
-    } else if (a == "--au") {
-      AuOverride o;
-      const char* v = value("--au");
-      if (!parse_au_override(v, o)) {
-        std::fprintf(stderr, "vagus-render: bad --au '%s' (want e.g. 12=1 or 12L=0.5)\n", v);
-        return 2;
-      }
-      job.actionUnits.push_back(o);
-    } else if (a == "--effector") {
-      std::pair<vagus::Effector, float> o;
-      const char* v = value("--effector");
-      if (!parse_effector_override(v, o)) {
-        std::fprintf(stderr, "vagus-render: bad --effector '%s' (want e.g. pupil=0.8)\n", v);
-        return 2;
-      }
-      job.effectors.push_back(o);
-    } else if (a == "--melanin") {
-      job.renderer.skin.melanin = static_cast<float>(number("--melanin", 0.0, 1.0));
-    } else if (a == "--samples") {
-      job.renderer.samples = static_cast<int>(number("--samples", 1, 16));
-    } else if (a == "--debug-view") {
-      const std::string v = value("--debug-view");
-      if (v == "material-id") job.renderer.debugView = vagus::DebugView::MaterialId;
-      else if (v == "normals") job.renderer.debugView = vagus::DebugView::Normals;
-      else if (v == "shaded") job.renderer.debugView = vagus::DebugView::Shaded;
-      else {
-        std::fprintf(stderr, "vagus-render: --debug-view is shaded, material-id or normals\n");
-        return 2;
-      }
-    } else if (a == "--zoom") {
-      job.zoom = static_cast<float>(number("--zoom", 0.1, 100.0));
-    } else if (a == "--target") {
-      const char* v = value("--target");
-      if (std::sscanf(v, "%f,%f,%f", &job.target[0], &job.target[1], &job.target[2]) != 3) {
-        std::fprintf(stderr, "vagus-render: --target wants x,y,z in metres\n");
-        return 2;
-      }
-      job.haveTarget = true;
-    } else if (a == "--no-fxaa") {
-      job.renderer.fxaa = false;
-    } else if (a == "--software") {
-      job.renderer.device = vagus::DevicePreference::Software;
-    } else if (a == "--crf") {
-      job.crf = static_cast<int>(number("--crf", 0, 51));
-    } else if (a == "--no-sidecar") {
-      job.sidecar = false;
-    } else if (a == "-q" || a == "--quiet") {
-      job.quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "vagus-render: unknown option %s (see --help)\n", a.c_str());
+    case vagus::cli::Parsed::Error:
+      std::fprintf(stderr, "vagus-render: %s\n", message.c_str());
       return 2;
-    } else if (job.bmlFile.empty()) {
-      job.bmlFile = a;
-    } else {
-      std::fprintf(stderr, "vagus-render: one BML file only\n");
-      return 2;
-    }
+    case vagus::cli::Parsed::Run: break;
   }
+  // The values the checks above have read already.
+  if (!size.empty()) parse_size(size, job.renderer.width, job.renderer.height);
+  if (!view.empty()) vagus::parse_camera_view(view, job.renderer.view);
+  for (const auto& v : aus) parse_au_override(v, job.actionUnits.emplace_back());
+  for (const auto& v : effectors) parse_effector_override(v, job.effectors.emplace_back());
+  if (!target.empty()) {
+    std::sscanf(target.c_str(), "%f,%f,%f", &job.target[0], &job.target[1], &job.target[2]);
+    job.haveTarget = true;
+  }
+  if (debugView == "material-id") job.renderer.debugView = vagus::DebugView::MaterialId;
+  else if (debugView == "normals") job.renderer.debugView = vagus::DebugView::Normals;
+  job.renderer.skin.melanin = melanin;
+  if (samples > 0) job.renderer.samples = samples;
+  if (noFxaa) job.renderer.fxaa = false;
+  if (noSidecar) job.sidecar = false;
+  if (software) job.renderer.device = vagus::DevicePreference::Software;
+  vagus::grid::Shard shard;
+  const bool shardGiven = !shardText.empty();
+  if (shardGiven) shard = *vagus::grid::parse_shard(shardText);
+  std::string givenJobOptions;
+  for (const CLI::Option* o : jobOptions)
+    if (o->count() > 0) givenJobOptions += (givenJobOptions.empty() ? "" : " ") + o->get_name();
   if (!mergeDir.empty()) {
     if (!gridFile.empty() || !job.bmlFile.empty()) {
       std::fprintf(stderr, "vagus-render: --merge-manifests takes no grid or BML file\n");
@@ -222,9 +200,9 @@ static int render_main(int argc, char** argv) {
       std::fprintf(stderr, "vagus-render: --grid needs --out DIR\n");
       return 2;
     }
-    if (!jobOptions.empty()) {
+    if (!givenJobOptions.empty()) {
       std::fprintf(stderr, "vagus-render: %s: set in the grid file with --grid (docs/STIMULI.md)\n",
-                   jobOptions.c_str());
+                   givenJobOptions.c_str());
       return 2;
     }
     const auto read = vagus::grid::load_grid(gridFile);

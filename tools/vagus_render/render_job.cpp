@@ -69,7 +69,7 @@ bool parse_au_override(const std::string& text, AuOverride& out) {
     key.erase(0, 2);
   char* end = nullptr;
   const long au = std::strtol(key.c_str(), &end, 10);
-  if (key.empty() || *end != '\0' || au <= 0 || au >= kMaxActionUnit) return false;
+  if (key.empty() || *end != '\0' || au <= 0 || au > kMaxActionUnit) return false;
   const std::string v = text.substr(eq + 1);
   const double value = std::strtod(v.c_str(), &end);
   if (v.empty() || *end != '\0' || !(value >= 0.0 && value <= 1.0)) return false;
@@ -215,7 +215,7 @@ int run(const Job& job) {
     const auto frames = static_cast<std::uint64_t>(std::floor(t / dt + 1e-9));
     for (std::uint64_t k = 0; k < frames; ++k) realizer.step(static_cast<double>(k) * dt);
     const FaceState s = state_at(t);
-    const Frame frame = renderer.draw(s);
+    const Image frame = renderer.draw(s);
     const bool ok = jpeg ? write_jpeg(job.output, frame, kDefaultJpegQuality, &error)
                          : write_png(job.output, frame, &error);
     if (!ok) {
@@ -245,8 +245,8 @@ int run(const Job& job) {
     vo.fps = job.frameRate;
     vo.crf = job.crf;
     vo.timeOrigin = 0.0;
-    if (error = videoOut.open(job.output, vo); !error.empty()) {
-      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+    if (Status opened = videoOut.open(job.output, vo); !opened.ok()) {
+      std::fprintf(stderr, "vagus-render: %s\n", opened.message().c_str());
       return 1;
     }
   }
@@ -268,7 +268,7 @@ int run(const Job& job) {
       if (!idle) idleSince = -1.0;
       if (idleSince >= 0.0 && t - idleSince > kDefaultTail) break;
     }
-    const Frame frame = renderer.draw(last);
+    const Image frame = renderer.draw(last);
     if (video) {
       if (!videoOut.add_frame(frame.rgba.data(), frame.rgba.size(), t)) {
         const media::VideoResult failed = videoOut.finish();

@@ -30,6 +30,7 @@
 
 #include "vagus/expressions.h"
 #include "vagus/face_state.h"
+#include "vagus/limits.h"
 
 namespace vagus {
 
@@ -175,8 +176,8 @@ class ClipLibrary {
 
 // ---- vg:animation ----
 
-inline constexpr double kMinAnimationSpeed = 0.01;  // slower or faster: clamped, with a warning
-inline constexpr double kMaxAnimationSpeed = 100.0;
+// Speeds outside kMinAnimationSpeed..kMaxAnimationSpeed (vagus/limits.h) are clamped, with a
+// warning.
 
 // What a vg:animation behaviour asks for, once checked against a library.
 struct AnimationRequest {
@@ -231,7 +232,7 @@ class ClipRecorder {
 
  private:
   // Only the channels a clip can hold, not whole states (textures, identity).
-  struct Frame {
+  struct RecordedState {
     ActionUnits actionUnits;
     float sympathetic = 0.0f, parasympathetic = 0.0f;
     Effectors effectors;
@@ -241,7 +242,7 @@ class ClipRecorder {
   };
   RecorderOptions options_;
   std::vector<double> times_;
-  std::vector<Frame> frames_;
+  std::vector<RecordedState> frames_;
 };
 
 // Greedy linear key reduction used by ClipRecorder, exposed for tools and tests: indices of

@@ -62,9 +62,11 @@ enum class AnsMode {
 };
 // Parses "consistent" | "inconsistent" | "none" (case-insensitive).
 std::optional<AnsMode> parse_ans_mode(std::string_view text);
+// The name as BML writes it (vg:emotion ans="...").
+const char* ans_mode_name(AnsMode mode);
 
 struct BundleActionUnit {
-  int au = 0;                 // FACS number, 1..kMaxActionUnit-1
+  int au = 0;                 // FACS number, 1..kMaxActionUnit
   Side side = Side::Both;
   float weight = 0.0f;        // 0..100, the intensity at amount = 1
 };

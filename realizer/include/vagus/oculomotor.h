@@ -25,6 +25,7 @@
 
 #include "vagus/channel_targets.h"
 #include "vagus/face_state.h"
+#include "vagus/limits.h"
 
 namespace vagus {
 
@@ -32,8 +33,7 @@ namespace vagus {
 inline constexpr float kBlinkRateRest = 17.0f;
 inline constexpr float kBlinkRateConversation = 26.0f;
 inline constexpr float kBlinkRateReading = 4.5f;
-// Highest accepted blink rate; higher values are clamped (one blink every 0.5 s).
-inline constexpr float kMaxBlinkRatePerMinute = 120.0f;
+// The highest accepted blink rate is kMaxBlinkRatePerMinute (vagus/limits.h).
 // Most repetitions of one head gesture that are realised; more are clamped.
 inline constexpr int kMaxHeadRepetitions = 32;
 

@@ -2,7 +2,7 @@
 //
 //   auto made = vagus::create_renderer({.width = 1280, .height = 720}, character);
 //   if (!made.renderer) { log(made.error); return; }
-//   vagus::Frame frame = made.renderer->draw(face_state);   // RGBA, top row first
+//   vagus::Image frame = made.renderer->draw(face_state);   // RGBA, top row first
 //   vagus::write_png("still.png", frame);                   // vagus/image_io.h
 //
 // Backends (RendererDesc::backend):
@@ -30,12 +30,10 @@
 
 #include "vagus/character.h"
 #include "vagus/face_state.h"
+#include "vagus/image.h"  // Image, kMaxFrameWidth/Height (vagus_core)
 
 namespace vagus {
 
-// The largest framebuffer any backend accepts (4K UHD).
-inline constexpr int kMaxFrameWidth = 3840;
-inline constexpr int kMaxFrameHeight = 2160;
 inline constexpr int kDefaultFrameWidth = 640;
 inline constexpr int kDefaultFrameHeight = 480;
 
@@ -154,13 +152,6 @@ struct RendererDesc {
   bool vsync = false;
 };
 
-// One rendered image. rgba: width * height * 4 bytes, sRGB-encoded, top row first.
-struct Frame {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
-  std::uint64_t sequence = 0;   // 1 for the first draw of a renderer, then +1 per draw
-};
-
 struct RendererInfo {
   std::string backend;   // "egl-offscreen", "glfw-window", "null"
   std::string device;    // GL_RENDERER (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)") or "none"
@@ -179,7 +170,7 @@ struct FrameTimings {
   double shadow = 0.0;    // key-light shadow map (0 when reused)
   double face = 0.0;      // opaque and blended parts
   double post = 0.0;      // resolve and FXAA
-  double readback = 0.0;  // glReadPixels into the Frame
+  double readback = 0.0;  // glReadPixels into the Image
   double total = 0.0;
   bool rigSkipped = false, shadowReused = false;
   bool mouthHidden = false;  // the mouth interior was skipped (its box hidden behind the lips)
@@ -191,7 +182,7 @@ class Renderer {
 
   // Renders the state and reads the frame back. Never throws for a bad state: values out
   // of range are clamped, a state for another character draws this one.
-  virtual Frame draw(const FaceState& state) = 0;
+  virtual Image draw(const FaceState& state) = 0;
 
   // Resizes the framebuffer. false (and nothing changes) outside 1..kMax sizes.
   virtual bool resize(int width, int height) = 0;
@@ -226,7 +217,7 @@ CreateResult create_renderer(const RendererDesc& desc, std::shared_ptr<const Cha
 // What the Null backend draws: a vertical gradient whose colour follows the state so tests
 // above the renderer can see it change. Pixel (x, y), y = 0 top:
 //   R = 255 * skinTone, G = 255 * pupil, B = 255 * (y / (height - 1)), A = 255.
-void null_frame_content(const FaceState& state, Frame& frame);
+void null_frame_content(const FaceState& state, Image& frame);
 
 // Parses "front" | "three-quarter" | "profile"; false for anything else.
 bool parse_camera_view(const std::string& text, CameraView& view);

@@ -197,9 +197,9 @@ std::optional<AuMapping> parse_au_mapping(std::string_view text, std::string* er
     }
     ActionUnitRig rig;
     rig.actionUnit = a["au"].get<int>();
-    if (rig.actionUnit < kLowestActionUnit || rig.actionUnit >= kMaxActionUnit) {
+    if (rig.actionUnit < kLowestActionUnit || rig.actionUnit > kMaxActionUnit) {
       fail(error, "mapping: " + where + ": AU " + std::to_string(rig.actionUnit) +
-                      " is outside 1.." + std::to_string(kMaxActionUnit - 1));
+                      " is outside 1.." + std::to_string(kMaxActionUnit));
       return std::nullopt;
     }
     if (!seen.insert(rig.actionUnit).second) {

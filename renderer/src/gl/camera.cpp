@@ -92,7 +92,7 @@ std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind) {
   return i < kIds.size() ? kIds[i] : kIds.back();
 }
 
-void null_frame_content(const FaceState& state, Frame& frame) {
+void null_frame_content(const FaceState& state, Image& frame) {
   const auto w = static_cast<std::size_t>(std::max(frame.width, 0));
   const auto h = static_cast<std::size_t>(std::max(frame.height, 0));
   frame.rgba.resize(w * h * 4);

@@ -169,7 +169,7 @@ class GlRenderer final : public Renderer {
 
   bool init(std::string& error);
 
-  Frame draw(const FaceState& state) override {
+  Image draw(const FaceState& state) override {
     const auto start = Clock::now();
     context_->make_current();
     timings_ = {};
@@ -191,7 +191,7 @@ class GlRenderer final : public Renderer {
     if (desc_.profile) glFinish();
     lap(timings_.upload);
     render(state, mark);
-    Frame frame;
+    Image frame;
     frame.width = width_;
     frame.height = height_;
     frame.rgba.resize(static_cast<std::size_t>(width_) * height_ * 4);

@@ -17,9 +17,9 @@ class NullRenderer final : public Renderer {
     camera_ = camera_preset(desc.view, *character_, static_cast<float>(width) / height);
   }
 
-  Frame draw(const FaceState& state) override {
+  Image draw(const FaceState& state) override {
     if (rig_) rig_->update(state);
-    Frame frame;
+    Image frame;
     frame.width = width_;
     frame.height = height_;
     frame.sequence = ++sequence_;

@@ -42,7 +42,7 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
   j["source"] = info.source;
 
   nlohmann::json aus = nlohmann::json::array();
-  for (int au = 1; au < kMaxActionUnit; ++au) {
+  for (int au = 1; au <= kMaxActionUnit; ++au) {
     const float l = state.actionUnits.left[static_cast<std::size_t>(au)];
     const float r = state.actionUnits.right[static_cast<std::size_t>(au)];
     if (l == 0.0f && r == 0.0f) continue;

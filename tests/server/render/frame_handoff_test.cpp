@@ -38,8 +38,8 @@ struct Answers {
   }
 };
 
-std::shared_ptr<const vagus::Frame> shared_frame(int w, int h, std::uint8_t level) {
-  auto f = std::make_shared<vagus::Frame>();
+std::shared_ptr<const vagus::Image> shared_frame(int w, int h, std::uint8_t level) {
+  auto f = std::make_shared<vagus::Image>();
   f->width = w;
   f->height = h;
   f->rgba.assign(static_cast<std::size_t>(w) * h * 4, level);
@@ -68,7 +68,7 @@ TEST(RecordSinkSharedFrames, QueuesTheRenderersFrameAndReleasesItOnceWritten) {
 
   ASSERT_TRUE(sink.instruction(1, "tcp:1", "record", "start shared.mp4", 0.0, state));
   ASSERT_EQ(answers.wait(0).rfind("<?vagus record start ", 0), 0u) << answers.wait(0);
-  std::vector<std::weak_ptr<const vagus::Frame>> sent;
+  std::vector<std::weak_ptr<const vagus::Image>> sent;
   for (int k = 0; k < 10; ++k) {
     auto f = shared_frame(64, 48, static_cast<std::uint8_t>(20 * k));
     sent.push_back(f);

@@ -68,7 +68,7 @@ double au_intensity(const nlohmann::json& sidecar, int au) {
 }
 
 // The share of pixels that differ from the top-left one: a drawn face, not a cleared frame.
-double varied_share(const vagus::Frame& f) {
+double varied_share(const vagus::Image& f) {
   std::size_t differ = 0;
   for (std::size_t i = 0; i + 3 < f.rgba.size(); i += 4)
     if (std::abs(f.rgba[i] - f.rgba[0]) + std::abs(f.rgba[i + 1] - f.rgba[1]) +
@@ -320,13 +320,13 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
       o, std::make_shared<const vagus::Character>(vagus::make_builtin_head()));
   std::mutex m;
   std::vector<std::pair<int, int>> sizes;
-  std::shared_ptr<const vagus::Frame> last;
-  sink->set_frame_listener([&](const std::shared_ptr<const vagus::Frame>& f, double) {
+  std::shared_ptr<const vagus::Image> last;
+  sink->set_frame_listener([&](const std::shared_ptr<const vagus::Image>& f, double) {
     std::lock_guard lock(m);
     sizes.emplace_back(f->width, f->height);
     last = f;
   });
-  ASSERT_EQ(sink->open(), "");
+  ASSERT_TRUE(sink->open().ok());
   EXPECT_EQ(sink->stats().character, "builtin-head");
   vagus::FaceState state;
   for (int i = 0; i < 200 && sink->stats().framesDrawn < 3; ++i) {

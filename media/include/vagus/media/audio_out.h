@@ -27,6 +27,7 @@
 
 #include "vagus/media/audio_track.h"
 #include "vagus/realizer.h"
+#include "vagus/status.h"
 
 namespace vagus::media {
 
@@ -61,9 +62,9 @@ class AudioOut {
   AudioOut(const AudioOut&) = delete;
   AudioOut& operator=(const AudioOut&) = delete;
 
-  // Starts the player and the writer at realizer time `time` (now). "" or why not.
+  // Starts the player and the writer at realizer time `time` (now). Ok, or why not.
   // observe() calls it on first use when it was not called.
-  std::string start(double time);
+  Status start(double time);
   // The speech list at realizer time `time`, which is now. Clock thread; takes a mutex briefly.
   void observe(double time, const std::vector<SpeechAudio>& utterances);
   // Stops the writer, closes the player's stdin and waits for it to play out and exit.

@@ -38,6 +38,8 @@
 #include <string>
 #include <vector>
 
+#include "vagus/status.h"
+
 namespace vagus::media {
 
 inline constexpr double kDefaultVideoFps = 30.0;
@@ -101,13 +103,13 @@ class VideoWriter {
   VideoWriter& operator=(const VideoWriter&) = delete;
 
   // Starts ffmpeg writing to a temporary file beside `path` (its folder must exist).
-  // "" or why not (bad options, no ffmpeg on PATH, cannot spawn).
-  std::string open(const std::filesystem::path& path, const VideoOptions& options);
+  // Ok, or why not (bad options, no ffmpeg on PATH, cannot spawn).
+  Status open(const std::filesystem::path& path, const VideoOptions& options);
   // The same into `folder`: a private, empty folder the caller made and keeps open until
   // finish() or abort() (vagusd's confined output paths). ffmpeg reaches it through the
   // inherited descriptor (/proc/self/fd/N), so no path component is resolved again, and
   // finish() leaves the finished file there as kFinishedVideoName for the caller to move.
-  std::string open_in(int folder, const VideoOptions& options);
+  Status open_in(int folder, const VideoOptions& options);
   bool is_open() const { return pid_ > 0; }
   const VideoOptions& options() const { return options_; }
 
@@ -134,7 +136,7 @@ class VideoWriter {
  private:
   bool write_frame(const std::uint8_t* rgba);
   void cleanup();
-  std::string start(const VideoOptions& options);
+  Status start(const VideoOptions& options);
 
   // open_in(): the caller's folder, kept open in ffmpeg too; -1 for open(path).
   int folder_ = -1;

@@ -9,10 +9,10 @@ enum class WarningType {
   ParsingFailure,
   NoSuchTarget,
   ImpossibleToSchedule,
-  BehaviorTypeNotSupported,
+  BehaviourTypeNotSupported,
   CustomBehaviourNotSupported,
   CustomAttributeNotSupported,
-  CannotCreateBehavior,
+  CannotCreateBehaviour,
 };
 
 // The standard's spelling: "PARSING_FAILURE", "NO_SUCH_TARGET", ...

@@ -4,7 +4,7 @@
 //   vagus::server::DaemonOptions options;         // zero-config: 127.0.0.1:7500, real time
 //   options.bmlPort = 0;                           // pick a free port
 //   vagus::server::Daemon daemon(options);
-//   if (auto error = daemon.listen(); !error.empty()) { report(error); return 2; }
+//   if (vagus::Status s = daemon.listen(); !s.ok()) { report(s.message()); return 2; }
 //   std::printf("bml-port=%u\n", daemon.bml_port());
 //   return daemon.run();                           // until SIGINT/SIGTERM or request_shutdown()
 //
@@ -26,11 +26,12 @@
 #include <string_view>
 #include <vector>
 
-#include "vagus/server/asio.h"
+#include "vagus/asio.h"
 
 #include "vagus/face_state.h"
 #include "vagus/realizer.h"
 #include "vagus/server/framer.h"
+#include "vagus/status.h"
 
 namespace vagus::server {
 
@@ -191,10 +192,10 @@ class Daemon {
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
-  // Binds and listens on the BML port. Returns "" or a description of what failed.
+  // Binds and listens on the BML port. Ok, or a description of what failed.
   // A non-loopback bind without options.token is refused (protected mode). With a token,
   // it is left in the token file (DaemonOptions::tokenFilePath), removed when run() ends.
-  std::string listen();
+  Status listen();
   std::uint16_t bml_port() const;
   std::string token_file() const;  // after listen(): the token file written, or ""  // after listen(): the actual port (also when 0 was asked)
 

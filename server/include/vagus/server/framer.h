@@ -1,9 +1,9 @@
 // BmlFramer: finds where one BML document ends and the next begins on a byte stream.
 //
 //   vagus::server::BmlFramer framer({.maxDocumentBytes = 1 << 20});
-//   std::vector<vagus::server::Frame> frames;
-//   framer.feed(bytes_from_socket, frames);   // any split: a byte at a time is fine
-//   for (auto& f : frames) ...                 // Document, Instruction, Oversize, StrayText
+//   std::vector<vagus::server::BmlMessage> messages;
+//   framer.feed(bytes_from_socket, messages);   // any split: a byte at a time is fine
+//   for (auto& m : messages) ...                 // Document, Instruction, Oversize, StrayText
 //
 // Clients send BML documents back to back with nothing but optional whitespace between them
 // (no length prefix, no delimiter). The framer tracks just enough XML lexical structure to
@@ -43,7 +43,8 @@ struct FramerOptions {
   std::size_t maxDocumentBytes = kDefaultMaxDocumentBytes;
 };
 
-struct Frame {
+// One unit of the BML stream, as the framer cuts it out.
+struct BmlMessage {
   enum class Kind {
     Document,     // text: one complete document, prolog included
     Instruction,  // text: the data of a top-level <?vagus ...?>, trimmed ("advance 0.5")
@@ -52,22 +53,22 @@ struct Frame {
   };
   Kind kind = Kind::Document;
   std::string text;
-  std::size_t bytes = 0;  // bytes of input the frame stands for (StrayText: the whole run)
+  std::size_t bytes = 0;  // bytes of input the message stands for (StrayText: the whole run)
   std::string blockId;    // Document, Oversize: the root's id attribute, when it was read
 };
 
-const char* frame_kind_name(Frame::Kind kind);
+const char* message_kind_name(BmlMessage::Kind kind);
 
 class BmlFramer {
  public:
   explicit BmlFramer(FramerOptions options = {});
 
   // Consumes bytes and appends every frame they complete, in stream order.
-  void feed(std::string_view bytes, std::vector<Frame>& out);
+  void feed(std::string_view bytes, std::vector<BmlMessage>& out);
 
   // End of stream: reports a pending run of stray text and drops an unfinished document.
   // Returns the number of bytes of unfinished document that were dropped (0: clean end).
-  std::size_t finish(std::vector<Frame>& out);
+  std::size_t finish(std::vector<BmlMessage>& out);
 
   // True while part of a document (or its prolog) is buffered.
   bool in_document() const;
@@ -79,12 +80,12 @@ class BmlFramer {
  private:
   enum class Construct { None, StartTag, EndTag, Instruction, Comment, Cdata, Declaration };
 
-  void pump(std::vector<Frame>& out);
-  bool finish_construct(std::vector<Frame>& out);  // false: needs more bytes
-  void emit_document(std::size_t end, std::vector<Frame>& out);
-  void begin_skip(std::size_t bytes, std::size_t searchFrom, std::vector<Frame>& out);
+  void pump(std::vector<BmlMessage>& out);
+  bool finish_construct(std::vector<BmlMessage>& out);  // false: needs more bytes
+  void emit_document(std::size_t end, std::vector<BmlMessage>& out);
+  void begin_skip(std::size_t bytes, std::size_t searchFrom, std::vector<BmlMessage>& out);
   void skip(std::string_view bytes);
-  void flush_stray(std::vector<Frame>& out);
+  void flush_stray(std::vector<BmlMessage>& out);
   void add_stray(std::string_view run);
   void reset_document();
 

@@ -3,8 +3,8 @@
 //
 //   vagus::server::OutputDir out("out");                 // created if missing, opened once
 //   if (!out.error().empty()) report(out.error());
-//   if (auto why = vagus::server::check_output_path(asked); !why.empty()) refuse(why);
-//   if (auto why = out.write_file(asked, bytes); !why.empty()) refuse(why);
+//   if (vagus::Status s = vagus::server::check_output_path(asked); !s.ok()) refuse(s.message());
+//   if (vagus::Status s = out.write_file(asked, bytes); !s.ok()) refuse(s.message());
 //
 // A path is relative, in well-formed UTF-8, without control characters, `.`, `..` or empty
 // components, and within kMaxOutputPathBytes / kMaxOutputPathDepth. Every folder on the way
@@ -21,6 +21,8 @@
 #include <string>
 #include <string_view>
 
+#include "vagus/status.h"
+
 namespace vagus::server {
 
 // Longest output path a client may name (bytes), far above any sensible take name and far
@@ -35,9 +37,9 @@ inline constexpr std::size_t kMaxOutputNameBytes = 200;
 // planted file).
 inline constexpr int kTemporaryNameAttempts = 8;
 
-// "" when `asked` may name a file under the output dir, else the rule it broke (for a
+// Ok when `asked` may name a file under the output dir, else the rule it broke (for a
 // warningFeedback). Checks the text only; the file system is checked when it is written.
-std::string check_output_path(std::string_view asked);
+Status check_output_path(std::string_view asked);
 
 // The path for a log line or a warning: malformed UTF-8 and control characters replaced.
 std::string quote_output_path(std::string_view asked);
@@ -96,13 +98,13 @@ class OutputDir {
 
   // check_output_path(), then the folders on the way opened (missing ones created).
   OutputPlace place(std::string_view asked) const;
-  // Writes `bytes` to `asked` atomically (temporary file, then rename). "" or why not.
-  std::string write_file(std::string_view asked, std::string_view bytes) const;
+  // Writes `bytes` to `asked` atomically (temporary file, then rename). Ok, or why not.
+  Status write_file(std::string_view asked, std::string_view bytes) const;
 
   // Replaces `to` in `toFolder` by the file `from` in `fromFolder`: only when `to` is
-  // missing or a regular file. "" or why not (`from` is left for the caller to remove).
-  static std::string commit(int fromFolder, const std::string& from, int toFolder,
-                            const std::string& to);
+  // missing or a regular file. Ok, or why not (`from` is left for the caller to remove).
+  static Status commit(int fromFolder, const std::string& from, int toFolder,
+                       const std::string& to);
   static WorkFolder make_work_folder(const OutputPlace& place);
   // Removes a work folder and what is in it (one level: writers put no folders there).
   static void remove_work_folder(int parent, const WorkFolder& work);

@@ -11,6 +11,8 @@
 #include <string>
 #include <string_view>
 
+#include "vagus/status.h"
+
 namespace vagus::server {
 
 // Longest token accepted (--token, --token-file, the auth line): a token is a short secret,
@@ -21,9 +23,9 @@ inline constexpr std::size_t kAutoTokenBytes = 24;
 inline constexpr const char* kAutoToken = "auto";
 inline constexpr const char* kTokenEnvironment = "VAGUS_TOKEN";
 
-// "" or why `token` cannot be used: 1..kMaxTokenBytes characters of [A-Za-z0-9._~-], so that
+// Ok, or why `token` cannot be used: 1..kMaxTokenBytes characters of [A-Za-z0-9._~-], so that
 // it goes into a URL (?token=) and a processing instruction unescaped.
-std::string token_problem(std::string_view token);
+Status check_token(std::string_view token);
 
 // Random token of kAutoTokenBytes from /dev/urandom, as lowercase hex; "" if none could be read.
 std::string generate_token();
@@ -38,8 +40,8 @@ std::string token_file_path(std::uint16_t bmlPort);
 
 // Creates `path` with mode 0600 (O_EXCL, O_NOFOLLOW) in a 0700 directory owned by this user,
 // holding `token` and a newline. A stale file of an earlier instance on the same port is
-// replaced. Returns "" or what failed.
-std::string write_token_file(const std::string& path, std::string_view token);
+// replaced. Ok, or what failed.
+Status write_token_file(const std::string& path, std::string_view token);
 
 // The first line of `path` (a token file), trimmed; "" and `error` set when it cannot be read
 // or holds no valid token.

@@ -70,9 +70,9 @@ class RenderSink : public TickSink {
 
   // Starts the render thread and waits until the renderer is created and warmed (or failed:
   // then the daemon runs on without pictures, stills are refused, and the error says why).
-  // Returns "" or that error. Called by start() if not called before; vagusd calls it before
-  // it announces its port, so that a client never waits for the warm-up.
-  std::string open();
+  // Ok, or that error. Called by start() if not called before; vagusd calls it before it
+  // announces its port, so that a client never waits for the warm-up.
+  Status open();
 
   // Called on the render thread with every live frame, right after it is drawn (a video or
   // MJPEG publisher, a recorder). Set before open(); it must be quick, as it holds up the
@@ -80,7 +80,7 @@ class RenderSink : public TickSink {
   // frame is the renderer's own, moved (not copied) into one immutable shared buffer: keep
   // the pointer to hold on to it, everyone shares the same pixels.
   using FrameListener =
-      std::function<void(const std::shared_ptr<const vagus::Frame>& frame, double time)>;
+      std::function<void(const std::shared_ptr<const vagus::Image>& frame, double time)>;
   void set_frame_listener(FrameListener listener) { listener_ = std::move(listener); }
 
   void attach(LineSender send) override;
@@ -96,7 +96,7 @@ class RenderSink : public TickSink {
 
   RenderStats stats() const;
   // The latest live frame, shared (null before the first one).
-  std::shared_ptr<const vagus::Frame> latest_frame() const;
+  std::shared_ptr<const vagus::Image> latest_frame() const;
   // Where a still path given by a client ends up: relative ones under outputDir.
   std::filesystem::path resolve_still_path(std::string_view path) const;
   const LiveRenderOptions& options() const { return options_; }
@@ -129,7 +129,7 @@ class RenderSink : public TickSink {
   std::optional<FaceState> mailbox_;
   std::deque<Still> stills_;
   RenderStats stats_;
-  std::shared_ptr<const vagus::Frame> latest_;  // vagus::Frame, not the framer's server::Frame
+  std::shared_ptr<const vagus::Image> latest_;
   mutable std::deque<std::chrono::steady_clock::time_point> recent_;  // live frames of the last second
 
 };

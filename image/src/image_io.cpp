@@ -108,7 +108,9 @@ PngReadResult png_decode_raw(FILE* fp, std::vector<std::uint8_t>& rgba, std::str
     message = "libpng: cannot create info struct";
     return result;
   }
-  std::vector<png_bytep> rows;
+  // No local object with a destructor is changed between setjmp and the end of the reads,
+  // so a libpng error (longjmp) leaves nothing indeterminate behind: rows go straight into
+  // `rgba`, one at a time.
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_read_struct(&png, &info, nullptr);
     message = "libpng: not a readable PNG";
@@ -134,11 +136,12 @@ PngReadResult png_decode_raw(FILE* fp, std::vector<std::uint8_t>& rgba, std::str
   if (colour == PNG_COLOR_TYPE_GRAY || colour == PNG_COLOR_TYPE_GRAY_ALPHA)
     png_set_gray_to_rgb(png);
   if (!(colour & PNG_COLOR_MASK_ALPHA)) png_set_filler(png, 0xff, PNG_FILLER_AFTER);
+  const int passes = png_set_interlace_handling(png);  // Adam7: every row, once per pass
   png_read_update_info(png, info);
   rgba.assign(static_cast<std::size_t>(w) * h * 4, 0);
-  rows.resize(h);
-  for (png_uint_32 y = 0; y < h; ++y) rows[y] = rgba.data() + static_cast<std::size_t>(y) * w * 4;
-  png_read_image(png, rows.data());
+  for (int pass = 0; pass < passes; ++pass)
+    for (png_uint_32 y = 0; y < h; ++y)
+      png_read_row(png, rgba.data() + static_cast<std::size_t>(y) * w * 4, nullptr);
   png_destroy_read_struct(&png, &info, nullptr);
   result.width = static_cast<int>(w);
   result.height = static_cast<int>(h);
@@ -164,7 +167,7 @@ bool valid_rgba(std::span<const std::uint8_t> rgba, int width, int height, std::
   return true;
 }
 
-bool valid_frame(const Frame& frame, std::string* error) {
+bool valid_image(const Image& frame, std::string* error) {
   return valid_rgba(frame.rgba, frame.width, frame.height, error);
 }
 
@@ -180,11 +183,11 @@ std::vector<std::uint8_t> encode_png(std::span<const std::uint8_t> rgba, int wid
   return out;
 }
 
-std::vector<std::uint8_t> encode_png(const Frame& frame, std::string* error, int compression) {
+std::vector<std::uint8_t> encode_png(const Image& frame, std::string* error, int compression) {
   return encode_png(frame.rgba, frame.width, frame.height, error, compression);
 }
 
-bool write_png(const std::filesystem::path& file, const Frame& frame, std::string* error,
+bool write_png(const std::filesystem::path& file, const Image& frame, std::string* error,
                int compression) {
   std::string message;
   auto bytes = encode_png(frame, &message, compression);
@@ -195,7 +198,7 @@ bool write_png(const std::filesystem::path& file, const Frame& frame, std::strin
   return write_bytes(file, bytes, error);
 }
 
-std::optional<Frame> read_png(const std::filesystem::path& file, std::string* error) {
+std::optional<Image> read_png(const std::filesystem::path& file, std::string* error) {
   FILE* fp = std::fopen(file.c_str(), "rb");
   if (!fp) {
     set_error(error, "cannot open " + file.string());
@@ -208,7 +211,7 @@ std::optional<Frame> read_png(const std::filesystem::path& file, std::string* er
     return std::nullopt;
   }
   std::rewind(fp);
-  Frame frame;
+  Image frame;
   std::string message;
   const PngReadResult r = png_decode_raw(fp, frame.rgba, message);
   std::fclose(fp);
@@ -244,11 +247,11 @@ std::vector<std::uint8_t> encode_jpeg(std::span<const std::uint8_t> rgba, int wi
   return out;
 }
 
-std::vector<std::uint8_t> encode_jpeg(const Frame& frame, int quality, std::string* error) {
+std::vector<std::uint8_t> encode_jpeg(const Image& frame, int quality, std::string* error) {
   return encode_jpeg(frame.rgba, frame.width, frame.height, quality, error);
 }
 
-bool write_jpeg(const std::filesystem::path& file, const Frame& frame, int quality,
+bool write_jpeg(const std::filesystem::path& file, const Image& frame, int quality,
                 std::string* error) {
   std::string message;
   auto bytes = encode_jpeg(frame, quality, &message);
@@ -259,7 +262,7 @@ bool write_jpeg(const std::filesystem::path& file, const Frame& frame, int quali
   return write_bytes(file, bytes, error);
 }
 
-std::optional<Frame> decode_jpeg(const std::vector<std::uint8_t>& data, std::string* error) {
+std::optional<Image> decode_jpeg(const std::vector<std::uint8_t>& data, std::string* error) {
   tjhandle handle = tjInitDecompress();
   if (!handle) {
     set_error(error, "turbojpeg: cannot initialise the decompressor");
@@ -272,7 +275,7 @@ std::optional<Frame> decode_jpeg(const std::vector<std::uint8_t>& data, std::str
     tjDestroy(handle);
     return std::nullopt;
   }
-  Frame frame;
+  Image frame;
   frame.width = w;
   frame.height = h;
   frame.rgba.resize(static_cast<std::size_t>(w) * h * 4);

@@ -25,14 +25,14 @@
 #include <string>
 #include <vector>
 
-#include "vagus/server/asio.h"
+#include "vagus/asio.h"
 
 namespace vagus::http {
 
-// One picture as the server sees it: RGBA8, sRGB, top row first (as vagus::Frame). The pixels
+// One picture as the server sees it: RGBA8, sRGB, top row first (as vagus::Image). The pixels
 // are one immutable shared buffer: the latest-frame slot, the JPEG and PNG encoders and every
 // viewer's queue hold the same bytes, never a copy (vagus/http/live_frame.h makes one from the
-// renderer's Frame without copying it).
+// renderer's Image without copying it).
 struct HttpFrame {
   int width = 0, height = 0;
   std::shared_ptr<const std::vector<std::uint8_t>> rgba;  // width * height * 4 bytes, or null

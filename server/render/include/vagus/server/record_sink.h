@@ -3,7 +3,7 @@
 //
 //   vagus::server::RecordOptions ro;                       // out/, 30 fps, audio on
 //   auto recorder = std::make_shared<vagus::server::RecordSink>(ro);
-//   render->set_frame_listener([recorder](const std::shared_ptr<const vagus::Frame>& f,
+//   render->set_frame_listener([recorder](const std::shared_ptr<const vagus::Image>& f,
 //                                         double t) {
 //     recorder->on_frame(f, t);                            // render thread, no copy
 //   });
@@ -44,7 +44,6 @@
 #include <thread>
 #include <vector>
 
-#include "vagus/media/audio_out.h"
 #include "vagus/media/audio_track.h"
 #include "vagus/media/video_writer.h"
 #include "vagus/renderer.h"
@@ -119,9 +118,9 @@ class RecordSink : public TickSink {
   // A rendered frame and the realizer time of the state it shows. Thread-safe (the render
   // thread calls it); returns at once: the shared frame joins the queue (no copy), or is
   // dropped. The frame must not change afterwards (it is const for everyone who holds it).
-  void on_frame(std::shared_ptr<const vagus::Frame> frame, double time);
+  void on_frame(std::shared_ptr<const vagus::Image> frame, double time);
   // The same for a frame the caller keeps: copied, only while recording and not dropped.
-  void on_frame(const vagus::Frame& frame, double time);
+  void on_frame(const vagus::Image& frame, double time);
 
   RecordStats stats() const;
   std::filesystem::path resolve_path(std::string_view path) const;
@@ -129,14 +128,14 @@ class RecordSink : public TickSink {
 
  private:
   struct Command {
-    enum class Kind { Start, Frame, Stop } kind = Kind::Frame;
+    enum class Kind { Start, Image, Stop } kind = Kind::Image;
     ClientId client = 0;
     bool answer = true;             // false: from the command line or shutdown, logged
     std::uint64_t generation = 0;   // which recording
     std::filesystem::path file;
     std::string asked;
     double time = 0.0;
-    std::shared_ptr<const vagus::Frame> frame;  // Frame
+    std::shared_ptr<const vagus::Image> frame;
     std::shared_ptr<const media::AudioTrack> audio;  // Stop
     std::uint64_t droppedBefore = 0;  // RecordStats::framesDropped when it was queued
   };
@@ -182,24 +181,6 @@ class RecordSink : public TickSink {
   double shutdownTime_ = 0.0;
   double lastTime_ = 0.0;
   media::AudioTrack track_;
-};
-
-// AudioOutSink: plays the speech on the sound device while vagusd runs in real time
-// (vagus/media/audio_out.h; aplay by default). Optional: when the player cannot start, that is
-// logged once and everything else goes on. status() adds " audioOut=0|1".
-class AudioOutSink : public TickSink {
- public:
-  explicit AudioOutSink(media::AudioOutOptions options) : out_(std::move(options)) {}
-  void tick(double /*time*/, const FaceState& /*state*/) override {}
-  bool wants_speech() const override { return true; }
-  void speech(double time, const std::vector<SpeechAudio>& utterances) override;
-  void stop() override;
-  std::string status() const override;
-  media::AudioOutStats stats() const { return out_.stats(); }
-
- private:
-  media::AudioOut out_;
-  bool reported_ = false;  // clock thread: the start failure was logged
 };
 
 }  // namespace vagus::server

@@ -19,15 +19,17 @@ namespace vagus {
 
 enum class Side : std::uint8_t { Both, Left, Right };
 
-// FACS Action Units are indexed by their number (AU1 .. AU99); index 0 is unused.
-inline constexpr int kMaxActionUnit = 100;
+// FACS numbers Action Units 1..99 (head and eye codes from 51 on). Arrays are indexed by the
+// number itself, so they hold kActionUnitSlots entries and index 0 is unused.
+inline constexpr int kMaxActionUnit = 99;
+inline constexpr int kActionUnitSlots = kMaxActionUnit + 1;
 
 struct ActionUnits {
-  std::array<float, kMaxActionUnit> left{};
-  std::array<float, kMaxActionUnit> right{};
+  std::array<float, kActionUnitSlots> left{};
+  std::array<float, kActionUnitSlots> right{};
 
   float get(int au, Side side = Side::Both) const {
-    if (au <= 0 || au >= kMaxActionUnit) return 0.0f;
+    if (au <= 0 || au > kMaxActionUnit) return 0.0f;
     switch (side) {
       case Side::Left: return left[au];
       case Side::Right: return right[au];
@@ -36,7 +38,7 @@ struct ActionUnits {
     return 0.5f * (left[au] + right[au]);
   }
   void set(int au, Side side, float value) {
-    if (au <= 0 || au >= kMaxActionUnit) return;
+    if (au <= 0 || au > kMaxActionUnit) return;
     if (side != Side::Right) left[au] = value;
     if (side != Side::Left) right[au] = value;
   }

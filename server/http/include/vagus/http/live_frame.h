@@ -1,11 +1,11 @@
 // The live frame's way from the renderer to the HTTP side without a copy: the renderer's
-// vagus::Frame is moved once into a std::shared_ptr<const vagus::Frame> (RenderSink does it
-// right after the read-back), and an HttpFrame made from it shares that Frame's pixels (an
-// aliasing shared_ptr: the Frame lives as long as any viewer queue, encoder or slot holds it).
+// vagus::Image is moved once into a std::shared_ptr<const vagus::Image> (RenderSink does it
+// right after the read-back), and an HttpFrame made from it shares that Image's pixels (an
+// aliasing shared_ptr: the Image lives as long as any viewer queue, encoder or slot holds it).
 //
 //   vagus::http::LatestFrame latest;                         // GET /frame.* reads it
 //   hooks.latest_frame = [&] { return latest.get(); };
-//   sink->set_frame_listener([&](const std::shared_ptr<const vagus::Frame>& f, double t) {
+//   sink->set_frame_listener([&](const std::shared_ptr<const vagus::Image>& f, double t) {
 //     auto frame = vagus::http::share_frame(f, t);
 //     http.publish(*frame);
 //     latest.set(std::move(frame));
@@ -16,12 +16,12 @@
 #include <mutex>
 
 #include "vagus/http/http_server.h"
-#include "vagus/renderer.h"
+#include "vagus/image.h"
 
 namespace vagus::http {
 
-// An HttpFrame on the Frame's own pixels (no copy); null for a null frame.
-inline std::shared_ptr<const HttpFrame> share_frame(const std::shared_ptr<const vagus::Frame>& frame,
+// An HttpFrame on the Image's own pixels (no copy); null for a null frame.
+inline std::shared_ptr<const HttpFrame> share_frame(const std::shared_ptr<const vagus::Image>& frame,
                                                     double time) {
   if (!frame) return nullptr;
   auto out = std::make_shared<HttpFrame>();

@@ -1,0 +1,128 @@
+// The command line every Vagus program shares (vagus/cli.h) and the programs themselves.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "vagus/cli.h"
+#include "vagus/server/framer.h"
+
+using vagus::cli::Parsed;
+
+namespace {
+
+Parsed parse(CLI::App& app, std::vector<const char*> args, std::string& message) {
+  args.insert(args.begin(), "prog");
+  return vagus::cli::parse(app, static_cast<int>(args.size()), args.data(), message);
+}
+
+// Runs a command; its exit status and what it printed (stdout and stderr together).
+std::pair<int, std::string> run(const std::string& command) {
+  std::string out;
+  std::FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return {-1, {}};
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace
+
+TEST(Cli, FiniteRangeRefusesNanInfinityAndTextAndOutOfRange) {
+  for (const char* bad : {"nan", "NaN", "inf", "-inf", "1e400", "fast", "", "0.5x", "11"}) {
+    CLI::App app("t", "prog");
+    vagus::cli::configure(app);
+    double v = 1.0;
+    app.add_option("--rate", v)->check(vagus::cli::finite_range(0.0, 10.0));
+    std::string message;
+    EXPECT_EQ(parse(app, {"--rate", bad}, message), Parsed::Error) << bad;
+    EXPECT_NE(message.find("--rate"), std::string::npos) << message;
+    EXPECT_NE(message.find("(see --help)"), std::string::npos) << message;
+    EXPECT_EQ(v, 1.0) << bad;
+  }
+  CLI::App app("t", "prog");
+  double v = 0;
+  app.add_option("--rate", v)->check(vagus::cli::finite_range(0.0, 10.0));
+  std::string message;
+  ASSERT_EQ(parse(app, {"--rate=10"}, message), Parsed::Run) << message;
+  EXPECT_EQ(v, 10.0);
+}
+
+TEST(Cli, FlagsTakeNoValueAndRepeatableOptionsTakeOneEach) {
+  CLI::App app("t", "prog");
+  vagus::cli::configure(app);
+  bool on = false;
+  std::vector<std::string> dirs, files;
+  app.add_flag("--on", on);
+  app.add_option("--dir", dirs)->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  app.add_option("files", files);
+  std::string message;
+  ASSERT_EQ(parse(app, {"--dir", "a", "one.bml", "--dir=b", "--on", "two.bml"}, message),
+            Parsed::Run)
+      << message;
+  EXPECT_TRUE(on);
+  EXPECT_EQ(dirs, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(files, (std::vector<std::string>{"one.bml", "two.bml"}));
+  for (const char* bad : {"--on=1", "--on=false"}) {
+    CLI::App again("t", "prog");
+    vagus::cli::configure(again);
+    bool flag = false;
+    again.add_flag("--on", flag);
+    EXPECT_EQ(parse(again, {bad}, message), Parsed::Error) << bad;
+    EXPECT_FALSE(flag) << bad;
+  }
+}
+
+TEST(Cli, HelpShowsDefaultsAndVersionNamesTheProgram) {
+  CLI::App app("does things", "prog");
+  vagus::cli::configure(app, "9.8.7");
+  int port = 7500;
+  app.add_option("--port", port, "the port");
+  std::string message;
+  EXPECT_EQ(parse(app, {"--help"}, message), Parsed::Help);
+  EXPECT_NE(message.find("does things"), std::string::npos) << message;
+  EXPECT_NE(message.find("--port"), std::string::npos) << message;
+  EXPECT_NE(message.find("7500"), std::string::npos) << message;
+  EXPECT_EQ(parse(app, {"--version"}, message), Parsed::Version);
+  EXPECT_EQ(message, "prog 9.8.7\n");
+  EXPECT_EQ(parse(app, {"--frobnicate"}, message), Parsed::Error);
+  EXPECT_NE(message.find("--frobnicate"), std::string::npos) << message;
+}
+
+// The three programs answer --help, --version and a mistake the same way.
+TEST(CliPrograms, HelpVersionAndMistakesAlike) {
+  struct Program {
+    std::string path, name, someOption;
+    int errorStatus;
+  };
+  for (const Program& p : {Program{VAGUSD_PATH, "vagusd", "--max-document-bytes", 2},
+                           Program{VAGUS_SEND_PATH, "vagus-send", "--still-at", 3},
+                           Program{VAGUS_RENDER_PATH, "vagus-render", "--merge-manifests", 2}}) {
+    auto [helpStatus, help] = run("'" + p.path + "' --help");
+    EXPECT_EQ(helpStatus, 0) << p.name;
+    EXPECT_NE(help.find("Usage: " + p.name), std::string::npos) << help;
+    EXPECT_NE(help.find(p.someOption), std::string::npos) << help;
+    EXPECT_NE(help.find("--version"), std::string::npos) << help;
+    auto [versionStatus, version] = run("'" + p.path + "' --version");
+    EXPECT_EQ(versionStatus, 0) << p.name;
+    EXPECT_EQ(version, p.name + " " + VAGUS_VERSION + "\n");
+    auto [badStatus, bad] = run("'" + p.path + "' --frobnicate");
+    EXPECT_EQ(badStatus, p.errorStatus) << p.name << ": " << bad;
+    EXPECT_NE(bad.find(p.name + ": "), std::string::npos) << bad;
+    EXPECT_NE(bad.find("--frobnicate"), std::string::npos) << bad;
+    EXPECT_NE(bad.find("(see --help)"), std::string::npos) << bad;
+  }
+}
+
+TEST(CliPrograms, DefaultsInTheHelpAreTheRealOnes) {
+  auto [status, help] = run(std::string("'") + VAGUSD_PATH + "' --help");
+  ASSERT_EQ(status, 0);
+  // --bml-port and --max-document-bytes with their defaults, from the option structs.
+  EXPECT_NE(help.find("7500"), std::string::npos) << help;
+  EXPECT_NE(help.find(std::to_string(vagus::server::kDefaultMaxDocumentBytes)), std::string::npos)
+      << help;
+  EXPECT_NE(help.find("640x480"), std::string::npos) << help;
+}
