@@ -143,7 +143,13 @@ void BM_StepEndlessWaits(benchmark::State& state) {
               1, 0.0);
   step_at_60hz(state, r);
 }
-BENCHMARK(BM_StepEndlessWaits)->Arg(0)->Arg(256)->Arg(512)->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_StepEndlessWaits)
+    ->Arg(0)
+    ->Arg(256)
+    ->Arg(512)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
 
 void BM_Step50Active(benchmark::State& state) { step_bench(state, false); }
 BENCHMARK(BM_Step50Active)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);

@@ -177,7 +177,8 @@ int main(int argc, char** argv) {
       http->publish(*shared);
       latestFrame.set(std::move(shared));
     });
-    static_cast<void>(sink->open());  // a renderer that cannot start is logged; feedback is served regardless
+    // A renderer that cannot start is logged; feedback is served regardless.
+    static_cast<void>(sink->open());
     daemon.add_tick_sink(sink);
     daemon.add_tick_sink(recorder);  // after the renderer: it stops once the last frame is drawn
   }

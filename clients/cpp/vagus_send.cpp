@@ -107,7 +107,12 @@ bool parse_args(int argc, char** argv, Args& a, int& status) {
   app.add_option("--still", a.stillsAtEnd,
                  "after every block has ended, ask for a still (PNG + JSON sidecar; relative "
                  "paths go under the daemon's --output-dir); repeatable")
-      ->check(vagus::cli::kNonEmpty)->type_name("PATH")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+      ->check(vagus::cli::kNonEmpty)
+      ->type_name("PATH")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all()
+      ->default_str("");
   app.add_option("--still-at", stillsAt,
                  "ask for a still when the feedback for SYNC arrives (e.g. "
                  "demo:joy:attackPeak=peak.png); repeatable")

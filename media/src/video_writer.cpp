@@ -67,7 +67,8 @@ Status VideoWriter::open(const fs::path& path, const VideoOptions& options) {
     // missing ffmpeg (posix_spawn reports both as ENOENT).
     std::error_code ec;
     const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(folder, ec)) return Status::failure("folder " + folder.string() + " does not exist");
+    if (!fs::is_directory(folder, ec))
+      return Status::failure("folder " + folder.string() + " does not exist");
   }
   folder_ = -1;
   path_ = path;

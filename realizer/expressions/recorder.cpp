@@ -114,9 +114,11 @@ Clip ClipRecorder::finish(const std::string& name) const {
     ClipTrack track;
     track.kind = TrackKind::Tone;
     track.tone = Tone::Sympathetic;
-    scalar([](const RecordedState& f) { return f.sympathetic; }, 0.0f, options_.toneTolerance, track);
+    scalar([](const RecordedState& f) { return f.sympathetic; }, 0.0f, options_.toneTolerance,
+           track);
     track.tone = Tone::Parasympathetic;
-    scalar([](const RecordedState& f) { return f.parasympathetic; }, 0.0f, options_.toneTolerance, track);
+    scalar([](const RecordedState& f) { return f.parasympathetic; }, 0.0f, options_.toneTolerance,
+           track);
   }
   if (options_.effectors) {
     for (int e = 0; e < kEffectorCount; ++e) {

@@ -144,6 +144,18 @@ PreparedDocument::~PreparedDocument() = default;
 PreparedDocument::PreparedDocument(PreparedDocument&&) noexcept = default;
 PreparedDocument& PreparedDocument::operator=(PreparedDocument&&) noexcept = default;
 
+std::string PreparedDocument::block_id() const {
+  return data_ && data_->parsed.block ? data_->parsed.block->id : std::string();
+}
+
+double PreparedDocument::speech_seconds() const {
+  double seconds = 0.0;
+  if (data_ && data_->speech)
+    for (const auto& [id, utterance] : data_->speech->byId)
+      if (utterance) seconds += utterance->duration;
+  return seconds;
+}
+
 struct Realizer::Impl {
   RealizerOptions options;
   Physiology physiology;
@@ -605,6 +617,17 @@ struct Realizer::Impl {
     return ended;
   }
 
+  // end_block: that one block ends now.
+  bool interrupt_block(ClientId client, std::string_view id, double t) {
+    auto it = std::find_if(blocks.begin(), blocks.end(), [&](const RunBlock& rb) {
+      return rb.client == client && rb.tb.id == id;
+    });
+    if (it == blocks.end()) return false;
+    interrupt(*it, t);
+    blocks.erase(it);
+    return true;
+  }
+
   void interrupt(const RunBlock& rb, double t) {
     if (!rb.started) emit(rb.client, BlockProgress{rb.tb.id + ":start", t, rb.characterId});
     emit(rb.client, BlockProgress{rb.tb.id + ":end", t, rb.characterId});
@@ -934,6 +957,14 @@ void Realizer::end_all(double t) {
   impl_->interrupt_all(at);
   impl_->now = at;
 }
+bool Realizer::end_block(ClientId client, std::string_view blockId, double t) {
+  const double at = impl_->clamp_time(t);
+  impl_->advance_events(at);
+  const bool ended = impl_->interrupt_block(client, blockId, at);
+  impl_->now = at;
+  return ended;
+}
+
 std::size_t Realizer::end_blocks_of(ClientId client, double t, std::size_t keep) {
   const double at = impl_->clamp_time(t);
   impl_->advance_events(at);

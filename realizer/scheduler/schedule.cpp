@@ -816,7 +816,8 @@ class Scheduler {
           const ExpressionBundle* bundle = res_.expressions->find(lex.substr(3), &reason);
           if (!bundle) {
             b.supported = false;
-            warnings.push_back({id, WarningType::CannotCreateBehaviour, reason + " (timed, no effect)"});
+            warnings.push_back(
+                {id, WarningType::CannotCreateBehaviour, reason + " (timed, no effect)"});
           } else {
             const float amount = std::clamp(
                 a.count("amount") ? std::strtof(attr("amount").c_str(), nullptr) : 0.5f, 0.0f, 1.0f);

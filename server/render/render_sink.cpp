@@ -338,9 +338,8 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
   const std::vector<std::uint8_t> png = encode_png(frame, &error);
   bool ok = !png.empty();
   if (ok) {
-    error = output_->write_file(still.asked, std::string_view(reinterpret_cast<const char*>(png.data()),
-                                                              png.size()))
-                .message();
+    const std::string_view bytes(reinterpret_cast<const char*>(png.data()), png.size());
+    error = output_->write_file(still.asked, bytes).message();
     ok = error.empty();
   }
   if (ok) {

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <map>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -253,6 +254,15 @@ struct Daemon::Impl {
   // The share of max-active-blocks: live blocks per quota key (Input::quotaKey), and the key
   // of each client with live blocks. A client that has gone keeps counting until they end.
   std::unordered_map<std::string, std::size_t> blocksByKey;
+  // Seconds of speech audio held by blocks that have not ended, per quota key, and each such
+  // block's seconds, with its order of arrival (kMaxSpeechSecondsPerShare).
+  std::unordered_map<std::string, double> speechByKey;
+  struct HeldSpeech {
+    double seconds = 0.0;
+    std::uint64_t order = 0;
+  };
+  std::map<std::pair<ClientId, std::string>, HeldSpeech> blockSpeech;
+  std::uint64_t speechOrder = 0;
   std::unordered_map<ClientId, std::string> clientKey;
   // Handed back to the I/O thread with the next batch: input bytes taken from the inbox, and
   // the change in live blocks, per client.
@@ -308,7 +318,8 @@ struct Daemon::Impl {
     auto address = asio::ip::make_address(opt.bindAddress, ec);
     if (ec) return Status::failure("bad bind address '" + opt.bindAddress + "': " + ec.message());
     if (!opt.token.empty()) {
-      if (Status s = check_token(opt.token); !s.ok()) return Status::failure("--token: " + s.message());
+      if (Status s = check_token(opt.token); !s.ok())
+        return Status::failure("--token: " + s.message());
     } else if (!loopbackBind) {
       return Status::failure(protected_mode_refusal(opt.bindAddress));
     }
@@ -321,8 +332,8 @@ struct Daemon::Impl {
     if (ec) {
       boost::system::error_code ignored;
       acceptor.close(ignored);
-      return Status::failure("cannot listen on " + opt.bindAddress + ":" + std::to_string(opt.bmlPort) + ": " +
-             ec.message());
+      return Status::failure("cannot listen on " + opt.bindAddress + ":" +
+                             std::to_string(opt.bmlPort) + ": " + ec.message());
     }
     boundPort = acceptor.local_endpoint().port();
     if (opt.handleSignals) {
@@ -699,6 +710,12 @@ struct Daemon::Impl {
       it->second -= std::min(mine, it->second);
       if (it->second == 0) blocksByKey.erase(it);
     }
+    // Its speech seconds move with its blocks.
+    double speech = 0.0;
+    for (const auto& [order, block] : speech_blocks_of(client))
+      speech += blockSpeech[{client, block}].seconds;
+    take_speech(key->second, speech);
+    if (speech > 0.0) speechByKey[std::string(kDepartedLoopbackKey)] += speech;
     key->second = std::string(kDepartedLoopbackKey);
     std::size_t& pool = blocksByKey[key->second];
     pool += mine;
@@ -706,6 +723,13 @@ struct Daemon::Impl {
       const std::size_t over = std::min(pool - blocksShare, mine);
       realizer.end_blocks_of(client, lastStep, mine - over);
       collect(batch);  // their end feedback, for nobody; count_block() lowers the pool
+    }
+    // The same for speech: its newest speech blocks end until the departed share's audio fits.
+    for (const auto& [order, block] : speech_blocks_of(client)) {
+      auto held = speechByKey.find(std::string(kDepartedLoopbackKey));
+      if (held == speechByKey.end() || held->second <= kMaxSpeechSecondsPerShare) break;
+      realizer.end_block(client, block, lastStep);
+      collect(batch);  // release_speech() lowers the share
     }
     if (mine == 0) {
       if (auto it = blocksByKey.find(key->second); it != blocksByKey.end() && it->second == 0)
@@ -895,6 +919,7 @@ struct Daemon::Impl {
         if (colon != std::string::npos) {
           std::string block = p->id.substr(0, colon);
           if (p->id.compare(colon + 1, std::string::npos, "end") == 0) {
+            release_speech(ev.client, block);
             auto it = liveBlocks.find(ev.client);
             if (it != liveBlocks.end() && it->second.erase(block) > 0) {
               if (it->second.empty()) liveBlocks.erase(it);
@@ -909,6 +934,32 @@ struct Daemon::Impl {
       }
       batch.push_back({ev.client, to_xml(ev.feedback), false});
     }
+  }
+
+  // The speech seconds a block held go back to its client's share once it ends.
+  void release_speech(ClientId client, const std::string& block) {
+    auto it = blockSpeech.find({client, block});
+    if (it == blockSpeech.end()) return;
+    if (auto key = clientKey.find(client); key != clientKey.end())
+      take_speech(key->second, it->second.seconds);
+    blockSpeech.erase(it);
+  }
+
+  void take_speech(const std::string& key, double seconds) {
+    auto held = speechByKey.find(key);
+    if (held == speechByKey.end()) return;
+    held->second -= seconds;
+    if (held->second <= 1e-6) speechByKey.erase(held);
+  }
+
+  // The speech blocks of `client` still held, newest first.
+  std::vector<std::pair<std::uint64_t, std::string>> speech_blocks_of(ClientId client) const {
+    std::vector<std::pair<std::uint64_t, std::string>> found;
+    for (auto it = blockSpeech.lower_bound({client, std::string()});
+         it != blockSpeech.end() && it->first.first == client; ++it)
+      found.emplace_back(it->second.order, it->first.second);
+    std::sort(found.rbegin(), found.rend());
+    return found;
   }
 
   // A block of `client` began (+1) or ended (-1): its quota key's count and the I/O thread's.
@@ -1241,6 +1292,41 @@ struct Daemon::Impl {
     advance_to(now, batch);
   }
 
+  // A prepared document, unless its speech would take its share past
+  // kMaxSpeechSecondsPerShare: the audio stays in memory until the block ends.
+  void perform_prepared(ClientId client, PreparedDocument& document, std::vector<Output>& batch) {
+    const double seconds = document.speech_seconds();
+    auto key = clientKey.find(client);
+    if (!(seconds > 0.0) || key == clientKey.end()) {
+      perform_document(client, {}, &document, batch);
+      return;
+    }
+    const std::string quotaKey = key->second;
+    const auto heldNow = speechByKey.find(quotaKey);
+    const double held = heldNow == speechByKey.end() ? 0.0 : heldNow->second;
+    const std::string block = document.block_id();
+    if (held + seconds > kMaxSpeechSecondsPerShare) {
+      ++quotaRefused;
+      batch.push_back({client,
+                       warning_line(block, bml::WarningType::CannotCreateBehaviour,
+                                    "block refused: its speech (" + format_time(seconds) +
+                                        " s) and the " + format_time(held) +
+                                        " s this client has scheduled would pass "
+                                        "max-speech-seconds-per-share=" +
+                                        format_time(kMaxSpeechSecondsPerShare)),
+                       false});
+      return;
+    }
+    auto before = liveBlocks.find(client);
+    const bool idRunning = before != liveBlocks.end() && before->second.contains(block);
+    perform_document(client, {}, &document, batch);
+    auto live = liveBlocks.find(client);
+    if (!idRunning && live != liveBlocks.end() && live->second.contains(block)) {
+      speechByKey[quotaKey] += seconds;
+      blockSpeech[{client, block}] = {seconds, ++speechOrder};
+    }
+  }
+
   // An input of a client whose document is being synthesised waits behind it.
   bool hold_behind_prepared(Input& in) {
     if (in.kind != Input::Kind::Instruction && in.kind != Input::Kind::Line &&
@@ -1357,7 +1443,7 @@ struct Daemon::Impl {
                                     "document not performed: " + result.error),
                        false});
     } else {
-      perform_document(client, {}, &result.document, batch);
+      perform_prepared(client, result.document, batch);
     }
     auto it = prepareWaits.find(client);
     if (it == prepareWaits.end()) return;

@@ -85,8 +85,10 @@ Status check_output_path(std::string_view asked) {
     return Status::failure("output path longer than " + std::to_string(kMaxOutputPathBytes) +
            " bytes refused (max output path length)");
   if (!valid_utf8(asked)) return Status::failure("output path that is not valid UTF-8 refused");
-  if (has_control_characters(asked)) return Status::failure("output path with control characters refused");
-  if (asked.find("?>") != std::string_view::npos) return Status::failure("output path containing ?> refused");
+  if (has_control_characters(asked))
+    return Status::failure("output path with control characters refused");
+  if (asked.find("?>") != std::string_view::npos)
+    return Status::failure("output path containing ?> refused");
   if (asked.front() == '/')
     return Status::failure("absolute output path refused: paths are relative to --output-dir");
   const auto parts = components(asked);
@@ -96,11 +98,14 @@ Status check_output_path(std::string_view asked) {
   for (std::string_view part : parts) {
     if (part.empty())
       return Status::failure("output path with an empty component (// or a trailing /) refused");
-    if (part == "..") return Status::failure("output path with a parent (..) component refused: paths stay under --output-dir");
-    if (part == ".") return Status::failure("output path with a current-folder (.) component refused");
+    if (part == "..")
+      return Status::failure(
+          "output path with a parent (..) component refused: paths stay under --output-dir");
+    if (part == ".")
+      return Status::failure("output path with a current-folder (.) component refused");
     if (part.size() > kMaxOutputNameBytes)
-      return Status::failure("output path component longer than " + std::to_string(kMaxOutputNameBytes) +
-             " bytes refused");
+      return Status::failure("output path component longer than " +
+                             std::to_string(kMaxOutputNameBytes) + " bytes refused");
   }
   return {};
 }
@@ -180,7 +185,8 @@ Status OutputDir::commit(int fromFolder, const std::string& from, int toFolder,
   // rename() replaces a name, never what a link points at; a folder planted since the check
   // makes it fail (EISDIR).
   if (::renameat(fromFolder, from.c_str(), toFolder, to.c_str()) != 0)
-    return Status::failure("cannot rename into " + quote_output_path(to) + ": " + errno_text(errno));
+    return Status::failure("cannot rename into " + quote_output_path(to) + ": " +
+                           errno_text(errno));
   return {};
 }
 

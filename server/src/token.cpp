@@ -51,7 +51,8 @@ class Fd {
 Status check_token(std::string_view token) {
   if (token.empty()) return Status::failure("the token is empty");
   if (token.size() > kMaxTokenBytes)
-    return Status::failure("the token is longer than " + std::to_string(kMaxTokenBytes) + " characters");
+    return Status::failure("the token is longer than " + std::to_string(kMaxTokenBytes) +
+                           " characters");
   for (char c : token)
     if (!token_char(c)) return Status::failure("a token holds only letters, digits and . _ ~ -");
   return {};
@@ -102,14 +103,17 @@ std::string token_file_path(std::uint16_t bmlPort) {
 Status write_token_file(const std::string& path, std::string_view token) {
   const std::filesystem::path file(path);
   const std::filesystem::path dir = file.parent_path();
-  if (dir.empty() || !file.has_filename()) return Status::failure("no directory in token path " + path);
+  if (dir.empty() || !file.has_filename())
+    return Status::failure("no directory in token path " + path);
   if (auto error = make_directories(dir); !error.empty()) return Status::failure(error);
   Fd dirFd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC));
   if (dirFd.get() < 0) return Status::failure("cannot open " + dir.string() + ": " + errno_text());
   struct stat st {};
-  if (::fstat(dirFd.get(), &st) != 0) return Status::failure("cannot stat " + dir.string() + ": " + errno_text());
+  if (::fstat(dirFd.get(), &st) != 0)
+    return Status::failure("cannot stat " + dir.string() + ": " + errno_text());
   if (st.st_uid != ::geteuid() || (st.st_mode & 077) != 0)
-    return Status::failure(dir.string() + " must belong to this user and be closed to others (mode 0700)");
+    return Status::failure(dir.string() +
+                           " must belong to this user and be closed to others (mode 0700)");
   const std::string name = file.filename().string();
   const int flags = O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC;
   int fd = ::openat(dirFd.get(), name.c_str(), flags, 0600);

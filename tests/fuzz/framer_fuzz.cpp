@@ -12,7 +12,8 @@
 
 namespace {
 
-std::vector<vagus::server::BmlMessage> frame(std::string_view bytes, std::size_t chunk, std::size_t& maxBuffered) {
+std::vector<vagus::server::BmlMessage> frame(std::string_view bytes, std::size_t chunk,
+                                             std::size_t& maxBuffered) {
   vagus::server::BmlFramer framer({.maxDocumentBytes = 4096});
   std::vector<vagus::server::BmlMessage> frames;
   for (std::size_t i = 0; i < bytes.size(); i += chunk) {
@@ -23,7 +24,8 @@ std::vector<vagus::server::BmlMessage> frame(std::string_view bytes, std::size_t
   return frames;
 }
 
-bool same(const std::vector<vagus::server::BmlMessage>& a, const std::vector<vagus::server::BmlMessage>& b) {
+bool same(const std::vector<vagus::server::BmlMessage>& a,
+          const std::vector<vagus::server::BmlMessage>& b) {
   if (a.size() != b.size()) return false;
   // Kinds and block ids only. The texts are not compared yet: a byte between a stray run and
   // a document that starts with a comment can land on either side depending on the split

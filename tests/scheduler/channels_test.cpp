@@ -190,7 +190,8 @@ TEST(Channels, UnknownEmotionGivesTheLibraryReason) {
       }
   EXPECT_TRUE(found);
   r.step(1.0);
-  for (int au = 1; au <= kMaxActionUnit; ++au) EXPECT_EQ(r.channel_targets().actionUnits.get(au), 0.0f);
+  for (int au = 1; au <= kMaxActionUnit; ++au)
+    EXPECT_EQ(r.channel_targets().actionUnits.get(au), 0.0f);
 }
 
 TEST(Channels, FaceLexemeCanPlayABundle) {

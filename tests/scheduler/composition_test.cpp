@@ -360,5 +360,25 @@ TEST(Realizer, BadClockValuesAreTheCurrentTime) {
   EXPECT_EQ(r.active_blocks(), 1u);
 }
 
+TEST(Realizer, EndBlockEndsThatBlockOfThatClientOnly) {
+  Realizer r;
+  const std::string wait = R"(<wait id="w" end="100"/>)";
+  r.perform(block_xml(wait, "a1", "MERGE"), 1, 0.0);
+  r.perform(block_xml(wait, "a2", "MERGE"), 1, 0.0);
+  r.perform(block_xml(wait, "b1", "MERGE"), 2, 0.0);
+  r.step(0.5);
+  r.take_feedback();
+  EXPECT_TRUE(r.end_block(1, "a2", 0.6));
+  auto fb = r.take_feedback();
+  ASSERT_NE(block_progress(fb, "a2:end"), nullptr);
+  EXPECT_NEAR(block_progress(fb, "a2:end")->globalTime, 0.6, kTol);
+  EXPECT_EQ(block_progress(fb, "a1:end"), nullptr);
+  EXPECT_EQ(r.active_blocks(), 2u);
+  EXPECT_FALSE(r.end_block(1, "a2", 0.7));  // ended already
+  EXPECT_FALSE(r.end_block(2, "a1", 0.7));  // not that client's
+  EXPECT_TRUE(r.end_block(2, "b1", 0.7));
+  EXPECT_EQ(r.active_blocks(), 1u);
+}
+
 }  // namespace
 }  // namespace vagus

@@ -180,3 +180,115 @@ TEST(SpeechAttack, VirtualTimeAdvanceWaitsForSynthesis) {
   auto ended = speaker.until_id("talk:end", 10.0);
   EXPECT_NEAR(ended.back().globalTime, end, 1e-6);
 }
+
+namespace {
+
+// The same 300 words each time (answered from the synthesiser's cache after the first): about
+// 100 s of audio, under kMaxUtteranceSeconds.
+std::string long_speech(const std::string& id) {
+  static const std::string text = [] {
+    std::string t;
+    for (int i = 0; i < 300; ++i) t += i % 2 ? "river " : "garden ";
+    return t;
+  }();
+  return "<bml " + std::string(kNs) + " id=\"" + id +
+         "\" composition=\"APPEND\"><speech id=\"s\"><text>" + text + "</text></speech></bml>\n";
+}
+
+// Sends long speeches until one is refused; the seconds of those accepted and how many.
+struct Scheduled {
+  double seconds = 0.0, each = 0.0, firstEnd = 0.0;
+  int accepted = 0;
+  bool refused = false;
+};
+Scheduled fill_speech_share(Connection& c, const std::string& prefix) {
+  Scheduled s;
+  for (int i = 0; i < 20 && !s.refused; ++i) {
+    const std::string id = prefix + std::to_string(i);
+    c.send(long_speech(id));
+    auto got = c.until(
+        [&](const Feedback& f) {
+          return (f.element == "predictionFeedback" && f.blockId == id) ||
+                 (f.element == "warningFeedback" && f.id == id);
+        },
+        60.0);
+    if (got.empty()) break;
+    const Feedback& last = got.back();
+    if (last.element == "warningFeedback") {
+      EXPECT_NE(last.raw.find("max-speech-seconds-per-share"), std::string::npos) << last.raw;
+      s.refused = true;
+      break;
+    }
+    pugi::xml_document xml;
+    EXPECT_TRUE(xml.load_string(last.raw.c_str()));
+    const auto b = xml.document_element().child("bml");
+    const double d = b.attribute("globalEnd").as_double() - b.attribute("globalStart").as_double();
+    if (s.accepted == 0) s.firstEnd = b.attribute("globalEnd").as_double();
+    s.each = d;
+    s.seconds += d;
+    ++s.accepted;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(SpeechAttack, SpeechHeldPerShareIsCapped) {
+  // Scheduled speech keeps its audio in memory until its block ends: one share holds at most
+  // kMaxSpeechSecondsPerShare, and what has played is free again.
+  DaemonProcess daemon({"--virtual-time"});
+  Connection c(daemon.port());
+  const Scheduled s = fill_speech_share(c, "talk");
+  ASSERT_TRUE(s.refused) << s.accepted << " speeches, " << s.seconds << " s, none refused";
+  ASSERT_GT(s.accepted, 1);
+  EXPECT_LE(s.seconds, vagus::server::kMaxSpeechSecondsPerShare);
+  EXPECT_GT(s.seconds + s.each, vagus::server::kMaxSpeechSecondsPerShare);
+  // Another client has a share of its own.
+  Connection other(daemon.port());
+  other.send(long_speech("theirs"));
+  auto theirs = other.until([](const Feedback& f) {
+    return f.element == "predictionFeedback" || f.element == "warningFeedback";
+  }, 60.0);
+  ASSERT_FALSE(theirs.empty());
+  EXPECT_EQ(theirs.back().element, "predictionFeedback") << theirs.back().raw;
+  // Once the first speech has played, its seconds are free again.
+  c.advance(s.firstEnd + 0.5);
+  c.send(long_speech("again"));
+  auto again = c.until([](const Feedback& f) {
+    return (f.element == "predictionFeedback" && f.blockId == "again") ||
+           (f.element == "warningFeedback" && f.id == "again");
+  }, 60.0);
+  ASSERT_FALSE(again.empty());
+  EXPECT_EQ(again.back().element, "predictionFeedback") << again.back().raw;
+}
+
+TEST(SpeechAttack, SpeechLeftBehindFitsOneShareForAllWhoLeft) {
+  // Two loopback connections fill their own shares with speech and go: the speech they leave
+  // behind moves to the one share of the connections that have gone, and the newest of it
+  // ends until that share's audio fits.
+  DaemonProcess daemon({"--virtual-time", "--no-http"});
+  Scheduled first, second;
+  {
+    Connection a(daemon.port());
+    first = fill_speech_share(a, "a");
+    a.abort();
+  }
+  {
+    Connection b(daemon.port());
+    second = fill_speech_share(b, "b");
+    b.abort();
+  }
+  ASSERT_GT(first.accepted, 1);
+  ASSERT_EQ(first.accepted, second.accepted);
+  const auto fits = static_cast<std::size_t>(
+      std::floor(vagus::server::kMaxSpeechSecondsPerShare / first.each));
+  Connection watcher(daemon.port());
+  std::size_t active = 0;
+  for (int i = 0; i < 100; ++i) {  // the daemon sees the last close a moment later
+    active = static_cast<std::size_t>(vagus::testing::status_value(watcher.status(), "activeBlocks"));
+    if (active <= fits) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(active, fits) << "speech left behind: " << first.accepted + second.accepted
+                          << " blocks of " << first.each << " s each";
+}

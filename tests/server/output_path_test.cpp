@@ -200,7 +200,8 @@ TEST(OutputPath, WorkFolderIsPrivateAndRemoved) {
   EXPECT_EQ(fs::status(folder).permissions() & fs::perms::all, fs::perms::owner_all);
   spit(OutputDir::fd_path(work.folder.get()) + "/video.mp4", "frames");
   EXPECT_EQ(file_text(folder / "video.mp4"), "frames");
-  ASSERT_TRUE(OutputDir::commit(work.folder.get(), "video.mp4", place.folder.get(), place.name).ok());
+  ASSERT_TRUE(
+      OutputDir::commit(work.folder.get(), "video.mp4", place.folder.get(), place.name).ok());
   EXPECT_EQ(file_text(root / "out/rec/take.mp4"), "frames");
   OutputDir::remove_work_folder(place.folder.get(), work);
   EXPECT_FALSE(fs::exists(folder));

@@ -87,7 +87,9 @@ int line_of_offset(std::string_view text, std::size_t offset) {
 }
 
 // The manifest's word for an item's autonomic signs.
-const char* autonomic_kind(const Autonomic& a) { return a.mode ? ans_mode_name(*a.mode) : "explicit"; }
+const char* autonomic_kind(const Autonomic& a) {
+  return a.mode ? ans_mode_name(*a.mode) : "explicit";
+}
 
 const char* kind_name(Identity::Kind k) {
   switch (k) {
@@ -1061,7 +1063,8 @@ std::string item_bml(const Grid& g, const Item& item) {
     << "     xmlns:vg=\"urn:vagus:bml:1.0\"\n"
     << "     id=\"" << item.id << "\" characterId=\"vagus\">\n";
   if (!g.gaze.empty()) {
-    b << "  <gazeShift id=\"look\" target=\"" << vagus::xml_escaped(g.gaze) << "\" influence=\"EYES\"";
+    b << "  <gazeShift id=\"look\" target=\"" << vagus::xml_escaped(g.gaze)
+      << "\" influence=\"EYES\"";
     if (!g.blinks) b << " vg:blinkRate=\"0\" vg:fixation=\"1\"";
     b << " start=\"0\" end=\"0.25\"/>\n";
   }
@@ -1071,9 +1074,10 @@ std::string item_bml(const Grid& g, const Item& item) {
       << num(peak) << "\"/>\n";
   if (item.emotion != "neutral") {
     const char* ans = ans_mode_name(item.autonomic.mode.value_or(AnsMode::None));
-    b << "  <vg:emotion id=\"emotion\" name=\"" << vagus::xml_escaped(item.emotion) << "\" amount=\"" << num(item.intensity)
-      << "\" ans=\"" << ans << "\" start=\"0\" attackPeak=\"" << num(peak) << "\" relax=\""
-      << num(hold) << "\" end=\"" << num(hold + 1.0) << "\"/>\n";
+    b << "  <vg:emotion id=\"emotion\" name=\"" << vagus::xml_escaped(item.emotion)
+      << "\" amount=\"" << num(item.intensity) << "\" ans=\"" << ans
+      << "\" start=\"0\" attackPeak=\"" << num(peak) << "\" relax=\"" << num(hold) << "\" end=\""
+      << num(hold + 1.0) << "\"/>\n";
   }
   if (item.light.luminance != kDefaultLuminance)
     b << "  <vg:light id=\"light\" luminance=\"" << num(item.light.luminance)

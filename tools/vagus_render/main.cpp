@@ -87,9 +87,14 @@ static int render_main(int argc, char** argv) {
                            "expression bundles for vg:emotion; repeatable"))
       ->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
   jobOption(app.add_option("--view", view, "front | three-quarter | profile"))
-      ->check(reads_as([](const std::string& v) { vagus::CameraView c; return vagus::parse_camera_view(v, c); },
-                       "front, three-quarter or profile"))
-      ->type_name("V")->default_str("front");
+      ->check(reads_as(
+          [](const std::string& v) {
+            vagus::CameraView c;
+            return vagus::parse_camera_view(v, c);
+          },
+          "front, three-quarter or profile"))
+      ->type_name("V")
+      ->default_str("front");
   jobOption(app.add_option("--character", job.character,
                            "ict | builtin | file.gltf/.glb (default: ICT-FaceKit if found, else "
                            "the built-in head)"))
@@ -103,19 +108,32 @@ static int render_main(int argc, char** argv) {
   jobOption(app.add_option("--effector", effectors,
                            "hold an effector (skinTone, pupil, scleraRedness, sweat, tearLine) "
                            "at V; repeatable"))
-      ->check(reads_as([](const std::string& v) { std::pair<vagus::Effector, float> o; return parse_effector_override(v, o); },
-                       "e.g. pupil=0.8"))
-      ->type_name("E=V")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+      ->check(reads_as(
+          [](const std::string& v) {
+            std::pair<vagus::Effector, float> o;
+            return parse_effector_override(v, o);
+          },
+          "e.g. pupil=0.8"))
+      ->type_name("E=V")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all()
+      ->default_str("");
   jobOption(app.add_option("--melanin", melanin, "skin melanin 0 (light) .. 1 (dark)"))
       ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V");
   jobOption(app.add_option("--samples", samples, "MSAA samples (default: by size)"))
       ->check(CLI::Range(1, 16))->type_name("N")->default_str("");
   jobOption(app.add_option("--zoom", job.zoom, "move the camera F times closer"))
       ->check(vagus::cli::finite_range(0.1, 100.0))->type_name("F");
-  jobOption(app.add_option("--target", target,
-                           "aim the camera at a point (character space, metres)"))
-      ->check(reads_as([](const std::string& v) { float x, y, z; char end; return std::sscanf(v.c_str(), "%f,%f,%f%c", &x, &y, &z, &end) == 3; },
-                       "x,y,z in metres"))
+  jobOption(
+      app.add_option("--target", target, "aim the camera at a point (character space, metres)"))
+      ->check(reads_as(
+          [](const std::string& v) {
+            float x, y, z;
+            char end;
+            return std::sscanf(v.c_str(), "%f,%f,%f%c", &x, &y, &z, &end) == 3;
+          },
+          "x,y,z in metres"))
       ->type_name("X,Y,Z");
   jobOption(app.add_flag("--no-fxaa", noFxaa, "leave out the FXAA pass (on by default here)"));
   jobOption(app.add_option("--debug-view", debugView, "shaded | material-id | normals"))
@@ -135,8 +153,10 @@ static int render_main(int argc, char** argv) {
       ->group(sets)->type_name("i/N");
   app.add_flag("--dry-run", dryRun, "print the manifest the grid would write, write nothing")
       ->group(sets);
-  app.add_option("--merge-manifests", mergeDir, "join DIR/manifest-*-of-N.csv into DIR/manifest.csv")
-      ->group(sets)->type_name("DIR");
+  app.add_option("--merge-manifests", mergeDir,
+                 "join DIR/manifest-*-of-N.csv into DIR/manifest.csv")
+      ->group(sets)
+      ->type_name("DIR");
 
   std::string message;
   switch (vagus::cli::parse(app, argc, argv, message)) {

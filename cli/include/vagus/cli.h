@@ -3,7 +3,8 @@
 //
 //   CLI::App app{"what the program does", "vagusd"};
 //   vagus::cli::configure(app);
-//   app.add_option("--tick-rate", hz, "steps per second")->check(vagus::cli::finite_range(0, 1000));
+//   app.add_option("--tick-rate", hz, "steps per second")
+//       ->check(vagus::cli::finite_range(0, 1000));
 //   std::string message;
 //   switch (vagus::cli::parse(app, argc, argv, message)) { ... }
 #pragma once

@@ -71,6 +71,11 @@ class PreparedDocument {
   PreparedDocument(PreparedDocument&&) noexcept;
   PreparedDocument& operator=(PreparedDocument&&) noexcept;
 
+  // The block's id ("" when the document has no block), and the seconds of audio its
+  // speech holds: what performing it will keep in memory until the block ends.
+  std::string block_id() const;
+  double speech_seconds() const;
+
  private:
   friend class Realizer;
   struct Data;
@@ -111,6 +116,9 @@ class Realizer {
   // their end feedback; the number ended. vagusd uses it to hold the blocks left behind by
   // clients that have gone to their share.
   std::size_t end_blocks_of(ClientId client, double t, std::size_t keep);
+  // Ends the block `blockId` of `client` at time t, with its end feedback; false when it is
+  // not running or pending. vagusd uses it to hold speech left behind to its share.
+  bool end_block(ClientId client, std::string_view blockId, double t);
 
   // Feedback queued since the last call, in the order it happened.
   std::vector<FeedbackEvent> take_feedback();

@@ -36,6 +36,13 @@ inline constexpr std::size_t kMaxQueuedSpeechDocuments = 256;
 // synthesised, or held behind that one). A document beyond it is refused with a warning. The
 // whole document counts: the clock thread does not parse it to find its speech text.
 inline constexpr std::size_t kMaxPendingSpeechBytesPerClient = 256u << 10;
+// Seconds of synthesised speech one share of max-active-blocks may hold in blocks that have
+// not ended (a connection on loopback, a peer address beyond it, and all loopback connections
+// that have gone together): the audio stays in memory until its block ends (PCM16 at
+// 22,050 Hz, 2.6 MB a minute), so a client that queues long speeches and goes again would
+// otherwise grow vagusd by a quarter of max-active-blocks times 120 s of audio. A block over it
+// is refused with a warning, after synthesis (only then is its length known).
+inline constexpr double kMaxSpeechSecondsPerShare = 600.0;
 // A document without speech of at least this many bytes is parsed on the large-document pool:
 // on the clock thread it would delay every client's feedback by its parse. bench_parse reads
 // 17-20 MB/s of dense behaviours (1,000 chained faceFacs: 2.9 ms), so below this a parse

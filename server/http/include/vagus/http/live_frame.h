@@ -21,8 +21,8 @@
 namespace vagus::http {
 
 // An HttpFrame on the Image's own pixels (no copy); null for a null frame.
-inline std::shared_ptr<const HttpFrame> share_frame(const std::shared_ptr<const vagus::Image>& frame,
-                                                    double time) {
+inline std::shared_ptr<const HttpFrame> share_frame(
+    const std::shared_ptr<const vagus::Image>& frame, double time) {
   if (!frame) return nullptr;
   auto out = std::make_shared<HttpFrame>();
   out->width = frame->width;
