@@ -104,18 +104,15 @@ bool parse_args(int argc, char** argv, Args& a, int& status) {
       ->check(vagus::cli::finite_range(0.0, 1e6))->type_name("S");
   app.add_flag("--quiet", a.quiet, "print only warnings");
   app.add_flag("--verbose", a.verbose, "also print the daemon's <?vagus ...?> answers");
-  app.add_option("--still", a.stillsAtEnd,
-                 "after every block has ended, ask for a still (PNG + JSON sidecar; relative "
-                 "paths go under the daemon's --output-dir); repeatable")
+  vagus::cli::repeatable(
+      app.add_option("--still", a.stillsAtEnd,
+                     "after every block has ended, ask for a still (PNG + JSON sidecar; "
+                     "relative paths go under the daemon's --output-dir); repeatable"))
       ->check(vagus::cli::kNonEmpty)
-      ->type_name("PATH")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
-  app.add_option("--still-at", stillsAt,
+      ->type_name("PATH");
+  vagus::cli::repeatable(app.add_option("--still-at", stillsAt,
                  "ask for a still when the feedback for SYNC arrives (e.g. "
-                 "demo:joy:attackPeak=peak.png); repeatable")
+                 "demo:joy:attackPeak=peak.png); repeatable"))
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
             const auto eq = v.find('=');
@@ -124,7 +121,7 @@ bool parse_args(int argc, char** argv, Args& a, int& status) {
                        : "";
           },
           ""))
-      ->type_name("SYNC=PATH")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+      ->type_name("SYNC=PATH");
   app.add_option("--record", a.record,
                  "record an MP4 (video + speech audio) from before the first document until "
                  "every block has ended; waits until the file is final")

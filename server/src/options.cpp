@@ -106,23 +106,17 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
       ->check(cli::finite_range(0.0, 600.0))->group(limits)->type_name("S");
 
   const std::string expressions = "Expressions and clips (docs/EXPRESSIONS.md)";
-  a.add_option("--expressions", d.realizer.expressionDirectories,
-               "user expression bundles (vg:emotion); repeatable, a later directory wins a name")
+  cli::repeatable(a.add_option("--expressions", d.realizer.expressionDirectories,
+                               "user expression bundles (vg:emotion); repeatable, a later "
+                               "directory wins a name"))
       ->check(cli::kNonEmpty)
       ->group(expressions)
-      ->type_name("DIR")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
-  a.add_option("--clips", d.realizer.clipDirectories, "key-frame clips (vg:animation); repeatable")
+      ->type_name("DIR");
+  cli::repeatable(a.add_option("--clips", d.realizer.clipDirectories,
+                               "key-frame clips (vg:animation); repeatable"))
       ->check(cli::kNonEmpty)
       ->group(expressions)
-      ->type_name("DIR")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
+      ->type_name("DIR");
   a.add_option("--max-clip-seconds", d.maxClipSeconds, "longest <?vagus clip start PATH?> take")
       ->check(cli::finite_range(1.0, 86400.0))->group(expressions)->type_name("S");
 
@@ -173,24 +167,17 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
       ->check(cli::kNonEmpty)->group(trust)->type_name("TOKEN");
   a.add_option("--token-file", out.tokenFile, "the token is the first line of PATH")
       ->check(cli::kNonEmpty)->group(trust)->type_name("PATH");
-  a.add_option("--allow-host", out.http.allowHosts,
-               "an HTTP Host served besides loopback names; repeatable")
+  cli::repeatable(a.add_option("--allow-host", out.http.allowHosts,
+                               "an HTTP Host served besides loopback names; repeatable"))
       ->check(cli::kNonEmpty)
       ->group(trust)
-      ->type_name("HOST")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
-  a.add_option("--allow-origin", out.http.allowOrigins,
-               "an Origin accepted on POST /bml and /ws besides the daemon's own; repeatable")
+      ->type_name("HOST");
+  cli::repeatable(a.add_option("--allow-origin", out.http.allowOrigins,
+                               "an Origin accepted on POST /bml and /ws besides the daemon's "
+                               "own; repeatable"))
       ->check(cli::kNonEmpty)
       ->group(trust)
-      ->type_name("ORIGIN")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
+      ->type_name("ORIGIN");
   a.add_flag("--allow-foreign-stop", d.allowForeignStop,
              "clip stop and record stop may end another client's take")
       ->group(trust);

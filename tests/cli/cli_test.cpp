@@ -57,7 +57,7 @@ TEST(Cli, FlagsTakeNoValueAndRepeatableOptionsTakeOneEach) {
   bool on = false;
   std::vector<std::string> dirs, files;
   app.add_flag("--on", on);
-  app.add_option("--dir", dirs)->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  vagus::cli::repeatable(app.add_option("--dir", dirs));
   app.add_option("files", files);
   std::string message;
   ASSERT_EQ(parse(app, {"--dir", "a", "one.bml", "--dir=b", "--on", "two.bml"}, message),

@@ -79,13 +79,15 @@ static int render_main(int argc, char** argv) {
       ->type_name("WxH")->default_str("1280x720");
   jobOption(app.add_option("--seed", job.seed, "seed of every stochastic process"))
       ->type_name("N");
-  jobOption(app.add_option("--clips", job.clipDirectories,
-                           "key-frame clips for vg:animation (e.g. a recorded session); "
-                           "repeatable, a later directory wins a name"))
-      ->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
-  jobOption(app.add_option("--expressions", job.expressionDirectories,
-                           "expression bundles for vg:emotion; repeatable"))
-      ->type_name("DIR")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+  jobOption(vagus::cli::repeatable(
+                app.add_option("--clips", job.clipDirectories,
+                               "key-frame clips for vg:animation (e.g. a recorded session); "
+                               "repeatable, a later directory wins a name")))
+      ->type_name("DIR");
+  jobOption(vagus::cli::repeatable(app.add_option(
+                "--expressions", job.expressionDirectories,
+                "expression bundles for vg:emotion; repeatable")))
+      ->type_name("DIR");
   jobOption(app.add_option("--view", view, "front | three-quarter | profile"))
       ->check(reads_as(
           [](const std::string& v) {
@@ -99,26 +101,22 @@ static int render_main(int argc, char** argv) {
                            "ict | builtin | file.gltf/.glb (default: ICT-FaceKit if found, else "
                            "the built-in head)"))
       ->type_name("C")->default_str("");
-  jobOption(app.add_option("--au", aus,
+  jobOption(vagus::cli::repeatable(app.add_option("--au", aus,
                            "hold an Action Unit at V (0..1) on top of the BML; AU may carry a "
-                           "side: 12L=0.5, 12R=0.5; repeatable"))
+                           "side: 12L=0.5, 12R=0.5; repeatable")))
       ->check(reads_as([](const std::string& v) { AuOverride o; return parse_au_override(v, o); },
                        "e.g. 12=1 or 12L=0.5"))
-      ->type_name("AU=V")->expected(1)->allow_extra_args(false)->take_all()->default_str("");
-  jobOption(app.add_option("--effector", effectors,
+      ->type_name("AU=V");
+  jobOption(vagus::cli::repeatable(app.add_option("--effector", effectors,
                            "hold an effector (skinTone, pupil, scleraRedness, sweat, tearLine) "
-                           "at V; repeatable"))
+                           "at V; repeatable")))
       ->check(reads_as(
           [](const std::string& v) {
             std::pair<vagus::Effector, float> o;
             return parse_effector_override(v, o);
           },
           "e.g. pupil=0.8"))
-      ->type_name("E=V")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->take_all()
-      ->default_str("");
+      ->type_name("E=V");
   jobOption(app.add_option("--melanin", melanin, "skin melanin 0 (light) .. 1 (dark)"))
       ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V");
   jobOption(app.add_option("--samples", samples, "MSAA samples (default: by size)"))

@@ -21,9 +21,6 @@ namespace vagus::cli {
 enum class Parsed { Run, Help, Version, Error };
 
 // --help and -h, --version, defaults shown in the help, and "--name value" or "--name=value".
-// An option given again and again, one value each time ("--clips a --clips b"), is declared
-// ->expected(1)->allow_extra_args(false)->take_all(): a value after it that is not its own
-// stays a positional argument.
 inline void configure(CLI::App& app, const std::string& version = VAGUS_VERSION) {
   app.set_help_flag("-h,--help", "print this help and exit");
   app.set_version_flag("--version", app.get_name() + " " + version, "print the version and exit");
@@ -57,6 +54,13 @@ inline CLI::Validator finite_range(double lo, double hi) {
 // A value that must not be empty ("--character ''" is a mistake, not a setting).
 inline const CLI::Validator kNonEmpty(
     [](std::string& s) -> std::string { return s.empty() ? "needs a non-empty value" : ""; }, "");
+
+// An option given again and again, one value each time ("--clips a --clips b"), collecting
+// them all; a value after it that is not its own stays a positional argument.
+//   vagus::cli::repeatable(app.add_option("--clips", dirs, "..."))->type_name("DIR");
+inline CLI::Option* repeatable(CLI::Option* option) {
+  return option->expected(1)->allow_extra_args(false)->take_all()->default_str("");
+}
 
 // Parses; `message` gets the help, the version line or the error (with a pointer to --help).
 inline Parsed parse(CLI::App& app, int argc, const char* const* argv, std::string& message) {
