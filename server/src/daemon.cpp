@@ -712,8 +712,9 @@ struct Daemon::Impl {
     }
     // Its speech seconds move with its blocks.
     double speech = 0.0;
-    for (const auto& [order, block] : speech_blocks_of(client))
-      speech += blockSpeech[{client, block}].seconds;
+    for (auto it = blockSpeech.lower_bound({client, std::string()});
+         it != blockSpeech.end() && it->first.first == client; ++it)
+      speech += it->second.seconds;
     take_speech(key->second, speech);
     if (speech > 0.0) speechByKey[std::string(kDepartedLoopbackKey)] += speech;
     key->second = std::string(kDepartedLoopbackKey);
