@@ -264,6 +264,12 @@ struct Daemon::Impl {
   std::map<std::pair<ClientId, std::string>, HeldSpeech> blockSpeech;
   std::uint64_t speechOrder = 0;
   std::unordered_map<ClientId, std::string> clientKey;
+  // Documents of each client in a prepare pool: each holds a slot of its share from the
+  // moment it passes the share check, so that what is in flight counts exactly. When a
+  // loopback connection goes with more than the departed share has room for, the excess is
+  // cancelled and dropped when the pool hands it back.
+  std::unordered_map<ClientId, std::size_t> reservedBlocks;
+  std::unordered_map<ClientId, std::size_t> cancelledDocs;
   // Handed back to the I/O thread with the next batch: input bytes taken from the inbox, and
   // the change in live blocks, per client.
   std::unordered_map<ClientId, std::size_t> takenBytes;
@@ -705,7 +711,10 @@ struct Daemon::Impl {
     auto key = clientKey.find(client);
     if (key == clientKey.end() || key->second.starts_with("address:")) return;
     auto live = liveBlocks.find(client);
-    const std::size_t mine = live == liveBlocks.end() ? 0 : live->second.size();
+    const std::size_t running = live == liveBlocks.end() ? 0 : live->second.size();
+    auto reserved = reservedBlocks.find(client);
+    const std::size_t inPool = reserved == reservedBlocks.end() ? 0 : reserved->second;
+    const std::size_t mine = running + inPool;
     if (auto it = blocksByKey.find(key->second); it != blocksByKey.end()) {
       it->second -= std::min(mine, it->second);
       if (it->second == 0) blocksByKey.erase(it);
@@ -721,9 +730,18 @@ struct Daemon::Impl {
     std::size_t& pool = blocksByKey[key->second];
     pool += mine;
     if (pool > blocksShare) {
+      // Documents still in a pool go first: they have not begun.
       const std::size_t over = std::min(pool - blocksShare, mine);
-      realizer.end_blocks_of(client, lastStep, mine - over);
-      collect(batch);  // their end feedback, for nobody; count_block() lowers the pool
+      const std::size_t cancel = std::min(over, inPool);
+      if (cancel > 0) {
+        pool -= cancel;
+        cancelledDocs[client] += cancel;
+        if ((reserved->second -= cancel) == 0) reservedBlocks.erase(reserved);
+      }
+      if (over > cancel) {
+        realizer.end_blocks_of(client, lastStep, running - (over - cancel));
+        collect(batch);  // their end feedback, for nobody; count_block() lowers the pool
+      }
     }
     // The same for speech: its newest speech blocks end until the departed share's audio fits.
     for (const auto& [order, block] : speech_blocks_of(client)) {
@@ -732,11 +750,44 @@ struct Daemon::Impl {
       realizer.end_block(client, block, lastStep);
       collect(batch);  // release_speech() lowers the share
     }
-    if (mine == 0) {
-      if (auto it = blocksByKey.find(key->second); it != blocksByKey.end() && it->second == 0)
-        blocksByKey.erase(it);
-      clientKey.erase(key);
+    if (auto it = blocksByKey.find(std::string(kDepartedLoopbackKey));
+        it != blocksByKey.end() && it->second == 0)
+      blocksByKey.erase(it);
+    forget_key_if_done(client);
+  }
+
+  // A client's quota key is kept while anything of it counts, or may yet count, against its
+  // share: live blocks, documents in a pool, or inputs held behind them. Once its loopback
+  // connection has gone, that key is the departed share's.
+  void forget_key_if_done(ClientId client) {
+    if (liveBlocks.contains(client) || reservedBlocks.contains(client) ||
+        cancelledDocs.contains(client) || prepareWaits.contains(client))
+      return;
+    clientKey.erase(client);
+  }
+
+  // A document of `client` went to a pool: it holds a slot of its share until it is back.
+  void reserve_block(ClientId client) {
+    auto key = clientKey.find(client);
+    if (key == clientKey.end()) return;
+    ++reservedBlocks[client];
+    ++blocksByKey[key->second];
+  }
+
+  // A document of `client` is back from a pool: its slot is free again, and the block it
+  // begins counts instead. False when it was cancelled because its connection had gone.
+  bool release_reserved(ClientId client) {
+    if (auto c = cancelledDocs.find(client); c != cancelledDocs.end()) {
+      if (--c->second == 0) cancelledDocs.erase(c);
+      return false;
     }
+    auto r = reservedBlocks.find(client);
+    if (r == reservedBlocks.end()) return true;
+    if (--r->second == 0) reservedBlocks.erase(r);
+    if (auto key = clientKey.find(client); key != clientKey.end())
+      if (auto it = blocksByKey.find(key->second); it != blocksByKey.end() && --it->second == 0)
+        blocksByKey.erase(it);
+    return true;
   }
 
   // Performs a document or instruction for an in-process client (Daemon::submit).
@@ -974,16 +1025,22 @@ struct Daemon::Impl {
     } else if (it != blocksByKey.end() && --it->second == 0) {
       blocksByKey.erase(it);
     }
-    if (change < 0 && !liveBlocks.contains(client)) clientKey.erase(key);
+    if (change < 0) forget_key_if_done(client);
   }
 
   // The per-client share of max-active-blocks (docs/DAEMON.md, "Limits"): true when the
   // document was refused with a warning.
+  // A client whose loopback connection has gone counts against the departed share, also for
+  // the inputs it left held behind a document in a pool.
   bool over_block_share(const Input& in, std::vector<Output>& batch) {
     if (in.quotaKey.empty()) return false;
-    auto it = blocksByKey.find(in.quotaKey);
+    auto known = clientKey.find(in.client);
+    const std::string key = known != clientKey.end() && known->second == kDepartedLoopbackKey
+                                ? known->second
+                                : in.quotaKey;
+    auto it = blocksByKey.find(key);
     if (it == blocksByKey.end() || it->second < blocksShare) {
-      clientKey[in.client] = in.quotaKey;
+      clientKey[in.client] = key;
       return false;
     }
     ++quotaRefused;
@@ -1209,6 +1266,7 @@ struct Daemon::Impl {
       std::string s = "<?vagus status time=" + format_time(lastStep) +
                       " clients=" + std::to_string(clients.load()) +
                       " activeBlocks=" + std::to_string(realizer.active_blocks()) +
+                      " preparing=" + std::to_string(preparing) +
                       " documents=" + std::to_string(documents.load()) +
                       " feedbackLines=" + std::to_string(feedbackLines.load()) +
                       " droppedLines=" + std::to_string(droppedLines.load()) +
@@ -1412,6 +1470,7 @@ struct Daemon::Impl {
       return;
     }
     ++preparing;
+    reserve_block(in.client);
     PrepareWait& wait = prepareWaits[in.client];
     wait.preparing = true;
     wait.documentBytes = bytes;
@@ -1438,7 +1497,9 @@ struct Daemon::Impl {
   void prepared(PreparePool::Result& result, std::vector<Output>& batch) {
     const ClientId client = result.client;
     --preparing;
-    if (!result.error.empty()) {
+    if (!release_reserved(client)) {
+      // Its loopback connection went with more than the departed share had room for.
+    } else if (!result.error.empty()) {
       batch.push_back({client,
                        warning_line("", bml::WarningType::CannotCreateBehaviour,
                                     "document not performed: " + result.error),
@@ -1447,7 +1508,10 @@ struct Daemon::Impl {
       perform_prepared(client, result.document, batch);
     }
     auto it = prepareWaits.find(client);
-    if (it == prepareWaits.end()) return;
+    if (it == prepareWaits.end()) {
+      forget_key_if_done(client);
+      return;
+    }
     it->second.preparing = false;
     it->second.pendingBytes -= it->second.documentBytes;
     it->second.documentBytes = 0;
@@ -1487,6 +1551,7 @@ struct Daemon::Impl {
                                           " bytes were waiting behind it"),
                          false});
       prepareWaits.erase(it);
+      forget_key_if_done(client);
     }
   }
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <variant>
@@ -291,4 +292,55 @@ TEST(SpeechAttack, SpeechLeftBehindFitsOneShareForAllWhoLeft) {
   }
   EXPECT_EQ(active, fits) << "speech left behind: " << first.accepted + second.accepted
                           << " blocks of " << first.each << " s each";
+}
+
+// Documents in a prepare pool count against their share from the moment they are accepted:
+// connections that send speech with endless waits and reset while it waits for synthesis
+// (behind long speeches of other clients) still leave only one share behind in all.
+TEST(SpeechAttack, DocumentsInThePoolWhenTheirClientGoesHoldOneShareInAll) {
+  DaemonProcess daemon({"--virtual-time", "--no-http", "--max-active-blocks", "40"});  // share 10
+  Connection other(daemon.port());
+  auto status_of = [&](const char* key) {
+    return vagus::testing::status_value(other.status(), key);
+  };
+  std::vector<std::unique_ptr<Connection>> slow;
+  for (int i = 0; i < 4; ++i) {
+    slow.push_back(std::make_unique<Connection>(daemon.port()));
+    slow.back()->send(speech_document("slow" + std::to_string(i), 1000, i));
+  }
+  for (int round = 0; round < 4; ++round) {
+    const long long before = status_of("documents");
+    Connection hog(daemon.port());
+    std::string all;
+    for (int i = 0; i < 10; ++i)
+      all += "<bml " + std::string(kNs) + " id=\"p" + std::to_string(round) + "w" +
+             std::to_string(i) + "\"><speech id=\"s\"><text>hello</text></speech>"
+             "<wait id=\"w\" end=\"1000000\"/></bml>\n";
+    hog.send(all);
+    // Once its first document is in the pool and the rest are read, the connection resets:
+    // the daemon sees it go at once, not after its documents are performed.
+    for (int i = 0; i < 500 && status_of("documents") == before; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    hog.abort();
+  }
+  for (int i = 0; i < 500 && status_of("clients") != 5; ++i)  // every reset seen
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  EXPECT_GT(status_of("preparing"), 0) << "the hogs went before their documents were prepared";
+  other.advance(0.0);  // waits for every synthesis
+  const std::string status = other.status();
+  EXPECT_EQ(vagus::testing::status_value(status, "preparing"), 0) << status;
+  EXPECT_EQ(vagus::testing::status_value(status, "activeBlocks"), 10 + 4)
+      << "one share kept for the connections that have gone, and the long speeches: " << status;
+  std::string mine;
+  for (int i = 0; i < 10; ++i)
+    mine += "<bml " + std::string(kNs) + " id=\"mine" + std::to_string(i) +
+            "\"><wait id=\"w\" end=\"1\"/></bml>\n";
+  other.send(mine);
+  int ended = 0;
+  for (const auto& f : other.advance(2.0)) {
+    ended += f.element == "blockProgress" && f.id.starts_with("mine") && f.id.ends_with(":end");
+    EXPECT_NE(f.element, "warningFeedback") << f.raw;
+  }
+  EXPECT_EQ(ended, 10) << "another client's share was free";
 }
