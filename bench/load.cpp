@@ -202,27 +202,31 @@ std::string ws_frame(unsigned char opcode, const std::string& payload) {
   return f;
 }
 
-void hostile(const VagusdProcess& d, std::atomic<bool>& stop, int& attacks) {
-  const std::string flood = attribute_flood(), talk = long_speeches(), waits = endless_waits();
-  const std::string upgrade =
+// Every payload of the hostile client, built once before the clients start: the attacker's
+// own work is not the daemon's, and on two cores it would compete with the clients measured.
+struct Payloads {
+  std::string flood = attribute_flood(), talk = long_speeches(), waits = endless_waits();
+  std::string pipelined, pings =
       "GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
       "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
-  const std::string megaPing = ws_frame(0x9, std::string(1 << 20, 'p'));
-  const std::string crossOrigin =
+  std::string crossOrigin =
       "POST /bml HTTP/1.1\r\nHost: 127.0.0.1\r\nOrigin: http://evil.example\r\n"
       "Content-Type: text/plain\r\nContent-Length: 40\r\n\r\n<?vagus clip start ../../evil.json?>\n   ";
+  Payloads() {
+    for (int i = 0; i < 300 && pipelined.size() < (std::size_t{300} << 20); ++i) pipelined += flood;
+    const std::string megaPing = ws_frame(0x9, std::string(1 << 20, 'p'));
+    for (int i = 0; i < 200; ++i) pings += megaPing;
+  }
+};
+
+void hostile(const VagusdProcess& d, const Payloads& p, std::atomic<bool>& stop, int& attacks) {
   const int only = only_attack();
   for (int round = 0; !stop; ++round) {
     switch (only >= 0 ? only : round % 8) {
-      case 0: hit(d.bml, flood, 2); break;
-      case 1: hit(d.bml, talk, 2); break;
-      case 2: {
-        std::string pipelined;
-        for (int i = 0; i < 300 && pipelined.size() < (std::size_t{300} << 20); ++i) pipelined += flood;
-        hit(d.bml, pipelined, 2);
-        break;
-      }
-      case 3: hit(d.bml, waits, 2); break;
+      case 0: hit(d.bml, p.flood, 2); break;
+      case 1: hit(d.bml, p.talk, 2); break;
+      case 2: hit(d.bml, p.pipelined, 2); break;
+      case 3: hit(d.bml, p.waits, 2); break;
       case 4: {
         std::vector<int> idle;
         for (int i = 0; i < 64; ++i) idle.push_back(connect_to(d.bml));
@@ -231,13 +235,8 @@ void hostile(const VagusdProcess& d, std::atomic<bool>& stop, int& attacks) {
           if (fd >= 0) ::close(fd);
         break;
       }
-      case 5: {
-        std::string pings = upgrade;
-        for (int i = 0; i < 200; ++i) pings += megaPing;
-        hit(d.http, pings, 2);
-        break;
-      }
-      case 6: hit(d.http, crossOrigin, 1); break;
+      case 5: hit(d.http, p.pings, 2); break;
+      case 6: hit(d.http, p.crossOrigin, 1); break;
       case 7:
         hit(d.bml,
             "<?vagus still \xff\xfe.png?>\n<?vagus clip stop?>\n<?vagus record stop?>\n"
@@ -253,6 +252,7 @@ void hostile(const VagusdProcess& d, std::atomic<bool>& stop, int& attacks) {
 void BM_Load(benchmark::State& state) {
   const bool withHostile = state.range(0) != 0;
   const double seconds = run_seconds();
+  const Payloads payloads;
   for (auto _ : state) {
     VagusdProcess d({"--no-render", "--max-clients", "256", "--output-dir", "/tmp/vagus-load"});
     if (!d.ok()) {
@@ -271,7 +271,7 @@ void BM_Load(benchmark::State& state) {
       }
     });
     std::thread bad;
-    if (withHostile) bad = std::thread([&] { hostile(d, stop, attacks); });
+    if (withHostile) bad = std::thread([&] { hostile(d, payloads, stop, attacks); });
     std::vector<std::thread> good;
     for (int i = 0; i < kClients; ++i)
       good.emplace_back([&, i] { well_behaved(d.bml, i, seconds, logs[static_cast<std::size_t>(i)], t0); });
