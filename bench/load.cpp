@@ -14,7 +14,8 @@
 //
 // VAGUS_LOAD_SECONDS sets the length of each run (default 20; the soak figures in
 // bench/README.md are 600). VAGUS_LOAD_ATTACK=N makes the hostile client repeat attack N only
-// (0-7, in the order of hostile() below), to see what each one costs the others. The machine
+// (0-7, in the order of hostile() below), to see what each one costs the others; a list
+// ("2,5") cycles through those, to find what a combination costs. The machine
 // is shared with the clients: figures include them.
 #include <sys/socket.h>
 #include <unistd.h>
@@ -52,12 +53,27 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The one attack to repeat, or -1 for all in turn.
-int only_attack() {
-  const char* env = std::getenv("VAGUS_LOAD_ATTACK");
-  if (!env || !*env) return -1;
-  const int n = std::atoi(env);
-  return n >= 0 && n < 8 ? n : -1;
+constexpr int kAttacks = 8;
+
+// The attacks to cycle through, in hostile()'s numbering: VAGUS_LOAD_ATTACK lists them
+// ("3" or "2,5"); unset, empty or with no valid number, all of them.
+std::vector<int> chosen_attacks() {
+  std::vector<int> chosen;
+  if (const char* env = std::getenv("VAGUS_LOAD_ATTACK")) {
+    for (const char* p = env; *p;) {
+      char* end = nullptr;
+      const long n = std::strtol(p, &end, 10);
+      if (end == p) {
+        ++p;
+        continue;
+      }
+      if (n >= 0 && n < kAttacks) chosen.push_back(static_cast<int>(n));
+      p = end;
+    }
+  }
+  if (chosen.empty())
+    for (int n = 0; n < kAttacks; ++n) chosen.push_back(n);
+  return chosen;
 }
 
 double run_seconds() {
@@ -220,9 +236,9 @@ struct Payloads {
 };
 
 void hostile(const VagusdProcess& d, const Payloads& p, std::atomic<bool>& stop, int& attacks) {
-  const int only = only_attack();
-  for (int round = 0; !stop; ++round) {
-    switch (only >= 0 ? only : round % 8) {
+  const std::vector<int> chosen = chosen_attacks();
+  for (std::size_t round = 0; !stop; ++round) {
+    switch (chosen[round % chosen.size()]) {
       case 0: hit(d.bml, p.flood, 2); break;
       case 1: hit(d.bml, p.talk, 2); break;
       case 2: hit(d.bml, p.pipelined, 2); break;
