@@ -48,6 +48,7 @@ void AudioTrack::observe(double time, const std::vector<SpeechAudio>& utterances
     }
     if (!known) fresh.push_back(&a);
   }
+  std::vector<bool> unheard(segments_.size(), false);
   for (std::size_t i = 0; i < segments_.size(); ++i) {
     AudioSegment& s = segments_[i];
     if (!s.open || seen[i]) continue;
@@ -59,7 +60,12 @@ void AudioTrack::observe(double time, const std::vector<SpeechAudio>& utterances
     } else {
       s.end = natural;
     }
+    // Cut before it began: never heard, so its audio goes now. Kept, a speech scheduled far
+    // ahead (behind an endless block) would hold its PCM until its start time.
+    unheard[i] = s.end <= s.start;
   }
+  std::size_t k = 0;
+  std::erase_if(segments_, [&](const AudioSegment&) { return unheard[k++]; });
   for (const SpeechAudio* a : fresh) {
     AudioSegment s;
     s.client = a->client;

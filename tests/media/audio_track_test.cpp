@@ -59,9 +59,8 @@ TEST(AudioTrack, AnUtteranceRemovedBeforeItStartedIsSilent) {
   auto u = constant_utterance(1.0, 900);
   AudioTrack track;
   track.observe(0.0, {listed(u, 1.0)});  // scheduled for t = 1
-  track.observe(0.5, {});                // replaced at 0.5
-  ASSERT_EQ(track.segments().size(), 1u);
-  EXPECT_DOUBLE_EQ(track.segments()[0].end, 1.0);  // end == start: nothing audible
+  track.observe(0.5, {});                // replaced at 0.5: never heard, so not kept
+  EXPECT_TRUE(track.segments().empty());
   for (std::int16_t s : track.mix(0.0, 3.0, kRate)) ASSERT_EQ(s, 0);
 }
 
@@ -135,6 +134,28 @@ TEST(AudioTrack, TheSameUtteranceLaterIsANewSegment) {
   track.close_all(1.1);
   EXPECT_TRUE(track.segments()[0].interrupted);
   EXPECT_DOUBLE_EQ(track.segments()[0].end, 1.1);
+}
+
+// A speech scheduled far ahead and ended before it begins is never heard: its audio is not
+// kept until its start time (vagusd's speech stream would hold every such PCM).
+TEST(AudioTrack, SpeechCutBeforeItBeginsIsForgotten) {
+  auto later = constant_utterance(2.0, 700);
+  auto now = constant_utterance(1.0, 300);
+  AudioTrack track;
+  track.observe(0.0, {listed(now, 0.0, "a"), listed(later, 1000000.0, "b")});
+  ASSERT_EQ(track.segments().size(), 2u);
+  track.observe(0.5, {listed(now, 0.0, "a")});
+  ASSERT_EQ(track.segments().size(), 1u);
+  EXPECT_EQ(track.segments()[0].block, "a");
+  EXPECT_EQ(later.use_count(), 1) << "the unheard speech's audio is still held";
+  // One cut at its very start is as unheard; one cut after it began is kept.
+  track.observe(0.6, {listed(now, 0.0, "a"), listed(later, 0.6, "c")});
+  track.observe(0.6, {listed(now, 0.0, "a")});
+  EXPECT_EQ(track.segments().size(), 1u);
+  track.observe(0.7, {});
+  ASSERT_EQ(track.segments().size(), 1u);
+  EXPECT_TRUE(track.segments()[0].interrupted);
+  EXPECT_DOUBLE_EQ(track.segments()[0].end, 0.7);
 }
 
 TEST(AudioTrack, TimeNeverRunsBackwards) {
