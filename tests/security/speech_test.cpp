@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -41,14 +42,16 @@ std::string speech_document(const std::string& id, int words, int seed) {
          "</text></speech></bml>\n";
 }
 
-// Peak resident memory of a process (VmHWM), in bytes; 0 when unreadable.
-std::size_t peak_rss(pid_t pid) {
+// Resident memory of a process from /proc/PID/status (`field`: "VmHWM" for the peak,
+// "VmRSS" for now), in bytes; 0 when unreadable.
+std::size_t memory_of(pid_t pid, const std::string& field) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string line;
   while (std::getline(in, line))
-    if (line.starts_with("VmHWM:")) return std::stoull(line.substr(6)) * 1024;
+    if (line.starts_with(field + ":")) return std::stoull(line.substr(field.size() + 1)) * 1024;
   return 0;
 }
+std::size_t peak_rss(pid_t pid) { return memory_of(pid, "VmHWM"); }
 
 // The block's prediction, or the warning that refuses it (the cap's warning on its speech,
 // "block:s", is neither).
@@ -343,4 +346,45 @@ TEST(SpeechAttack, DocumentsInThePoolWhenTheirClientGoesHoldOneShareInAll) {
     EXPECT_NE(f.element, "warningFeedback") << f.raw;
   }
   EXPECT_EQ(ended, 10) << "another client's share was free";
+}
+
+// Long APPEND speeches scheduled behind another client's endless block, from connections that
+// reset, end before they begin (the departed share's speech cap). Their audio must go with
+// them: the speech stream (HTTP on) once kept every such PCM until its start time, and this
+// attack took vagusd past 3 GB in two minutes.
+TEST(SpeechAttack, SpeechEndedBeforeItBeginsIsNotKept) {
+  // HTTP on: the speech stream follows all speech. Under AddressSanitizer, a small quarantine,
+  // so that freed audio leaves the process as it would without it.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  DaemonProcess daemon(
+      {"--virtual-time"}, vagus::testing::Rendering::Off,
+      {{"ASAN_OPTIONS", std::string(asan ? asan : "") + (asan && *asan ? ":" : "") +
+                            "quarantine_size_mb=8"}});
+  Connection other(daemon.port());
+  Connection endless(daemon.port());
+  endless.send("<bml " + std::string(kNs) + " id=\"forever\"><wait id=\"w\" end=\"1000000\"/></bml>\n");
+  endless.barrier();
+  const std::string words = speech_document("x", 1000, 0);  // 120 s of audio once capped
+  const std::string text = words.substr(words.find("<text>"));
+  std::size_t before = 0;
+  for (int round = 0; round < 20; ++round) {
+    if (round == 3) before = memory_of(daemon.pid(), "VmRSS");
+    Connection talk(daemon.port());
+    std::string all;
+    for (int s = 0; s < 4; ++s)
+      all += "<bml " + std::string(kNs) + " id=\"talk" + std::to_string(round) + "_" +
+             std::to_string(s) + "\" composition=\"APPEND\"><speech id=\"s\">" + text + "\n";
+    talk.send(all);
+    talk.barrier();       // scheduled, behind the endless wait
+    other.advance(0.01);  // the speech stream has seen them
+    talk.abort();
+    for (int i = 0; i < 500 && vagus::testing::status_value(other.status(), "clients") != 2; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    other.advance(0.01);  // and sees them end
+  }
+  const std::size_t after = memory_of(daemon.pid(), "VmRSS");
+  ASSERT_GT(before, 0u);
+  // Each round's four speeches are about 21 MB of PCM: 17 rounds kept would be 360 MB.
+  EXPECT_LT(after, before + (100u << 20))
+      << "RSS " << (before >> 20) << " MiB after 3 rounds, " << (after >> 20) << " MiB after 20";
 }
