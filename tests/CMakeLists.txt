@@ -9,11 +9,38 @@ include(GoogleTest)
 function(vagus_test_runs_daemon target)
   add_dependencies(${target} vagusd vagus-send)
   target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR}/tests/server)
+  target_link_libraries(${target} PRIVATE pugixml::pugixml)  # daemon_process.h reads feedback
   target_compile_definitions(${target} PRIVATE
     VAGUSD_PATH="$<TARGET_FILE:vagusd>"
     VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
     VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endfunction()
+
+# What each test binary links: the module its folder tests, and only what those tests drive it
+# with besides (a test of the parser does not link the renderer). A folder with sources and no
+# entry here stops the configure, so that a new one chooses.
+set(VAGUS_TEST_LINKS_bml vagus_realizer)
+set(VAGUS_TEST_LINKS_character vagus_renderer)
+set(VAGUS_TEST_LINKS_cli vagus_cli vagus_server)
+set(VAGUS_TEST_LINKS_expressions vagus_realizer)
+set(VAGUS_TEST_LINKS_gl vagus_renderer vagus_image)
+set(VAGUS_TEST_LINKS_gl_grid vagus_grid vagus_image)
+set(VAGUS_TEST_LINKS_gl_oculomotor vagus_realizer vagus_renderer vagus_image)
+set(VAGUS_TEST_LINKS_gl_physiology vagus_realizer vagus_renderer vagus_image)
+set(VAGUS_TEST_LINKS_gl_record vagus_media)
+set(VAGUS_TEST_LINKS_gl_security NONE)  # runs vagusd and vagus-render only
+set(VAGUS_TEST_LINKS_grid vagus_grid)
+set(VAGUS_TEST_LINKS_http vagus_http vagus_image)
+set(VAGUS_TEST_LINKS_media vagus_media vagus_server_render vagus_realizer vagus_renderer)
+set(VAGUS_TEST_LINKS_oculomotor vagus_realizer)
+set(VAGUS_TEST_LINKS_physiology vagus_realizer)
+set(VAGUS_TEST_LINKS_render_output vagus_renderer vagus_image)
+set(VAGUS_TEST_LINKS_scheduler vagus_realizer)
+set(VAGUS_TEST_LINKS_security vagus_server vagus_http vagus_realizer)
+set(VAGUS_TEST_LINKS_server vagus_server vagus_realizer)
+set(VAGUS_TEST_LINKS_speech vagus_realizer)
+set(VAGUS_TEST_LINKS_speech_wiring vagus_realizer)
+set(VAGUS_TEST_LINKS_tension vagus_renderer)
 
 file(GLOB VAGUS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${VAGUS_TEST_DIRS})
@@ -29,12 +56,15 @@ foreach(dir ${VAGUS_TEST_DIRS})
   endif()
   file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(sources)
-    add_executable(test_${module} ${sources})
-    target_link_libraries(test_${module} PRIVATE vagus_realizer vagus_renderer
-                          GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
-    if(TARGET vagus_server)
-      target_link_libraries(test_${module} PRIVATE vagus_server)
+    if(NOT DEFINED VAGUS_TEST_LINKS_${module})
+      message(FATAL_ERROR "tests/${module}: say what test_${module} links "
+                          "(VAGUS_TEST_LINKS_${module} in tests/CMakeLists.txt)")
     endif()
+    add_executable(test_${module} ${sources})
+    set(links ${VAGUS_TEST_LINKS_${module}})
+    list(REMOVE_ITEM links NONE)
+    target_link_libraries(test_${module} PRIVATE ${links}
+                          GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
     target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     vagus_target_defaults(test_${module})
     gtest_discover_tests(test_${module} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}

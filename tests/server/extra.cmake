@@ -31,12 +31,7 @@ if(VAGUS_BUILD_GL_TESTS AND VAGUS_SERVER_RENDER_TESTS AND TARGET vagus_server_re
   add_executable(test_server_render ${VAGUS_SERVER_RENDER_TESTS})
   target_link_libraries(test_server_render PRIVATE vagus_server_render GTest::gtest
                         GTest::gtest_main Threads::Threads)
-  target_include_directories(test_server_render PRIVATE ${CMAKE_CURRENT_LIST_DIR})
-  add_dependencies(test_server_render vagusd vagus-send)
-  target_compile_definitions(test_server_render PRIVATE
-    VAGUSD_PATH="$<TARGET_FILE:vagusd>"
-    VAGUS_SEND_PATH="$<TARGET_FILE:vagus-send>"
-    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+  vagus_test_runs_daemon(test_server_render)
   vagus_target_defaults(test_server_render)
   gtest_discover_tests(test_server_render WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
                        PROPERTIES LABELS gl DISCOVERY_TIMEOUT 60)
