@@ -2,7 +2,7 @@
 # (with the speech as its audio track, through vagus_media).
 # vagus_grid: stimulus sets (grid.h, docs/STIMULI.md), shared by vagus-render, tests/grid,
 # tests/gl_grid and bench/stimuli.cpp.
-add_library(vagus_grid STATIC grid_read.cpp grid_items.cpp grid_manifest.cpp grid_render.cpp)
+add_library(vagus_grid STATIC grid_read.cpp grid_yaml.cpp grid_items.cpp grid_manifest.cpp grid_render.cpp)
 target_include_directories(vagus_grid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vagus_grid PUBLIC vagus_realizer vagus_renderer vagus_media)
 # YAML grids (libyaml-cpp-dev), converted into the JSON tree the grid reader validates.

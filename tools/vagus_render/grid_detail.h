@@ -1,13 +1,17 @@
-// Text and file helpers the parts of vagus_grid share (grid_read.cpp, grid_items.cpp,
+// What the parts of vagus_grid share (grid_read.cpp, grid_yaml.cpp, grid_items.cpp,
 // grid_manifest.cpp, grid_render.cpp); not part of grid.h.
 #pragma once
 
 #include <charconv>
 #include <cctype>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "grid.h"
 
@@ -64,5 +68,13 @@ inline std::optional<int> small_number(std::string_view text) {
 bool write_text_atomic(const std::filesystem::path& file, const std::string& text,
                        std::string& error);
 std::optional<std::string> read_text(const std::filesystem::path& file);
+
+// The line of each JSON pointer of a grid read from YAML, for its errors.
+using LineMap = std::map<std::string, int>;
+
+// The YAML text as the JSON tree of the grid reader, with the line of every pointer
+// (grid_yaml.cpp). nullopt when it is not YAML or breaks its rules; the errors say why and where.
+std::optional<nlohmann::json> yaml_to_json(std::string_view text, const std::string& file,
+                                           LineMap& lines, std::vector<std::string>& errors);
 
 }  // namespace vagus::grid::detail
