@@ -114,6 +114,7 @@ int main(int argc, char** argv) {
                           {"virtualTime", daemon.options().virtualTime},
                           {"clients", d.clients},
                           {"activeBlocks", d.activeBlocks},
+                          {"preparing", d.preparing},
                           {"connections", d.connections},
                           {"refusedConnections", d.refusedConnections},
                           {"documents", d.documents},

@@ -309,7 +309,8 @@ struct Daemon::Impl {
     std::size_t dropped = 0;        // inputs that did not fit, told once the wait ends
   };
   std::unordered_map<ClientId, PrepareWait> prepareWaits;
-  std::size_t preparing = 0;  // documents in the pools, all clients together
+  // Documents in the pools, all clients together: changed by the clock thread, read by stats().
+  std::atomic<std::size_t> preparing{0};
   bool settling = false;      // settle_prepared() is running (it does not nest)
   // Last members: their workers are stopped before anything they hand results to goes.
   std::unique_ptr<PreparePool> speechPool;  // documents with <speech>, when synthesis is on
@@ -1266,7 +1267,7 @@ struct Daemon::Impl {
       std::string s = "<?vagus status time=" + format_time(lastStep) +
                       " clients=" + std::to_string(clients.load()) +
                       " activeBlocks=" + std::to_string(realizer.active_blocks()) +
-                      " preparing=" + std::to_string(preparing) +
+                      " preparing=" + std::to_string(preparing.load()) +
                       " documents=" + std::to_string(documents.load()) +
                       " feedbackLines=" + std::to_string(feedbackLines.load()) +
                       " droppedLines=" + std::to_string(droppedLines.load()) +
@@ -1747,6 +1748,7 @@ DaemonStats Daemon::stats() const {
   DaemonStats s;
   s.clients = impl_->clients;
   s.activeBlocks = impl_->activeBlocks;
+  s.preparing = impl_->preparing;
   s.connections = impl_->connections;
   s.refusedConnections = impl_->refused;
   s.documents = impl_->documents;

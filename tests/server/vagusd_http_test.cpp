@@ -55,6 +55,7 @@ TEST(VagusdHttp, StatusReportsTheDaemonAndNoFramesWithoutRendering) {
   ASSERT_TRUE(j["daemon"].is_object()) << a.body;
   EXPECT_EQ(j["daemon"]["clients"].get<int>(), 1);
   EXPECT_EQ(j["daemon"]["activeBlocks"].get<int>(), 1);
+  EXPECT_EQ(j["daemon"]["preparing"].get<int>(), 0) << "the same counters as <?vagus status?>";
   EXPECT_TRUE(j["daemon"]["virtualTime"].get<bool>());
   EXPECT_FALSE(j["daemon"]["character"].get<std::string>().empty());
   EXPECT_TRUE(j["daemon"]["render"].is_null());

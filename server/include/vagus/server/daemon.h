@@ -171,6 +171,7 @@ class TickSink {
 struct DaemonStats {
   std::size_t clients = 0;          // connected now
   std::size_t activeBlocks = 0;     // scheduled or running
+  std::size_t preparing = 0;        // documents in the prepare pools (speech, large)
   std::uint64_t connections = 0;    // accepted since start
   std::uint64_t refusedConnections = 0;  // over maxClients
   std::uint64_t documents = 0;      // framed and handed to the realizer
