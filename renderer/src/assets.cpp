@@ -13,6 +13,11 @@ fs::path user_cache_dir() {
   return fs::temp_directory_path() / "vagus-cache";
 }
 
+fs::path bundled_assets_dir() {
+  if (const char* env = std::getenv("VAGUS_BUNDLED_ASSETS"); env && *env) return fs::path(env);
+  return fs::path(VAGUS_SOURCE_DIR) / "data" / "assets";
+}
+
 std::vector<fs::path> asset_search_path() {
   std::vector<fs::path> candidates;
   if (const char* env = std::getenv("VAGUS_ASSETS"); env && *env) {
@@ -30,6 +35,8 @@ std::vector<fs::path> asset_search_path() {
   if (!(exclusive && exclusive[0] == '1')) {
     candidates.emplace_back(VAGUS_DEFAULT_ASSETS);
     candidates.emplace_back(user_cache_dir() / "assets");
+    // Last, so that any folder above can put a fuller or another head first.
+    candidates.emplace_back(bundled_assets_dir());
   }
   std::vector<fs::path> existing;
   std::error_code ec;

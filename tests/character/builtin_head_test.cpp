@@ -85,13 +85,10 @@ TEST(DefaultCharacter, LogSaysWhichAndWhere) {
   std::string log;
   const Character c = load_default_character(&log);
   EXPECT_FALSE(c.positions.empty());
-  if (test::ict_dir()) {
-    EXPECT_EQ(c.name, "ict-facekit");
-    EXPECT_NE(log.find("ict-facekit"), std::string::npos) << log;
-  } else {
-    EXPECT_EQ(c.name, "builtin-head");
-    EXPECT_NE(log.find("built-in head"), std::string::npos) << log;
-  }
+  // ICT-FaceKit in either case: the full asset where the search path has it, else the compact
+  // copy in data/assets. The built-in head is never the default of a source tree.
+  EXPECT_EQ(c.name, "ict-facekit") << log;
+  EXPECT_NE(log.find(test::ict_dir() ? "ict-facekit" : "(compact)"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -92,7 +92,7 @@ TEST(Cli, HelpShowsDefaultsAndVersionNamesTheProgram) {
   EXPECT_NE(message.find("--frobnicate"), std::string::npos) << message;
 }
 
-// The three programs answer --help, --version and a mistake the same way.
+// The programs answer --help, --version and a mistake the same way.
 TEST(CliPrograms, HelpVersionAndMistakesAlike) {
   struct Program {
     std::string path, name, someOption;
@@ -100,7 +100,8 @@ TEST(CliPrograms, HelpVersionAndMistakesAlike) {
   };
   for (const Program& p : {Program{VAGUSD_PATH, "vagusd", "--max-document-bytes", 2},
                            Program{VAGUS_SEND_PATH, "vagus-send", "--still-at", 3},
-                           Program{VAGUS_RENDER_PATH, "vagus-render", "--merge-manifests", 2}}) {
+                           Program{VAGUS_RENDER_PATH, "vagus-render", "--merge-manifests", 2},
+                           Program{VAGUS_CHARACTER_PATH, "vagus-character", "export", 2}}) {
     auto [helpStatus, help] = run("'" + p.path + "' --help");
     EXPECT_EQ(helpStatus, 0) << p.name;
     EXPECT_NE(help.find("Usage: " + p.name), std::string::npos) << help;
@@ -125,4 +126,26 @@ TEST(CliPrograms, DefaultsInTheHelpAreTheRealOnes) {
   EXPECT_NE(help.find(std::to_string(vagus::server::kDefaultMaxDocumentBytes)), std::string::npos)
       << help;
   EXPECT_NE(help.find("640x480"), std::string::npos) << help;
+}
+
+// vagus-character: a character's parts and rig, and an export that loads again.
+TEST(CliPrograms, CharacterInfoAndExport) {
+  auto [status, info] = run(std::string("'") + VAGUS_CHARACTER_PATH + "' info builtin");
+  ASSERT_EQ(status, 0) << info;
+  EXPECT_NE(info.find("name: builtin-head"), std::string::npos) << info;
+  EXPECT_NE(info.find("AU12"), std::string::npos) << info;
+  EXPECT_NE(info.find("targets no AU drives:"), std::string::npos) << info;
+  const std::string out = ::testing::TempDir() + "vagus-character-export.glb";
+  auto [exportStatus, exported] = run(std::string("'") + VAGUS_CHARACTER_PATH +
+                                      "' export builtin --quantise --identity-modes 0 -o '" + out + "'");
+  ASSERT_EQ(exportStatus, 0) << exported;
+  auto [againStatus, again] = run(std::string("'") + VAGUS_CHARACTER_PATH + "' info --no-rig '" + out + "'");
+  ASSERT_EQ(againStatus, 0) << again;
+  EXPECT_NE(again.find("name: builtin-head"), std::string::npos) << again;
+  EXPECT_EQ(again.find("AU12"), std::string::npos) << again;
+  auto [missingStatus, missing] = run(std::string("'") + VAGUS_CHARACTER_PATH + "' info /nonexistent.glb");
+  EXPECT_EQ(missingStatus, 1) << missing;
+  EXPECT_NE(missing.find("cannot load"), std::string::npos) << missing;
+  auto [noSub, none] = run(std::string("'") + VAGUS_CHARACTER_PATH + "'");
+  EXPECT_EQ(noSub, 2) << none;
 }

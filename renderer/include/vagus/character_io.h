@@ -3,9 +3,10 @@
 //   std::string log;
 //   vagus::Character c = vagus::load_default_character(&log);  // never fails
 //
-// load_default_character() takes ICT-FaceKit Light when the asset search path (assets.h) has
-// it, through the binary cache in user_cache_dir()/characters, and the built-in head otherwise;
-// the log says which character was loaded and from where. Errors a user can cause (missing or
+// load_default_character() takes the first head the asset search path (assets.h) has: a user's
+// characters/default.glb, ICT-FaceKit Light (through the binary cache in
+// user_cache_dir()/characters), or the compact ICT-FaceKit head the project ships; the built-in
+// head only when none is found. The log says which character was loaded and from where. Errors a user can cause (missing or
 // malformed files) are values: nullopt plus a message, never an abort.
 #pragma once
 
@@ -19,8 +20,13 @@
 
 namespace vagus {
 
-// The relative path find_asset() is asked for.
+// The relative paths looked for in each folder of the asset search path, in this order:
+// a user's own default head, the full ICT-FaceKit Light, and the compact derivative of it that
+// ships in data/assets (all its shapes and identity modes, 16-bit deltas; see its CREDITS.md).
+inline constexpr const char* kDefaultCharacterGlb = "characters/default.glb";
+inline constexpr const char* kDefaultCharacterGltf = "characters/default.gltf";
 inline constexpr const char* kIctNeutralAsset = "ict-facekit/FaceXModel/generic_neutral_mesh.obj";
+inline constexpr const char* kIctCompactAsset = "characters/ict-facekit-light.glb";
 
 struct IctImportOptions {
   // Shape vertices that move less than this in every axis (in the OBJ's centimetres: 10 um)
@@ -64,10 +70,11 @@ std::optional<Character> load_ict_facekit_cached(const std::filesystem::path& fa
                                                  std::string* log, CachedLoadInfo* info = nullptr,
                                                  std::filesystem::path cacheDir = {});
 
-// ICT-FaceKit if found along the asset search path, else the built-in head.
+// The first head along the asset search path (see the top of this file), else the built-in head.
 Character load_default_character(std::string* log);
 
-// A character by the name tools use: "" (the default above), "ict" (ICT-FaceKit, no fallback),
+// A character by the name tools use: "" (the default above), "ict" (ICT-FaceKit, full or
+// compact, never the built-in head),
 // "builtin", or a .gltf/.glb file. nullopt when it cannot be loaded; `log` says why (and, on
 // success, where it came from).
 std::optional<Character> load_character(std::string_view which, std::string* log);
@@ -105,7 +112,15 @@ std::optional<Character> load_gltf_memory(const unsigned char* bytes, std::size_
 // Writes a Character as glTF 2.0 (.gltf + embedded buffer, or .glb by extension) with its
 // expressions and identities as morph targets (sparse accessors), materials, textures
 // (PNG), skin and joints.
-bool save_gltf(const Character& character, const std::filesystem::path& file, std::string* error);
+struct GltfWriteOptions {
+  // Morph deltas as normalised 16-bit integers (KHR_mesh_quantization, named in
+  // extensionsRequired). They are scaled to the largest delta component, which the mesh node's
+  // scale undoes, so one step is that component / 32767: 1.2 um for ICT-FaceKit. Skinned
+  // characters keep float deltas, since glTF ignores a skinned mesh node's transform.
+  bool quantiseMorphs = false;
+};
+bool save_gltf(const Character& character, const std::filesystem::path& file, std::string* error,
+               const GltfWriteOptions& options = {});
 
 // Geometry helpers used by the importers.
 // Least-squares sphere through points: centre and radius; false if degenerate.

@@ -417,18 +417,55 @@ std::optional<Character> load_ict_facekit_cached(const fs::path& dir, std::strin
   return c;
 }
 
-Character load_default_character(std::string* log) {
-  if (auto neutral = find_asset(kIctNeutralAsset)) {
+namespace {
+
+// The ICT-FaceKit head from one asset folder: the full asset (through the cache) or, failing
+// that, the compact derivative that ships in data/assets. nullopt: the folder has neither, or
+// what it has is unusable (the log says why).
+std::optional<Character> ict_from_folder(const fs::path& folder, std::string* log) {
+  std::error_code ec;
+  const fs::path neutral = folder / kIctNeutralAsset;
+  if (fs::exists(neutral, ec)) {
     std::string local;
-    if (auto c = load_ict_facekit_cached(neutral->parent_path(), &local)) {
-      if (log) *log += local;
-      return std::move(*c);
-    }
-    if (log) *log += local + "character: ICT-FaceKit unusable, falling back to the built-in head\n";
-  } else if (log) {
-    *log += "character: no ICT-FaceKit (" + std::string(kIctNeutralAsset) +
-            ") along the asset search path; using the built-in head\n";
+    auto c = load_ict_facekit_cached(neutral.parent_path(), &local);
+    if (log) *log += local;
+    if (c) return c;
   }
+  const fs::path compact = folder / kIctCompactAsset;
+  if (fs::exists(compact, ec)) {
+    std::string error;
+    auto c = load_gltf(compact, &error);
+    if (c) {
+      if (log) *log += "character: " + c->name + " (compact) from " + compact.string() + "\n";
+      return c;
+    }
+    if (log) *log += "character: " + error + "\n";
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Character load_default_character(std::string* log) {
+  // Folder by folder, so that an earlier folder's head comes first: a user's default.glb, then
+  // the full ICT-FaceKit, then its compact derivative.
+  for (const auto& folder : asset_search_path()) {
+    std::error_code ec;
+    for (const char* name : {kDefaultCharacterGlb, kDefaultCharacterGltf}) {
+      const fs::path file = folder / name;
+      if (!fs::exists(file, ec)) continue;
+      std::string error;
+      if (auto c = load_gltf(file, &error)) {
+        if (log) *log += "character: " + c->name + " from " + file.string() + "\n";
+        return std::move(*c);
+      }
+      if (log) *log += "character: " + error + " (skipped)\n";
+    }
+    if (auto c = ict_from_folder(folder, log)) return std::move(*c);
+  }
+  if (log)
+    *log += "character: no head along the asset search path (" + std::string(kIctNeutralAsset) +
+            ", " + kIctCompactAsset + "); using the built-in head\n";
   Character c = make_builtin_head();
   if (log) *log += "character: builtin-head (generated)\n";
   return c;
@@ -446,15 +483,12 @@ std::optional<Character> load_character(std::string_view which, std::string* log
   if (which.empty()) return load_default_character(log);
   if (which == "builtin") return make_builtin_head();
   if (which == "ict") {
-    auto neutral = find_asset(kIctNeutralAsset);
-    if (!neutral) {
-      if (log) *log += "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS)";
-      return std::nullopt;
-    }
-    std::string local;
-    auto c = load_ict_facekit_cached(neutral->parent_path(), &local);
-    if (log) *log += local;
-    return c;
+    for (const auto& folder : asset_search_path())
+      if (auto c = ict_from_folder(folder, log)) return c;
+    if (log)
+      *log += "ICT-FaceKit not found along the asset search path (VAGUS_ASSETS): neither " +
+              std::string(kIctNeutralAsset) + " nor " + kIctCompactAsset;
+    return std::nullopt;
   }
   if (ends_with(".gltf") || ends_with(".glb")) {
     std::string error;
