@@ -100,6 +100,8 @@ uniform float uIrisRadius;       // metres
 uniform float uScleraRedness;    // effector 0..1
 uniform float uTearLine;         // effector: reflectivity of the lacrimal fluid
 uniform vec3 uEyeCentreLeft, uEyeCentreRight;  // rest positions
+uniform float uEyeRadius;        // metres, the fitted eyeball sphere (left; the eyes match)
+const float kLashRootRadii = 1.07;  // the lid margin, in eyeball radii from the eye centre
 uniform vec3 uEyeCentreWorldLeft, uEyeCentreWorldRight;  // deformed (head pose)
 uniform int uEyeCoat;           // 1: the Sclera mesh is a clear coat over an eyeball (ICT)
 uniform vec2 uMouthDepth;        // rest z of the mouth's back and front (teeth, tongue AO)
@@ -532,15 +534,31 @@ void main() {
     s.specular = 0.0;
     alpha = 0.25;
   } else if (uMaterial == kEyelashes) {
-    // Lash cards carry no texture: strands from a UV stripe pattern, thinning to the tips.
-    float strand = smoothstep(0.22, 0.0, abs(fract(vIn.uv.x * 70.0 + fract(vIn.uv.y) * 0.3) - 0.5));
-    float tip = smoothstep(1.0, 0.15, fract(vIn.uv.y));
+    // Lash cards carry no texture, and their UVs are an atlas of many small cards, so strands
+    // come from the geometry: lashes fan out from the lid margin, so a strand is a sector of
+    // the angle about the eye centre, and its length runs with the distance from that centre
+    // past the margin. Lower lashes are short, sparse and fine (FACS photographs show them as
+    // a faint line); strands thinner than a pixel fade to their mean cover instead of
+    // aliasing into a hatched band.
     bool left;
     vec3 local = eye_local(left);
-    float lower = local.y < 0.0 ? 0.35 : 1.0;  // lower lashes are shorter and sparser
+    float reach = length(local) / max(uEyeRadius, 1e-4) - kLashRootRadii;
+    bool lower = local.y < -0.15 * uEyeRadius;
+    float perRadian = lower ? 22.0 : 42.0;
+    float x = atan(local.y, left ? local.x : -local.x) * perRadian;
+    float strandId = floor(x);
+    float jitter = fract(sin(strandId * 12.9898 + (left ? 3.1 : 7.7)) * 43758.5453);
+    float len = (lower ? 0.11 : 0.55) * (0.65 + 0.35 * jitter);
+    float along = clamp(reach / len, 0.0, 1.0);
+    float thickness = mix(lower ? 0.28 : 0.42, 0.08, along);
+    float d = abs(fract(x + 0.3 * jitter) - 0.5) * 2.0;
+    float aa = max(fwidth(x) * 2.0, 1e-3);
+    float strand = 1.0 - smoothstep(thickness - aa, thickness + aa, d);
+    strand = mix(strand, thickness, smoothstep(0.25, 0.8, fwidth(x)));
+    float body = smoothstep(1.0, 0.6, along) * smoothstep(-0.04, 0.0, reach);
     s.albedo = vec3(0.012, 0.009, 0.007);
     s.roughness = 0.5;
-    alpha = 0.75 * strand * tip * lower;
+    alpha = (lower ? 0.55 : 0.9) * strand * body;
 #endif
 #if defined(VAGUS_MOUTH)
   } else if (uMaterial == kTeeth || uMaterial == kGumsTongue || uMaterial == kMouthSocket) {

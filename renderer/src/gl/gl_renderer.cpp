@@ -1237,6 +1237,7 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   glUniform1f(p.uniform("uTearLine"), clamp01(e.tearLine));
   glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(character_->leftEye.centre));
   glUniform3fv(p.uniform("uEyeCentreRight"), 1, glm::value_ptr(character_->rightEye.centre));
+  glUniform1f(p.uniform("uEyeRadius"), character_->leftEye.radius);
   glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth_));
   glUniform1i(p.uniform("uEyeCoat"), eyeCoat_ ? 1 : 0);
   glUniform3fv(p.uniform("uEyeCentreWorldLeft"), 1, glm::value_ptr(eyeWorldLeft_));
