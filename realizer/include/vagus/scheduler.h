@@ -5,10 +5,13 @@
 //   vagus::ScheduleResult r = vagus::schedule_block(block, ctx);
 //   for (const auto& b : r.block.behaviours) ... b.sync("stroke") ...
 //
-// Pure functions and plain data: no clock, no I/O. The Realizer owns the running timeline;
-// tests call schedule_block() and the layout functions directly. docs/TIMING.md holds the
-// tables (default durations, sync-point proportions, lexemes, speech estimate). Emotions,
-// appraisal and clips come from their libraries (vagus/expressions.h, appraisal.h, clip.h).
+// Pure functions and plain data: no clock and no I/O (but for the built-in data, read once per
+// process when a ScheduleContext brings none). schedule_block() synthesises no speech: it is
+// given the block's utterances, made beforehand (synthesize_speech(), ScheduleContext::speech).
+// The Realizer owns the running timeline; tests call schedule_block() and the layout
+// functions directly. docs/TIMING.md holds the tables (default durations, sync-point
+// proportions, lexemes, speech estimate). Emotions, appraisal and clips come from their
+// libraries (vagus/expressions.h, appraisal.h, clip.h).
 #pragma once
 
 #include <functional>
@@ -50,9 +53,10 @@ struct TimedBehaviour {
   int repeat = 1;
   // Behaviours made by expanding a vg:appraisal carry the appraisal's id (empty otherwise).
   std::string expandedFrom;
-  // speech synthesised at schedule time: its audio, words, phonemes and marks (times from
-  // start()). Null when synthesis is off or failed (the estimate timed it). Shared, so the
-  // timeline and audio output use the one utterance and evaluation never re-synthesises.
+  // speech synthesised before scheduling (ScheduleContext::speech): its audio, words, phonemes
+  // and marks (times from start()). Null when synthesis is off or failed (the estimate timed
+  // it). Shared, so the timeline and audio output use the one utterance and evaluation never
+  // re-synthesises.
   std::shared_ptr<const speech::SpeechUtterance> utterance;
 
   double start() const { return syncs.empty() ? 0.0 : syncs.front().time; }
