@@ -1,5 +1,5 @@
 // Internals of the oculomotor system shared by its source files: a portable random stream,
-// movement profiles and angle helpers.
+// movement profiles, angle helpers and the options' ranges.
 #pragma once
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "vagus/channel_targets.h"
+#include "vagus/oculomotor.h"
 
 namespace vagus::oculomotor_detail {
 
@@ -92,6 +93,10 @@ inline double ramp_for(double amplitude, double peak, double duration) {
   const double ramp = 1.0 - amplitude / (peak * duration);
   return std::fmin(0.5, std::fmax(0.05, ramp));
 }
+
+// The options with non-finite values at their defaults and every value in its range
+// (options.cpp).
+OculomotorOptions sanitised(OculomotorOptions options);
 
 // Angle (degrees) of one head gesture at time t: NOD pitch, SHAKE yaw, TILT roll, each with
 // the sign of FaceState's conventions. Zero outside [start, end]. No allocation.

@@ -5,7 +5,10 @@
 //  - fixation: drift (random walk) and corrective microsaccades, conjugate, in the head frame;
 //  - lids: the blink generator, gaze-evoked blinks, lid AUs and lid-eye coupling.
 // Every movement is stored as (onset, duration, endpoints) and evaluated analytically at t, so
-// the shape of a saccade or blink does not depend on the tick rate.
+// the shape of a saccade or blink does not depend on the tick rate. The layers share one state
+// and run in a fixed order each tick (a gaze shift may evoke a blink, a saccade in flight defers
+// the microsaccades), so they stay together here; the pure timing functions, head gestures
+// and the options' ranges are in main_sequence.cpp, head_motion.cpp and options.cpp.
 #include "vagus/oculomotor.h"
 
 #include <algorithm>
@@ -159,64 +162,6 @@ std::pair<double, double> offset_components(std::string_view dir) {
   if (iequals(dir, "DOWNRIGHT")) return {-d, -d};
   if (iequals(dir, "DOWNLEFT")) return {d, -d};
   return {0.0, 0.0};
-}
-
-// Options made safe to compute with: non-finite values take the defaults, every value is
-// brought into its meaningful range (documented in oculomotor.h and docs/OCULOMOTOR.md).
-OculomotorOptions sanitised(OculomotorOptions o) {
-  const OculomotorOptions d;
-  auto fix = [](float& v, float def, float lo, float hi) {
-    v = std::isfinite(v) ? std::clamp(v, lo, hi) : def;
-  };
-  auto fixVec = [](Vec3f& v, const Vec3f& def) {
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) v = def;
-  };
-  fix(o.blinkRatePerMinute, d.blinkRatePerMinute, 0.0f, kMaxBlinkRatePerMinute);
-  fix(o.fixationPercentage, d.fixationPercentage, 0.0f, 1.0f);
-  fix(o.eyeSpeed, d.eyeSpeed, 0.25f, 4.0f);
-  fixVec(o.leftEyeCentre, d.leftEyeCentre);
-  fixVec(o.rightEyeCentre, d.rightEyeCentre);
-  fixVec(o.headPivot, d.headPivot);
-  fixVec(o.restTarget, d.restTarget);
-  fix(o.nearPoint, d.nearPoint, 0.01f, 10.0f);
-  fix(o.saccadeLatency, d.saccadeLatency, 0.0f, 2.0f);
-  fix(o.saccadeDurationIntercept, d.saccadeDurationIntercept, 0.001f, 1.0f);
-  fix(o.saccadeDurationSlope, d.saccadeDurationSlope, 0.0f, 0.1f);
-  fix(o.saccadePeakVelocityLimit, d.saccadePeakVelocityLimit, 10.0f, 2000.0f);
-  fix(o.ocularMotorRangeYaw, d.ocularMotorRangeYaw, 0.0f, 90.0f);
-  fix(o.ocularMotorRangeUp, d.ocularMotorRangeUp, 0.0f, 90.0f);
-  fix(o.ocularMotorRangeDown, d.ocularMotorRangeDown, 0.0f, 90.0f);
-  fix(o.catchUpSaccadeThreshold, d.catchUpSaccadeThreshold, 0.0f, 180.0f);
-  fix(o.microsaccadeRatePerSecond, d.microsaccadeRatePerSecond, 0.0f, 10.0f);
-  fix(o.microsaccadeMedianAmplitude, d.microsaccadeMedianAmplitude, 0.01f, 2.0f);
-  fix(o.microsaccadeMaxAmplitude, d.microsaccadeMaxAmplitude, 0.06f, 2.0f);
-  fix(o.minFixationDuration, d.minFixationDuration, 0.0f, 5.0f);
-  fix(o.driftDiffusion, d.driftDiffusion, 0.0f, 1.0f);
-  fix(o.maxFixationalOffset, d.maxFixationalOffset, 0.0f, 5.0f);
-  fix(o.aversionMeanDuration, d.aversionMeanDuration, 0.05f, 60.0f);
-  fix(o.aversionMinAmplitude, d.aversionMinAmplitude, 0.0f, 45.0f);
-  fix(o.aversionMaxAmplitude, d.aversionMaxAmplitude, o.aversionMinAmplitude, 45.0f);
-  fix(o.blinkCloseDuration, d.blinkCloseDuration, 0.005f, 2.0f);
-  fix(o.blinkClosedDuration, d.blinkClosedDuration, 0.0f, 2.0f);
-  fix(o.blinkOpenDuration, d.blinkOpenDuration, 0.005f, 2.0f);
-  fix(o.blinkMinInterval, d.blinkMinInterval, 0.0f, 60.0f);
-  fix(o.gazeEvokedBlinkAmplitude, d.gazeEvokedBlinkAmplitude, 0.0f, 180.0f);
-  fix(o.gazeEvokedBlinkProbability, d.gazeEvokedBlinkProbability, 0.0f, 1.0f);
-  fix(o.gazeEvokedBlinkOnset, d.gazeEvokedBlinkOnset, 0.0f, o.gazeEvokedBlinkAmplitude);
-  fix(o.lidPitchCoupling, d.lidPitchCoupling, 0.0f, 5.0f);
-  fix(o.nodAmplitude, d.nodAmplitude, 0.0f, 90.0f);
-  fix(o.shakeAmplitude, d.shakeAmplitude, 0.0f, 90.0f);
-  fix(o.tiltAmplitude, d.tiltAmplitude, 0.0f, 90.0f);
-  fix(o.headMovementDurationIntercept, d.headMovementDurationIntercept, 0.01f, 5.0f);
-  fix(o.headMovementDurationSlope, d.headMovementDurationSlope, 0.0f, 0.1f);
-  fix(o.headShareHead, d.headShareHead, 0.0f, 1.0f);
-  fix(o.headShareNeck, d.headShareNeck, 0.0f, 1.0f);
-  fix(o.headShareBody, d.headShareBody, 0.0f, 1.0f);
-  fix(o.headRangeYaw, d.headRangeYaw, 0.0f, 180.0f);
-  fix(o.headRangePitch, d.headRangePitch, 0.0f, 90.0f);
-  fix(o.headRangeRoll, d.headRangeRoll, 0.0f, 90.0f);
-  fix(o.headFollowVelocity, d.headFollowVelocity, 0.0f, 1000.0f);
-  return o;
 }
 
 }  // namespace
