@@ -46,13 +46,16 @@ if ! command -v node >/dev/null 2>&1; then
   $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
 root="$(cd "$(dirname "$0")/.." && pwd)"
-web="$root/tests/web"
-if command -v npm >/dev/null 2>&1 && [ -f "$web/package-lock.json" ]; then
-  # npm ci only when the lock file changed since the last install.
-  stamp="$web/node_modules/.vagus-lock"
-  if [ ! -f "$stamp" ] || ! cmp -s "$web/package-lock.json" "$stamp"; then
-    echo "vagus setup: npm ci in tests/web"
-    (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error >/dev/null)
-    cp "$web/package-lock.json" "$stamp"
+# The Node.js test packages: the panel's browser test (tests/web) and the expression judge
+# (tests/perception: face-api on the tfjs WASM backend, with its model weights).
+for pkg in "$root/tests/web" "$root/tests/perception"; do
+  if command -v npm >/dev/null 2>&1 && [ -f "$pkg/package-lock.json" ]; then
+    # npm ci only when the lock file changed since the last install.
+    stamp="$pkg/node_modules/.vagus-lock"
+    if [ ! -f "$stamp" ] || ! cmp -s "$pkg/package-lock.json" "$stamp"; then
+      echo "vagus setup: npm ci in tests/$(basename "$pkg")"
+      (cd "$pkg" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+      cp "$pkg/package-lock.json" "$stamp"
+    fi
   fi
-fi
+done

@@ -417,5 +417,31 @@ TEST(CharacterRig, CreateWithBuiltInMappingLogsIt) {
   EXPECT_NE(log.find("arkit"), std::string::npos) << log;
 }
 
+// limits.morphWeight lets a mapping extrapolate a shape; without it a summed weight stops at 1.
+TEST(AuMapping, MorphWeightLimitExtrapolatesWithinItsBound) {
+  const std::string head = R"({"format":"vagus-au-mapping","version":1,)";
+  const std::string aus = R"("actionUnits":[{"au":4,"both":[{"morph":"browDown_L","weight":2.0}]}]})";
+  std::string error;
+  for (const char* bad : {"0.5", "2.5", "\"x\""})
+    EXPECT_FALSE(parse_au_mapping(head + R"("limits":{"morphWeight":)" + bad + "}," + aus, &error))
+        << bad;
+  auto plain = parse_au_mapping(head + aus, &error);
+  auto extrapolated = parse_au_mapping(head + R"("limits":{"morphWeight":1.5},)" + aus, &error);
+  ASSERT_TRUE(plain && extrapolated) << error;
+  EXPECT_EQ(plain->maxMorphWeight, 1.0f);
+  Character c = test::builtin();
+  MorphTarget t;
+  t.name = "browDown_L";
+  t.vertices = {0};
+  t.deltas = {glm::vec3(0.0f, -0.001f, 0.0f)};
+  c.expressions = {t};
+  FaceState s;
+  s.actionUnits.set(4, Side::Both, 1.0f);
+  EXPECT_FLOAT_EQ(Rig(c, *plain).evaluate(s).expressionWeights[0], 1.0f);
+  EXPECT_FLOAT_EQ(Rig(c, *extrapolated).evaluate(s).expressionWeights[0], 1.5f);
+  s.actionUnits.set(4, Side::Both, 0.5f);
+  EXPECT_FLOAT_EQ(Rig(c, *extrapolated).evaluate(s).expressionWeights[0], 1.0f);
+}
+
 }  // namespace
 }  // namespace vagus

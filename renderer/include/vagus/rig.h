@@ -2,7 +2,7 @@
 // and joints (Tisserand et al. 2020, section 3). A mapping file (JSON, see docs/CHARACTERS.md)
 // lists for each Action Unit and side the morph targets, joint rotations, head rotations or eye
 // rotations it drives, each with a weight. Intensities are 0..1 and blend linearly; every morph
-// weight is clamped to 0..1 after summing.
+// weight is clamped to 0..limits.morphWeight (default 1) after summing.
 //
 // Use, once per character:
 //     std::string log;
@@ -65,6 +65,9 @@ struct GazeLids {
   std::string up, down, in, out;  // morph target names; empty: none
 };
 
+// Extrapolating a shape further than this breaks any mesh.
+inline constexpr float kMaxMorphWeightLimit = 2.0f;
+
 struct AuMapping {
   std::string name;    // "ict-facekit", "arkit"
   std::string source;  // file it was read from, or empty
@@ -75,6 +78,10 @@ struct AuMapping {
   GazeLids gazeLidsLeft, gazeLidsRight;
   float gazeLidFullYaw = 0.61f;    // radians of eye yaw at which the eyeLookIn/Out weight is 1
   float gazeLidFullPitch = 0.52f;  // radians of eye pitch at which eyeLookUp/Down weight is 1
+  // The largest summed morph weight (limits.morphWeight, 1 .. kMaxMorphWeightLimit): above 1 a
+  // shape is extrapolated, for characters whose shapes stop short of the FACS appearance at
+  // intensity E (docs/EXPRESSIONS.md, the AU calibration).
+  float maxMorphWeight = 1.0f;
   // Limits applied to the summed rotations (radians).
   float maxEyeYaw = 0.79f, maxEyePitch = 0.61f;
   float maxHeadYaw = 1.40f, maxHeadPitch = 0.90f, maxHeadRoll = 0.70f;

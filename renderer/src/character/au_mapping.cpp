@@ -181,6 +181,15 @@ std::optional<AuMapping> parse_au_mapping(std::string_view text, std::string* er
       if (!l.is_object()) fail(error, "mapping: limits must be an object");
       return std::nullopt;
     }
+    if (l.contains("morphWeight")) {
+      const json& w = l["morphWeight"];
+      if (!w.is_number() || w.get<float>() < 1.0f || w.get<float>() > kMaxMorphWeightLimit) {
+        fail(error, "mapping: limits.morphWeight must be a number in [1, " +
+                        std::to_string(static_cast<int>(kMaxMorphWeightLimit)) + "]");
+        return std::nullopt;
+      }
+      m.maxMorphWeight = w.get<float>();
+    }
   }
   if (!j.contains("actionUnits") || !j["actionUnits"].is_array()) {
     fail(error, "mapping: \"actionUnits\" must be an array");

@@ -176,7 +176,8 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
   gaze(gazeLeft_, out.leftEye, true);
   gaze(gazeRight_, out.rightEye, false);
 
-  for (auto& w : out.expressionWeights) w = clamp01(w);
+  for (auto& w : out.expressionWeights)
+    w = std::isfinite(w) ? std::clamp(w, 0.0f, mapping_.maxMorphWeight) : 0.0f;
   for (int idx : lidLeft_) {
     auto& w = out.expressionWeights[static_cast<std::size_t>(idx)];
     w = std::max(w, out.leftEye.lidClosure);
