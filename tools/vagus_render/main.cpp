@@ -140,6 +140,10 @@ static int render_main(int argc, char** argv) {
   jobOption(app.add_option("--crf", job.crf, "libx264 quality for MP4"))
       ->check(CLI::Range(0, 51))->type_name("N");
   jobOption(app.add_flag("--no-sidecar", noSidecar, "do not write the .json sidecar"));
+  jobOption(app.add_option("--channels", job.channels,
+                           "also write every frame's face channels (ARKit-52, head, eyes, Vagus) "
+                           "as CSV (docs/OUTPUTS.md)"))
+      ->type_name("FILE.csv");
   app.add_flag("--software", software, "force the software rasteriser (llvmpipe)");
   app.add_flag("-q,--quiet", job.quiet, "print nothing but errors");
   const std::string sets = "Stimulus sets";

@@ -11,6 +11,7 @@
 
 #include "vagus/assets.h"
 #include "vagus/character_io.h"
+#include "vagus/face_channels.h"
 #include "vagus/image_io.h"
 #include "vagus/media/audio_track.h"
 #include "vagus/media/video_writer.h"
@@ -35,6 +36,45 @@ std::shared_ptr<const Character> load_character(const std::string& which, std::s
   auto c = vagus::load_character(which, &log);
   return c ? std::make_shared<const Character>(std::move(*c)) : nullptr;
 }
+
+// The face channels of each frame, one CSV row per frame: time, then face_channel_names().
+class ChannelWriter {
+ public:
+  bool open(const std::string& file, std::string* error) {
+    out_.open(file, std::ios::trunc);
+    if (!out_) {
+      *error = "cannot write the channels to " + file;
+      return false;
+    }
+    if (!mapper_.ok()) {
+      *error = "face channels: " + mapper_.error();
+      return false;
+    }
+    out_ << "# vagus face channels, table version " << kFaceChannelTableVersion << "\ntime";
+    for (const auto& n : face_channel_names()) out_ << ',' << n;
+    out_ << '\n';
+    return true;
+  }
+  void add(const FaceState& s) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6f", s.time);
+    out_ << buf;
+    for (float v : face_channel_values(mapper_.map(s))) {
+      std::snprintf(buf, sizeof buf, ",%.6g", static_cast<double>(v));
+      out_ << buf;
+    }
+    out_ << '\n';
+  }
+  bool close(std::string* error) {
+    out_.close();
+    if (out_.fail()) *error = "writing the channels failed";
+    return !out_.fail();
+  }
+
+ private:
+  std::ofstream out_;
+  FaceChannelMapper mapper_;
+};
 
 void apply_overrides(const Job& job, FaceState& state) {
   for (const auto& o : job.actionUnits) state.actionUnits.set(o.au, o.side, o.intensity);
@@ -209,12 +249,28 @@ int run(const Job& job) {
   };
 
   std::string error;
+  std::unique_ptr<ChannelWriter> channels;
+  if (!job.channels.empty()) {
+    channels = std::make_unique<ChannelWriter>();
+    if (!channels->open(job.channels, &error)) {
+      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+      return 1;
+    }
+  }
+  auto finish_channels = [&] {
+    if (channels && !channels->close(&error)) {
+      std::fprintf(stderr, "vagus-render: %s\n", error.c_str());
+      return false;
+    }
+    return true;
+  };
   if (still) {
     // Step at the frame rate up to t so the still equals that frame of the sequence.
     const double t = std::max(job.stillTime, 0.0);
     const auto frames = static_cast<std::uint64_t>(std::floor(t / dt + 1e-9));
     for (std::uint64_t k = 0; k < frames; ++k) realizer.step(static_cast<double>(k) * dt);
     const FaceState s = state_at(t);
+    if (channels) channels->add(s);
     const Image frame = renderer.draw(s);
     const bool ok = jpeg ? write_jpeg(job.output, frame, kDefaultJpegQuality, &error)
                          : write_png(job.output, frame, &error);
@@ -230,6 +286,7 @@ int run(const Job& job) {
         return 1;
       }
     }
+    if (!finish_channels()) return 1;
     if (!job.quiet) std::fprintf(stderr, "vagus-render: wrote %s (t = %.3f s)\n", job.output.c_str(), t);
     return 0;
   }
@@ -268,6 +325,7 @@ int run(const Job& job) {
       if (!idle) idleSince = -1.0;
       if (idleSince >= 0.0 && t - idleSince > kDefaultTail) break;
     }
+    if (channels) channels->add(last);
     const Image frame = renderer.draw(last);
     if (video) {
       if (!videoOut.add_frame(frame.rgba.data(), frame.rgba.size(), t)) {
@@ -312,6 +370,7 @@ int run(const Job& job) {
       return 1;
     }
   }
+  if (!finish_channels()) return 1;
   if (!job.quiet)
     std::fprintf(stderr, "vagus-render: wrote %llu frames to %s\n",
                  static_cast<unsigned long long>(frameIndex), job.output.c_str());

@@ -38,6 +38,7 @@ struct Job {
   bool haveTarget = false;        // aim the camera at `target` (character space, metres)
   float target[3] = {0.0f, 0.0f, 0.0f};
   bool sidecar = true;
+  std::string channels;           // non-empty: the face channels of every frame as CSV (docs/OUTPUTS.md)
   int crf = 18;                   // libx264 constant rate factor for MP4
   bool audio = true;              // MP4: the speech audio as an AAC track (when there is speech)
   bool quiet = false;
