@@ -14,8 +14,9 @@
 
 namespace vagus::http {
 
-// How long a WebSocket's opening handshake may take. (Beast does not time the closing one: the
-// server closes a WebSocket that has stopped being open within a second, see http_server.cpp.)
+// How long a WebSocket's opening handshake may take. (Beast does not time the closing one:
+// the server closes a WebSocket that has stopped being open within a second, see
+// websocket_session.cpp.)
 inline constexpr double kWsHandshakeSeconds = 2.0;
 
 // No permessage-deflate: nothing negotiates it, and it is less code to trust.
