@@ -345,6 +345,7 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
   if (ok) {
     SidecarInfo info;
     info.renderer = renderer.info();
+    info.characterSource = renderer.character().source;
     info.width = frame.width;
     info.height = frame.height;
     info.imageFile = still.file.filename().string();

@@ -155,6 +155,7 @@ TEST(Sidecar, ListsEveryParameterOfTheFrame) {
   info.renderer.device = "llvmpipe";
   info.view = "front";
   info.skin.melanin = 0.7f;
+  info.characterSource = "data/assets/characters/ict-facekit-light.glb";
   const nlohmann::json j = make_sidecar(s, info);
   EXPECT_EQ(j["format"], "vagus-sidecar");
   EXPECT_EQ(j["software"]["version"], VAGUS_VERSION);
@@ -162,6 +163,7 @@ TEST(Sidecar, ListsEveryParameterOfTheFrame) {
   EXPECT_EQ(j["image"]["width"], 1280);
   EXPECT_EQ(j["character"]["name"], "ict-facekit");
   EXPECT_EQ(j["character"]["identity"].size(), 2u);
+  EXPECT_EQ(j["character"]["source"], "data/assets/characters/ict-facekit-light.glb");
   EXPECT_EQ(j["seedString"], "18446744073709551601");
   EXPECT_DOUBLE_EQ(j["time"].get<double>(), 1.25);
   // AU12 both sides, AU6 left only, AU1 one entry per side.

@@ -118,6 +118,7 @@ struct StimulusRenderer::Impl {
     si.width = renderer->width();
     si.height = renderer->height();
     si.source = files.bml;
+    si.characterSource = renderer->character().source;
     si.camera = renderer->camera();
     si.view = item.view.name;
     LightRig light = desc.light;

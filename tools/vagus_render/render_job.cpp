@@ -230,6 +230,7 @@ int run(const Job& job) {
   info.width = renderer.width();
   info.height = renderer.height();
   info.source = job.bmlFile;
+  info.characterSource = renderer.character().source;
   info.camera = renderer.camera();
   info.view = job.zoom != 1.0f || job.haveTarget
                   ? std::string("custom")

@@ -34,6 +34,7 @@ struct SidecarInfo {
   double frameRate = 0.0;     // 0 for a still
   std::uint64_t frames = 1;
   std::string source;         // the BML file (or other input) rendered
+  std::string characterSource;  // where the character was loaded from (Character::source)
   Camera camera;
   std::string view;           // camera preset name, or "custom"
   LightRig light;             // as given (zeros mean the documented defaults)

@@ -35,6 +35,8 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                 {"frames", info.frames}};
   j["character"] = {{"name", state.character}, {"identity", nlohmann::json::array()}};
   for (float w : state.identity) j["character"]["identity"].push_back(num(w));
+  // Which head file drew it: the full ICT-FaceKit folder, the compact copy, or another glTF.
+  j["character"]["source"] = info.characterSource;
   j["time"] = num(state.time);
   // Seeds are 64-bit: written as a string too, since many JSON readers hold only 53 bits.
   j["seed"] = state.seed;
