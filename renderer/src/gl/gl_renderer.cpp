@@ -22,6 +22,7 @@
 #include "gl/crease_field.h"
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
+#include "gl/gl_handles.h"
 #include "gl/null_renderer.h"
 #include "gl/shader_program.h"
 #include "gl/skin_maps.h"
@@ -32,28 +33,6 @@
 namespace vagus {
 namespace gl {
 namespace {
-
-// A linearly filtered, edge-clamped texture of `format` as the colour attachment of a new
-// framebuffer (left bound); true when the framebuffer is complete. With mipmaps, its whole
-// chain is allocated (level 0 is the attachment) and filtered trilinearly.
-bool texture_target(GLenum format, int width, int height, GLuint& tex, GLuint& fbo,
-                    bool mipmaps = false) {
-  int levels = 1;
-  while (mipmaps && (std::max(width, height) >> levels) > 0) ++levels;
-  glGenTextures(1, &tex);
-  glBindTexture(GL_TEXTURE_2D, tex);
-  glTexStorage2D(GL_TEXTURE_2D, levels, format, width, height);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER,
-                  mipmaps ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  glGenFramebuffers(1, &fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
-  return glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
-}
-
 
 constexpr int kLutWidth = 128, kLutHeight = 64;
 constexpr int kDetailSize = 512;
@@ -142,29 +121,9 @@ class GlRenderer final : public Renderer {
  public:
   GlRenderer(const RendererDesc& desc, std::shared_ptr<const Character> character)
       : desc_(desc), character_(std::move(character)) {}
+  // The GL objects go with the members, after this: with this renderer's context current.
   ~GlRenderer() override {
-    if (context_) {
-      context_->make_current();
-      destroy_targets();
-      GLuint textures[] = {lut_, detail_, sweatTear_, shadowMoments_, shadowTemp_, blackTexture_};
-      glDeleteTextures(6, textures);
-      GLuint shadowFbos[] = {shadowFbo_, shadowTempFbo_, shadowBlurFbo_};
-      glDeleteFramebuffers(3, shadowFbos);
-      glDeleteRenderbuffers(1, &shadowDepth_);
-      GLuint buffers[] = {positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_, mouthBoxVbo_,
-                          mouthBoxIbo_};
-      glDeleteBuffers(7, buffers);
-      glDeleteVertexArrays(1, &mouthBoxVao_);
-      glDeleteQueries(1, &mouthQuery_);
-      glDeleteVertexArrays(1, &vao_);
-      glDeleteVertexArrays(1, &emptyVao_);
-      for (auto& f : face_) f.reset();
-      gbuffer_.reset();
-      skinDeferred_.reset();
-      shadow_.reset();
-      shadowBlur_.reset();
-      fxaa_.reset();
-    }
+    if (context_) context_->make_current();
   }
 
   bool init(std::string& error);
@@ -199,9 +158,9 @@ class GlRenderer final : public Renderer {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, frame.rgba.data());
     lap(timings_.readback);
-    if (mouthQuery_ != 0 && desc_.debugView == DebugView::Shaded) {
+    if (mouthQuery_ && desc_.debugView == DebugView::Shaded) {
       GLuint passed = 1;  // the frame has been read back: the result is available
-      glGetQueryObjectuiv(mouthQuery_, GL_QUERY_RESULT, &passed);
+      glGetQueryObjectuiv(mouthQuery_.id(), GL_QUERY_RESULT, &passed);
       timings_.mouthHidden = passed == 0;
     }
     present();
@@ -282,7 +241,7 @@ class GlRenderer final : public Renderer {
   // skipSkin: the skin is in the G-buffer (deferred), not drawn here.
   void draw_parts(bool transparent, bool shadowPass, bool skipSkin = false);
   void present();
-  GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_ : resolveFbo_; }
+  GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_.id() : resolveFbo_.id(); }
 
   RendererDesc desc_;
   std::shared_ptr<const Character> character_;
@@ -290,14 +249,14 @@ class GlRenderer final : public Renderer {
   std::optional<CharacterRig> rig_;
   // Face program variants (see face.frag): skin, eyes, mouth and generic, debug views.
   enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
-  std::array<std::unique_ptr<Program>, kVariantCount> face_;
-  std::unique_ptr<Program> shadow_, shadowBlur_, fxaa_;
+  std::array<Program, kVariantCount> face_;
+  Program shadow_, shadowBlur_, fxaa_;
   // Deferred skin (SkinShading::Deferred): the G-buffer pass and the full-screen shading.
-  std::unique_ptr<Program> gbuffer_, skinDeferred_;
+  Program gbuffer_, skinDeferred_;
   bool deferred_ = false;
   static constexpr int kGBufferTargets = 3;  // see skin_gbuffer.frag
-  GLuint gbufferFbo_ = 0;
-  std::array<GLuint, kGBufferTargets> gbufferTextures_{};
+  GlFramebuffer gbufferFbo_;
+  std::array<GlTexture, kGBufferTargets> gbufferTextures_;
   void shade_skin_deferred();
   void set_face_uniforms(Program& p, const FaceState& state);
   Program* current_ = nullptr;
@@ -315,14 +274,16 @@ class GlRenderer final : public Renderer {
   std::vector<float> poseIdentity_;
 
   std::vector<Part> parts_;
-  GLuint vao_ = 0, emptyVao_ = 0, positionVbo_ = 0, normalVbo_ = 0, staticVbo_ = 0,
-         tensionVbo_ = 0, ibo_ = 0;
-  GLuint lut_ = 0, detail_ = 0, sweatTear_ = 0, blackTexture_ = 0;
+  GlVertexArray vao_, emptyVao_;
+  GlBuffer positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_;
+  GlTexture lut_, detail_, sweatTear_, blackTexture_;
   // shadowFbo_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
-  GLuint shadowFbo_ = 0, shadowDepth_ = 0, shadowMoments_ = 0;
-  GLuint shadowTempFbo_ = 0, shadowTemp_ = 0, shadowBlurFbo_ = 0;
-  GLuint msaaFbo_ = 0, msaaColour_ = 0, msaaDepth_ = 0;
-  GLuint resolveFbo_ = 0, resolveColour_ = 0, fxaaFbo_ = 0, fxaaColour_ = 0;
+  GlFramebuffer shadowFbo_, shadowTempFbo_, shadowBlurFbo_;
+  GlRenderbuffer shadowDepth_;
+  GlTexture shadowMoments_, shadowTemp_;
+  GlFramebuffer msaaFbo_, resolveFbo_, fxaaFbo_;
+  GlRenderbuffer msaaColour_, msaaDepth_;
+  GlTexture resolveColour_, fxaaColour_;
   std::uint64_t sweatRevision_ = ~0ull;
   int sweatW_ = 0, sweatH_ = 0;
   bool sweatPresent_ = false;
@@ -339,7 +300,9 @@ class GlRenderer final : public Renderer {
   std::vector<std::uint32_t> mouthTriangles_;  // first index of each mouth triangle
   std::vector<std::uint8_t> mouthCell_;        // its cell
   int mouthBoxes_ = 0;
-  GLuint mouthBoxVao_ = 0, mouthBoxVbo_ = 0, mouthBoxIbo_ = 0, mouthQuery_ = 0;
+  GlVertexArray mouthBoxVao_;
+  GlBuffer mouthBoxVbo_, mouthBoxIbo_;
+  GlQuery mouthQuery_;
   bool mouthBoxDirty_ = true;
   void update_mouth_box();
   void begin_mouth_interior();
@@ -413,23 +376,17 @@ bool GlRenderer::init(std::string& error) {
       "#define VAGUS_SKIN 1\n", "#define VAGUS_EYE 1\n", "#define VAGUS_MOUTH 1\n",
       "#define VAGUS_DEBUG 1\n"};
   for (int v = 0; v < kVariantCount; ++v) {
-    face_[static_cast<std::size_t>(v)] = std::make_unique<Program>();
-    if (!face_[static_cast<std::size_t>(v)]->load(dir, "face.vert", "face.frag", error,
-                                                   kVariantDefines[v]))
+    if (!face_[static_cast<std::size_t>(v)].load(dir, "face.vert", "face.frag", error,
+                                                  kVariantDefines[v]))
       return false;
   }
-  gbuffer_ = std::make_unique<Program>();
-  skinDeferred_ = std::make_unique<Program>();
-  if (!gbuffer_->load(dir, "face.vert", "skin_gbuffer.frag", error) ||
-      !skinDeferred_->load(dir, "fullscreen.vert", "face.frag", error,
+  if (!gbuffer_.load(dir, "face.vert", "skin_gbuffer.frag", error) ||
+      !skinDeferred_.load(dir, "fullscreen.vert", "face.frag", error,
                            "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n"))
     return false;
-  shadow_ = std::make_unique<Program>();
-  shadowBlur_ = std::make_unique<Program>();
-  fxaa_ = std::make_unique<Program>();
-  if (!shadow_->load(dir, "shadow.vert", "shadow.frag", error) ||
-      !shadowBlur_->load(dir, "fullscreen.vert", "shadow_blur.frag", error) ||
-      !fxaa_->load(dir, "fullscreen.vert", "fxaa.frag", error))
+  if (!shadow_.load(dir, "shadow.vert", "shadow.frag", error) ||
+      !shadowBlur_.load(dir, "fullscreen.vert", "shadow_blur.frag", error) ||
+      !fxaa_.load(dir, "fullscreen.vert", "fxaa.frag", error))
     return false;
 
   samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
@@ -597,43 +554,43 @@ void GlRenderer::upload_static() {
     for (int box = 0; box < kCells; ++box)
       for (std::uint16_t i : kBoxIndices)
         indices.push_back(static_cast<std::uint16_t>(box * 8 + i));
-    glGenVertexArrays(1, &mouthBoxVao_);
-    glBindVertexArray(mouthBoxVao_);
-    glGenBuffers(1, &mouthBoxVbo_);
-    glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_);
+    mouthBoxVao_ = GlVertexArray::create();
+    glBindVertexArray(mouthBoxVao_.id());
+    mouthBoxVbo_ = GlBuffer::create();
+    glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_.id());
     glBufferData(GL_ARRAY_BUFFER, kCells * 8 * sizeof(glm::vec3), nullptr, GL_DYNAMIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-    glGenBuffers(1, &mouthBoxIbo_);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mouthBoxIbo_);
+    mouthBoxIbo_ = GlBuffer::create();
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mouthBoxIbo_.id());
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
                  static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint16_t)), indices.data(),
                  GL_STATIC_DRAW);
     glBindVertexArray(0);
-    glGenQueries(1, &mouthQuery_);
+    mouthQuery_ = GlQuery::create();
   }
 
-  glGenVertexArrays(1, &vao_);
-  glGenVertexArrays(1, &emptyVao_);
-  glBindVertexArray(vao_);
+  vao_ = GlVertexArray::create();
+  emptyVao_ = GlVertexArray::create();
+  glBindVertexArray(vao_.id());
   // Positions and normals: one buffer each, allocated once and overwritten in place
   // (glBufferSubData straight from the rig's arrays: no interleaving copy, no re-allocation).
-  glGenBuffers(1, &positionVbo_);
-  glBindBuffer(GL_ARRAY_BUFFER, positionVbo_);
+  positionVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
                c.positions.data(), GL_DYNAMIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
   std::vector<glm::vec3> restNormals(c.normals);
   restNormals.resize(n, glm::vec3(0.0f, 0.0f, 1.0f));
-  glGenBuffers(1, &normalVbo_);
-  glBindBuffer(GL_ARRAY_BUFFER, normalVbo_);
+  normalVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
                restNormals.data(), GL_DYNAMIC_DRAW);
   glEnableVertexAttribArray(1);
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  glGenBuffers(1, &staticVbo_);
-  glBindBuffer(GL_ARRAY_BUFFER, staticVbo_);
+  staticVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, staticVbo_.id());
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
                data.data(), GL_STATIC_DRAW);
   glEnableVertexAttribArray(2);
@@ -653,14 +610,14 @@ void GlRenderer::upload_static() {
   crease_.assign(n, glm::vec2(0.0f));
   tensionMap_ = TensionMap(c.positions, c.indices);
   creaseField_ = CreaseField(c);
-  glGenBuffers(1, &tensionVbo_);
-  glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_);
+  tensionVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)), tension_.data(),
                GL_DYNAMIC_DRAW);
   glEnableVertexAttribArray(5);
   glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
-  glGenBuffers(1, &ibo_);
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+  ibo_ = GlBuffer::create();
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
   glBufferData(GL_ELEMENT_ARRAY_BUFFER,
                static_cast<GLsizeiptr>(c.indices.size() * sizeof(std::uint32_t)),
                c.indices.data(), GL_STATIC_DRAW);
@@ -668,8 +625,8 @@ void GlRenderer::upload_static() {
 
   // The pre-integrated skin LUT.
   const std::vector<float> lut = make_skin_lut(kLutWidth, kLutHeight);
-  glGenTextures(1, &lut_);
-  glBindTexture(GL_TEXTURE_2D, lut_);
+  lut_ = GlTexture::create();
+  glBindTexture(GL_TEXTURE_2D, lut_.id());
   glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB16F, kLutWidth, kLutHeight, 0, GL_RGB, GL_FLOAT,
                lut.data());
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
@@ -677,12 +634,12 @@ void GlRenderer::upload_static() {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
 
-  glGenTextures(1, &detail_);
+  detail_ = GlTexture::create();
   upload_detail();
 
   const std::uint8_t black[4] = {0, 0, 0, 0};
-  glGenTextures(1, &blackTexture_);
-  glBindTexture(GL_TEXTURE_2D, blackTexture_);
+  blackTexture_ = GlTexture::create();
+  glBindTexture(GL_TEXTURE_2D, blackTexture_.id());
   glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, 1, 1, 0, GL_RG, GL_UNSIGNED_BYTE, black);
   // The same sampler state as the real sweat/tear texture: llvmpipe keys its compiled shader
   // variants on it, so switching between the two must not cost a compile mid-run.
@@ -690,26 +647,26 @@ void GlRenderer::upload_static() {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  glGenTextures(1, &sweatTear_);
+  sweatTear_ = GlTexture::create();
 
   // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
   // Its mipmaps widen the penumbra with the distance to the occluder (see face.frag).
   texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowMoments_, shadowFbo_, true);
-  glGenRenderbuffers(1, &shadowDepth_);
-  glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_);
+  shadowDepth_ = GlRenderbuffer::create();
+  glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_.id());
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, shadowSize_, shadowSize_);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, shadowDepth_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, shadowDepth_.id());
   texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowTemp_, shadowTempFbo_);
-  glGenFramebuffers(1, &shadowBlurFbo_);
-  glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_, 0);
+  shadowBlurFbo_ = GlFramebuffer::create();
+  glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_.id());
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_.id(), 0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
 void GlRenderer::upload_detail() {
   const std::uint32_t seed = desc_.skin.mapSeed ? desc_.skin.mapSeed : 1u;
   const auto pixels = make_detail_texture(kDetailSize, seed);
-  glBindTexture(GL_TEXTURE_2D, detail_);
+  glBindTexture(GL_TEXTURE_2D, detail_.id());
   glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, kDetailSize, kDetailSize, 0, GL_RGBA,
                GL_UNSIGNED_BYTE, pixels.data());
   glGenerateMipmap(GL_TEXTURE_2D);
@@ -720,18 +677,18 @@ void GlRenderer::upload_detail() {
 }
 
 bool GlRenderer::create_targets(std::string& error) {
-  glGenFramebuffers(1, &msaaFbo_);
-  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
-  glGenRenderbuffers(1, &msaaColour_);
-  glBindRenderbuffer(GL_RENDERBUFFER, msaaColour_);
+  msaaFbo_ = GlFramebuffer::create();
+  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_.id());
+  msaaColour_ = GlRenderbuffer::create();
+  glBindRenderbuffer(GL_RENDERBUFFER, msaaColour_.id());
   glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_ > 1 ? samples_ : 0, GL_RGBA8,
                                    width_, height_);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaaColour_);
-  glGenRenderbuffers(1, &msaaDepth_);
-  glBindRenderbuffer(GL_RENDERBUFFER, msaaDepth_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaaColour_.id());
+  msaaDepth_ = GlRenderbuffer::create();
+  glBindRenderbuffer(GL_RENDERBUFFER, msaaDepth_.id());
   glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_ > 1 ? samples_ : 0,
                                    GL_DEPTH_COMPONENT24, width_, height_);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_.id());
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     error = "multisampled framebuffer incomplete at " + std::to_string(width_) + "x" +
             std::to_string(height_);
@@ -741,22 +698,22 @@ bool GlRenderer::create_targets(std::string& error) {
     // The G-buffer shares the colour pass's depth buffer: the skin's depth stays for the
     // eyes, the mouth and its occlusion query.
     static constexpr GLenum kFormats[kGBufferTargets] = {GL_RGBA32F, GL_RGBA32UI, GL_RGBA8};
-    glGenFramebuffers(1, &gbufferFbo_);
-    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_);
-    glGenTextures(kGBufferTargets, gbufferTextures_.data());
+    gbufferFbo_ = GlFramebuffer::create();
+    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_.id());
     std::array<GLenum, kGBufferTargets> attachments{};
     for (int i = 0; i < kGBufferTargets; ++i) {
-      const GLuint tex = gbufferTextures_[static_cast<std::size_t>(i)];
-      glBindTexture(GL_TEXTURE_2D, tex);
+      GlTexture& tex = gbufferTextures_[static_cast<std::size_t>(i)];
+      tex = GlTexture::create();
+      glBindTexture(GL_TEXTURE_2D, tex.id());
       glTexStorage2D(GL_TEXTURE_2D, 1, kFormats[i], width_, height_);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
       attachments[static_cast<std::size_t>(i)] = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(i);
       glFramebufferTexture2D(GL_FRAMEBUFFER, attachments[static_cast<std::size_t>(i)],
-                             GL_TEXTURE_2D, tex, 0);
+                             GL_TEXTURE_2D, tex.id(), 0);
     }
     glDrawBuffers(kGBufferTargets, attachments.data());
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_.id());
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       error = "G-buffer incomplete at " + std::to_string(width_) + "x" + std::to_string(height_);
       return false;
@@ -772,17 +729,15 @@ bool GlRenderer::create_targets(std::string& error) {
 }
 
 void GlRenderer::destroy_targets() {
-  GLuint fbos[] = {msaaFbo_, resolveFbo_, fxaaFbo_};
-  glDeleteFramebuffers(3, fbos);
-  GLuint rbs[] = {msaaColour_, msaaDepth_};
-  glDeleteRenderbuffers(2, rbs);
-  GLuint texs[] = {resolveColour_, fxaaColour_};
-  glDeleteTextures(2, texs);
-  msaaFbo_ = resolveFbo_ = fxaaFbo_ = msaaColour_ = msaaDepth_ = resolveColour_ = fxaaColour_ = 0;
-  glDeleteFramebuffers(1, &gbufferFbo_);
-  glDeleteTextures(kGBufferTargets, gbufferTextures_.data());
-  gbufferFbo_ = 0;
-  gbufferTextures_.fill(0);
+  msaaFbo_.reset();
+  resolveFbo_.reset();
+  fxaaFbo_.reset();
+  msaaColour_.reset();
+  msaaDepth_.reset();
+  resolveColour_.reset();
+  fxaaColour_.reset();
+  gbufferFbo_.reset();
+  for (GlTexture& t : gbufferTextures_) t.reset();
 }
 
 void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
@@ -797,11 +752,11 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
   if (meshChanged_) {
     lastPositions_ = mesh.positions;
     mouthBoxDirty_ = true;
-    glBindBuffer(GL_ARRAY_BUFFER, positionVbo_);
+    glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
     glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
                     mesh.positions.data());
     if (mesh.normals.size() == n) {
-      glBindBuffer(GL_ARRAY_BUFFER, normalVbo_);
+      glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
       glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
                       mesh.normals.data());
     }
@@ -812,7 +767,7 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
       for (std::size_t i = 0; i < n; ++i)
         tension_[i] = glm::vec4(tension ? tensionScalar_[i] : glm::vec2(0.0f),
                                 crease ? crease_[i] : glm::vec2(0.0f));
-      glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_);
+      glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
       glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)),
                       tension_.data());
     }
@@ -829,7 +784,7 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
     sweatPresent_ = false;
   } else if (!sweatPresent_ || st.revision != sweatRevision_ || st.width != sweatW_ ||
              st.height != sweatH_) {
-    glBindTexture(GL_TEXTURE_2D, sweatTear_);
+    glBindTexture(GL_TEXTURE_2D, sweatTear_.id());
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     if (st.width != sweatW_ || st.height != sweatH_ || !sweatPresent_) {
       glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, st.width, st.height, 0, GL_RG, GL_UNSIGNED_BYTE,
@@ -869,7 +824,7 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
       continue;
     }
     if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
-    const bool mouth = !transparent && mouthQuery_ != 0 && is_mouth_interior(part.kind);
+    const bool mouth = !transparent && mouthQuery_ && is_mouth_interior(part.kind);
     if (mouth && !inMouth) {
       begin_mouth_interior();
       inMouth = true;
@@ -877,17 +832,17 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
       glEndConditionalRender();
       inMouth = false;
     }
-    Program* program = face_[kDebugVariant].get();
+    Program* program = &face_[kDebugVariant];
     if (!idView) {
       switch (part.kind) {
-        case MaterialKind::Skin: program = face_[kSkinVariant].get(); break;
+        case MaterialKind::Skin: program = &face_[kSkinVariant]; break;
         case MaterialKind::Sclera:
         case MaterialKind::Iris:
         case MaterialKind::LacrimalFluid:
         case MaterialKind::EyeBlend:
         case MaterialKind::EyeOcclusion:
-        case MaterialKind::Eyelashes: program = face_[kEyeVariant].get(); break;
-        default: program = face_[kMouthVariant].get(); break;
+        case MaterialKind::Eyelashes: program = &face_[kEyeVariant]; break;
+        default: program = &face_[kMouthVariant]; break;
       }
     }
     if (program != current_) {
@@ -930,7 +885,7 @@ void GlRenderer::update_mouth_box() {
       corners.emplace_back(k & 1 ? b.x : a.x, k & 2 ? b.y : a.y, k & 4 ? b.z : a.z);
     ++mouthBoxes_;
   }
-  glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_.id());
   glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(corners.size() * sizeof(glm::vec3)),
                   corners.data());
   mouthBoxDirty_ = false;
@@ -945,19 +900,19 @@ void GlRenderer::begin_mouth_interior() {
   glDepthMask(GL_FALSE);
   const bool cull = cullOn_;
   if (cull) glDisable(GL_CULL_FACE);
-  glUseProgram(shadow_->id());
+  glUseProgram(shadow_.id());
   current_ = nullptr;
-  glUniformMatrix4fv(shadow_->uniform("uLightViewProj"), 1, GL_FALSE,
+  glUniformMatrix4fv(shadow_.uniform("uLightViewProj"), 1, GL_FALSE,
                      glm::value_ptr(frameViewProj_));
-  glBindVertexArray(mouthBoxVao_);
-  glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_);
+  glBindVertexArray(mouthBoxVao_.id());
+  glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_.id());
   glDrawElements(GL_TRIANGLES, 36 * mouthBoxes_, GL_UNSIGNED_SHORT, nullptr);
   glEndQuery(GL_ANY_SAMPLES_PASSED);
-  glBindVertexArray(vao_);
+  glBindVertexArray(vao_.id());
   if (cull) glEnable(GL_CULL_FACE);
   glDepthMask(GL_TRUE);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  glBeginConditionalRender(mouthQuery_, GL_QUERY_WAIT);
+  glBeginConditionalRender(mouthQuery_.id(), GL_QUERY_WAIT);
 }
 
 // The skin's shading from the G-buffer: one full-screen triangle just in front of the far
@@ -966,17 +921,17 @@ void GlRenderer::begin_mouth_interior() {
 void GlRenderer::shade_skin_deferred() {
   for (int i = 0; i < kGBufferTargets; ++i) {
     glActiveTexture(GL_TEXTURE4 + static_cast<GLenum>(i));
-    glBindTexture(GL_TEXTURE_2D, gbufferTextures_[static_cast<std::size_t>(i)]);
+    glBindTexture(GL_TEXTURE_2D, gbufferTextures_[static_cast<std::size_t>(i)].id());
   }
-  glUseProgram(skinDeferred_->id());
+  glUseProgram(skinDeferred_.id());
   current_ = nullptr;
   glDisable(GL_CULL_FACE);
   cullOn_ = false;
   glDepthFunc(GL_GREATER);
   glDepthMask(GL_FALSE);
-  glBindVertexArray(emptyVao_);
+  glBindVertexArray(emptyVao_.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);
-  glBindVertexArray(vao_);
+  glBindVertexArray(vao_.id());
   glDepthMask(GL_TRUE);
   glDepthFunc(GL_LEQUAL);
 }
@@ -1016,7 +971,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   frameExposure_ = exposure;
   frameLightViewProj_ = lightViewProj;
 
-  glBindVertexArray(vao_);
+  glBindVertexArray(vao_.id());
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
   glDisable(GL_CULL_FACE);
@@ -1046,12 +1001,12 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     shadowMatrix_ = lightViewProj;
     shadowPositions_ = lastPositions_;
     glFrontFace(GL_CCW);
-    glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo_.id());
     glViewport(0, 0, shadowSize_, shadowSize_);
     glClearColor(1.0f, 1.0f, 0.0f, 0.0f);  // nothing: the far plane (z = 1, z^2 = 1)
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glUseProgram(shadow_->id());
-    glUniformMatrix4fv(shadow_->uniform("uLightViewProj"), 1, GL_FALSE,
+    glUseProgram(shadow_.id());
+    glUniformMatrix4fv(shadow_.uniform("uLightViewProj"), 1, GL_FALSE,
                        glm::value_ptr(lightViewProj));
     draw_parts(false, true);
     // Separable Gaussian blur of the moments: x into the temporary, y back.
@@ -1072,24 +1027,24 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
       glDisable(GL_DEPTH_TEST);
       glDisable(GL_CULL_FACE);
       cullOn_ = false;
-      glUseProgram(shadowBlur_->id());
-      glUniform1i(shadowBlur_->uniform("uImage"), 0);
-      glUniform1fv(shadowBlur_->uniform("uWeights"), kShadowBlurTaps + 1, weights.data());
+      glUseProgram(shadowBlur_.id());
+      glUniform1i(shadowBlur_.uniform("uImage"), 0);
+      glUniform1fv(shadowBlur_.uniform("uWeights"), kShadowBlurTaps + 1, weights.data());
       glActiveTexture(GL_TEXTURE0);
-      glBindVertexArray(emptyVao_);
+      glBindVertexArray(emptyVao_.id());
       const float texel = 1.0f / static_cast<float>(shadowSize_);
-      glBindFramebuffer(GL_FRAMEBUFFER, shadowTempFbo_);
-      glBindTexture(GL_TEXTURE_2D, shadowMoments_);
-      glUniform2f(shadowBlur_->uniform("uStep"), step * texel, 0.0f);
+      glBindFramebuffer(GL_FRAMEBUFFER, shadowTempFbo_.id());
+      glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
+      glUniform2f(shadowBlur_.uniform("uStep"), step * texel, 0.0f);
       glDrawArrays(GL_TRIANGLES, 0, 3);
-      glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_);
-      glBindTexture(GL_TEXTURE_2D, shadowTemp_);
-      glUniform2f(shadowBlur_->uniform("uStep"), 0.0f, step * texel);
+      glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_.id());
+      glBindTexture(GL_TEXTURE_2D, shadowTemp_.id());
+      glUniform2f(shadowBlur_.uniform("uStep"), 0.0f, step * texel);
       glDrawArrays(GL_TRIANGLES, 0, 3);
-      glBindVertexArray(vao_);
+      glBindVertexArray(vao_.id());
       glEnable(GL_DEPTH_TEST);
     }
-    glBindTexture(GL_TEXTURE_2D, shadowMoments_);
+    glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
     glGenerateMipmap(GL_TEXTURE_2D);
   }
   lap(timings_.shadow);
@@ -1102,13 +1057,13 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
 
   glViewport(0, 0, width_, height_);
   glFrontFace(GL_CW);  // the flip mirrors the winding
-  for (auto& f : face_) set_face_uniforms(*f, state);
+  for (auto& f : face_) set_face_uniforms(f, state);
   const bool deferred = deferred_ && shaded;
   if (deferred) {
     // The skin's attributes (and its depth) into the G-buffer.
-    set_face_uniforms(*gbuffer_, state);
-    set_face_uniforms(*skinDeferred_, state);
-    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_);
+    set_face_uniforms(gbuffer_, state);
+    set_face_uniforms(skinDeferred_, state);
+    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_.id());
     // Every target is cleared (the integer one cannot take glClear): pixels beside the skin
     // enter the shading pass's screen-space differences, which must not depend on what an
     // earlier frame left there (its discontinuity test sees a cleared neighbour as far away).
@@ -1118,7 +1073,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     glClearBufferuiv(GL_COLOR, 1, zeroBits);
     glClearBufferfv(GL_COLOR, 2, zero);
     glClear(GL_DEPTH_BUFFER_BIT);
-    glUseProgram(gbuffer_->id());
+    glUseProgram(gbuffer_.id());
     for (const Part& part : parts_) {
       if (part.kind != MaterialKind::Skin || part.transparent) continue;
       if (part.cull != cullOn_) {
@@ -1130,20 +1085,20 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
                      reinterpret_cast<void*>(part.offsetBytes));
     }
   }
-  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_.id());
   // Background: a soft studio grey (sRGB-encoded, like everything in this framebuffer).
   if (shaded) glClearColor(0.16f, 0.17f, 0.19f, 1.0f);
   else glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | (deferred ? 0 : GL_DEPTH_BUFFER_BIT));
   current_ = nullptr;
   glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, lut_);
+  glBindTexture(GL_TEXTURE_2D, lut_.id());
   glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_2D, detail_);
+  glBindTexture(GL_TEXTURE_2D, detail_.id());
   glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D, sweatPresent_ ? sweatTear_ : blackTexture_);
+  glBindTexture(GL_TEXTURE_2D, sweatPresent_ ? sweatTear_.id() : blackTexture_.id());
   glActiveTexture(GL_TEXTURE3);
-  glBindTexture(GL_TEXTURE_2D, shadowMoments_);
+  glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
 
   if (deferred) shade_skin_deferred();
   draw_parts(false, false, deferred);
@@ -1159,24 +1114,24 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   lap(timings_.face);
 
   // Resolve (and FXAA).
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_.id());
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_.id());
   glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
                     GL_NEAREST);
   if (fxaaOn_ && shaded) {
-    glBindFramebuffer(GL_FRAMEBUFFER, fxaaFbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, fxaaFbo_.id());
     glDisable(GL_DEPTH_TEST);
-    glUseProgram(fxaa_->id());
-    glUniform1i(fxaa_->uniform("uImage"), 0);
-    glUniform2f(fxaa_->uniform("uTexel"), 1.0f / width_, 1.0f / height_);
+    glUseProgram(fxaa_.id());
+    glUniform1i(fxaa_.uniform("uImage"), 0);
+    glUniform2f(fxaa_.uniform("uTexel"), 1.0f / width_, 1.0f / height_);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, resolveColour_);
-    glBindVertexArray(emptyVao_);
+    glBindTexture(GL_TEXTURE_2D, resolveColour_.id());
+    glBindVertexArray(emptyVao_.id());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glEnable(GL_DEPTH_TEST);
   } else if (fxaaOn_) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fxaaFbo_);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_.id());
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fxaaFbo_.id());
     glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
                       GL_NEAREST);
   }

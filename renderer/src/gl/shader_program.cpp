@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 namespace vagus::gl {
@@ -55,10 +56,6 @@ std::filesystem::path shader_dir(const std::string& preferred) {
   return VAGUS_SHADER_DIR;
 }
 
-Program::~Program() {
-  if (id_) glDeleteProgram(id_);
-}
-
 bool Program::load(const std::filesystem::path& dir, const std::string& vertex,
                    const std::string& fragment, std::string& error,
                    const std::string& defines) {
@@ -69,25 +66,23 @@ bool Program::load(const std::filesystem::path& dir, const std::string& vertex,
     glDeleteShader(vs);
     return false;
   }
-  GLuint program = glCreateProgram();
-  glAttachShader(program, vs);
-  glAttachShader(program, fs);
-  glLinkProgram(program);
+  GlProgram program(glCreateProgram());
+  glAttachShader(program.id(), vs);
+  glAttachShader(program.id(), fs);
+  glLinkProgram(program.id());
   glDeleteShader(vs);
   glDeleteShader(fs);
   GLint ok = 0;
-  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  glGetProgramiv(program.id(), GL_LINK_STATUS, &ok);
   if (!ok) {
     GLint length = 0;
-    glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
+    glGetProgramiv(program.id(), GL_INFO_LOG_LENGTH, &length);
     std::vector<char> log(static_cast<std::size_t>(length > 0 ? length : 1), '\0');
-    glGetProgramInfoLog(program, static_cast<GLsizei>(log.size()), nullptr, log.data());
+    glGetProgramInfoLog(program.id(), static_cast<GLsizei>(log.size()), nullptr, log.data());
     error = "linking " + vertex + " + " + fragment + ": " + log.data();
-    glDeleteProgram(program);
     return false;
   }
-  if (id_) glDeleteProgram(id_);
-  id_ = program;
+  id_ = std::move(program);
   locations_.clear();
   return true;
 }
@@ -95,7 +90,7 @@ bool Program::load(const std::filesystem::path& dir, const std::string& vertex,
 GLint Program::uniform(const char* name) {
   auto it = locations_.find(name);
   if (it != locations_.end()) return it->second;
-  GLint loc = glGetUniformLocation(id_, name);
+  GLint loc = glGetUniformLocation(id_.id(), name);
   locations_.emplace(name, loc);
   return loc;
 }

@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "gl/gl_api.h"
+#include "gl/gl_handles.h"
 
 namespace vagus::gl {
 
@@ -13,24 +14,20 @@ namespace vagus::gl {
 // shaders/ (compile definition VAGUS_SHADER_DIR).
 std::filesystem::path shader_dir(const std::string& preferred);
 
+// Move-only (its GlProgram deletes the program).
 class Program {
  public:
-  Program() = default;
-  ~Program();
-  Program(const Program&) = delete;
-  Program& operator=(const Program&) = delete;
-
   // Compiles and links <dir>/<vertex> and <dir>/<fragment>; false and a message with the
   // driver's log on failure.
   // `defines` ("#define X 1\n" lines) go right after each source's #version line.
   bool load(const std::filesystem::path& dir, const std::string& vertex,
             const std::string& fragment, std::string& error, const std::string& defines = {});
-  GLuint id() const { return id_; }
+  GLuint id() const { return id_.id(); }
   // Uniform location, cached; -1 (silently ignored by glUniform*) when the linker dropped it.
   GLint uniform(const char* name);
 
  private:
-  GLuint id_ = 0;
+  GlProgram id_;
   std::unordered_map<std::string, GLint> locations_;
 };
 
