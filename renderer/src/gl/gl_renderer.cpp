@@ -19,16 +19,15 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
-#include "gl/crease_field.h"
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
+#include "gl/mesh_upload.h"
 #include "gl/null_renderer.h"
 #include "gl/shader_program.h"
 #include "gl/skin_maps.h"
 #include "vagus/renderer.h"
 #include "vagus/rig.h"
-#include "vagus/tension_map.h"
 
 namespace vagus {
 namespace gl {
@@ -44,68 +43,8 @@ constexpr int kShadowBlurTaps = 4;                 // per side, see shadow_blur.
 constexpr float kDefaultKeySpread = 0.14f;  // radians: the key light's angular sigma (softbox)
 constexpr float kDefaultShadowReuseTexels = 0.5f;
 constexpr float kDetailRepeat = 14.0f;  // pore tile repeats across the face's UV square
-constexpr float kIrisDiameterMm = 11.7f;  // adult human mean (horizontal visible iris)
 // Pupil diameter behind effectors.pupil 0..1 (the light-reflex range of Pamplona et al.).
 constexpr float kPupilMinMm = 1.85f, kPupilMaxMm = 7.89f;
-
-bool is_transparent(const Material& m) {
-  switch (m.kind) {
-    case MaterialKind::Sclera:  // its cornea is clear (see face.frag)
-    case MaterialKind::LacrimalFluid:
-    case MaterialKind::EyeBlend:
-    case MaterialKind::EyeOcclusion:
-    case MaterialKind::Eyelashes: return true;
-    default: break;
-  }
-  return m.alphaBlend;
-}
-
-// Draw order inside each list: skin first (it hides most of the rest: early depth rejects),
-// then eyes, then the mouth. Transparent: occlusion, blend, tear line, lashes on top.
-int draw_rank(MaterialKind kind) {
-  switch (kind) {
-    case MaterialKind::Skin: return 0;
-    case MaterialKind::Iris: return 2;
-    case MaterialKind::Teeth: return 3;
-    case MaterialKind::GumsTongue: return 4;
-    case MaterialKind::MouthSocket: return 5;
-    case MaterialKind::Generic: return 6;
-    case MaterialKind::Sclera: return 9;
-    case MaterialKind::EyeOcclusion: return 10;
-    case MaterialKind::EyeBlend: return 11;
-    case MaterialKind::LacrimalFluid: return 12;
-    case MaterialKind::Eyelashes: return 13;
-  }
-  return 6;
-}
-
-float default_roughness(MaterialKind kind, float fallback) {
-  switch (kind) {
-    case MaterialKind::Skin: return 0.46f;
-    case MaterialKind::Teeth: return 0.25f;
-    case MaterialKind::GumsTongue: return 0.3f;
-    case MaterialKind::Sclera:
-    case MaterialKind::Iris: return 0.08f;
-    default: break;
-  }
-  return fallback;
-}
-
-struct Part {
-  GLsizei count = 0;
-  std::size_t offsetBytes = 0;
-  MaterialKind kind = MaterialKind::Generic;
-  glm::vec4 baseColour{0.8f};
-  float roughness = 0.5f;
-  bool transparent = false;
-  bool cull = false;
-};
-
-// Teeth, gums and tongue, mouth socket: hidden behind the lips unless the mouth is open.
-bool is_mouth_interior(MaterialKind kind) {
-  return kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
-         kind == MaterialKind::MouthSocket;
-}
 
 glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? v : d; }
 float or_default(float v, float d) { return v > 0.0f ? v : d; }
@@ -273,9 +212,9 @@ class GlRenderer final : public Renderer {
   HeadPose poseHead_;
   std::vector<float> poseIdentity_;
 
-  std::vector<Part> parts_;
-  GlVertexArray vao_, emptyVao_;
-  GlBuffer positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_;
+  MeshUpload mesh_;
+  CullState cull_;
+  GlVertexArray emptyVao_;
   GlTexture lut_, detail_, sweatTear_, blackTexture_;
   // shadowFbo_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
   GlFramebuffer shadowFbo_, shadowTempFbo_, shadowBlurFbo_;
@@ -287,10 +226,7 @@ class GlRenderer final : public Renderer {
   std::uint64_t sweatRevision_ = ~0ull;
   int sweatW_ = 0, sweatH_ = 0;
   bool sweatPresent_ = false;
-  std::vector<glm::vec4> tension_;  // stretch, compression, crease orientation (CreaseField)
-  std::vector<glm::vec2> tensionScalar_;
-  std::vector<glm::vec3> lastPositions_, shadowPositions_;
-  CreaseField creaseField_;
+  std::vector<glm::vec3> shadowPositions_;
   // The mouth interior is drawn only when its proxy shows past the skin (an occlusion query,
   // then conditional rendering): about 19k of ICT's 52k triangles. The proxy is one box per
   // cell of a kMouthGrid x kMouthGrid grid over the interior's frontal extent: each box holds
@@ -306,23 +242,13 @@ class GlRenderer final : public Renderer {
   bool mouthBoxDirty_ = true;
   void update_mouth_box();
   void begin_mouth_interior();
-  std::vector<glm::vec2> crease_;
   float shadowTexelWorld_ = 0.0f;  // one shadow-map texel in metres
-  TensionMap tensionMap_;  // TensionMap of the deformed skin against the rest pose
-
-  glm::vec3 sceneCentre_{0.0f};
-  float sceneRadius_ = 0.2f;
-  float irisRadius_ = 0.0057f;
-  glm::vec2 mouthDepth_{0.0f, 0.01f};
-  glm::vec3 eyeWorldLeft_{0.0f}, eyeWorldRight_{0.0f};
-  bool eyeCoat_ = false;
-  bool cullOn_ = false;
   // This frame's light and camera, shared by the program variants' uniforms.
   glm::vec3 frameKeyDir_{0.0f}, frameFillDir_{0.0f}, frameRimDir_{0.0f};
   glm::vec3 frameKeyColour_{0.0f}, frameFillColour_{0.0f}, frameRimColour_{0.0f};
   float frameExposure_ = 1.0f;
   glm::mat4 frameViewProj_{1.0f}, frameLightViewProj_{1.0f};
-  bool shadowValid_ = false, meshChanged_ = true;
+  bool shadowValid_ = false;
   glm::mat4 shadowMatrix_{0.0f};
 };
 
@@ -435,89 +361,9 @@ bool GlRenderer::init(std::string& error) {
 void GlRenderer::upload_static() {
   const Character& c = *character_;
   const std::size_t n = c.positions.size();
+  mesh_.upload_static(c);
+  shadowTexelWorld_ = 2.0f * mesh_.scene_radius() / static_cast<float>(shadowSize_);
 
-  // Scene bounds for the shadow map.
-  glm::vec3 lo(1e9f), hi(-1e9f);
-  for (const auto& p : c.positions) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  sceneCentre_ = 0.5f * (lo + hi);
-  sceneRadius_ = std::max(0.5f * glm::length(hi - lo), 0.01f);
-  shadowTexelWorld_ = 2.0f * sceneRadius_ / static_cast<float>(shadowSize_);
-
-  // Static attributes: uv, rest position, skin parameters.
-  const std::vector<glm::vec4> skin = compute_skin_attributes(c);
-  const std::vector<float> lips = compute_vermilion(c);
-  constexpr std::size_t kStatic = 10;  // floats per vertex
-  std::vector<float> data(n * kStatic);
-  for (std::size_t i = 0; i < n; ++i) {
-    const glm::vec2 uv = i < c.uvs.size() ? c.uvs[i] : glm::vec2(0.0f);
-    float* d = data.data() + i * kStatic;
-    d[0] = uv.x;
-    d[1] = uv.y;
-    d[2] = c.positions[i].x;
-    d[3] = c.positions[i].y;
-    d[4] = c.positions[i].z;
-    d[5] = skin[i].x;
-    d[6] = skin[i].y;
-    d[7] = skin[i].z;
-    d[8] = skin[i].w;
-    d[9] = lips[i];
-  }
-
-  // Iris radius (in the rest mesh, about each eye's optical axis) and the mouth's depth range.
-  float irisMax = 0.0f, irisBack = 0.0f;
-  float mouthBack = 1e9f, mouthFront = -1e9f;
-  for (const auto& sm : c.submeshes) {
-    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
-    const MaterialKind kind = c.materials[static_cast<std::size_t>(sm.material)].kind;
-    for (std::uint32_t k = 0; k < sm.indexCount; ++k) {
-      const std::uint32_t v = c.indices[sm.firstIndex + k];
-      if (v >= n) continue;
-      const glm::vec3 p = c.positions[v];
-      if (kind == MaterialKind::Iris) {
-        const glm::vec3 centre = p.x > 0.0f ? c.leftEye.centre : c.rightEye.centre;
-        const glm::vec3 local = p - centre;
-        if (local.z > 0.0f) irisMax = std::max(irisMax, std::hypot(local.x, local.y));
-        irisBack = std::min(irisBack, local.z);
-      } else if (kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
-                 kind == MaterialKind::MouthSocket) {
-        mouthBack = std::min(mouthBack, p.z);
-        mouthFront = std::max(mouthFront, p.z);
-      }
-    }
-  }
-  const float eyeRadius = 0.5f * (c.leftEye.radius + c.rightEye.radius);
-  // An Iris mesh reaching behind the eye's centre is a whole eyeball carrying the sclera too
-  // (ICT-FaceKit); the Sclera mesh is then a clear coat over it. The iris's radius follows
-  // the human eye: 11.7 mm visible iris on a 24 mm eyeball.
-  eyeCoat_ = irisBack < -0.5f * eyeRadius;
-  irisRadius_ = (irisMax > 0.0f && !eyeCoat_) ? irisMax : eyeRadius * (kIrisDiameterMm / 24.0f);
-  if (mouthFront > mouthBack) mouthDepth_ = glm::vec2(mouthBack, mouthFront);
-
-  // Parts, sorted by draw rank.
-  parts_.clear();
-  for (const auto& sm : c.submeshes) {
-    if (sm.indexCount == 0) continue;
-    Part part;
-    part.count = static_cast<GLsizei>(sm.indexCount);
-    part.offsetBytes = static_cast<std::size_t>(sm.firstIndex) * sizeof(std::uint32_t);
-    if (sm.material >= 0 && static_cast<std::size_t>(sm.material) < c.materials.size()) {
-      const Material& m = c.materials[static_cast<std::size_t>(sm.material)];
-      part.kind = m.kind;
-      part.baseColour = m.baseColour;
-      part.roughness = default_roughness(m.kind, m.roughness);
-      part.transparent = is_transparent(m);
-      // The skin is closed and faces outward: its back faces are never seen. (Eyes are not
-      // culled: the built-in head's iris is a one-sided disc wound either way.)
-      part.cull = m.kind == MaterialKind::Skin;
-    }
-    parts_.push_back(part);
-  }
-  std::stable_sort(parts_.begin(), parts_.end(), [](const Part& a, const Part& b) {
-    return draw_rank(a.kind) < draw_rank(b.kind);
-  });
   glm::vec2 mouthLo(std::numeric_limits<float>::max());
   glm::vec2 mouthHi(-std::numeric_limits<float>::max());
   for (const auto& sm : c.submeshes) {
@@ -570,58 +416,7 @@ void GlRenderer::upload_static() {
     mouthQuery_ = GlQuery::create();
   }
 
-  vao_ = GlVertexArray::create();
   emptyVao_ = GlVertexArray::create();
-  glBindVertexArray(vao_.id());
-  // Positions and normals: one buffer each, allocated once and overwritten in place
-  // (glBufferSubData straight from the rig's arrays: no interleaving copy, no re-allocation).
-  positionVbo_ = GlBuffer::create();
-  glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
-               c.positions.data(), GL_DYNAMIC_DRAW);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  std::vector<glm::vec3> restNormals(c.normals);
-  restNormals.resize(n, glm::vec3(0.0f, 0.0f, 1.0f));
-  normalVbo_ = GlBuffer::create();
-  glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
-               restNormals.data(), GL_DYNAMIC_DRAW);
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  staticVbo_ = GlBuffer::create();
-  glBindBuffer(GL_ARRAY_BUFFER, staticVbo_.id());
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
-               data.data(), GL_STATIC_DRAW);
-  glEnableVertexAttribArray(2);
-  constexpr GLsizei kStride = kStatic * sizeof(float);
-  glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, kStride, nullptr);
-  glEnableVertexAttribArray(3);
-  glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, kStride,
-                        reinterpret_cast<void*>(2 * sizeof(float)));
-  glEnableVertexAttribArray(4);
-  glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, kStride,
-                        reinterpret_cast<void*>(5 * sizeof(float)));
-  glEnableVertexAttribArray(6);
-  glVertexAttribPointer(6, 1, GL_FLOAT, GL_FALSE, kStride,
-                        reinterpret_cast<void*>(9 * sizeof(float)));
-  tension_.assign(n, glm::vec4(0.0f));
-  tensionScalar_.assign(n, glm::vec2(0.0f));
-  crease_.assign(n, glm::vec2(0.0f));
-  tensionMap_ = TensionMap(c.positions, c.indices);
-  creaseField_ = CreaseField(c);
-  tensionVbo_ = GlBuffer::create();
-  glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)), tension_.data(),
-               GL_DYNAMIC_DRAW);
-  glEnableVertexAttribArray(5);
-  glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
-  ibo_ = GlBuffer::create();
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-               static_cast<GLsizeiptr>(c.indices.size() * sizeof(std::uint32_t)),
-               c.indices.data(), GL_STATIC_DRAW);
-  glBindVertexArray(0);
 
   // The pre-integrated skin LUT.
   const std::vector<float> lut = make_skin_lut(kLutWidth, kLutHeight);
@@ -742,38 +537,8 @@ void GlRenderer::destroy_targets() {
 
 void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
                                 bool poseChanged) {
-  const std::size_t n = character_->positions.size();
-  // Positions are compared with the last upload: an unchanged mesh keeps its buffers, its
-  // TensionMap and (see render) its shadow map.
-  meshChanged_ = poseChanged && mesh.positions.size() == n &&
-                 (lastPositions_.size() != n ||
-                  std::memcmp(lastPositions_.data(), mesh.positions.data(),
-                              n * sizeof(glm::vec3)) != 0);
-  if (meshChanged_) {
-    lastPositions_ = mesh.positions;
-    mouthBoxDirty_ = true;
-    glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
-    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
-                    mesh.positions.data());
-    if (mesh.normals.size() == n) {
-      glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
-      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
-                      mesh.normals.data());
-    }
-    // Wrinkles: compression (and stretch) per vertex and the direction creases run in.
-    const bool tension = tensionMap_.compute(mesh.positions, tensionScalar_);
-    const bool crease = creaseField_.compute(mesh.positions, crease_);
-    if (tension || crease) {
-      for (std::size_t i = 0; i < n; ++i)
-        tension_[i] = glm::vec4(tension ? tensionScalar_[i] : glm::vec2(0.0f),
-                                crease ? crease_[i] : glm::vec2(0.0f));
-      glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
-      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)),
-                      tension_.data());
-    }
-  }
-  eyeWorldLeft_ = mesh.leftEyeCentre;
-  eyeWorldRight_ = mesh.rightEyeCentre;
+  mesh_.upload_dynamic(mesh, poseChanged);
+  if (mesh_.changed()) mouthBoxDirty_ = true;
 
   // The sweat/tear texture, re-uploaded only when its revision changes.
   const auto& st = state.sweatTear;
@@ -808,19 +573,13 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
 void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
   const bool idView = desc_.debugView != DebugView::Shaded;
   bool inMouth = false;
-  for (const Part& part : parts_) {
+  for (const Part& part : mesh_.parts()) {
     if (part.transparent != transparent) continue;
     if (skipSkin && part.kind == MaterialKind::Skin) continue;
-    if (part.cull != cullOn_) {
-      if (part.cull) glEnable(GL_CULL_FACE);
-      else glDisable(GL_CULL_FACE);
-      cullOn_ = part.cull;
-    }
+    cull_.set(part.cull);
     if (shadowPass) {
       // Only the skin casts the key light's shadow: the eyes, teeth and tongue lie inside it.
-      if (part.kind != MaterialKind::Skin) continue;
-      glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
-                     reinterpret_cast<void*>(part.offsetBytes));
+      if (part.kind == MaterialKind::Skin) draw_part(part);
       continue;
     }
     if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
@@ -852,8 +611,7 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
     glUniform1i(program->uniform("uMaterial"), static_cast<int>(part.kind));
     glUniform4fv(program->uniform("uBaseColour"), 1, glm::value_ptr(part.baseColour));
     glUniform1f(program->uniform("uRoughness"), part.roughness);
-    glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
-                   reinterpret_cast<void*>(part.offsetBytes));
+    draw_part(part);
   }
   if (inMouth) glEndConditionalRender();
 }
@@ -861,7 +619,7 @@ void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
 void GlRenderer::update_mouth_box() {
   const Character& c = *character_;
   const std::vector<glm::vec3>& p =
-      lastPositions_.size() == c.positions.size() ? lastPositions_ : c.positions;
+      mesh_.positions().size() == c.positions.size() ? mesh_.positions() : c.positions;
   constexpr int kCells = kMouthGrid * kMouthGrid;
   std::array<glm::vec3, kCells> lo, hi;
   lo.fill(glm::vec3(std::numeric_limits<float>::max()));
@@ -898,7 +656,7 @@ void GlRenderer::begin_mouth_interior() {
   if (mouthBoxDirty_) update_mouth_box();
   glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
   glDepthMask(GL_FALSE);
-  const bool cull = cullOn_;
+  const bool cull = cull_.on();
   if (cull) glDisable(GL_CULL_FACE);
   glUseProgram(shadow_.id());
   current_ = nullptr;
@@ -908,7 +666,7 @@ void GlRenderer::begin_mouth_interior() {
   glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_.id());
   glDrawElements(GL_TRIANGLES, 36 * mouthBoxes_, GL_UNSIGNED_SHORT, nullptr);
   glEndQuery(GL_ANY_SAMPLES_PASSED);
-  glBindVertexArray(vao_.id());
+  mesh_.bind();
   if (cull) glEnable(GL_CULL_FACE);
   glDepthMask(GL_TRUE);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
@@ -925,13 +683,12 @@ void GlRenderer::shade_skin_deferred() {
   }
   glUseProgram(skinDeferred_.id());
   current_ = nullptr;
-  glDisable(GL_CULL_FACE);
-  cullOn_ = false;
+  cull_.disable();
   glDepthFunc(GL_GREATER);
   glDepthMask(GL_FALSE);
   glBindVertexArray(emptyVao_.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);
-  glBindVertexArray(vao_.id());
+  mesh_.bind();
   glDepthMask(GL_TRUE);
   glDepthFunc(GL_LEQUAL);
 }
@@ -956,11 +713,13 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   if (L.useSceneLuminance) exposure *= std::clamp(state.luminance / 100.0f, 0.01f, 100.0f);
 
   // The light's view: orthographic, fitted to the character's bounding sphere.
+  const glm::vec3 sceneCentre = mesh_.scene_centre();
+  const float sceneRadius = mesh_.scene_radius();
   const glm::vec3 up = std::abs(keyDir.y) > 0.99f ? glm::vec3(0, 0, 1) : glm::vec3(0, 1, 0);
   const glm::mat4 lightView =
-      glm::lookAt(sceneCentre_ + keyDir * sceneRadius_ * 2.0f, sceneCentre_, up);
-  const glm::mat4 lightProj = glm::ortho(-sceneRadius_, sceneRadius_, -sceneRadius_,
-                                         sceneRadius_, sceneRadius_, sceneRadius_ * 3.0f);
+      glm::lookAt(sceneCentre + keyDir * sceneRadius * 2.0f, sceneCentre, up);
+  const glm::mat4 lightProj = glm::ortho(-sceneRadius, sceneRadius, -sceneRadius, sceneRadius,
+                                         sceneRadius, sceneRadius * 3.0f);
   const glm::mat4 lightViewProj = lightProj * lightView;
   frameKeyDir_ = keyDir;
   frameFillDir_ = fillDir;
@@ -971,27 +730,27 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   frameExposure_ = exposure;
   frameLightViewProj_ = lightViewProj;
 
-  glBindVertexArray(vao_.id());
+  mesh_.bind();
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
-  glDisable(GL_CULL_FACE);
+  cull_.disable();
   glCullFace(GL_BACK);
-  cullOn_ = false;
 
   // Shadow pass; skipped while the light is still and no vertex moved by more than
   // shadowReuseTexels texels since the map was drawn (a sub-texel change is invisible
   // through the soft filter).
   const bool shaded = desc_.debugView == DebugView::Shaded;
   bool shadowCurrent = shadowValid_ && lightViewProj == shadowMatrix_;
-  if (shadowCurrent && meshChanged_) {
+  if (shadowCurrent && mesh_.changed()) {
     const float reuse = desc_.shadowReuseTexels == 0.0f ? kDefaultShadowReuseTexels
                                                         : desc_.shadowReuseTexels;
     const float limit = reuse * shadowTexelWorld_;
     const float limit2 = reuse > 0.0f ? limit * limit : -1.0f;
-    const std::size_t n = std::min(shadowPositions_.size(), lastPositions_.size());
-    shadowCurrent = n == lastPositions_.size();
+    const std::vector<glm::vec3>& positions = mesh_.positions();
+    const std::size_t n = std::min(shadowPositions_.size(), positions.size());
+    shadowCurrent = n == positions.size();
     for (std::size_t i = 0; i < n && shadowCurrent; ++i) {
-      const glm::vec3 d = lastPositions_[i] - shadowPositions_[i];
+      const glm::vec3 d = positions[i] - shadowPositions_[i];
       shadowCurrent = glm::dot(d, d) <= limit2;
     }
   }
@@ -999,7 +758,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   if (shaded && !shadowCurrent) {
     shadowValid_ = true;
     shadowMatrix_ = lightViewProj;
-    shadowPositions_ = lastPositions_;
+    shadowPositions_ = mesh_.positions();
     glFrontFace(GL_CCW);
     glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo_.id());
     glViewport(0, 0, shadowSize_, shadowSize_);
@@ -1025,8 +784,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
       }
       for (float& w : weights) w /= sum;
       glDisable(GL_DEPTH_TEST);
-      glDisable(GL_CULL_FACE);
-      cullOn_ = false;
+      cull_.disable();
       glUseProgram(shadowBlur_.id());
       glUniform1i(shadowBlur_.uniform("uImage"), 0);
       glUniform1fv(shadowBlur_.uniform("uWeights"), kShadowBlurTaps + 1, weights.data());
@@ -1041,7 +799,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
       glBindTexture(GL_TEXTURE_2D, shadowTemp_.id());
       glUniform2f(shadowBlur_.uniform("uStep"), 0.0f, step * texel);
       glDrawArrays(GL_TRIANGLES, 0, 3);
-      glBindVertexArray(vao_.id());
+      mesh_.bind();
       glEnable(GL_DEPTH_TEST);
     }
     glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
@@ -1074,15 +832,10 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     glClearBufferfv(GL_COLOR, 2, zero);
     glClear(GL_DEPTH_BUFFER_BIT);
     glUseProgram(gbuffer_.id());
-    for (const Part& part : parts_) {
+    for (const Part& part : mesh_.parts()) {
       if (part.kind != MaterialKind::Skin || part.transparent) continue;
-      if (part.cull != cullOn_) {
-        if (part.cull) glEnable(GL_CULL_FACE);
-        else glDisable(GL_CULL_FACE);
-        cullOn_ = part.cull;
-      }
-      glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
-                     reinterpret_cast<void*>(part.offsetBytes));
+      cull_.set(part.cull);
+      draw_part(part);
     }
   }
   glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_.id());
@@ -1167,7 +920,7 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   // metres, and the key light's spread.
   const float softness = L.keyShadowSoftness == 0.0f ? kDefaultShadowSoftness
                                                      : std::max(L.keyShadowSoftness, 0.0f);
-  glUniform1f(p.uniform("uShadowDepthRange"), 2.0f * sceneRadius_);
+  glUniform1f(p.uniform("uShadowDepthRange"), 2.0f * mesh_.scene_radius());
   glUniform1f(p.uniform("uShadowSoftness"), softness);
   glUniform1f(p.uniform("uShadowTexelWorld"), shadowTexelWorld_);
   glUniform1f(p.uniform("uKeySpread"), L.keySpread == 0.0f       ? kDefaultKeySpread
@@ -1186,17 +939,19 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   const float pupil = clamp01(e.pupil);
   const float pupilMm = kPupilMinMm + (kPupilMaxMm - kPupilMinMm) * pupil;
   glUniform1f(p.uniform("uPupil"), pupil);
-  glUniform1f(p.uniform("uPupilRadius"), irisRadius_ * pupilMm / kIrisDiameterMm);
-  glUniform1f(p.uniform("uIrisRadius"), irisRadius_);
+  const float irisRadius = mesh_.iris_radius();
+  glUniform1f(p.uniform("uPupilRadius"), irisRadius * pupilMm / kIrisDiameterMm);
+  glUniform1f(p.uniform("uIrisRadius"), irisRadius);
   glUniform1f(p.uniform("uScleraRedness"), clamp01(e.scleraRedness));
   glUniform1f(p.uniform("uTearLine"), clamp01(e.tearLine));
   glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(character_->leftEye.centre));
   glUniform3fv(p.uniform("uEyeCentreRight"), 1, glm::value_ptr(character_->rightEye.centre));
-  glUniform1f(p.uniform("uEyeRadius"), character_->leftEye.radius);
-  glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth_));
-  glUniform1i(p.uniform("uEyeCoat"), eyeCoat_ ? 1 : 0);
-  glUniform3fv(p.uniform("uEyeCentreWorldLeft"), 1, glm::value_ptr(eyeWorldLeft_));
-  glUniform3fv(p.uniform("uEyeCentreWorldRight"), 1, glm::value_ptr(eyeWorldRight_));
+  const glm::vec2 mouthDepth = mesh_.mouth_depth();
+  glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth));
+  glUniform1i(p.uniform("uEyeCoat"), mesh_.eye_coat() ? 1 : 0);
+  const glm::vec3 eyeLeft = mesh_.eye_centre_left(), eyeRight = mesh_.eye_centre_right();
+  glUniform3fv(p.uniform("uEyeCentreWorldLeft"), 1, glm::value_ptr(eyeLeft));
+  glUniform3fv(p.uniform("uEyeCentreWorldRight"), 1, glm::value_ptr(eyeRight));
 
   glUniform1i(p.uniform("uSkinLut"), 0);
   glUniform1i(p.uniform("uDetail"), 1);

@@ -1,0 +1,249 @@
+#include "gl/mesh_upload.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "gl/skin_maps.h"
+
+namespace vagus::gl {
+namespace {
+
+bool is_transparent(const Material& m) {
+  switch (m.kind) {
+    case MaterialKind::Sclera:  // its cornea is clear (see face.frag)
+    case MaterialKind::LacrimalFluid:
+    case MaterialKind::EyeBlend:
+    case MaterialKind::EyeOcclusion:
+    case MaterialKind::Eyelashes: return true;
+    default: break;
+  }
+  return m.alphaBlend;
+}
+
+// Draw order inside each list: skin first (it hides most of the rest: early depth rejects),
+// then eyes, then the mouth. Transparent: occlusion, blend, tear line, lashes on top.
+int draw_rank(MaterialKind kind) {
+  switch (kind) {
+    case MaterialKind::Skin: return 0;
+    case MaterialKind::Iris: return 2;
+    case MaterialKind::Teeth: return 3;
+    case MaterialKind::GumsTongue: return 4;
+    case MaterialKind::MouthSocket: return 5;
+    case MaterialKind::Generic: return 6;
+    case MaterialKind::Sclera: return 9;
+    case MaterialKind::EyeOcclusion: return 10;
+    case MaterialKind::EyeBlend: return 11;
+    case MaterialKind::LacrimalFluid: return 12;
+    case MaterialKind::Eyelashes: return 13;
+  }
+  return 6;
+}
+
+float default_roughness(MaterialKind kind, float fallback) {
+  switch (kind) {
+    case MaterialKind::Skin: return 0.46f;
+    case MaterialKind::Teeth: return 0.25f;
+    case MaterialKind::GumsTongue: return 0.3f;
+    case MaterialKind::Sclera:
+    case MaterialKind::Iris: return 0.08f;
+    default: break;
+  }
+  return fallback;
+}
+
+constexpr std::size_t kStatic = 10;  // floats per vertex of the static attributes
+
+// Static attributes, kStatic floats per vertex: uv, rest position, skin parameters, vermilion.
+std::vector<float> static_attributes(const Character& c) {
+  const std::size_t n = c.positions.size();
+  const std::vector<glm::vec4> skin = compute_skin_attributes(c);
+  const std::vector<float> lips = compute_vermilion(c);
+  std::vector<float> data(n * kStatic);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::vec2 uv = i < c.uvs.size() ? c.uvs[i] : glm::vec2(0.0f);
+    float* d = data.data() + i * kStatic;
+    d[0] = uv.x;
+    d[1] = uv.y;
+    d[2] = c.positions[i].x;
+    d[3] = c.positions[i].y;
+    d[4] = c.positions[i].z;
+    d[5] = skin[i].x;
+    d[6] = skin[i].y;
+    d[7] = skin[i].z;
+    d[8] = skin[i].w;
+    d[9] = lips[i];
+  }
+  return data;
+}
+
+// The submeshes as parts, sorted by draw rank.
+std::vector<Part> sorted_parts(const Character& c) {
+  std::vector<Part> parts;
+  for (const auto& sm : c.submeshes) {
+    if (sm.indexCount == 0) continue;
+    Part part;
+    part.count = static_cast<GLsizei>(sm.indexCount);
+    part.offsetBytes = static_cast<std::size_t>(sm.firstIndex) * sizeof(std::uint32_t);
+    if (sm.material >= 0 && static_cast<std::size_t>(sm.material) < c.materials.size()) {
+      const Material& m = c.materials[static_cast<std::size_t>(sm.material)];
+      part.kind = m.kind;
+      part.baseColour = m.baseColour;
+      part.roughness = default_roughness(m.kind, m.roughness);
+      part.transparent = is_transparent(m);
+      // The skin is closed and faces outward: its back faces are never seen. (Eyes are not
+      // culled: the built-in head's iris is a one-sided disc wound either way.)
+      part.cull = m.kind == MaterialKind::Skin;
+    }
+    parts.push_back(part);
+  }
+  std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) {
+    return draw_rank(a.kind) < draw_rank(b.kind);
+  });
+  return parts;
+}
+
+}  // namespace
+
+bool is_mouth_interior(MaterialKind kind) {
+  return kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
+         kind == MaterialKind::MouthSocket;
+}
+
+// Iris radius (in the rest mesh, about each eye's optical axis) and the mouth's depth range.
+void MeshUpload::measure_eyes_and_mouth(const Character& c) {
+  const std::size_t n = c.positions.size();
+  float irisMax = 0.0f, irisBack = 0.0f;
+  float mouthBack = 1e9f, mouthFront = -1e9f;
+  for (const auto& sm : c.submeshes) {
+    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
+    const MaterialKind kind = c.materials[static_cast<std::size_t>(sm.material)].kind;
+    for (std::uint32_t k = 0; k < sm.indexCount; ++k) {
+      const std::uint32_t v = c.indices[sm.firstIndex + k];
+      if (v >= n) continue;
+      const glm::vec3 p = c.positions[v];
+      if (kind == MaterialKind::Iris) {
+        const glm::vec3 centre = p.x > 0.0f ? c.leftEye.centre : c.rightEye.centre;
+        const glm::vec3 local = p - centre;
+        if (local.z > 0.0f) irisMax = std::max(irisMax, std::hypot(local.x, local.y));
+        irisBack = std::min(irisBack, local.z);
+      } else if (kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
+                 kind == MaterialKind::MouthSocket) {
+        mouthBack = std::min(mouthBack, p.z);
+        mouthFront = std::max(mouthFront, p.z);
+      }
+    }
+  }
+  const float eyeRadius = 0.5f * (c.leftEye.radius + c.rightEye.radius);
+  // An Iris mesh reaching behind the eye's centre is a whole eyeball carrying the sclera too
+  // (ICT-FaceKit); the Sclera mesh is then a clear coat over it. The iris's radius follows
+  // the human eye: 11.7 mm visible iris on a 24 mm eyeball.
+  eyeCoat_ = irisBack < -0.5f * eyeRadius;
+  irisRadius_ = (irisMax > 0.0f && !eyeCoat_) ? irisMax : eyeRadius * (kIrisDiameterMm / 24.0f);
+  if (mouthFront > mouthBack) mouthDepth_ = glm::vec2(mouthBack, mouthFront);
+}
+
+void MeshUpload::upload_static(const Character& c) {
+  const std::size_t n = c.positions.size();
+  vertexCount_ = n;
+
+  // Scene bounds for the shadow map.
+  glm::vec3 lo(1e9f), hi(-1e9f);
+  for (const auto& p : c.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  sceneCentre_ = 0.5f * (lo + hi);
+  sceneRadius_ = std::max(0.5f * glm::length(hi - lo), 0.01f);
+
+  const std::vector<float> data = static_attributes(c);
+  measure_eyes_and_mouth(c);
+  parts_ = sorted_parts(c);
+
+  vao_ = GlVertexArray::create();
+  glBindVertexArray(vao_.id());
+  // Positions and normals: one buffer each, allocated once and overwritten in place
+  // (glBufferSubData straight from the rig's arrays: no interleaving copy, no re-allocation).
+  positionVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+               c.positions.data(), GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  std::vector<glm::vec3> restNormals(c.normals);
+  restNormals.resize(n, glm::vec3(0.0f, 0.0f, 1.0f));
+  normalVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+               restNormals.data(), GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  staticVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, staticVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
+               data.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(2);
+  constexpr GLsizei kStride = kStatic * sizeof(float);
+  glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, kStride, nullptr);
+  glEnableVertexAttribArray(3);
+  glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(2 * sizeof(float)));
+  glEnableVertexAttribArray(4);
+  glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(5 * sizeof(float)));
+  glEnableVertexAttribArray(6);
+  glVertexAttribPointer(6, 1, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(9 * sizeof(float)));
+  tension_.assign(n, glm::vec4(0.0f));
+  tensionScalar_.assign(n, glm::vec2(0.0f));
+  crease_.assign(n, glm::vec2(0.0f));
+  tensionMap_ = TensionMap(c.positions, c.indices);
+  creaseField_ = CreaseField(c);
+  tensionVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)), tension_.data(),
+               GL_DYNAMIC_DRAW);
+  glEnableVertexAttribArray(5);
+  glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
+  ibo_ = GlBuffer::create();
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+               static_cast<GLsizeiptr>(c.indices.size() * sizeof(std::uint32_t)),
+               c.indices.data(), GL_STATIC_DRAW);
+  glBindVertexArray(0);
+}
+
+void MeshUpload::upload_dynamic(const DeformedMesh& mesh, bool poseChanged) {
+  const std::size_t n = vertexCount_;
+  changed_ = poseChanged && mesh.positions.size() == n &&
+             (lastPositions_.size() != n ||
+              std::memcmp(lastPositions_.data(), mesh.positions.data(),
+                          n * sizeof(glm::vec3)) != 0);
+  if (changed_) {
+    lastPositions_ = mesh.positions;
+    glBindBuffer(GL_ARRAY_BUFFER, positionVbo_.id());
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+                    mesh.positions.data());
+    if (mesh.normals.size() == n) {
+      glBindBuffer(GL_ARRAY_BUFFER, normalVbo_.id());
+      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec3)),
+                      mesh.normals.data());
+    }
+    // Wrinkles: compression (and stretch) per vertex and the direction creases run in.
+    const bool tension = tensionMap_.compute(mesh.positions, tensionScalar_);
+    const bool crease = creaseField_.compute(mesh.positions, crease_);
+    if (tension || crease) {
+      for (std::size_t i = 0; i < n; ++i)
+        tension_[i] = glm::vec4(tension ? tensionScalar_[i] : glm::vec2(0.0f),
+                                crease ? crease_[i] : glm::vec2(0.0f));
+      glBindBuffer(GL_ARRAY_BUFFER, tensionVbo_.id());
+      glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(n * sizeof(glm::vec4)),
+                      tension_.data());
+    }
+  }
+  eyeWorldLeft_ = mesh.leftEyeCentre;
+  eyeWorldRight_ = mesh.rightEyeCentre;
+}
+
+}  // namespace vagus::gl

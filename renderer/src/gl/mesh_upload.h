@@ -1,0 +1,110 @@
+// The character's mesh on the GPU: the static attributes (uv, rest position, skin
+// parameters), positions and normals rewritten in place when the rig moves them, the wrinkle
+// attribute (TensionMap and CreaseField), the indices, and the parts (submeshes with their
+// materials' shading inputs) in draw order. Also what the rest mesh tells the passes: its
+// bounds, the iris radius and the mouth's depth range.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "gl/crease_field.h"
+#include "gl/gl_api.h"
+#include "gl/gl_handles.h"
+#include "vagus/character.h"
+#include "vagus/rig.h"
+#include "vagus/tension_map.h"
+
+namespace vagus::gl {
+
+inline constexpr float kIrisDiameterMm = 11.7f;  // adult human mean (horizontal visible iris)
+
+struct Part {
+  GLsizei count = 0;
+  std::size_t offsetBytes = 0;
+  MaterialKind kind = MaterialKind::Generic;
+  glm::vec4 baseColour{0.8f};
+  float roughness = 0.5f;
+  bool transparent = false;
+  bool cull = false;
+};
+
+// Draws a part's triangles through the bound vertex array.
+inline void draw_part(const Part& part) {
+  glDrawElements(GL_TRIANGLES, part.count, GL_UNSIGNED_INT,
+                 reinterpret_cast<void*>(part.offsetBytes));
+}
+
+// Teeth, gums and tongue, mouth socket: hidden behind the lips unless the mouth is open.
+bool is_mouth_interior(MaterialKind kind);
+
+// GL_CULL_FACE as last set, so that the passes switch it only where a part needs the other.
+class CullState {
+ public:
+  void set(bool cull) {
+    if (cull == on_) return;
+    if (cull) glEnable(GL_CULL_FACE);
+    else glDisable(GL_CULL_FACE);
+    on_ = cull;
+  }
+  // Off, whatever it was.
+  void disable() {
+    glDisable(GL_CULL_FACE);
+    on_ = false;
+  }
+  bool on() const { return on_; }
+
+ private:
+  bool on_ = false;
+};
+
+class MeshUpload {
+ public:
+  // The rest mesh into new buffers and the vertex array that reads them.
+  void upload_static(const Character& character);
+  // The deformed mesh. Its positions are compared with the last upload: an unchanged mesh
+  // keeps its buffers and its TensionMap (and, see ShadowPass, its shadow map).
+  void upload_dynamic(const DeformedMesh& mesh, bool poseChanged);
+
+  void bind() const { glBindVertexArray(vao_.id()); }
+  const std::vector<Part>& parts() const { return parts_; }
+  // Whether the last upload_dynamic moved a vertex.
+  bool changed() const { return changed_; }
+  // The positions of the last upload that moved a vertex (empty before the first).
+  const std::vector<glm::vec3>& positions() const { return lastPositions_; }
+
+  glm::vec3 scene_centre() const { return sceneCentre_; }
+  float scene_radius() const { return sceneRadius_; }
+  float iris_radius() const { return irisRadius_; }
+  // The Sclera mesh is a clear coat over a whole eyeball that carries it (see upload_static).
+  bool eye_coat() const { return eyeCoat_; }
+  glm::vec2 mouth_depth() const { return mouthDepth_; }
+  glm::vec3 eye_centre_left() const { return eyeWorldLeft_; }
+  glm::vec3 eye_centre_right() const { return eyeWorldRight_; }
+
+ private:
+  void measure_eyes_and_mouth(const Character& c);
+
+  std::size_t vertexCount_ = 0;
+  std::vector<Part> parts_;
+  GlVertexArray vao_;
+  GlBuffer positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_;
+  std::vector<glm::vec4> tension_;  // stretch, compression, crease orientation (CreaseField)
+  std::vector<glm::vec2> tensionScalar_;
+  std::vector<glm::vec2> crease_;
+  TensionMap tensionMap_;  // TensionMap of the deformed skin against the rest pose
+  CreaseField creaseField_;
+  std::vector<glm::vec3> lastPositions_;
+  bool changed_ = true;
+
+  glm::vec3 sceneCentre_{0.0f};
+  float sceneRadius_ = 0.2f;
+  float irisRadius_ = 0.0057f;
+  bool eyeCoat_ = false;
+  glm::vec2 mouthDepth_{0.0f, 0.01f};
+  glm::vec3 eyeWorldLeft_{0.0f}, eyeWorldRight_{0.0f};
+};
+
+}  // namespace vagus::gl
