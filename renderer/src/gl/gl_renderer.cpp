@@ -25,7 +25,7 @@
 #include "gl/mesh_upload.h"
 #include "gl/null_renderer.h"
 #include "gl/shader_program.h"
-#include "gl/skin_maps.h"
+#include "gl/skin_textures.h"
 #include "vagus/renderer.h"
 #include "vagus/rig.h"
 
@@ -33,8 +33,6 @@ namespace vagus {
 namespace gl {
 namespace {
 
-constexpr int kLutWidth = 128, kLutHeight = 64;
-constexpr int kDetailSize = 512;
 // The key light's variance shadow map (Donnelly & Lauritzen 2006): moments (z, z^2) blurred
 // by a separable Gaussian, so the penumbra is soft and one bilinear fetch shades a pixel.
 constexpr int kDefaultShadowMapSize = 256;
@@ -141,7 +139,7 @@ class GlRenderer final : public Renderer {
     desc_.skin = skin;
     if (reseed) {
       context_->make_current();
-      upload_detail();
+      textures_.upload_detail(desc_.skin.mapSeed);
     }
   }
   void set_debug_view(DebugView view) override { desc_.debugView = view; }
@@ -155,7 +153,6 @@ class GlRenderer final : public Renderer {
   bool create_targets(std::string& error);
   void destroy_targets();
   void upload_static();
-  void upload_detail();
   using Clock = std::chrono::steady_clock;
   void upload_dynamic(const DeformedMesh& mesh, const FaceState& state, bool poseChanged);
   // Draws the frame; with RendererDesc::profile, stage times are taken from `mark` on.
@@ -215,7 +212,7 @@ class GlRenderer final : public Renderer {
   MeshUpload mesh_;
   CullState cull_;
   GlVertexArray emptyVao_;
-  GlTexture lut_, detail_, sweatTear_, blackTexture_;
+  SkinTextures textures_;
   // shadowFbo_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
   GlFramebuffer shadowFbo_, shadowTempFbo_, shadowBlurFbo_;
   GlRenderbuffer shadowDepth_;
@@ -223,9 +220,6 @@ class GlRenderer final : public Renderer {
   GlFramebuffer msaaFbo_, resolveFbo_, fxaaFbo_;
   GlRenderbuffer msaaColour_, msaaDepth_;
   GlTexture resolveColour_, fxaaColour_;
-  std::uint64_t sweatRevision_ = ~0ull;
-  int sweatW_ = 0, sweatH_ = 0;
-  bool sweatPresent_ = false;
   std::vector<glm::vec3> shadowPositions_;
   // The mouth interior is drawn only when its proxy shows past the skin (an occlusion query,
   // then conditional rendering): about 19k of ICT's 52k triangles. The proxy is one box per
@@ -418,31 +412,7 @@ void GlRenderer::upload_static() {
 
   emptyVao_ = GlVertexArray::create();
 
-  // The pre-integrated skin LUT.
-  const std::vector<float> lut = make_skin_lut(kLutWidth, kLutHeight);
-  lut_ = GlTexture::create();
-  glBindTexture(GL_TEXTURE_2D, lut_.id());
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB16F, kLutWidth, kLutHeight, 0, GL_RGB, GL_FLOAT,
-               lut.data());
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-
-  detail_ = GlTexture::create();
-  upload_detail();
-
-  const std::uint8_t black[4] = {0, 0, 0, 0};
-  blackTexture_ = GlTexture::create();
-  glBindTexture(GL_TEXTURE_2D, blackTexture_.id());
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, 1, 1, 0, GL_RG, GL_UNSIGNED_BYTE, black);
-  // The same sampler state as the real sweat/tear texture: llvmpipe keys its compiled shader
-  // variants on it, so switching between the two must not cost a compile mid-run.
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  sweatTear_ = GlTexture::create();
+  textures_.create(desc_.skin.mapSeed);
 
   // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
   // Its mipmaps widen the penumbra with the distance to the occluder (see face.frag).
@@ -456,19 +426,6 @@ void GlRenderer::upload_static() {
   glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_.id());
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_.id(), 0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-}
-
-void GlRenderer::upload_detail() {
-  const std::uint32_t seed = desc_.skin.mapSeed ? desc_.skin.mapSeed : 1u;
-  const auto pixels = make_detail_texture(kDetailSize, seed);
-  glBindTexture(GL_TEXTURE_2D, detail_.id());
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, kDetailSize, kDetailSize, 0, GL_RGBA,
-               GL_UNSIGNED_BYTE, pixels.data());
-  glGenerateMipmap(GL_TEXTURE_2D);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
 }
 
 bool GlRenderer::create_targets(std::string& error) {
@@ -540,34 +497,7 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
   mesh_.upload_dynamic(mesh, poseChanged);
   if (mesh_.changed()) mouthBoxDirty_ = true;
 
-  // The sweat/tear texture, re-uploaded only when its revision changes.
-  const auto& st = state.sweatTear;
-  const bool valid = st.width > 0 && st.height > 0 &&
-                     st.rg.size() == static_cast<std::size_t>(st.width) * st.height * 2 &&
-                     st.width <= 4096 && st.height <= 4096;
-  if (!valid) {
-    sweatPresent_ = false;
-  } else if (!sweatPresent_ || st.revision != sweatRevision_ || st.width != sweatW_ ||
-             st.height != sweatH_) {
-    glBindTexture(GL_TEXTURE_2D, sweatTear_.id());
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    if (st.width != sweatW_ || st.height != sweatH_ || !sweatPresent_) {
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, st.width, st.height, 0, GL_RG, GL_UNSIGNED_BYTE,
-                   st.rg.data());
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    } else {
-      glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, st.width, st.height, GL_RG, GL_UNSIGNED_BYTE,
-                      st.rg.data());
-    }
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-    sweatW_ = st.width;
-    sweatH_ = st.height;
-    sweatRevision_ = st.revision;
-    sweatPresent_ = true;
-  }
+  textures_.update_sweat_tear(state.sweatTear);
 }
 
 void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
@@ -844,12 +774,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   else glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | (deferred ? 0 : GL_DEPTH_BUFFER_BIT));
   current_ = nullptr;
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, lut_.id());
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_2D, detail_.id());
-  glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D, sweatPresent_ ? sweatTear_.id() : blackTexture_.id());
+  textures_.bind();
   glActiveTexture(GL_TEXTURE3);
   glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
 

@@ -1,5 +1,6 @@
 // Skin and eye maps generated in code: ICT-FaceKit and the built-in head carry no textures.
-// Everything here is plain CPU data (testable without GL); gl_renderer.cpp uploads it.
+// Everything here is plain CPU data (testable without GL); mesh_upload.cpp and
+// skin_textures.cpp upload it.
 #pragma once
 
 #include <cstdint>
