@@ -25,6 +25,7 @@
 #include "gl/mesh_upload.h"
 #include "gl/null_renderer.h"
 #include "gl/shader_program.h"
+#include "gl/shadow_pass.h"
 #include "gl/skin_textures.h"
 #include "vagus/renderer.h"
 #include "vagus/rig.h"
@@ -33,13 +34,7 @@ namespace vagus {
 namespace gl {
 namespace {
 
-// The key light's variance shadow map (Donnelly & Lauritzen 2006): moments (z, z^2) blurred
-// by a separable Gaussian, so the penumbra is soft and one bilinear fetch shades a pixel.
-constexpr int kDefaultShadowMapSize = 256;
-constexpr float kDefaultShadowSoftness = 0.0035f;  // metres, Gaussian sigma of the edge
-constexpr int kShadowBlurTaps = 4;                 // per side, see shadow_blur.frag
 constexpr float kDefaultKeySpread = 0.14f;  // radians: the key light's angular sigma (softbox)
-constexpr float kDefaultShadowReuseTexels = 0.5f;
 constexpr float kDetailRepeat = 14.0f;  // pore tile repeats across the face's UV square
 // Pupil diameter behind effectors.pupil 0..1 (the light-reflex range of Pamplona et al.).
 constexpr float kPupilMinMm = 1.85f, kPupilMaxMm = 7.89f;
@@ -175,7 +170,7 @@ class GlRenderer final : public Renderer {
     poseValid_ = true;
   }
   // skipSkin: the skin is in the G-buffer (deferred), not drawn here.
-  void draw_parts(bool transparent, bool shadowPass, bool skipSkin = false);
+  void draw_parts(bool transparent, bool skipSkin = false);
   void present();
   GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_.id() : resolveFbo_.id(); }
 
@@ -186,7 +181,8 @@ class GlRenderer final : public Renderer {
   // Face program variants (see face.frag): skin, eyes, mouth and generic, debug views.
   enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
   std::array<Program, kVariantCount> face_;
-  Program shadow_, shadowBlur_, fxaa_;
+  ShadowPass shadow_;
+  Program fxaa_;
   // Deferred skin (SkinShading::Deferred): the G-buffer pass and the full-screen shading.
   Program gbuffer_, skinDeferred_;
   bool deferred_ = false;
@@ -198,7 +194,7 @@ class GlRenderer final : public Renderer {
   Program* current_ = nullptr;
   RendererInfo info_;
   Camera camera_;
-  int width_ = 0, height_ = 0, samples_ = 1, shadowSize_ = kDefaultShadowMapSize;
+  int width_ = 0, height_ = 0, samples_ = 1;
   bool fxaaOn_ = false;
   std::uint64_t sequence_ = 0;
   FrameTimings timings_;
@@ -213,14 +209,9 @@ class GlRenderer final : public Renderer {
   CullState cull_;
   GlVertexArray emptyVao_;
   SkinTextures textures_;
-  // shadowFbo_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
-  GlFramebuffer shadowFbo_, shadowTempFbo_, shadowBlurFbo_;
-  GlRenderbuffer shadowDepth_;
-  GlTexture shadowMoments_, shadowTemp_;
   GlFramebuffer msaaFbo_, resolveFbo_, fxaaFbo_;
   GlRenderbuffer msaaColour_, msaaDepth_;
   GlTexture resolveColour_, fxaaColour_;
-  std::vector<glm::vec3> shadowPositions_;
   // The mouth interior is drawn only when its proxy shows past the skin (an occlusion query,
   // then conditional rendering): about 19k of ICT's 52k triangles. The proxy is one box per
   // cell of a kMouthGrid x kMouthGrid grid over the interior's frontal extent: each box holds
@@ -236,14 +227,11 @@ class GlRenderer final : public Renderer {
   bool mouthBoxDirty_ = true;
   void update_mouth_box();
   void begin_mouth_interior();
-  float shadowTexelWorld_ = 0.0f;  // one shadow-map texel in metres
   // This frame's light and camera, shared by the program variants' uniforms.
   glm::vec3 frameKeyDir_{0.0f}, frameFillDir_{0.0f}, frameRimDir_{0.0f};
   glm::vec3 frameKeyColour_{0.0f}, frameFillColour_{0.0f}, frameRimColour_{0.0f};
   float frameExposure_ = 1.0f;
   glm::mat4 frameViewProj_{1.0f}, frameLightViewProj_{1.0f};
-  bool shadowValid_ = false;
-  glm::mat4 shadowMatrix_{0.0f};
 };
 
 bool GlRenderer::init(std::string& error) {
@@ -304,9 +292,7 @@ bool GlRenderer::init(std::string& error) {
       !skinDeferred_.load(dir, "fullscreen.vert", "face.frag", error,
                            "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n"))
     return false;
-  if (!shadow_.load(dir, "shadow.vert", "shadow.frag", error) ||
-      !shadowBlur_.load(dir, "fullscreen.vert", "shadow_blur.frag", error) ||
-      !fxaa_.load(dir, "fullscreen.vert", "fxaa.frag", error))
+  if (!shadow_.load(dir, error) || !fxaa_.load(dir, "fullscreen.vert", "fxaa.frag", error))
     return false;
 
   samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
@@ -318,8 +304,6 @@ bool GlRenderer::init(std::string& error) {
   // The G-buffer is single-sampled: with MSAA the skin is shaded forward.
   deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward;
   info_.deferredSkin = deferred_;
-  shadowSize_ = desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
-                                        : kDefaultShadowMapSize;
 
   upload_static();
   if (!create_targets(error)) return false;
@@ -356,7 +340,6 @@ void GlRenderer::upload_static() {
   const Character& c = *character_;
   const std::size_t n = c.positions.size();
   mesh_.upload_static(c);
-  shadowTexelWorld_ = 2.0f * mesh_.scene_radius() / static_cast<float>(shadowSize_);
 
   glm::vec2 mouthLo(std::numeric_limits<float>::max());
   glm::vec2 mouthHi(-std::numeric_limits<float>::max());
@@ -414,18 +397,9 @@ void GlRenderer::upload_static() {
 
   textures_.create(desc_.skin.mapSeed);
 
-  // Shadow map: RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
-  // Its mipmaps widen the penumbra with the distance to the occluder (see face.frag).
-  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowMoments_, shadowFbo_, true);
-  shadowDepth_ = GlRenderbuffer::create();
-  glBindRenderbuffer(GL_RENDERBUFFER, shadowDepth_.id());
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, shadowSize_, shadowSize_);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, shadowDepth_.id());
-  texture_target(GL_RG32F, shadowSize_, shadowSize_, shadowTemp_, shadowTempFbo_);
-  shadowBlurFbo_ = GlFramebuffer::create();
-  glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_.id());
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, shadowMoments_.id(), 0);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  shadow_.create(desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
+                                         : kDefaultShadowMapSize,
+                 mesh_.scene_radius());
 }
 
 bool GlRenderer::create_targets(std::string& error) {
@@ -500,18 +474,13 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
   textures_.update_sweat_tear(state.sweatTear);
 }
 
-void GlRenderer::draw_parts(bool transparent, bool shadowPass, bool skipSkin) {
+void GlRenderer::draw_parts(bool transparent, bool skipSkin) {
   const bool idView = desc_.debugView != DebugView::Shaded;
   bool inMouth = false;
   for (const Part& part : mesh_.parts()) {
     if (part.transparent != transparent) continue;
     if (skipSkin && part.kind == MaterialKind::Skin) continue;
     cull_.set(part.cull);
-    if (shadowPass) {
-      // Only the skin casts the key light's shadow: the eyes, teeth and tongue lie inside it.
-      if (part.kind == MaterialKind::Skin) draw_part(part);
-      continue;
-    }
     if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
     const bool mouth = !transparent && mouthQuery_ && is_mouth_interior(part.kind);
     if (mouth && !inMouth) {
@@ -588,9 +557,10 @@ void GlRenderer::begin_mouth_interior() {
   glDepthMask(GL_FALSE);
   const bool cull = cull_.on();
   if (cull) glDisable(GL_CULL_FACE);
-  glUseProgram(shadow_.id());
+  Program& depthOnly = shadow_.depth_program();
+  glUseProgram(depthOnly.id());
   current_ = nullptr;
-  glUniformMatrix4fv(shadow_.uniform("uLightViewProj"), 1, GL_FALSE,
+  glUniformMatrix4fv(depthOnly.uniform("uLightViewProj"), 1, GL_FALSE,
                      glm::value_ptr(frameViewProj_));
   glBindVertexArray(mouthBoxVao_.id());
   glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_.id());
@@ -670,71 +640,9 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   // shadowReuseTexels texels since the map was drawn (a sub-texel change is invisible
   // through the soft filter).
   const bool shaded = desc_.debugView == DebugView::Shaded;
-  bool shadowCurrent = shadowValid_ && lightViewProj == shadowMatrix_;
-  if (shadowCurrent && mesh_.changed()) {
-    const float reuse = desc_.shadowReuseTexels == 0.0f ? kDefaultShadowReuseTexels
-                                                        : desc_.shadowReuseTexels;
-    const float limit = reuse * shadowTexelWorld_;
-    const float limit2 = reuse > 0.0f ? limit * limit : -1.0f;
-    const std::vector<glm::vec3>& positions = mesh_.positions();
-    const std::size_t n = std::min(shadowPositions_.size(), positions.size());
-    shadowCurrent = n == positions.size();
-    for (std::size_t i = 0; i < n && shadowCurrent; ++i) {
-      const glm::vec3 d = positions[i] - shadowPositions_[i];
-      shadowCurrent = glm::dot(d, d) <= limit2;
-    }
-  }
+  const bool shadowCurrent = shadow_.current(lightViewProj, mesh_, desc_.shadowReuseTexels);
   timings_.shadowReused = shaded && shadowCurrent;
-  if (shaded && !shadowCurrent) {
-    shadowValid_ = true;
-    shadowMatrix_ = lightViewProj;
-    shadowPositions_ = mesh_.positions();
-    glFrontFace(GL_CCW);
-    glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo_.id());
-    glViewport(0, 0, shadowSize_, shadowSize_);
-    glClearColor(1.0f, 1.0f, 0.0f, 0.0f);  // nothing: the far plane (z = 1, z^2 = 1)
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glUseProgram(shadow_.id());
-    glUniformMatrix4fv(shadow_.uniform("uLightViewProj"), 1, GL_FALSE,
-                       glm::value_ptr(lightViewProj));
-    draw_parts(false, true);
-    // Separable Gaussian blur of the moments: x into the temporary, y back.
-    const float softness = L.keyShadowSoftness == 0.0f ? kDefaultShadowSoftness
-                                                       : std::max(L.keyShadowSoftness, 0.0f);
-    const float sigma = softness / shadowTexelWorld_;  // texels
-    if (sigma > 0.25f) {
-      // Taps at +-1..kShadowBlurTaps steps; the kernel reaches 2 sigma.
-      const float step = 2.0f * sigma / static_cast<float>(kShadowBlurTaps);
-      std::array<float, kShadowBlurTaps + 1> weights{};
-      float sum = 0.0f;
-      for (int i = 0; i <= kShadowBlurTaps; ++i) {
-        const float x = static_cast<float>(i) * step;
-        weights[static_cast<std::size_t>(i)] = std::exp(-0.5f * x * x / (sigma * sigma));
-        sum += (i == 0 ? 1.0f : 2.0f) * weights[static_cast<std::size_t>(i)];
-      }
-      for (float& w : weights) w /= sum;
-      glDisable(GL_DEPTH_TEST);
-      cull_.disable();
-      glUseProgram(shadowBlur_.id());
-      glUniform1i(shadowBlur_.uniform("uImage"), 0);
-      glUniform1fv(shadowBlur_.uniform("uWeights"), kShadowBlurTaps + 1, weights.data());
-      glActiveTexture(GL_TEXTURE0);
-      glBindVertexArray(emptyVao_.id());
-      const float texel = 1.0f / static_cast<float>(shadowSize_);
-      glBindFramebuffer(GL_FRAMEBUFFER, shadowTempFbo_.id());
-      glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
-      glUniform2f(shadowBlur_.uniform("uStep"), step * texel, 0.0f);
-      glDrawArrays(GL_TRIANGLES, 0, 3);
-      glBindFramebuffer(GL_FRAMEBUFFER, shadowBlurFbo_.id());
-      glBindTexture(GL_TEXTURE_2D, shadowTemp_.id());
-      glUniform2f(shadowBlur_.uniform("uStep"), 0.0f, step * texel);
-      glDrawArrays(GL_TRIANGLES, 0, 3);
-      mesh_.bind();
-      glEnable(GL_DEPTH_TEST);
-    }
-    glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
-    glGenerateMipmap(GL_TEXTURE_2D);
-  }
+  if (shaded && !shadowCurrent) shadow_.draw(lightViewProj, mesh_, cull_, L, emptyVao_);
   lap(timings_.shadow);
 
   // Face pass. Flip Y so row 0 of the framebuffer is the image's top row.
@@ -776,15 +684,15 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   current_ = nullptr;
   textures_.bind();
   glActiveTexture(GL_TEXTURE3);
-  glBindTexture(GL_TEXTURE_2D, shadowMoments_.id());
+  glBindTexture(GL_TEXTURE_2D, shadow_.moments());
 
   if (deferred) shade_skin_deferred();
-  draw_parts(false, false, deferred);
+  draw_parts(false, deferred);
   {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDepthMask(GL_FALSE);
-    draw_parts(true, false);
+    draw_parts(true);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }
@@ -838,16 +746,15 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   glUniform3fv(p.uniform("uRimColour"), 1, glm::value_ptr(rimColour));
   glUniform1f(p.uniform("uEnvironment"), or_default(L.environment, 0.35f));
   glUniform1f(p.uniform("uExposure"), exposure);
-  glUniform1f(p.uniform("uShadowTexel"), 1.0f / static_cast<float>(shadowSize_));
+  const float shadowTexelWorld = shadow_.texel_world();
+  glUniform1f(p.uniform("uShadowTexel"), 1.0f / static_cast<float>(shadow_.size()));
   // Normal offset of the shadow lookup (1.5 texels) against acne on surfaces facing the light.
-  glUniform1f(p.uniform("uShadowNormalOffset"), 1.5f * shadowTexelWorld_);
+  glUniform1f(p.uniform("uShadowNormalOffset"), 1.5f * shadowTexelWorld);
   // Contact-hardening penumbra: the light's depth range, the blur's sigma and a texel in
   // metres, and the key light's spread.
-  const float softness = L.keyShadowSoftness == 0.0f ? kDefaultShadowSoftness
-                                                     : std::max(L.keyShadowSoftness, 0.0f);
   glUniform1f(p.uniform("uShadowDepthRange"), 2.0f * mesh_.scene_radius());
-  glUniform1f(p.uniform("uShadowSoftness"), softness);
-  glUniform1f(p.uniform("uShadowTexelWorld"), shadowTexelWorld_);
+  glUniform1f(p.uniform("uShadowSoftness"), shadow_softness(L));
+  glUniform1f(p.uniform("uShadowTexelWorld"), shadowTexelWorld);
   glUniform1f(p.uniform("uKeySpread"), L.keySpread == 0.0f       ? kDefaultKeySpread
                                        : std::isfinite(L.keySpread) ? std::max(L.keySpread, 0.0f)
                                                                   : 0.0f);
