@@ -23,6 +23,7 @@
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
 #include "gl/mesh_upload.h"
+#include "gl/mouth_occlusion.h"
 #include "gl/null_renderer.h"
 #include "gl/shader_program.h"
 #include "gl/shadow_pass.h"
@@ -90,11 +91,9 @@ class GlRenderer final : public Renderer {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, frame.rgba.data());
     lap(timings_.readback);
-    if (mouthQuery_ && desc_.debugView == DebugView::Shaded) {
-      GLuint passed = 1;  // the frame has been read back: the result is available
-      glGetQueryObjectuiv(mouthQuery_.id(), GL_QUERY_RESULT, &passed);
-      timings_.mouthHidden = passed == 0;
-    }
+    // The frame has been read back: the query's result is available.
+    if (mouth_.active() && desc_.debugView == DebugView::Shaded)
+      timings_.mouthHidden = mouth_.hidden();
     present();
     frame.sequence = ++sequence_;
     timings_.total = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -212,21 +211,7 @@ class GlRenderer final : public Renderer {
   GlFramebuffer msaaFbo_, resolveFbo_, fxaaFbo_;
   GlRenderbuffer msaaColour_, msaaDepth_;
   GlTexture resolveColour_, fxaaColour_;
-  // The mouth interior is drawn only when its proxy shows past the skin (an occlusion query,
-  // then conditional rendering): about 19k of ICT's 52k triangles. The proxy is one box per
-  // cell of a kMouthGrid x kMouthGrid grid over the interior's frontal extent: each box holds
-  // the triangles whose rest centroid falls in its cell, so together they hold every mouth
-  // triangle, and they hug its shape (one box would poke through the cheeks).
-  static constexpr int kMouthGrid = 8;
-  std::vector<std::uint32_t> mouthTriangles_;  // first index of each mouth triangle
-  std::vector<std::uint8_t> mouthCell_;        // its cell
-  int mouthBoxes_ = 0;
-  GlVertexArray mouthBoxVao_;
-  GlBuffer mouthBoxVbo_, mouthBoxIbo_;
-  GlQuery mouthQuery_;
-  bool mouthBoxDirty_ = true;
-  void update_mouth_box();
-  void begin_mouth_interior();
+  MouthOcclusion mouth_;
   // This frame's light and camera, shared by the program variants' uniforms.
   glm::vec3 frameKeyDir_{0.0f}, frameFillDir_{0.0f}, frameRimDir_{0.0f};
   glm::vec3 frameKeyColour_{0.0f}, frameFillColour_{0.0f}, frameRimColour_{0.0f};
@@ -338,61 +323,9 @@ bool GlRenderer::init(std::string& error) {
 
 void GlRenderer::upload_static() {
   const Character& c = *character_;
-  const std::size_t n = c.positions.size();
   mesh_.upload_static(c);
 
-  glm::vec2 mouthLo(std::numeric_limits<float>::max());
-  glm::vec2 mouthHi(-std::numeric_limits<float>::max());
-  for (const auto& sm : c.submeshes) {
-    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size() ||
-        !is_mouth_interior(c.materials[static_cast<std::size_t>(sm.material)].kind))
-      continue;
-    for (std::uint32_t k = 0; k + 2 < sm.indexCount; k += 3) {
-      const std::uint32_t first = sm.firstIndex + k;
-      if (first + 2 >= c.indices.size() || c.indices[first] >= n || c.indices[first + 1] >= n ||
-          c.indices[first + 2] >= n)
-        continue;
-      mouthTriangles_.push_back(first);
-      for (int e = 0; e < 3; ++e) {
-        const glm::vec3 p = c.positions[c.indices[first + static_cast<std::uint32_t>(e)]];
-        mouthLo = glm::min(mouthLo, glm::vec2(p));
-        mouthHi = glm::max(mouthHi, glm::vec2(p));
-      }
-    }
-  }
-  for (std::uint32_t first : mouthTriangles_) {
-    const glm::vec3 centroid = (c.positions[c.indices[first]] + c.positions[c.indices[first + 1]] +
-                                c.positions[c.indices[first + 2]]) / 3.0f;
-    const glm::vec2 t = (glm::vec2(centroid) - mouthLo) / glm::max(mouthHi - mouthLo, 1e-6f);
-    const int cx = std::clamp(static_cast<int>(t.x * kMouthGrid), 0, kMouthGrid - 1);
-    const int cy = std::clamp(static_cast<int>(t.y * kMouthGrid), 0, kMouthGrid - 1);
-    mouthCell_.push_back(static_cast<std::uint8_t>(cy * kMouthGrid + cx));
-  }
-  if (!mouthTriangles_.empty()) {
-    static constexpr std::uint16_t kBoxIndices[36] = {
-        0, 1, 2, 2, 1, 3, 4, 6, 5, 5, 6, 7, 0, 4, 1, 1, 4, 5,
-        2, 3, 6, 6, 3, 7, 0, 2, 4, 4, 2, 6, 1, 5, 3, 3, 5, 7};
-    constexpr int kCells = kMouthGrid * kMouthGrid;
-    std::vector<std::uint16_t> indices;
-    for (int box = 0; box < kCells; ++box)
-      for (std::uint16_t i : kBoxIndices)
-        indices.push_back(static_cast<std::uint16_t>(box * 8 + i));
-    mouthBoxVao_ = GlVertexArray::create();
-    glBindVertexArray(mouthBoxVao_.id());
-    mouthBoxVbo_ = GlBuffer::create();
-    glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_.id());
-    glBufferData(GL_ARRAY_BUFFER, kCells * 8 * sizeof(glm::vec3), nullptr, GL_DYNAMIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-    mouthBoxIbo_ = GlBuffer::create();
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mouthBoxIbo_.id());
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint16_t)), indices.data(),
-                 GL_STATIC_DRAW);
-    glBindVertexArray(0);
-    mouthQuery_ = GlQuery::create();
-  }
-
+  mouth_.create(c);
   emptyVao_ = GlVertexArray::create();
 
   textures_.create(desc_.skin.mapSeed);
@@ -469,7 +402,7 @@ void GlRenderer::destroy_targets() {
 void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
                                 bool poseChanged) {
   mesh_.upload_dynamic(mesh, poseChanged);
-  if (mesh_.changed()) mouthBoxDirty_ = true;
+  if (mesh_.changed()) mouth_.mesh_moved();
 
   textures_.update_sweat_tear(state.sweatTear);
 }
@@ -482,9 +415,10 @@ void GlRenderer::draw_parts(bool transparent, bool skipSkin) {
     if (skipSkin && part.kind == MaterialKind::Skin) continue;
     cull_.set(part.cull);
     if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
-    const bool mouth = !transparent && mouthQuery_ && is_mouth_interior(part.kind);
+    const bool mouth = !transparent && mouth_.active() && is_mouth_interior(part.kind);
     if (mouth && !inMouth) {
-      begin_mouth_interior();
+      mouth_.begin(*character_, mesh_, shadow_.depth_program(), frameViewProj_, cull_);
+      current_ = nullptr;
       inMouth = true;
     } else if (!mouth && inMouth) {
       glEndConditionalRender();
@@ -513,64 +447,6 @@ void GlRenderer::draw_parts(bool transparent, bool skipSkin) {
     draw_part(part);
   }
   if (inMouth) glEndConditionalRender();
-}
-
-void GlRenderer::update_mouth_box() {
-  const Character& c = *character_;
-  const std::vector<glm::vec3>& p =
-      mesh_.positions().size() == c.positions.size() ? mesh_.positions() : c.positions;
-  constexpr int kCells = kMouthGrid * kMouthGrid;
-  std::array<glm::vec3, kCells> lo, hi;
-  lo.fill(glm::vec3(std::numeric_limits<float>::max()));
-  hi.fill(glm::vec3(-std::numeric_limits<float>::max()));
-  for (std::size_t t = 0; t < mouthTriangles_.size(); ++t) {
-    const std::uint8_t cell = mouthCell_[t];
-    for (std::uint32_t e = 0; e < 3; ++e) {
-      const glm::vec3 v = p[c.indices[mouthTriangles_[t] + e]];
-      lo[cell] = glm::min(lo[cell], v);
-      hi[cell] = glm::max(hi[cell], v);
-    }
-  }
-  // Empty cells collapse to nothing; filled ones get a millimetre of margin.
-  std::vector<glm::vec3> corners;
-  corners.reserve(kCells * 8);
-  mouthBoxes_ = 0;
-  for (int cell = 0; cell < kCells; ++cell) {
-    if (lo[cell].x > hi[cell].x) continue;
-    const glm::vec3 a = lo[cell] - glm::vec3(0.001f), b = hi[cell] + glm::vec3(0.001f);
-    for (int k = 0; k < 8; ++k)
-      corners.emplace_back(k & 1 ? b.x : a.x, k & 2 ? b.y : a.y, k & 4 ? b.z : a.z);
-    ++mouthBoxes_;
-  }
-  glBindBuffer(GL_ARRAY_BUFFER, mouthBoxVbo_.id());
-  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(corners.size() * sizeof(glm::vec3)),
-                  corners.data());
-  mouthBoxDirty_ = false;
-}
-
-// Draws the mouth interior's proxy boxes, invisible, against the depth of what is drawn so
-// far (the skin) and makes the following draws conditional on any sample of them passing.
-// The boxes contain every mouth triangle, so boxes hidden behind the lips hide them all.
-void GlRenderer::begin_mouth_interior() {
-  if (mouthBoxDirty_) update_mouth_box();
-  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-  glDepthMask(GL_FALSE);
-  const bool cull = cull_.on();
-  if (cull) glDisable(GL_CULL_FACE);
-  Program& depthOnly = shadow_.depth_program();
-  glUseProgram(depthOnly.id());
-  current_ = nullptr;
-  glUniformMatrix4fv(depthOnly.uniform("uLightViewProj"), 1, GL_FALSE,
-                     glm::value_ptr(frameViewProj_));
-  glBindVertexArray(mouthBoxVao_.id());
-  glBeginQuery(GL_ANY_SAMPLES_PASSED, mouthQuery_.id());
-  glDrawElements(GL_TRIANGLES, 36 * mouthBoxes_, GL_UNSIGNED_SHORT, nullptr);
-  glEndQuery(GL_ANY_SAMPLES_PASSED);
-  mesh_.bind();
-  if (cull) glEnable(GL_CULL_FACE);
-  glDepthMask(GL_TRUE);
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  glBeginConditionalRender(mouthQuery_.id(), GL_QUERY_WAIT);
 }
 
 // The skin's shading from the G-buffer: one full-screen triangle just in front of the far
