@@ -19,6 +19,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "gl/deferred_skin.h"
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
@@ -182,13 +183,8 @@ class GlRenderer final : public Renderer {
   std::array<Program, kVariantCount> face_;
   ShadowPass shadow_;
   Program fxaa_;
-  // Deferred skin (SkinShading::Deferred): the G-buffer pass and the full-screen shading.
-  Program gbuffer_, skinDeferred_;
-  bool deferred_ = false;
-  static constexpr int kGBufferTargets = 3;  // see skin_gbuffer.frag
-  GlFramebuffer gbufferFbo_;
-  std::array<GlTexture, kGBufferTargets> gbufferTextures_;
-  void shade_skin_deferred();
+  DeferredSkin deferredSkin_;
+  bool deferred_ = false;  // SkinShading::Deferred in effect
   void set_face_uniforms(Program& p, const FaceState& state);
   Program* current_ = nullptr;
   RendererInfo info_;
@@ -273,10 +269,7 @@ bool GlRenderer::init(std::string& error) {
                                                   kVariantDefines[v]))
       return false;
   }
-  if (!gbuffer_.load(dir, "face.vert", "skin_gbuffer.frag", error) ||
-      !skinDeferred_.load(dir, "fullscreen.vert", "face.frag", error,
-                           "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n"))
-    return false;
+  if (!deferredSkin_.load(dir, error)) return false;
   if (!shadow_.load(dir, error) || !fxaa_.load(dir, "fullscreen.vert", "fxaa.frag", error))
     return false;
 
@@ -353,31 +346,8 @@ bool GlRenderer::create_targets(std::string& error) {
             std::to_string(height_);
     return false;
   }
-  if (deferred_) {
-    // The G-buffer shares the colour pass's depth buffer: the skin's depth stays for the
-    // eyes, the mouth and its occlusion query.
-    static constexpr GLenum kFormats[kGBufferTargets] = {GL_RGBA32F, GL_RGBA32UI, GL_RGBA8};
-    gbufferFbo_ = GlFramebuffer::create();
-    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_.id());
-    std::array<GLenum, kGBufferTargets> attachments{};
-    for (int i = 0; i < kGBufferTargets; ++i) {
-      GlTexture& tex = gbufferTextures_[static_cast<std::size_t>(i)];
-      tex = GlTexture::create();
-      glBindTexture(GL_TEXTURE_2D, tex.id());
-      glTexStorage2D(GL_TEXTURE_2D, 1, kFormats[i], width_, height_);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-      attachments[static_cast<std::size_t>(i)] = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(i);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, attachments[static_cast<std::size_t>(i)],
-                             GL_TEXTURE_2D, tex.id(), 0);
-    }
-    glDrawBuffers(kGBufferTargets, attachments.data());
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_.id());
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-      error = "G-buffer incomplete at " + std::to_string(width_) + "x" + std::to_string(height_);
-      return false;
-    }
-  }
+  if (deferred_ && !deferredSkin_.create_targets(width_, height_, msaaDepth_.id(), error))
+    return false;
   if (!texture_target(GL_RGBA8, width_, height_, resolveColour_, resolveFbo_) ||
       (fxaaOn_ && !texture_target(GL_RGBA8, width_, height_, fxaaColour_, fxaaFbo_))) {
     error = "colour framebuffer incomplete";
@@ -395,8 +365,7 @@ void GlRenderer::destroy_targets() {
   msaaDepth_.reset();
   resolveColour_.reset();
   fxaaColour_.reset();
-  gbufferFbo_.reset();
-  for (GlTexture& t : gbufferTextures_) t.reset();
+  deferredSkin_.release_targets();
 }
 
 void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state,
@@ -447,26 +416,6 @@ void GlRenderer::draw_parts(bool transparent, bool skipSkin) {
     draw_part(part);
   }
   if (inMouth) glEndConditionalRender();
-}
-
-// The skin's shading from the G-buffer: one full-screen triangle just in front of the far
-// plane, passing the depth test (GREATER, no writes) only where the skin lies, so the
-// rasteriser's early depth test skips the background in whole blocks.
-void GlRenderer::shade_skin_deferred() {
-  for (int i = 0; i < kGBufferTargets; ++i) {
-    glActiveTexture(GL_TEXTURE4 + static_cast<GLenum>(i));
-    glBindTexture(GL_TEXTURE_2D, gbufferTextures_[static_cast<std::size_t>(i)].id());
-  }
-  glUseProgram(skinDeferred_.id());
-  current_ = nullptr;
-  cull_.disable();
-  glDepthFunc(GL_GREATER);
-  glDepthMask(GL_FALSE);
-  glBindVertexArray(emptyVao_.id());
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-  mesh_.bind();
-  glDepthMask(GL_TRUE);
-  glDepthFunc(GL_LEQUAL);
 }
 
 void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
@@ -533,24 +482,9 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   const bool deferred = deferred_ && shaded;
   if (deferred) {
     // The skin's attributes (and its depth) into the G-buffer.
-    set_face_uniforms(gbuffer_, state);
-    set_face_uniforms(skinDeferred_, state);
-    glBindFramebuffer(GL_FRAMEBUFFER, gbufferFbo_.id());
-    // Every target is cleared (the integer one cannot take glClear): pixels beside the skin
-    // enter the shading pass's screen-space differences, which must not depend on what an
-    // earlier frame left there (its discontinuity test sees a cleared neighbour as far away).
-    const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-    const GLuint zeroBits[4] = {0u, 0u, 0u, 0u};
-    glClearBufferfv(GL_COLOR, 0, zero);
-    glClearBufferuiv(GL_COLOR, 1, zeroBits);
-    glClearBufferfv(GL_COLOR, 2, zero);
-    glClear(GL_DEPTH_BUFFER_BIT);
-    glUseProgram(gbuffer_.id());
-    for (const Part& part : mesh_.parts()) {
-      if (part.kind != MaterialKind::Skin || part.transparent) continue;
-      cull_.set(part.cull);
-      draw_part(part);
-    }
+    set_face_uniforms(deferredSkin_.gbuffer_program(), state);
+    set_face_uniforms(deferredSkin_.shading_program(), state);
+    deferredSkin_.fill(mesh_.parts(), cull_);
   }
   glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_.id());
   // Background: a soft studio grey (sRGB-encoded, like everything in this framebuffer).
@@ -562,7 +496,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   glActiveTexture(GL_TEXTURE3);
   glBindTexture(GL_TEXTURE_2D, shadow_.moments());
 
-  if (deferred) shade_skin_deferred();
+  if (deferred) deferredSkin_.shade(cull_, emptyVao_, mesh_);
   draw_parts(false, deferred);
   {
     glEnable(GL_BLEND);
@@ -665,10 +599,9 @@ void GlRenderer::set_face_uniforms(Program& p, const FaceState& state) {
   glUniform1i(p.uniform("uDetail"), 1);
   glUniform1i(p.uniform("uSweatTear"), 2);
   glUniform1i(p.uniform("uShadowMap"), 3);
-  // Deferred skin: the G-buffer on units 4.., and a pixel's size for its discontinuity test.
-  static constexpr const char* kGBufferNames[kGBufferTargets] = {"uGPosition", "uGSurface",
-                                                                 "uGSkin"};
-  for (int i = 0; i < kGBufferTargets; ++i) glUniform1i(p.uniform(kGBufferNames[i]), 4 + i);
+  // Deferred skin: the G-buffer's units, and a pixel's size for its discontinuity test.
+  for (int i = 0; i < kGBufferTargets; ++i)
+    glUniform1i(p.uniform(kGBufferSamplers[i]), kGBufferFirstUnit + i);
   const float fovY = camera_.fovY > 0.0f ? camera_.fovY : glm::radians(25.0f);
   glUniform1f(p.uniform("uPixelFootprint"),
               2.0f * std::tan(0.5f * fovY) / static_cast<float>(height_));

@@ -1,0 +1,82 @@
+#include "gl/deferred_skin.h"
+
+#include <cstddef>
+
+namespace vagus::gl {
+
+bool DeferredSkin::load(const std::filesystem::path& shaderDir, std::string& error) {
+  return gbuffer_.load(shaderDir, "face.vert", "skin_gbuffer.frag", error) &&
+         shading_.load(shaderDir, "fullscreen.vert", "face.frag", error,
+                       "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n");
+}
+
+bool DeferredSkin::create_targets(int width, int height, GLuint depth, std::string& error) {
+  static constexpr GLenum kFormats[kGBufferTargets] = {GL_RGBA32F, GL_RGBA32UI, GL_RGBA8};
+  framebuffer_ = GlFramebuffer::create();
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());
+  std::array<GLenum, kGBufferTargets> attachments{};
+  for (int i = 0; i < kGBufferTargets; ++i) {
+    GlTexture& tex = textures_[static_cast<std::size_t>(i)];
+    tex = GlTexture::create();
+    glBindTexture(GL_TEXTURE_2D, tex.id());
+    glTexStorage2D(GL_TEXTURE_2D, 1, kFormats[i], width, height);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    attachments[static_cast<std::size_t>(i)] = GL_COLOR_ATTACHMENT0 + static_cast<GLenum>(i);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, attachments[static_cast<std::size_t>(i)],
+                           GL_TEXTURE_2D, tex.id(), 0);
+  }
+  glDrawBuffers(kGBufferTargets, attachments.data());
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    error = "G-buffer incomplete at " + std::to_string(width) + "x" + std::to_string(height);
+    return false;
+  }
+  return true;
+}
+
+void DeferredSkin::release_targets() {
+  framebuffer_.reset();
+  for (GlTexture& t : textures_) t.reset();
+}
+
+void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());
+  // Every target is cleared (the integer one cannot take glClear): pixels beside the skin
+  // enter the shading pass's screen-space differences, which must not depend on what an
+  // earlier frame left there (its discontinuity test sees a cleared neighbour as far away).
+  const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const GLuint zeroBits[4] = {0u, 0u, 0u, 0u};
+  glClearBufferfv(GL_COLOR, 0, zero);
+  glClearBufferuiv(GL_COLOR, 1, zeroBits);
+  glClearBufferfv(GL_COLOR, 2, zero);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glUseProgram(gbuffer_.id());
+  for (const Part& part : parts) {
+    if (part.kind != MaterialKind::Skin || part.transparent) continue;
+    cull.set(part.cull);
+    draw_part(part);
+  }
+}
+
+// One full-screen triangle just in front of the far plane, passing the depth test (GREATER,
+// no writes) only where the skin lies, so the rasteriser's early depth test skips the
+// background in whole blocks.
+void DeferredSkin::shade(CullState& cull, const GlVertexArray& fullScreen,
+                         const MeshUpload& mesh) {
+  for (int i = 0; i < kGBufferTargets; ++i) {
+    glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(kGBufferFirstUnit + i));
+    glBindTexture(GL_TEXTURE_2D, textures_[static_cast<std::size_t>(i)].id());
+  }
+  glUseProgram(shading_.id());
+  cull.disable();
+  glDepthFunc(GL_GREATER);
+  glDepthMask(GL_FALSE);
+  glBindVertexArray(fullScreen.id());
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  mesh.bind();
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LEQUAL);
+}
+
+}  // namespace vagus::gl

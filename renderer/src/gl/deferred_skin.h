@@ -1,0 +1,47 @@
+// Deferred skin (SkinShading::Deferred): the skin's attributes and depth into a G-buffer
+// (skin_gbuffer.frag), then its shading by one full-screen pass (face.frag with
+// VAGUS_DEFERRED). The G-buffer is single-sampled: with MSAA the skin is shaded forward.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "gl/gl_handles.h"
+#include "gl/mesh_upload.h"
+#include "gl/shader_program.h"
+
+namespace vagus::gl {
+
+inline constexpr int kGBufferTargets = 3;  // see skin_gbuffer.frag
+// face.frag reads the G-buffer through these samplers, on units kGBufferFirstUnit and on.
+inline constexpr int kGBufferFirstUnit = 4;
+inline constexpr const char* kGBufferSamplers[kGBufferTargets] = {"uGPosition", "uGSurface",
+                                                                  "uGSkin"};
+
+class DeferredSkin {
+ public:
+  bool load(const std::filesystem::path& shaderDir, std::string& error);
+  // The G-buffer, sharing `depth` (the colour pass's depth buffer): the skin's depth stays
+  // for the eyes, the mouth and its occlusion query.
+  bool create_targets(int width, int height, GLuint depth, std::string& error);
+  void release_targets();
+
+  // Both read the face uniforms (set_face_uniforms).
+  Program& gbuffer_program() { return gbuffer_; }
+  Program& shading_program() { return shading_; }
+
+  // The opaque skin parts into the G-buffer, every target cleared first.
+  void fill(const std::vector<Part>& parts, CullState& cull);
+  // The skin's shading from the G-buffer into the bound framebuffer, whose depth is the
+  // G-buffer's. `fullScreen`: an empty vertex array; the mesh's is bound again after.
+  void shade(CullState& cull, const GlVertexArray& fullScreen, const MeshUpload& mesh);
+
+ private:
+  Program gbuffer_, shading_;
+  GlFramebuffer framebuffer_;
+  std::array<GlTexture, kGBufferTargets> textures_;
+};
+
+}  // namespace vagus::gl
