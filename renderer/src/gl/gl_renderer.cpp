@@ -20,6 +20,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "gl/deferred_skin.h"
+#include "gl/fxaa_pass.h"
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
@@ -172,7 +173,7 @@ class GlRenderer final : public Renderer {
   // skipSkin: the skin is in the G-buffer (deferred), not drawn here.
   void draw_parts(bool transparent, bool skipSkin = false);
   void present();
-  GLuint readFbo() const { return fxaaOn_ ? fxaaFbo_.id() : resolveFbo_.id(); }
+  GLuint readFbo() const { return fxaa_.output(); }
 
   RendererDesc desc_;
   std::shared_ptr<const Character> character_;
@@ -182,7 +183,7 @@ class GlRenderer final : public Renderer {
   enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
   std::array<Program, kVariantCount> face_;
   ShadowPass shadow_;
-  Program fxaa_;
+  FxaaPass fxaa_;
   DeferredSkin deferredSkin_;
   bool deferred_ = false;  // SkinShading::Deferred in effect
   void set_face_uniforms(Program& p, const FaceState& state);
@@ -190,7 +191,6 @@ class GlRenderer final : public Renderer {
   RendererInfo info_;
   Camera camera_;
   int width_ = 0, height_ = 0, samples_ = 1;
-  bool fxaaOn_ = false;
   std::uint64_t sequence_ = 0;
   FrameTimings timings_;
   // The rig's inputs of the last update (see same_pose).
@@ -204,9 +204,8 @@ class GlRenderer final : public Renderer {
   CullState cull_;
   GlVertexArray emptyVao_;
   SkinTextures textures_;
-  GlFramebuffer msaaFbo_, resolveFbo_, fxaaFbo_;
+  GlFramebuffer msaaFbo_;
   GlRenderbuffer msaaColour_, msaaDepth_;
-  GlTexture resolveColour_, fxaaColour_;
   MouthOcclusion mouth_;
   // This frame's light and camera, shared by the program variants' uniforms.
   glm::vec3 frameKeyDir_{0.0f}, frameFillDir_{0.0f}, frameRimDir_{0.0f};
@@ -270,14 +269,14 @@ bool GlRenderer::init(std::string& error) {
       return false;
   }
   if (!deferredSkin_.load(dir, error)) return false;
-  if (!shadow_.load(dir, error) || !fxaa_.load(dir, "fullscreen.vert", "fxaa.frag", error))
+  if (!shadow_.load(dir, error) || !fxaa_.load(dir, error))
     return false;
 
   samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
   GLint maxSamples = 1;
   glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
   samples_ = std::clamp(samples_, 1, std::max(1, static_cast<int>(maxSamples)));
-  fxaaOn_ = desc_.fxaa;
+  fxaa_.set_enabled(desc_.fxaa);
   info_.samples = samples_;
   // The G-buffer is single-sampled: with MSAA the skin is shaded forward.
   deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward;
@@ -348,23 +347,16 @@ bool GlRenderer::create_targets(std::string& error) {
   }
   if (deferred_ && !deferredSkin_.create_targets(width_, height_, msaaDepth_.id(), error))
     return false;
-  if (!texture_target(GL_RGBA8, width_, height_, resolveColour_, resolveFbo_) ||
-      (fxaaOn_ && !texture_target(GL_RGBA8, width_, height_, fxaaColour_, fxaaFbo_))) {
-    error = "colour framebuffer incomplete";
-    return false;
-  }
+  if (!fxaa_.create_targets(width_, height_, error)) return false;
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return true;
 }
 
 void GlRenderer::destroy_targets() {
   msaaFbo_.reset();
-  resolveFbo_.reset();
-  fxaaFbo_.reset();
   msaaColour_.reset();
   msaaDepth_.reset();
-  resolveColour_.reset();
-  fxaaColour_.reset();
+  fxaa_.release_targets();
   deferredSkin_.release_targets();
 }
 
@@ -510,27 +502,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   lap(timings_.face);
 
   // Resolve (and FXAA).
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_.id());
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_.id());
-  glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
-                    GL_NEAREST);
-  if (fxaaOn_ && shaded) {
-    glBindFramebuffer(GL_FRAMEBUFFER, fxaaFbo_.id());
-    glDisable(GL_DEPTH_TEST);
-    glUseProgram(fxaa_.id());
-    glUniform1i(fxaa_.uniform("uImage"), 0);
-    glUniform2f(fxaa_.uniform("uTexel"), 1.0f / width_, 1.0f / height_);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, resolveColour_.id());
-    glBindVertexArray(emptyVao_.id());
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glEnable(GL_DEPTH_TEST);
-  } else if (fxaaOn_) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_.id());
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fxaaFbo_.id());
-    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
-                      GL_NEAREST);
-  }
+  fxaa_.run(msaaFbo_.id(), width_, height_, shaded, emptyVao_);
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   lap(timings_.post);
