@@ -14,7 +14,8 @@ else()
   message(WARNING "glslangValidator not found: shader lint tests are not defined")
 endif()
 
-# face.frag is compiled in four variants and the deferred skin (renderer/src/gl/gl_renderer.cpp); lint each.
+# face.frag is compiled in four variants (renderer/src/gl/face_pass.cpp) and the deferred skin
+# (renderer/src/gl/deferred_skin.cpp); lint each.
 if(GLSLANG_VALIDATOR)
   foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_DEFERRED)
     add_test(NAME shader_lint.face.frag.${define}

@@ -12,11 +12,11 @@ bool DeferredSkin::load(const std::filesystem::path& shaderDir, std::string& err
 
 bool DeferredSkin::create_targets(int width, int height, GLuint depth, std::string& error) {
   static constexpr GLenum kFormats[kGBufferTargets] = {GL_RGBA32F, GL_RGBA32UI, GL_RGBA8};
-  framebuffer_ = GlFramebuffer::create();
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());
+  targets_.framebuffer = GlFramebuffer::create();
+  glBindFramebuffer(GL_FRAMEBUFFER, targets_.framebuffer.id());
   std::array<GLenum, kGBufferTargets> attachments{};
   for (int i = 0; i < kGBufferTargets; ++i) {
-    GlTexture& tex = textures_[static_cast<std::size_t>(i)];
+    GlTexture& tex = targets_.textures[static_cast<std::size_t>(i)];
     tex = GlTexture::create();
     glBindTexture(GL_TEXTURE_2D, tex.id());
     glTexStorage2D(GL_TEXTURE_2D, 1, kFormats[i], width, height);
@@ -35,13 +35,10 @@ bool DeferredSkin::create_targets(int width, int height, GLuint depth, std::stri
   return true;
 }
 
-void DeferredSkin::release_targets() {
-  framebuffer_.reset();
-  for (GlTexture& t : textures_) t.reset();
-}
+void DeferredSkin::release_targets() { targets_ = {}; }
 
 void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.id());
+  glBindFramebuffer(GL_FRAMEBUFFER, targets_.framebuffer.id());
   // Every target is cleared (the integer one cannot take glClear): pixels beside the skin
   // enter the shading pass's screen-space differences, which must not depend on what an
   // earlier frame left there (its discontinuity test sees a cleared neighbour as far away).
@@ -66,7 +63,7 @@ void DeferredSkin::shade(CullState& cull, const GlVertexArray& fullScreen,
                          const MeshUpload& mesh) {
   for (int i = 0; i < kGBufferTargets; ++i) {
     glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(kGBufferFirstUnit + i));
-    glBindTexture(GL_TEXTURE_2D, textures_[static_cast<std::size_t>(i)].id());
+    glBindTexture(GL_TEXTURE_2D, targets_.textures[static_cast<std::size_t>(i)].id());
   }
   glUseProgram(shading_.id());
   cull.disable();

@@ -39,9 +39,12 @@ class DeferredSkin {
   void shade(CullState& cull, const GlVertexArray& fullScreen, const MeshUpload& mesh);
 
  private:
+  struct Targets {
+    GlFramebuffer framebuffer;
+    std::array<GlTexture, kGBufferTargets> textures;
+  };
   Program gbuffer_, shading_;
-  GlFramebuffer framebuffer_;
-  std::array<GlTexture, kGBufferTargets> textures_;
+  Targets targets_;
 };
 
 }  // namespace vagus::gl
