@@ -1,0 +1,142 @@
+#include "character/gltf_detail.h"
+
+#include <cstring>
+
+#define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <glm/gtx/matrix_decompose.hpp>
+
+namespace vagus::gltf_detail {
+namespace {
+
+glm::mat4 node_local(const tinygltf::Node& n) {
+  if (n.matrix.size() == 16) {
+    glm::dmat4 m;
+    std::memcpy(glm::value_ptr(m), n.matrix.data(), sizeof(double) * 16);
+    return glm::mat4(m);
+  }
+  glm::mat4 t(1.0f), r(1.0f), s(1.0f);
+  if (n.translation.size() == 3)
+    t = glm::translate(glm::mat4(1.0f), glm::vec3(static_cast<float>(n.translation[0]),
+                                                  static_cast<float>(n.translation[1]),
+                                                  static_cast<float>(n.translation[2])));
+  if (n.rotation.size() == 4)
+    r = glm::mat4_cast(glm::quat(static_cast<float>(n.rotation[3]), static_cast<float>(n.rotation[0]),
+                                 static_cast<float>(n.rotation[1]), static_cast<float>(n.rotation[2])));
+  if (n.scale.size() == 3)
+    s = glm::scale(glm::mat4(1.0f), glm::vec3(static_cast<float>(n.scale[0]),
+                                              static_cast<float>(n.scale[1]),
+                                              static_cast<float>(n.scale[2])));
+  return t * r * s;
+}
+
+void decompose(const glm::mat4& m, glm::vec3& t, glm::quat& r, glm::vec3& s) {
+  glm::vec3 skew;
+  glm::vec4 perspective;
+  if (!glm::decompose(m, s, r, t, skew, perspective)) {
+    t = glm::vec3(m[3]);
+    r = glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+    s = glm::vec3(1.0f);
+  }
+}
+
+}  // namespace
+
+NodeTree node_tree(const tinygltf::Model& model) {
+  NodeTree t;
+  t.parent.assign(model.nodes.size(), -1);
+  for (std::size_t i = 0; i < model.nodes.size(); ++i)
+    for (int ch : model.nodes[i].children)
+      if (ch >= 0 && static_cast<std::size_t>(ch) < model.nodes.size())
+        t.parent[static_cast<std::size_t>(ch)] = static_cast<int>(i);
+  t.world.assign(model.nodes.size(), glm::mat4(1.0f));
+  // Without recursion: a file may chain kMaxGltfNodes nodes. A cycle (malformed) is cut
+  // where it closes, the node there treated as a root.
+  std::vector<char> visit(model.nodes.size(), 0);  // 0 new, 1 on the current chain, 2 done
+  std::vector<std::size_t> chain;
+  for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+    chain.clear();
+    int n = static_cast<int>(i);
+    while (n >= 0 && visit[static_cast<std::size_t>(n)] == 0) {
+      visit[static_cast<std::size_t>(n)] = 1;
+      chain.push_back(static_cast<std::size_t>(n));
+      n = t.parent[static_cast<std::size_t>(n)];
+    }
+    glm::mat4 parent = n >= 0 && visit[static_cast<std::size_t>(n)] == 2 ? t.world[static_cast<std::size_t>(n)]
+                                                                        : glm::mat4(1.0f);
+    for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
+      t.world[*k] = parent * node_local(model.nodes[*k]);
+      visit[*k] = 2;
+      parent = t.world[*k];
+    }
+  }
+  return t;
+}
+
+bool read_skin(const tinygltf::Model& model, const NodeTree& nodes, Character& c,
+               std::vector<int>& skinJointToCharacter, std::string& why) {
+  if (model.skins.empty()) return true;
+  const tinygltf::Skin& skin = model.skins.front();
+  std::vector<glm::mat4> inverseBind(skin.joints.size(), glm::mat4(1.0f));
+  if (skin.inverseBindMatrices >= 0) {
+    std::vector<float> ibm;
+    if (!read_floats(model, skin.inverseBindMatrices, 16, ibm, &why)) return false;
+    for (std::size_t k = 0; k < skin.joints.size() && (k + 1) * 16 <= ibm.size(); ++k)
+      inverseBind[k] = glm::make_mat4(ibm.data() + k * 16);
+  }
+  std::map<int, std::size_t> nodeToSkin;
+  for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+    if (skin.joints[k] < 0 || static_cast<std::size_t>(skin.joints[k]) >= model.nodes.size()) {
+      why = "skin joint out of range";
+      return false;
+    }
+    nodeToSkin[skin.joints[k]] = k;
+  }
+  const std::vector<int>& nodeParent = nodes.parent;
+  const std::vector<glm::mat4>& nodeWorld = nodes.world;
+  // The nearest joint above a node; at most one step per node, so that a cycle ends.
+  auto joint_parent = [&](int node) {
+    std::size_t steps = 0;
+    for (int p = nodeParent[static_cast<std::size_t>(node)]; p >= 0 && steps < model.nodes.size();
+         p = nodeParent[static_cast<std::size_t>(p)], ++steps)
+      if (nodeToSkin.count(p)) return p;
+    return -1;
+  };
+  // Parents before their children, without recursion.
+  std::vector<std::size_t> order, chain;
+  std::vector<char> placed(skin.joints.size(), 0);
+  for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+    chain.clear();
+    for (std::size_t j = k; !placed[j];) {
+      placed[j] = 1;
+      chain.push_back(j);
+      const int p = joint_parent(skin.joints[j]);
+      if (p < 0) break;
+      j = nodeToSkin[p];
+    }
+    order.insert(order.end(), chain.rbegin(), chain.rend());
+  }
+  skinJointToCharacter.assign(skin.joints.size(), -1);
+  for (std::size_t o = 0; o < order.size(); ++o) skinJointToCharacter[order[o]] = static_cast<int>(o);
+  for (std::size_t k : order) {
+    const int node = skin.joints[k];
+    const tinygltf::Node& n = model.nodes[static_cast<std::size_t>(node)];
+    Joint j;
+    j.name = n.name.empty() ? "joint" + std::to_string(node) : n.name;
+    const int p = joint_parent(node);
+    j.parent = p >= 0 ? skinJointToCharacter[nodeToSkin[p]] : -1;
+    // Parents first: a cycle of joints (malformed) is cut where it would break that.
+    if (j.parent >= static_cast<int>(c.joints.size())) j.parent = -1;
+    // A root joint carries the transforms of its non-joint ancestors.
+    const glm::mat4 local =
+        p >= 0 ? glm::inverse(nodeWorld[static_cast<std::size_t>(p)]) * nodeWorld[static_cast<std::size_t>(node)]
+               : nodeWorld[static_cast<std::size_t>(node)];
+    decompose(local, j.restTranslation, j.restRotation, j.restScale);
+    j.inverseBind = inverseBind[k];
+    c.joints.push_back(j);
+  }
+  return true;
+}
+
+}  // namespace vagus::gltf_detail
