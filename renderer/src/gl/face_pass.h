@@ -1,7 +1,7 @@
-// The face pass: the parts into the frame's framebuffer (multisampled, or single-sampled
-// with the skin already shaded from the G-buffer) with the face program variants of
-// face.frag: the opaque parts front to back, then the premultiplied-alpha parts (eye
-// occlusion, eye blend, tear line, eyelashes). Also the uniforms every face program reads.
+// The face pass: the parts into the frame's framebuffer (multisampled or not; single-sampled,
+// the skin may be shaded from the G-buffer already, see DeferredSkin) with the face program
+// variants of face.frag: the opaque parts front to back, then the premultiplied-alpha parts
+// (eye occlusion, eye blend, tear line, eyelashes). Also the uniforms every face program reads.
 #pragma once
 
 #include <array>

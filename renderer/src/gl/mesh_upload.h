@@ -78,7 +78,8 @@ class MeshUpload {
   glm::vec3 scene_centre() const { return sceneCentre_; }
   float scene_radius() const { return sceneRadius_; }
   float iris_radius() const { return irisRadius_; }
-  // The Sclera mesh is a clear coat over a whole eyeball that carries it (see upload_static).
+  // The Sclera mesh is a clear coat over a whole eyeball that carries the sclera too (see
+  // measure_eyes_and_mouth).
   bool eye_coat() const { return eyeCoat_; }
   glm::vec2 mouth_depth() const { return mouthDepth_; }
   glm::vec3 eye_centre_left() const { return eyeWorldLeft_; }

@@ -40,7 +40,8 @@ class ShadowPass {
   GLuint moments() const { return moments_.id(); }
   int size() const { return size_; }
   float texel_world() const { return texelWorld_; }  // one texel in metres
-  // Depth only, through uLightViewProj (the mouth's proxy boxes are drawn with it too).
+  // The moments program, through uLightViewProj: with colour writes masked, the mouth's proxy
+  // boxes are drawn with it too.
   Program& depth_program() { return shadow_; }
 
  private:
