@@ -1,6 +1,8 @@
 // glTF 2.0 export: one mesh, one primitive per submesh, all sharing one set of vertex
 // accessors and one set of sparse morph target accessors (expressions, then identities).
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <system_error>
 
 #include "character/gltf_detail.h"
@@ -57,8 +59,9 @@ struct GltfWriter {
     a.maxValues = {hi.x, hi.y, hi.z};
   }
   // A morph target as a sparse accessor over `count` vertices (no base buffer view: zeros).
+  // quantStep > 0: the values are written as normalised SHORT, value / quantStep.
   int sparse_target(const MorphTarget& t, std::size_t count,
-                    const std::vector<std::vector<std::uint32_t>>& copiesOf) {
+                    const std::vector<std::vector<std::uint32_t>>& copiesOf, float quantStep) {
     std::vector<std::pair<std::uint32_t, glm::vec3>> entries;
     for (std::size_t i = 0; i < t.vertices.size() && i < t.deltas.size(); ++i) {
       entries.emplace_back(t.vertices[i], t.deltas[i]);
@@ -70,30 +73,48 @@ struct GltfWriter {
     std::vector<glm::vec3> val;
     for (const auto& [i, d] : entries) {
       idx.push_back(i);
-      val.push_back(d);
+      val.push_back(quantStep > 0.0f ? glm::round(glm::clamp(d / quantStep, -32767.0f, 32767.0f)) : d);
     }
-    const int a = accessor(-1, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, count);
-    auto& acc = model.accessors[static_cast<std::size_t>(a)];
+    const int a = accessor(-1, quantStep > 0.0f ? TINYGLTF_COMPONENT_TYPE_SHORT : TINYGLTF_COMPONENT_TYPE_FLOAT,
+                           TINYGLTF_TYPE_VEC3, count);
+    // min and max hold the stored values, integers for a quantised target.
     set_min_max(a, val.empty() ? std::vector<glm::vec3>{glm::vec3(0.0f)} : val);
+    auto& acc = model.accessors[static_cast<std::size_t>(a)];
+    acc.normalized = quantStep > 0.0f;
     if (!idx.empty()) {
       acc.sparse.isSparse = true;
       acc.sparse.count = static_cast<int>(idx.size());
-      acc.sparse.indices.bufferView = view(idx.data(), idx.size() * 4, 0);
+      // 16-bit indices whenever every vertex fits them: half the index bytes of a face.
+      if (count <= 0x10000) {
+        std::vector<std::uint16_t> idx16(idx.begin(), idx.end());
+        acc.sparse.indices.bufferView = view(idx16.data(), idx16.size() * 2, 0);
+        acc.sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+      } else {
+        acc.sparse.indices.bufferView = view(idx.data(), idx.size() * 4, 0);
+        acc.sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+      }
       acc.sparse.indices.byteOffset = 0;
-      acc.sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-      acc.sparse.values.bufferView = view(val.data(), val.size() * sizeof(glm::vec3), 0);
+      if (quantStep > 0.0f) {
+        std::vector<std::int16_t> q;
+        q.reserve(val.size() * 3);
+        for (const auto& v : val)
+          for (int k = 0; k < 3; ++k) q.push_back(static_cast<std::int16_t>(v[k]));
+        acc.sparse.values.bufferView = view(q.data(), q.size() * 2, 0);
+      } else {
+        acc.sparse.values.bufferView = view(val.data(), val.size() * sizeof(glm::vec3), 0);
+      }
       acc.sparse.values.byteOffset = 0;
     } else {
       // A target that moves nothing still needs data: one explicit zero vector per vertex
       // would be wasteful, so point at a single zero delta through sparse with count 1.
       const std::uint32_t zeroIndex = 0;
-      const glm::vec3 zero(0.0f);
+      const glm::vec3 zero(0.0f);  // 12 zero bytes also hold a SHORT vector's 6
       acc.sparse.isSparse = true;
       acc.sparse.count = 1;
       acc.sparse.indices.bufferView = view(&zeroIndex, 4, 0);
       acc.sparse.indices.byteOffset = 0;
       acc.sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-      acc.sparse.values.bufferView = view(&zero, sizeof zero, 0);
+      acc.sparse.values.bufferView = view(&zero, quantStep > 0.0f ? 6 : sizeof zero, 0);
       acc.sparse.values.byteOffset = 0;
     }
     return a;
@@ -102,7 +123,8 @@ struct GltfWriter {
 
 }  // namespace
 
-bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
+bool save_gltf(const Character& c, const fs::path& file, std::string* error,
+               const GltfWriteOptions& options) {
   auto fail = [&](const std::string& m) {
     if (error) *error = "glTF export " + file.string() + ": " + m;
     return false;
@@ -119,7 +141,24 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
   for (std::size_t k = 0; k < c.seamSources.size(); ++k)
     copiesOf[c.seamSources[k]].push_back(originals + static_cast<std::uint32_t>(k));
 
-  const int pos = w.vec3s(c.positions, true);
+  const bool skinned = !c.joints.empty() && c.jointIndices.size() == n && c.jointWeights.size() == n;
+  // Quantised morphs: every delta is stored as a multiple of quantStep in mesh units of
+  // `scale` metres, scale = the largest delta component; the mesh node scales back.
+  float scale = 1.0f, quantStep = 0.0f;
+  if (options.quantiseMorphs && !skinned) {
+    float largest = 0.0f;
+    for (const auto* list : {&c.expressions, &c.identities})
+      for (const auto& t : *list)
+        for (const auto& d : t.deltas)
+          largest = std::max({largest, std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
+    if (largest > 0.0f && std::isfinite(largest)) {
+      scale = largest;
+      quantStep = 1.0f / 32767.0f;
+    }
+  }
+  std::vector<glm::vec3> meshPositions = c.positions;
+  for (auto& p : meshPositions) p /= scale;
+  const int pos = w.vec3s(meshPositions, true);
   std::vector<glm::vec3> normals = c.normals;
   normals.resize(n, glm::vec3(0.0f, 0.0f, 1.0f));
   const int nrm = w.vec3s(normals, false);
@@ -127,7 +166,6 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
   uvs.resize(n, glm::vec2(0.0f));
   const int uv = w.accessor(w.view(uvs.data(), uvs.size() * sizeof(glm::vec2), TINYGLTF_TARGET_ARRAY_BUFFER),
                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
-  const bool skinned = !c.joints.empty() && c.jointIndices.size() == n && c.jointWeights.size() == n;
   int joints = -1, weights = -1;
   if (skinned) {
     joints = w.accessor(w.view(c.jointIndices.data(), n * sizeof(glm::u16vec4), TINYGLTF_TARGET_ARRAY_BUFFER),
@@ -137,12 +175,18 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
   }
   std::vector<int> targets;
   tinygltf::Value::Array names, identityNames;
+  auto in_mesh_units = [&](const MorphTarget& t) {
+    if (scale == 1.0f) return t;
+    MorphTarget local = t;
+    for (auto& d : local.deltas) d /= scale;
+    return local;
+  };
   for (const auto& t : c.expressions) {
-    targets.push_back(w.sparse_target(t, n, copiesOf));
+    targets.push_back(w.sparse_target(in_mesh_units(t), n, copiesOf, quantStep));
     names.emplace_back(t.name);
   }
   for (const auto& t : c.identities) {
-    targets.push_back(w.sparse_target(t, n, copiesOf));
+    targets.push_back(w.sparse_target(in_mesh_units(t), n, copiesOf, quantStep));
     names.emplace_back(t.name);
     identityNames.emplace_back(t.name);
   }
@@ -196,8 +240,14 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
       p.attributes["JOINTS_0"] = joints;
       p.attributes["WEIGHTS_0"] = weights;
     }
-    p.indices = w.accessor(w.view(c.indices.data() + first, count * 4u, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                           TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, count);
+    if (n <= 0x10000) {  // 16-bit indices when every vertex fits them
+      const std::vector<std::uint16_t> idx16(c.indices.begin() + first, c.indices.begin() + first + count);
+      p.indices = w.accessor(w.view(idx16.data(), count * 2u, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, count);
+    } else {
+      p.indices = w.accessor(w.view(c.indices.data() + first, count * 4u, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, count);
+    }
     p.material = material >= 0 && static_cast<std::size_t>(material) < c.materials.size() ? material : -1;
     for (int t : targets) p.targets.push_back({{"POSITION", t}});
     tinygltf::Value::Object extras;
@@ -230,6 +280,11 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error) {
   tinygltf::Node meshNode;
   meshNode.name = c.name;
   meshNode.mesh = 0;
+  if (scale != 1.0f) meshNode.scale = {scale, scale, scale};
+  if (quantStep > 0.0f) {
+    m.extensionsUsed.push_back("KHR_mesh_quantization");
+    m.extensionsRequired.push_back("KHR_mesh_quantization");
+  }
   tinygltf::Scene scene;
   if (skinned) {
     // Joints become nodes (parents first, as Character keeps them), then the skin.

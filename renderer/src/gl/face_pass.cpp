@@ -91,6 +91,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform1f(p.uniform("uTearLine"), clamp01(e.tearLine));
   glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(u.character.leftEye.centre));
   glUniform3fv(p.uniform("uEyeCentreRight"), 1, glm::value_ptr(u.character.rightEye.centre));
+  glUniform1f(p.uniform("uEyeRadius"), u.character.leftEye.radius);
   const glm::vec2 mouthDepth = u.mesh.mouth_depth();
   glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth));
   glUniform1i(p.uniform("uEyeCoat"), u.mesh.eye_coat() ? 1 : 0);
