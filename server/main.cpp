@@ -7,9 +7,11 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "vagus/asio.h"
 #include "vagus/character_io.h"
 #include "vagus/http/http_server.h"
 #include "vagus/http/live_frame.h"
@@ -35,6 +37,54 @@ std::string web_root(const vagus::server::HttpCommandLine& http) {
   if (const char* env = std::getenv("VAGUS_WEB_ROOT"); env && *env) return env;
   return VAGUS_DEFAULT_WEB_ROOT;
 }
+
+// HTTP and WebSocket on an I/O thread of their own, beside the BML I/O thread: unmasking a
+// flood of pings or framing large uploads there cannot delay the BML clients' feedback. Every
+// hook HttpServer calls posts to the daemon's I/O thread or reads atomics and locked state,
+// and the feedback it gets back is posted onto this thread (connection.h, bml_post.cpp).
+class HttpThread {
+ public:
+  HttpThread() : work_(asio::make_work_guard(io_)) {}
+  ~HttpThread() { join(); }
+  HttpThread(const HttpThread&) = delete;
+  HttpThread& operator=(const HttpThread&) = delete;
+
+  asio::io_context& io() { return io_; }
+  void start() {
+    thread_ = std::thread([this] {
+      // No thread may die on input: a handler that throws is logged and the loop goes on.
+      for (;;) {
+        try {
+          io_.run();
+          return;
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "vagusd: HTTP handler failed: %s\n", e.what());
+        } catch (...) {
+          std::fprintf(stderr, "vagusd: HTTP handler failed\n");
+        }
+      }
+    });
+  }
+  // Runs `f` on the HTTP thread (the server's stop() touches its connections there).
+  template <typename F>
+  void post(F f) { asio::post(io_, std::move(f)); }
+  // Lets the loop end once the closing connections are done, and gives it kStopGrace.
+  void join() {
+    if (!thread_.joinable()) return;
+    work_.reset();
+    const auto deadline = std::chrono::steady_clock::now() + kStopGrace;
+    while (!io_.stopped() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    io_.stop();
+    thread_.join();
+  }
+
+ private:
+  static constexpr std::chrono::milliseconds kStopGrace{1000};
+  asio::io_context io_;
+  asio::executor_work_guard<asio::io_context::executor_type> work_;
+  std::thread thread_;
+};
 
 }  // namespace
 
@@ -92,7 +142,13 @@ int main(int argc, char** argv) {
   vagus::server::Daemon daemon(cl.daemon);
   daemon.add_tick_sink(stateTap);
   vagus::http::LatestFrame latestFrame;  // GET /frame.png and /frame.jpg
+  HttpThread httpThread;
   std::unique_ptr<vagus::http::HttpServer> http;
+  // On every way out, the HTTP thread ends before the server it runs is destroyed.
+  struct JoinFirst {
+    HttpThread& thread;
+    ~JoinFirst() { thread.join(); }
+  } joinFirst{httpThread};
   if (cl.http.enabled) {
     vagus::http::HttpHooks hooks;
     hooks.latest_frame = [&latestFrame] { return latestFrame.get(); };
@@ -148,14 +204,14 @@ int main(int argc, char** argv) {
     options.allow_hosts = cl.http.allowHosts;
     options.allow_origins = cl.http.allowOrigins;
     try {
-      http = std::make_unique<vagus::http::HttpServer>(daemon.io_context(), std::move(hooks),
-                                                       options);
+      http = std::make_unique<vagus::http::HttpServer>(httpThread.io(), std::move(hooks), options);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "vagusd: cannot listen for HTTP on %s:%u: %s\n",
                    options.bind.c_str(), options.port, e.what());
       return 2;
     }
-    daemon.on_shutdown([&http] { http->stop(); });
+    httpThread.start();
+    daemon.on_shutdown([&http, &httpThread] { httpThread.post([&http] { http->stop(); }); });
     // Speech audio for /stream.audio and /ws?audio=1, as it is heard (interruptions cut it).
     daemon.add_tick_sink(std::make_shared<vagus::server::SpeechStreamSink>(
         [&http](const vagus::server::SpeechChunk& c) {
@@ -225,6 +281,8 @@ int main(int argc, char** argv) {
   if (http) std::printf("http-port=%u\n", http->port());
   std::fflush(stdout);
   int rc = daemon.run();
+  // The shutdown hook has posted the HTTP server's stop; its thread ends before `http` goes.
+  if (http) httpThread.join();
   if (sink) {
     auto s = sink->stats();
     std::fprintf(stderr, "vagusd: rendered %llu frames (%llu dropped), %llu stills\n",
