@@ -460,5 +460,25 @@ TEST(GridBml, GazeTargetTextIsEscapedNotRefused) {
   EXPECT_EQ(std::string(gaze.attribute("target").value()), name);
 }
 
+// examples/grids/facs-validation.yaml: FACSGen's validation design, for FACS coders.
+TEST(GridParse, TheFacsValidationSetIsAusSidesAndCombinationsAtBToE) {
+  const GridReadResult r = load_grid(kExamples / "facs-validation.yaml");
+  for (const auto& err : r.errors) ADD_FAILURE() << err;
+  ASSERT_TRUE(r.grid);
+  const auto items = expand(*r.grid);
+  // The neutral face once, then 17 single AUs, 4 one-sided ones and 13 combinations at B-E.
+  ASSERT_EQ(items.size(), 1u + 34u * 4u);
+  std::set<std::string> emotions;
+  std::set<float> intensities;
+  for (const auto& it : items) {
+    emotions.insert(it.emotion);
+    if (it.emotion != "neutral") intensities.insert(it.intensity);
+    EXPECT_EQ(it.autonomic.mode, AnsMode::None) << it.id;
+  }
+  for (const char* e : {"au1", "au26", "au12-left", "au1-2-4", "au4-5-7-23", "au9-15-16"})
+    EXPECT_TRUE(emotions.count(e)) << e;
+  EXPECT_EQ(intensities, (std::set<float>{0.25f, 0.5f, 0.75f, 1.0f}));
+}
+
 }  // namespace
 }  // namespace vagus::grid
