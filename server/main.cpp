@@ -107,7 +107,17 @@ int main(int argc, char** argv) {
   // feedback names it (characterId, unless --character says otherwise) and gaze aims from its
   // eye centres, so feedback is the same with and without --no-render.
   std::string loadLog;
-  auto character = std::make_shared<const vagus::Character>(vagus::load_default_character(&loadLog));
+  std::shared_ptr<const vagus::Character> character;
+  if (cl.avatar.empty()) {
+    character = std::make_shared<const vagus::Character>(vagus::load_default_character(&loadLog));
+  } else if (auto loaded = vagus::load_character(cl.avatar, &loadLog)) {
+    character = std::make_shared<const vagus::Character>(std::move(*loaded));
+  } else {
+    // Asked for by name: a head that cannot be loaded stops the start, with the reason.
+    std::fprintf(stderr, "vagusd: --avatar %s cannot be loaded: %s\n", cl.avatar.c_str(),
+                 loadLog.c_str());
+    return 2;
+  }
   log_lines(loadLog);
   std::fprintf(stderr, "vagusd: character '%s' from %s\n", character->name.c_str(),
                character->source.c_str());
@@ -166,6 +176,7 @@ int main(int argc, char** argv) {
       auto d = daemon.stats();
       nlohmann::json j = {{"version", VAGUS_VERSION},
                           {"character", character->name},
+                          {"characterSource", character->source},
                           {"time", d.time},
                           {"virtualTime", daemon.options().virtualTime},
                           {"clients", d.clients},

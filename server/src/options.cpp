@@ -59,6 +59,10 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
       ->check(cli::finite_range(0.0, 1000.0))->group(listen)->type_name("HZ");
   a.add_option("--character", d.realizer.characterId, "characterId in feedback")
       ->check(cli::kNonEmpty)->group(listen)->type_name("ID");
+  a.add_option("--avatar", out.avatar,
+               "the head to load and draw: ict, builtin or a .glb/.gltf file (default: the "
+               "default character, docs/CHARACTERS.md)")
+      ->check(cli::kNonEmpty)->group(listen)->type_name("HEAD");
   a.add_option("--seed", d.realizer.seed, "seed of blinks, saccades, particles")
       ->group(listen)->type_name("N");
   a.add_flag("--instant-physiology", d.realizer.instantPhysiology,

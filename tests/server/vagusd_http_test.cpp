@@ -94,3 +94,20 @@ TEST(Vagusd, FeedbackNamesTheSameCharacterWithAndWithoutRendering) {
     if (f.id == "c:start") named = f.raw.find("characterId=\"vagus\"") == std::string::npos;
   EXPECT_TRUE(named) << "feedback should name the loaded character, not the library default";
 }
+
+// --avatar picks the head vagusd loads: feedback and /status name it; a head that cannot be
+// loaded stops the start with the reason instead of drawing another face.
+TEST(Vagusd, AvatarChoosesTheHeadItLoads) {
+  DaemonProcess d({"--virtual-time", "--avatar", "builtin"});
+  vagus::testing::Connection c(d.port());
+  c.send(std::string("<bml ") + kNs + " id=\"a\"><wait id=\"w\" start=\"0\" end=\"0.1\"/></bml>");
+  bool named = false;
+  for (auto& f : c.advance(1.0))
+    if (f.id == "a:start") named = f.raw.find("characterId=\"builtin-head\"") != std::string::npos;
+  EXPECT_TRUE(named);
+  const auto status = http_request(d.http_port(), "GET", "/status");
+  const auto j = nlohmann::json::parse(status.body);
+  EXPECT_EQ(j["daemon"]["character"], "builtin-head");
+  EXPECT_TRUE(j["daemon"].contains("characterSource"));
+  EXPECT_THROW(DaemonProcess bad({"--avatar", "/nonexistent/head.glb"}), std::runtime_error);
+}
