@@ -69,7 +69,8 @@ TEST(GridParse, DefaultsOfAMinimalGrid) {
 TEST(GridParse, EveryExampleParses) {
   // Item counts as docs/STIMULI.md states them.
   const std::map<std::string, std::size_t> counts = {
-      {"figure6.json", 4}, {"paper_set.json", 348}, {"tiny.json", 2}, {"video.json", 16}};
+      {"figure6.json", 4}, {"paper_set.json", 348}, {"tiny.json", 2}, {"video.json", 16},
+      {"facs-validation.json", 137}};
   std::size_t seen = 0;
   for (const auto& e : fs::directory_iterator(kExamples)) {
     if (e.path().extension() != ".json") continue;
