@@ -136,6 +136,18 @@ void BM_LoadIctWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadIctWarm)->Iterations(5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The compact ICT-FaceKit head that ships in data/assets: a quantised glTF, read without a cache.
+void BM_LoadCompactHead(benchmark::State& state) {
+  const auto file = bundled_assets_dir() / kIctCompactAsset;
+  for (auto _ : state) {
+    std::string error;
+    auto c = load_gltf(file, &error);
+    if (!c) state.SkipWithError(error.c_str());
+    benchmark::DoNotOptimize(c);
+  }
+}
+BENCHMARK(BM_LoadCompactHead)->Iterations(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_BuiltinHead(benchmark::State& state) {
   for (auto _ : state) {
     Character c = make_builtin_head();

@@ -4,6 +4,7 @@
 // Tiles keep their size (they must share it); each gets its label in a strip above it, in a
 // built-in 5x7 pixel font (A-Z, 0-9 and a few signs; other characters print as a space).
 import { readFileSync, writeFileSync } from 'node:fs';
+import { fileURLToPath } from 'node:url';
 
 import { PNG } from 'pngjs';
 
@@ -73,7 +74,7 @@ export function montage(out, columns, tiles) {
   writeFileSync(out, PNG.sync.write(sheet));
 }
 
-if (process.argv[1] && import.meta.url.endsWith(process.argv[1].split('/').pop())) {
+if (process.argv[1] === fileURLToPath(import.meta.url)) {
   const [out, columns, ...rest] = process.argv.slice(2);
   if (!out || !(Number(columns) > 0) || rest.length === 0) {
     console.error('usage: node montage.mjs OUT.png COLUMNS TILE.png=LABEL ...');
