@@ -74,11 +74,9 @@ std::string label(const vagus::Renderer& r) {
          (r.info().deferredSkin ? "deferred" : "forward") + " skin";
 }
 
-void BM_Frame(benchmark::State& state) {
-  vagus::RendererDesc desc;
-  desc.width = static_cast<int>(state.range(0));
-  desc.height = static_cast<int>(state.range(1));
-  desc.skinShading = skin_shading(state, 2);
+// Times draw() of the busy state (every effect on, the pose changing each frame).
+void time_frames(benchmark::State& state, const vagus::RendererDesc& desc,
+                 const std::string& labelSuffix = {}) {
   auto made = vagus::create_renderer(desc, character());
   if (!made.renderer) {
     state.SkipWithError(made.error.c_str());
@@ -95,7 +93,15 @@ void BM_Frame(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
-  state.SetLabel(label(*made.renderer));
+  state.SetLabel(label(*made.renderer) + labelSuffix);
+}
+
+void BM_Frame(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  desc.skinShading = skin_shading(state, 2);
+  time_frames(state, desc);
 }
 BENCHMARK(BM_Frame)
     ->Args({640, 480, 0})
@@ -109,6 +115,28 @@ BENCHMARK(BM_Frame)
     ->MinTime(2.0);
 
 // The same at 1280x720 single-sampled with FXAA (vagus-render's stills), for comparison.
+// The hair's cost: arg 2 the HairStyle (0 none, 1 short), arg 3 its shells (0: the default),
+// against the bald head in the same run.
+void BM_FrameHair(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  desc.hair.style = static_cast<vagus::HairStyle>(state.range(2));
+  desc.hair.shells = static_cast<int>(state.range(3));
+  time_frames(state, desc, std::string(", hair ") + vagus::hair_style_name(desc.hair.style));
+}
+BENCHMARK(BM_FrameHair)
+    ->Args({640, 480, 0, 0})
+    ->Args({640, 480, 1, 8})
+    ->Args({640, 480, 1, 0})
+    ->Args({1280, 720, 0, 0})
+    ->Args({1280, 720, 1, 0})
+    ->Args({1920, 1080, 0, 0})
+    ->Args({1920, 1080, 1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
 void BM_FrameFxaa(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = 1280;

@@ -14,10 +14,10 @@ else()
   message(WARNING "glslangValidator not found: shader lint tests are not defined")
 endif()
 
-# face.frag is compiled in four variants (renderer/src/gl/face_pass.cpp) and the deferred skin
-# (renderer/src/gl/deferred_skin.cpp); lint each.
+# face.frag is compiled in four variants (renderer/src/gl/face_pass.cpp), the hair
+# (hair_pass.cpp) and the deferred skin (renderer/src/gl/deferred_skin.cpp); lint each.
 if(GLSLANG_VALIDATOR)
-  foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_DEFERRED)
+  foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_HAIR VAGUS_DEFERRED)
     add_test(NAME shader_lint.face.frag.${define}
              COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
                      -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${define}

@@ -14,11 +14,13 @@
 // GGX specular; pores, wrinkles (TensionMap compression), sweat and tears perturb the normal
 // by surface gradients (Mikkelsen 2010), so no tangents are needed.
 
-#if !defined(VAGUS_SKIN) && !defined(VAGUS_EYE) && !defined(VAGUS_MOUTH) && !defined(VAGUS_DEBUG)
+#if !defined(VAGUS_SKIN) && !defined(VAGUS_EYE) && !defined(VAGUS_MOUTH) && \
+    !defined(VAGUS_DEBUG) && !defined(VAGUS_HAIR)
 #define VAGUS_SKIN
 #define VAGUS_EYE
 #define VAGUS_MOUTH
 #define VAGUS_DEBUG
+#define VAGUS_HAIR
 #endif
 
 #if defined(VAGUS_DEFERRED)
@@ -51,6 +53,23 @@ in VertexData {
   float lip;
   vec4 shadowPos;
 } vIn;
+#endif
+
+#if defined(VAGUS_HAIR)
+// The hair's shells (hair.vert, HairPass).
+in HairData {
+  vec3 combRest;
+  float coverage;
+  float height;
+  float len;
+  vec3 diffuse;   // the lights and the sky on a unit albedo
+  vec3 specular;  // the highlights
+} hIn;
+uniform vec3 uHairColour;  // linear
+uniform float uHairCell;   // metres between strands in the rest pose
+uniform float uHairLean;   // distance along the scalp per unit of height
+uniform sampler3D uStrandField;   // make_strand_field, texture unit 4
+uniform float uStrandFieldCells;  // lattice cells per tile of it
 #endif
 
 // MaterialKind (vagus/character.h), in order.
@@ -367,6 +386,31 @@ vec3 material_id_colour(int m) {
   return ids[clamp(m, 0, 10)];
 }
 
+#if defined(VAGUS_HAIR)
+// Short hair: the strand that reaches this layer, or discard. The roots sit in a tileable
+// lattice of the rest pose (hair_maps.h, make_strand_field: one fetch gives the nearest
+// root's distance and its random numbers). A layer at height h shows the strands rooted
+// h * lean * length up the comb, which slants them down it. The light comes per vertex
+// (hair.vert): the strands' own colour and the layer's depth are what vary per pixel.
+vec4 hair_shade() {
+  float h = hIn.height;
+  vec3 q = (vIn.rest - hIn.combRest * (uHairLean * h * hIn.len)) / uHairCell;
+  vec4 root = texture(uStrandField, q / uStrandFieldCells);
+  float dist = root.r;                              // cells (kStrandFieldRange = 1)
+  vec3 rnd = root.gba;
+  float grows = step(rnd.y, hIn.coverage * 1.15);  // the hairline thins out
+  float t = h / (0.55 + 0.45 * rnd.x);              // each strand its own length
+  float radius = 0.45 * sqrt(max(1.0 - t, 0.0));   // tapering to the tip
+  if (h > 0.0 && (grows == 0.0 || dist > radius)) discard;
+  vec3 albedo = uHairColour * (h > 0.0 ? 0.7 + 0.6 * rnd.z : 0.8);
+  // Deeper layers see less of the lights and the sky: the strands above shade them.
+  float occlusion = mix(0.30, 1.0, h);
+  vec3 radiance = (albedo * hIn.diffuse + hIn.specular) * occlusion * uExposure;
+  float alpha = h > 0.0 ? 1.0 : clamp(hIn.coverage * 1.2, 0.0, 1.0);
+  return vec4(encode_srgb(aces(radiance)) * alpha, alpha);
+}
+#endif
+
 void main() {
 #if defined(VAGUS_DEFERRED)
   {
@@ -389,6 +433,10 @@ void main() {
 #else
   vec3 n = normalize(vIn.normal);
   if (!gl_FrontFacing) n = -n;
+#endif
+#if defined(VAGUS_HAIR)
+  fragColour = hair_shade();
+  return;
 #endif
 #if defined(VAGUS_DEBUG)
   if (uDebugView == 1) {

@@ -93,6 +93,7 @@ void RenderSink::render_main() {
   desc.backend = options_.window ? Backend::Window : Backend::Offscreen;
   desc.width = options_.width;
   desc.height = options_.height;
+  parse_hair_style(options_.hair, desc.hair.style);
   desc.windowTitle = "Vagus - " + (character_ ? character_->name : std::string("no character"));
   CreateResult made;
   if (character_) {
@@ -355,6 +356,9 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
                                : "vagusd --still-on-exit at t=" + std::to_string(still.time);
     info.camera = renderer.camera();
     info.view = kCameraViewNames[0];
+    HairDesc hair;
+    parse_hair_style(options_.hair, hair.style);
+    info.hair = hair;
     error = output_->write_file(sidecar_path(still.asked),
                                 sidecar_text(make_sidecar(still.state, info)))
                 .message();

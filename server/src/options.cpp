@@ -134,6 +134,9 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
       ->check(cli::finite_range(0.0, kMaxRenderFps))->group(rendering)->type_name("FPS");
   a.add_flag("--window", r.window, "draw into a GLFW window instead of offscreen")
       ->group(rendering);
+  a.add_option("--hair", r.hair, "scalp hair: short | none (the bald head)")
+      ->check(CLI::IsMember({"none", "short"}))->group(rendering)->type_name("STYLE")
+      ->default_str(r.hair);
   a.add_option("--output-dir", r.outputDir, "where relative still, record and clip paths go")
       ->check(cli::kNonEmpty)->group(rendering)->type_name("DIR");
   a.add_option("--still-on-exit", r.stillOnExit,

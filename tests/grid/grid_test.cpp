@@ -165,6 +165,34 @@ TEST(GridIds, UniqueReadableAndStable) {
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NE(a[i].id, bigger[i].id);
 }
 
+TEST(GridExpand, HairIsAnAxisWithItsOwnIdsAndManifestColumn) {
+  const Grid g = parse_ok(header(R"("emotions": ["fear"], "hair": ["short", "none"], "seed": [1, 2])"));
+  ASSERT_EQ(g.hair, (std::vector<HairStyle>{HairStyle::Short, HairStyle::None}));
+  const auto items = expand(g);
+  ASSERT_EQ(items.size(), 4u);
+  // Crossed before the seed (which varies fastest).
+  EXPECT_EQ(items[0].hair, HairStyle::Short);
+  EXPECT_EQ(items[1].hair, HairStyle::Short);
+  EXPECT_EQ(items[2].hair, HairStyle::None);
+  // The default keeps the slug short; the bald head says so, and the hash differs.
+  EXPECT_EQ(items[0].id.rfind("fear_100_consistent_mean_front_l100_s1_", 0), 0u) << items[0].id;
+  EXPECT_EQ(items[2].id.rfind("fear_100_consistent_mean_front_l100_hair-none_s1_", 0), 0u) << items[2].id;
+  EXPECT_NE(item_parameters(g, items[0]), item_parameters(g, items[2]));
+  const auto& columns = manifest_columns();
+  const auto col = std::find(columns.begin(), columns.end(), "hair") - columns.begin();
+  ASSERT_LT(static_cast<std::size_t>(col), columns.size());
+  EXPECT_EQ(manifest_row(g, items.size(), items[0], {})[static_cast<std::size_t>(col)], "short");
+  EXPECT_EQ(manifest_row(g, items.size(), items[2], {})[static_cast<std::size_t>(col)], "none");
+  // Without the axis, every item has the default's short hair.
+  for (const auto& it : expand(parse_ok(header(R"("emotions": ["fear"])"))))
+    EXPECT_EQ(it.hair, HairStyle::Short);
+  EXPECT_NE(parse_errors(header(R"("hair": ["long"])")).find("/hair/0: 'long' is not short or none"),
+            std::string::npos);
+  EXPECT_NE(parse_errors(header(R"("hair": ["none", "none"])")).find("given twice"), std::string::npos);
+  EXPECT_NE(parse_errors(header(R"("hair": [])")).find("/hair: an axis needs at least one value"),
+            std::string::npos);
+}
+
 TEST(GridIds, HashesAreTheStandardOnes) {
   // FNV-1a 64 and SHA-256 test vectors: ids and checksums mean the same on every platform.
   EXPECT_EQ(fnv1a64(""), 0xcbf29ce484222325ull);

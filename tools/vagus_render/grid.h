@@ -1,5 +1,5 @@
 // Stimulus sets ("grids"): a JSON or YAML file crossing emotions, intensities, autonomic conditions,
-// identities, camera views, lights and seeds; every combination is one item with a stable id
+// identities, camera views, lights, hair and seeds; every combination is one item with a stable id
 // and a generated BML document, rendered with one reused renderer into stills and/or videos,
 // sidecars and a manifest (docs/STIMULI.md).
 //
@@ -102,6 +102,7 @@ struct Grid {
   std::vector<Identity> identities;              // default: mean
   std::vector<View> views;                       // default: front
   std::vector<Light> lights;                     // default: 100 cd/m2
+  std::vector<HairStyle> hair{HairStyle::Short};  // scalp hair: short, none
   std::vector<std::uint64_t> seeds{1};
 
   // What each item becomes.
@@ -164,6 +165,7 @@ struct Item {
   Identity identity;
   View view;
   Light light;
+  HairStyle hair = HairStyle::Short;
   std::uint64_t seed = 1;
 };
 

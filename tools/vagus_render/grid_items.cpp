@@ -70,6 +70,7 @@ std::string item_parameters(const Grid& g, const Item& item) {
                 {"exposure", num(item.light.exposure)},
                 {"keyIntensity", num(item.light.keyIntensity)},
                 {"sceneExposure", item.light.sceneExposure}};
+  j["hair"] = hair_style_name(item.hair);
   for (const auto& b : g.userBundles) {
     if (b.name != item.emotion) continue;
     // What the bundle is, not only its name: an edited bundle gives new ids.
@@ -96,9 +97,10 @@ std::string item_parameters(const Grid& g, const Item& item) {
 }
 
 std::uint64_t item_count(const Grid& g) {
-  // In doubles, which cannot overflow for 7 axes of at most 2^64 values each.
+  // In doubles, which cannot overflow for 8 axes of at most 2^64 values each.
   const double rest = static_cast<double>(g.identities.size()) * static_cast<double>(g.views.size()) *
-                      static_cast<double>(g.lights.size()) * static_cast<double>(g.seeds.size());
+                      static_cast<double>(g.lights.size()) * static_cast<double>(g.hair.size()) *
+                      static_cast<double>(g.seeds.size());
   const auto explicitTones = static_cast<double>(std::count_if(
       g.autonomic.begin(), g.autonomic.end(), [](const Autonomic& a) { return !a.mode; }));
   double n = 0.0;
@@ -127,6 +129,7 @@ std::vector<Item> expand(const Grid& g) {
         for (const auto& identity : g.identities)
           for (const auto& view : g.views)
             for (const auto& light : g.lights)
+              for (HairStyle hair : g.hair)
               for (std::uint64_t seed : g.seeds) {
                 Item it;
                 it.emotion = emotion;
@@ -135,13 +138,16 @@ std::vector<Item> expand(const Grid& g) {
                 it.identity = identity;
                 it.view = view;
                 it.light = light;
+                it.hair = hair;
                 it.seed = seed;
                 const std::string params = item_parameters(g, it);
                 if (neutral && !seen.insert(params).second) continue;
                 it.index = items.size();
                 it.id = slug(emotion) + "_" + slug(num(std::round(intensity * 1000.0f) / 10.0f)) + "_" +
                         slug(a.name) + "_" + slug(identity.name) + "_" + slug(view.name) + "_" +
-                        slug(light.name) + "_s" + std::to_string(seed) + "_" +
+                        slug(light.name) +
+                        (hair == HairStyle::Short ? "" : std::string("_hair-") + hair_style_name(hair)) +
+                        "_s" + std::to_string(seed) + "_" +
                         hex64(fnv1a64(params), 12);
                 items.push_back(std::move(it));
               }

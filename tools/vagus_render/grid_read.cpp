@@ -186,7 +186,7 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     return result;
   }
   r.only(root, "", {"format", "version", "name", "description", "expressions", "emotions",
-                    "intensities", "autonomic", "identities", "views", "lights", "seed", "output",
+                    "intensities", "autonomic", "identities", "views", "lights", "hair", "seed", "output",
                     "performance"});
   if (!root.contains("format") || root["format"] != kGridFormat)
     r.error("/format", std::string("must be \"") + kGridFormat + "\"");
@@ -438,6 +438,23 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     unique_names(r, g.lights, "/lights");
   }
   if (g.lights.empty()) g.lights.push_back({"L100", kDefaultLuminance, 0.0f, 0.0f, false});
+
+  if (root.contains("hair")) {
+    g.hair.clear();
+    r.axis(root["hair"], "/hair", [&](const json& v, const std::string& p) {
+      const auto name = r.string(v, p);
+      if (!name) return;
+      HairStyle style;
+      if (!parse_hair_style(*name, style)) {
+        r.error(p, "'" + *name + "' is not short or none");
+        return;
+      }
+      if (std::find(g.hair.begin(), g.hair.end(), style) != g.hair.end())
+        r.error(p, "hair '" + *name + "' given twice");
+      else
+        g.hair.push_back(style);
+    });
+  }
 
   if (root.contains("seed")) {
     g.seeds.clear();

@@ -110,6 +110,9 @@ struct StimulusRenderer::Impl {
                        ? static_cast<std::uint32_t>(item.identity.seed % 0xffffffffu) + 1u
                        : 0u;
     renderer->set_skin(skin);
+    HairDesc hair = desc.hair;
+    hair.style = item.hair;
+    renderer->set_hair(hair);
   }
 
   SidecarInfo sidecar_info(const Item& item, const ItemFiles& files) const {
@@ -128,6 +131,8 @@ struct StimulusRenderer::Impl {
     si.light = light;
     si.skin = desc.skin;
     if (item.identity.melanin >= 0) si.skin.melanin = item.identity.melanin;
+    si.hair = desc.hair;
+    si.hair.style = item.hair;
     return si;
   }
 

@@ -30,7 +30,7 @@ CLI::Validator reads_as(Ok ok, std::string want) {
 static int render_main(int argc, char** argv) {
   using namespace vagus::render_tool;
   Job job;
-  std::string gridFile, mergeDir, shardText, size, view, debugView, target;
+  std::string gridFile, mergeDir, shardText, size, view, debugView, target, hair = "short";
   std::vector<std::string> aus, effectors;
   bool dryRun = false, noFxaa = false, software = false, noSidecar = false;
   float melanin = job.renderer.skin.melanin;
@@ -134,6 +134,8 @@ static int render_main(int argc, char** argv) {
           "x,y,z in metres"))
       ->type_name("X,Y,Z");
   jobOption(app.add_flag("--no-fxaa", noFxaa, "leave out the FXAA pass (on by default here)"));
+  jobOption(app.add_option("--hair", hair, "scalp hair: short | none (the bald head)"))
+      ->check(CLI::IsMember({"none", "short"}))->type_name("STYLE")->default_str(hair);
   jobOption(app.add_option("--debug-view", debugView, "shaded | material-id | normals"))
       ->check(CLI::IsMember({"shaded", "material-id", "normals"}))->type_name("V")
       ->default_str("shaded");
@@ -183,6 +185,7 @@ static int render_main(int argc, char** argv) {
   if (debugView == "material-id") job.renderer.debugView = vagus::DebugView::MaterialId;
   else if (debugView == "normals") job.renderer.debugView = vagus::DebugView::Normals;
   job.renderer.skin.melanin = melanin;
+  vagus::parse_hair_style(hair, job.renderer.hair.style);
   if (samples > 0) job.renderer.samples = samples;
   if (noFxaa) job.renderer.fxaa = false;
   if (noSidecar) job.sidecar = false;

@@ -237,6 +237,7 @@ int run(const Job& job) {
                   : std::string(kCameraViewNames[static_cast<std::size_t>(desc.view)]);
   info.light = desc.light;
   info.skin = desc.skin;
+  info.hair = desc.hair;
   const double dt = 1.0 / job.frameRate;
 
   auto state_at = [&](double t) {

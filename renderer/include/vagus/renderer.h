@@ -106,6 +106,24 @@ struct SkinDesc {
   std::uint32_t mapSeed = 0;    // seed of the generated skin maps (albedo, pores); 0: 1
 };
 
+// Scalp hair, grown over the skin as shells (HairPass): the heads carry none. Where it grows
+// and which way it lies come from the rest mesh (a fitted skull and a hairline).
+enum class HairStyle : std::uint8_t {
+  None,   // the bald head (stimulus sets that want no hair)
+  Short,  // a short crop, about a centimetre
+};
+inline constexpr int kDefaultHairShells = 16;
+inline constexpr int kMaxHairShells = 64;
+struct HairDesc {
+  HairStyle style = HairStyle::Short;
+  glm::vec3 colour{0.0f};   // linear; 0: dark brown (0.030, 0.019, 0.012)
+  float length = 0.0f;      // metres; 0: 0.011
+  int shells = 0;           // layers, 2..kMaxHairShells; 0: kDefaultHairShells
+};
+// "none", "short"; parse_hair_style is false for anything else.
+const char* hair_style_name(HairStyle style);
+bool parse_hair_style(const std::string& name, HairStyle& style);
+
 // What draw() shows. MaterialId paints each MaterialKind in one flat colour (material_id_colour)
 // without lighting or blending, so tests can count pixels of a part (iris, sclera, skin).
 enum class DebugView : std::uint8_t { Shaded, MaterialId, Normals };
@@ -143,6 +161,7 @@ struct RendererDesc {
   CameraView view = CameraView::Front;
   LightRig light;
   SkinDesc skin;
+  HairDesc hair;
   std::string shaderDir;        // empty: $VAGUS_SHADER_DIR, then the build's shaders/
   bool warmUp = true;           // one hidden draw of every pipeline at create (llvmpipe JIT)
   DebugView debugView = DebugView::Shaded;
@@ -192,6 +211,7 @@ class Renderer {
   virtual Camera camera() const = 0;
   virtual void set_light(const LightRig& light) = 0;
   virtual void set_skin(const SkinDesc& skin) = 0;
+  virtual void set_hair(const HairDesc& hair) = 0;
   virtual void set_debug_view(DebugView view) = 0;
 
   virtual RendererInfo info() const = 0;

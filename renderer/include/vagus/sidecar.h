@@ -39,6 +39,7 @@ struct SidecarInfo {
   std::string view;           // camera preset name, or "custom"
   LightRig light;             // as given (zeros mean the documented defaults)
   SkinDesc skin;
+  HairDesc hair;
 };
 
 // Action Units: every AU whose left or right intensity is non-zero, "both" when the sides

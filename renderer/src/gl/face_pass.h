@@ -67,6 +67,8 @@ class FacePass {
   // parts (MouthOcclusion::begin); the run ends its conditional rendering.
   void draw_parts(const std::vector<Part>& parts, bool transparent, bool skipSkin, bool idView,
                   CullState& cull, const std::function<void()>& beginMouth);
+  // Another pass used its own program: the next draw binds one of these again.
+  void forget_program() { current_ = nullptr; }
 
  private:
   // The program variants (see face.frag): skin, eyes, mouth and generic, debug views.

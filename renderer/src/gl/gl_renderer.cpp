@@ -4,9 +4,9 @@
 // key light's variance moments, blurred, mipmapped) -> FacePass into a multisampled
 // framebuffer (single-sampled: DeferredSkin first, the skin into the G-buffer and shaded by
 // one full-screen pass; opaque parts front to back, the mouth interior behind
-// MouthOcclusion's query, then the premultiplied-alpha parts) -> FxaaPass (resolve, optional
-// FXAA) -> glReadPixels (and a blit to the window). GlRenderer owns the passes and sequences
-// them. The projection is flipped vertically so the framebuffer's first row is the image's
+// MouthOcclusion's query, HairPass's shells, then the premultiplied-alpha parts) -> FxaaPass
+// (resolve, optional FXAA) -> glReadPixels (and a blit to the window). GlRenderer owns the
+// passes and sequences them. The projection is flipped vertically so the framebuffer's first row is the image's
 // top row: no CPU row flip.
 #include <algorithm>
 #include <chrono>
@@ -22,6 +22,7 @@
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
+#include "gl/hair_pass.h"
 #include "gl/mesh_upload.h"
 #include "gl/mouth_occlusion.h"
 #include "gl/null_renderer.h"
@@ -128,6 +129,7 @@ class GlRenderer final : public Renderer {
       textures_.upload_detail(desc_.skin.mapSeed);
     }
   }
+  void set_hair(const HairDesc& hair) override { desc_.hair = hair; }
   void set_debug_view(DebugView view) override { desc_.debugView = view; }
   RendererInfo info() const override { return info_; }
   const Character& character() const override { return *character_; }
@@ -186,6 +188,7 @@ class GlRenderer final : public Renderer {
   ShadowPass shadow_;
   DeferredSkin deferredSkin_;
   FacePass face_;
+  HairPass hair_;
   MouthOcclusion mouth_;
   FxaaPass fxaa_;
   CullState cull_;
@@ -238,8 +241,8 @@ bool GlRenderer::init(std::string& error) {
   }
 
   const auto dir = shader_dir(desc_.shaderDir);
-  if (!face_.load(dir, error) || !deferredSkin_.load(dir, error) || !shadow_.load(dir, error) ||
-      !fxaa_.load(dir, error))
+  if (!face_.load(dir, error) || !hair_.load(dir, error) || !deferredSkin_.load(dir, error) ||
+      !shadow_.load(dir, error) || !fxaa_.load(dir, error))
     return false;
 
   samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
@@ -287,6 +290,7 @@ void GlRenderer::upload_static() {
   const Character& c = *character_;
   mesh_.upload_static(c);
   mouth_.create(c);
+  hair_.create(c, mesh_);
   emptyVao_ = GlVertexArray::create();
   textures_.create(desc_.skin.mapSeed);
   shadow_.create(desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
@@ -372,6 +376,11 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     };
   const bool idView = !shaded;
   face_.draw_parts(mesh_.parts(), false, deferred, idView, cull_, beginMouth);
+  if (shaded && hair_.active(desc_.hair)) {
+    hair_.draw(uniforms, desc_.hair, cull_);
+    face_.forget_program();
+    mesh_.bind();
+  }
   {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);

@@ -244,6 +244,7 @@ void MeshUpload::upload_dynamic(const DeformedMesh& mesh, bool poseChanged) {
   }
   eyeWorldLeft_ = mesh.leftEyeCentre;
   eyeWorldRight_ = mesh.rightEyeCentre;
+  headRotation_ = glm::mat3(mesh.head);
 }
 
 }  // namespace vagus::gl

@@ -84,6 +84,11 @@ class MeshUpload {
   glm::vec2 mouth_depth() const { return mouthDepth_; }
   glm::vec3 eye_centre_left() const { return eyeWorldLeft_; }
   glm::vec3 eye_centre_right() const { return eyeWorldRight_; }
+  // The head's rotation in the last upload (DeformedMesh::head).
+  const glm::mat3& head_rotation() const { return headRotation_; }
+  // The deformed positions and normals (vec3 each), for passes with their own vertex arrays.
+  GLuint position_buffer() const { return positionVbo_.id(); }
+  GLuint normal_buffer() const { return normalVbo_.id(); }
 
  private:
   void measure_eyes_and_mouth(const Character& c);
@@ -106,6 +111,7 @@ class MeshUpload {
   bool eyeCoat_ = false;
   glm::vec2 mouthDepth_{0.0f, 0.01f};
   glm::vec3 eyeWorldLeft_{0.0f}, eyeWorldRight_{0.0f};
+  glm::mat3 headRotation_{1.0f};
 };
 
 }  // namespace vagus::gl

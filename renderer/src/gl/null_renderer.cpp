@@ -40,6 +40,7 @@ class NullRenderer final : public Renderer {
   Camera camera() const override { return camera_; }
   void set_light(const LightRig& light) override { light_ = light; }
   void set_skin(const SkinDesc& skin) override { skin_ = skin; }
+  void set_hair(const HairDesc&) override {}
   void set_debug_view(DebugView) override {}
   RendererInfo info() const override {
     RendererInfo info;

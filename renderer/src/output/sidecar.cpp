@@ -89,6 +89,11 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                {"poreStrength", num(info.skin.poreStrength)},
                {"wrinkleStrength", num(info.skin.wrinkleStrength)},
                {"mapSeed", info.skin.mapSeed}};
+  j["hair"] = {{"style", hair_style_name(info.hair.style)},
+               {"colour", vec(info.hair.colour)},
+               {"length", num(info.hair.length)},
+               {"shells", info.hair.shells},
+               {"note", "zero values mean the defaults documented in renderer.h"}};
   return j;
 }
 

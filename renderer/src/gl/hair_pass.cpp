@@ -1,0 +1,148 @@
+#include "gl/hair_pass.h"
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "gl/hair_maps.h"
+
+namespace vagus {
+
+namespace {
+constexpr std::array<const char*, 2> kHairStyleNames{"none", "short"};
+}  // namespace
+
+const char* hair_style_name(HairStyle style) {
+  const auto i = static_cast<std::size_t>(style);
+  return i < kHairStyleNames.size() ? kHairStyleNames[i] : "none";
+}
+
+bool parse_hair_style(const std::string& name, HairStyle& style) {
+  for (std::size_t i = 0; i < kHairStyleNames.size(); ++i)
+    if (name == kHairStyleNames[i]) {
+      style = static_cast<HairStyle>(i);
+      return true;
+    }
+  return false;
+}
+
+namespace gl {
+namespace {
+
+constexpr glm::vec3 kDefaultHairColour{0.030f, 0.019f, 0.012f};  // dark brown, linear
+constexpr float kDefaultHairLength = 0.011f;                      // metres
+// Strand spacing in the rest pose: scalp hair grows at about 200 per cm^2 (0.7 mm apart);
+// a strand here stands for a small tuft.
+constexpr float kHairCell = 0.0009f;
+// How far a strand travels along the scalp per unit of height: short hair lies at about 30
+// degrees to the skin.
+constexpr float kHairLean = 1.8f;
+// Layer 0 floats this far above the skin, clear of its depth.
+constexpr float kRootLift = 0.0003f;
+
+// The strand lattice's tile: 16 cells (14 mm) a side, 4 texels per cell, 1 MiB.
+constexpr int kStrandFieldCells = 16;
+constexpr int kStrandFieldTexelsPerCell = 4;
+constexpr GLenum kStrandFieldUnit = GL_TEXTURE4;
+
+constexpr std::size_t kStrandFloats = 7;  // rest position, comb direction, coverage
+
+}  // namespace
+
+bool HairPass::load(const std::filesystem::path& dir, std::string& error) {
+  return program_.load(dir, "hair.vert", "face.frag", error, "#define VAGUS_HAIR 1\n");
+}
+
+void HairPass::create(const Character& c, const MeshUpload& mesh) {
+  const HairLayout layout = compute_hair_layout(c);
+  count_ = static_cast<GLsizei>(layout.indices.size());
+  if (count_ == 0) return;
+  std::vector<float> data(c.positions.size() * kStrandFloats);
+  for (std::size_t i = 0; i < c.positions.size(); ++i) {
+    float* d = data.data() + i * kStrandFloats;
+    const glm::vec4& s = layout.strands[i];
+    d[0] = c.positions[i].x;
+    d[1] = c.positions[i].y;
+    d[2] = c.positions[i].z;
+    d[3] = s.x;
+    d[4] = s.y;
+    d[5] = s.z;
+    d[6] = s.w;
+  }
+  vao_ = GlVertexArray::create();
+  glBindVertexArray(vao_.id());
+  glBindBuffer(GL_ARRAY_BUFFER, mesh.position_buffer());
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  glBindBuffer(GL_ARRAY_BUFFER, mesh.normal_buffer());
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  strandVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, strandVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
+               data.data(), GL_STATIC_DRAW);
+  constexpr GLsizei kStride = kStrandFloats * sizeof(float);
+  glEnableVertexAttribArray(3);
+  glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, kStride, nullptr);
+  glEnableVertexAttribArray(7);
+  glVertexAttribPointer(7, 4, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(3 * sizeof(float)));
+  glBindVertexArray(0);
+
+  const std::vector<std::uint8_t> field =
+      make_strand_field(kStrandFieldCells, kStrandFieldTexelsPerCell, 1u);
+  const int size = kStrandFieldCells * kStrandFieldTexelsPerCell;
+  strandField_ = GlTexture::create();
+  glActiveTexture(kStrandFieldUnit);
+  glBindTexture(GL_TEXTURE_3D, strandField_.id());
+  glTexImage3D(GL_TEXTURE_3D, 0, GL_RGBA8, size, size, size, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+               field.data());
+  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTexParameteri(GL_TEXTURE_3D, wrap, GL_REPEAT);
+  glActiveTexture(GL_TEXTURE0);
+
+  glBindVertexArray(vao_.id());
+  ibo_ = GlBuffer::create();
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+               static_cast<GLsizeiptr>(layout.indices.size() * sizeof(std::uint32_t)),
+               layout.indices.data(), GL_STATIC_DRAW);
+  glBindVertexArray(0);
+}
+
+void HairPass::draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull) {
+  if (!active(hair)) return;
+  const int shells = hair.shells > 0 ? std::clamp(hair.shells, 2, kMaxHairShells)
+                                     : kDefaultHairShells;
+  glUseProgram(program_.id());
+  set_face_uniforms(program_, u);
+  const glm::vec3 colour = glm::length(hair.colour) > 0.0f ? hair.colour : kDefaultHairColour;
+  glUniform3fv(program_.uniform("uHairColour"), 1, glm::value_ptr(glm::max(colour, 0.0f)));
+  glUniform1f(program_.uniform("uHairLength"),
+              hair.length > 0.0f ? std::min(hair.length, 0.1f) : kDefaultHairLength);
+  glUniform1f(program_.uniform("uHairCell"), kHairCell);
+  glUniform1f(program_.uniform("uHairLean"), kHairLean);
+  glUniform1f(program_.uniform("uRootLift"), kRootLift);
+  glUniform1i(program_.uniform("uShellCount"), shells);
+  glUniform1i(program_.uniform("uStrandField"), 4);
+  glUniform1f(program_.uniform("uStrandFieldCells"), static_cast<float>(kStrandFieldCells));
+  glActiveTexture(kStrandFieldUnit);
+  glBindTexture(GL_TEXTURE_3D, strandField_.id());
+  glActiveTexture(GL_TEXTURE0);
+  glUniformMatrix3fv(program_.uniform("uHeadRotation"), 1, GL_FALSE,
+                     glm::value_ptr(u.mesh.head_rotation()));
+  cull.set(true);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glBindVertexArray(vao_.id());
+  glDrawElementsInstanced(GL_TRIANGLES, count_, GL_UNSIGNED_INT, nullptr, shells);
+  glBindVertexArray(0);
+  glDisable(GL_BLEND);
+}
+
+}  // namespace gl
+}  // namespace vagus
