@@ -15,6 +15,7 @@ PACKAGES=(
   libxml2-utils
   xvfb xauth chromium
   libespeak-ng-dev espeak-ng-data
+  liblo-dev liblo-tools
   python3 curl ccache
   clang-14 libclang-rt-14-dev
 )

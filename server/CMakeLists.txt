@@ -16,8 +16,17 @@ vagus_target_defaults(vagus_server)
 # vagus_http: the HTTP side (frames, MJPEG, status, POST /bml, WebSocket); docs/HTTP.md.
 add_subdirectory(http)
 
+# vagus_outputs: the face channels to other engines' faces (LiveLink Face over UDP, the VMC
+# protocol over OSC) on a worker thread of their own; docs/OUTPUTS.md. The sockets live here,
+# so the realizer and the renderer stay free of them.
+vagus_glob_sources(OUTPUTS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/outputs/src)
+add_library(vagus_outputs STATIC ${OUTPUTS_SOURCES})
+target_include_directories(vagus_outputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/outputs/include)
+target_link_libraries(vagus_outputs PUBLIC vagus_server vagus_renderer PRIVATE PkgConfig::LIBLO)
+vagus_target_defaults(vagus_outputs)
+
 add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-target_link_libraries(vagusd PRIVATE vagus_server vagus_http nlohmann_json::nlohmann_json)
+target_link_libraries(vagusd PRIVATE vagus_server vagus_http vagus_outputs nlohmann_json::nlohmann_json)
 # The control panel is served from the source tree unless --web-root or VAGUS_WEB_ROOT says
 # otherwise (there is no install layout yet).
 target_compile_definitions(vagusd PRIVATE

@@ -15,6 +15,9 @@
 #include "vagus/character_io.h"
 #include "vagus/http/http_server.h"
 #include "vagus/http/live_frame.h"
+#include "vagus/outputs/face_output_sink.h"
+#include "vagus/outputs/livelink.h"
+#include "vagus/outputs/vmc.h"
 #include "vagus/server/daemon.h"
 #include "vagus/server/options.h"
 #include "vagus/server/audio_out_sink.h"
@@ -36,6 +39,65 @@ std::string web_root(const vagus::server::HttpCommandLine& http) {
   if (!http.webRoot.empty()) return http.webRoot;
   if (const char* env = std::getenv("VAGUS_WEB_ROOT"); env && *env) return env;
   return VAGUS_DEFAULT_WEB_ROOT;
+}
+
+// The face outputs the command line names (docs/OUTPUTS.md): "" with `sink` set (or left
+// empty when none is asked for), or why one cannot start.
+std::string make_face_outputs(const vagus::server::CommandLine& cl,
+                              std::shared_ptr<vagus::outputs::FaceOutputSink>& sink) {
+  namespace vo = vagus::outputs;
+  const vagus::server::FaceOutputCommandLine& fo = cl.faceOutputs;
+  std::vector<std::unique_ptr<vo::FaceOutput>> outs;
+  std::string error;
+  try {
+    if (!fo.livelink.empty()) {
+      auto to = vo::parse_host_port(fo.livelink, vo::kDefaultLiveLinkPort, &error);
+      if (!to) return "--livelink " + error;
+      // The frame times count frames at the rate the packets come.
+      const double tick = cl.daemon.tickRate;
+      const double rate = fo.livelinkFps > 0 ? fo.livelinkFps
+                          : tick > 0         ? tick
+                                             : vagus::server::kDefaultTickRate;
+      const std::string subject =
+          fo.livelinkSubject.empty() ? cl.daemon.realizer.characterId : fo.livelinkSubject;
+      outs.push_back(
+          std::make_unique<vo::LiveLinkOutput>(*to, rate, fo.livelinkFps, subject, "vagusd"));
+    }
+    if (!fo.vmc.empty()) {
+      auto to = vo::parse_host_port(fo.vmc, vo::kDefaultVmcPort, &error);
+      if (!to) return "--vmc " + error;
+      const auto names = vo::parse_vmc_names(fo.vmcNames);
+      if (!names) return "--vmc-names: expected vrm0, vrm1 or arkit";
+      outs.push_back(std::make_unique<vo::VmcOutput>(*to, *names, fo.vmcFps));
+    }
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  if (outs.empty()) return {};
+  for (const auto& o : outs)
+    std::fprintf(stderr, "vagusd: face output %s to %s\n", o->name().c_str(),
+                 o->destination().c_str());
+  sink = std::make_shared<vo::FaceOutputSink>(std::move(outs));
+  if (!sink->mapping_error().empty())
+    log_lines("face outputs send no shapes: " + sink->mapping_error());
+  return {};
+}
+
+nlohmann::json face_outputs_json(const vagus::outputs::FaceOutputSink* sink) {
+  if (!sink) return nullptr;
+  const auto s = sink->stats();
+  nlohmann::json j = {{"frames", s.frames},
+                      {"dropped", s.dropped},
+                      {"errors", s.errors},
+                      {"queueFrames", vagus::outputs::kFaceOutputQueueFrames},
+                      {"channelTableVersion", vagus::kFaceChannelTableVersion},
+                      {"outputs", nlohmann::json::array()}};
+  for (const auto& o : s.outputs)
+    j["outputs"].push_back({{"name", o.name},
+                            {"destination", o.destination},
+                            {"sent", o.sent},
+                            {"sendErrors", o.sendErrors}});
+  return j;
 }
 
 // HTTP and WebSocket on an I/O thread of their own, beside the BML I/O thread: unmasking a
@@ -129,6 +191,12 @@ int main(int argc, char** argv) {
       vagus::Vec3f{character->rightEye.centre.x, character->rightEye.centre.y,
                    character->rightEye.centre.z};
 
+  std::shared_ptr<vagus::outputs::FaceOutputSink> faceOutputs;
+  if (std::string why = make_face_outputs(cl, faceOutputs); !why.empty()) {
+    std::fprintf(stderr, "vagusd: %s\n", why.c_str());
+    return 2;
+  }
+
   std::shared_ptr<vagus::server::RenderSink> sink;
   if (cl.render.enabled) sink = std::make_shared<vagus::server::RenderSink>(cl.render, character);
   auto stateTap = std::make_shared<vagus::server::StateTap>();
@@ -151,6 +219,7 @@ int main(int argc, char** argv) {
 
   vagus::server::Daemon daemon(cl.daemon);
   daemon.add_tick_sink(stateTap);
+  if (faceOutputs) daemon.add_tick_sink(faceOutputs);
   vagus::http::LatestFrame latestFrame;  // GET /frame.png and /frame.jpg
   HttpThread httpThread;
   std::unique_ptr<vagus::http::HttpServer> http;
@@ -172,7 +241,7 @@ int main(int argc, char** argv) {
           std::move(owner));
     };
     hooks.owner_gone = [&daemon](std::string owner) { daemon.owner_gone(std::move(owner)); };
-    hooks.status_json = [&daemon, &sink, &character] {
+    hooks.status_json = [&daemon, &sink, &character, faceOutputs] {
       auto d = daemon.stats();
       nlohmann::json j = {{"version", VAGUS_VERSION},
                           {"character", character->name},
@@ -204,6 +273,7 @@ int main(int argc, char** argv) {
       } else {
         j["render"] = nullptr;
       }
+      j["faceOutputs"] = face_outputs_json(faceOutputs.get());
       return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     };
     hooks.state_json = [stateTap] { return stateTap->latest(); };

@@ -153,6 +153,27 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
                "the control panel's files (VAGUS_WEB_ROOT, else clients/web of the source tree)")
       ->check(cli::kNonEmpty)->group(http)->type_name("DIR");
 
+  const std::string outputs =
+      "Face outputs to other engines (docs/OUTPUTS.md; destinations only from here)";
+  FaceOutputCommandLine& fo = out.faceOutputs;
+  a.add_option("--livelink", fo.livelink,
+               "send LiveLink Face packets (Unreal) over UDP to HOST, port 11111 unless given")
+      ->check(cli::kNonEmpty)->group(outputs)->type_name("HOST[:PORT]");
+  a.add_option("--livelink-fps", fo.livelinkFps, "LiveLink packets a second, 0: every tick")
+      ->check(cli::finite_range(0.0, 1000.0))->group(outputs)->type_name("FPS");
+  a.add_option("--livelink-subject", fo.livelinkSubject,
+               "the LiveLink subject name (default: the character's)")
+      ->check(cli::kNonEmpty)->group(outputs)->type_name("NAME");
+  a.add_option("--vmc", fo.vmc,
+               "send the VMC protocol (OSC over UDP: VSeeFace, Virtual Motion Capture) to HOST, "
+               "port 39539 unless given")
+      ->check(cli::kNonEmpty)->group(outputs)->type_name("HOST[:PORT]");
+  a.add_option("--vmc-names", fo.vmcNames,
+               "blend shape names: VRM 0.x presets, VRM 1.0 presets, or ARKit's")
+      ->check(CLI::IsMember({"vrm0", "vrm1", "arkit"}))->group(outputs)->type_name("SET");
+  a.add_option("--vmc-fps", fo.vmcFps, "VMC bundles a second, 0: every tick")
+      ->check(cli::finite_range(0.0, 1000.0))->group(outputs)->type_name("FPS");
+
   const std::string recording = "Recording (docs/RECORDING.md)";
   a.add_option("--record", out.record,
                "record MP4 (video + speech audio) from start-up; finalized at shutdown")

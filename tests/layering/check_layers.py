@@ -18,7 +18,7 @@ from collections import defaultdict
 
 # Libraries of a kind, as the graph names them.
 GL = {"OpenGL::OpenGL", "OpenGL::GL", "OpenGL::EGL", "OpenGL::GLX", "glfw"}
-SOCKETS = {"Boost::headers"}  # Boost.Asio and Beast (header only)
+SOCKETS = {"Boost::headers", "PkgConfig::LIBLO"}  # Boost.Asio and Beast (header only), liblo (OSC)
 CODECS = {"PNG::PNG", "PkgConfig::TURBOJPEG"}
 
 # What each module must never reach (its own links and everything they link).
@@ -34,6 +34,8 @@ FORBIDDEN = {
     "vagus_media": {"vagus_renderer", "vagus_server", "vagus_http"} | GL | SOCKETS,
     "vagus_server": {"vagus_renderer", "vagus_image", "vagus_media", "vagus_http"} | GL,
     "vagus_http": {"vagus_realizer", "vagus_renderer", "vagus_media", "vagus_server"} | GL,
+    # The face outputs map states through the renderer's channel layer, and draw nothing.
+    "vagus_outputs": {"vagus_http", "vagus_media", "vagus_server_render"},
 }
 
 # Where each module's headers and sources live (relative to the source tree), most specific
@@ -46,6 +48,7 @@ MODULES = [
     ("renderer", "vagus_renderer"),
     ("media", "vagus_media"),
     ("server/render", "vagus_server_render"),
+    ("server/outputs", "vagus_outputs"),
     ("server/asio", "vagus_asio"),
     ("server/http", "vagus_http"),
     ("server/main.cpp", "vagusd"),

@@ -22,10 +22,22 @@ struct HttpCommandLine {
   std::vector<std::string> allowOrigins;    // --allow-origin: Origins accepted besides the daemon's
 };
 
+// Face outputs to other engines (docs/OUTPUTS.md). The destinations come from the command line
+// only, never from a client (docs/SECURITY.md); vagusd resolves and checks them at start.
+struct FaceOutputCommandLine {
+  std::string livelink;         // --livelink HOST[:PORT]: LiveLink Face UDP, "" off
+  double livelinkFps = 0.0;     // --livelink-fps: packets a second, 0: every tick
+  std::string livelinkSubject;  // --livelink-subject: "" the character's name
+  std::string vmc;              // --vmc HOST[:PORT]: the VMC protocol (OSC/UDP), "" off
+  std::string vmcNames = "vrm0";  // --vmc-names vrm0|vrm1|arkit
+  double vmcFps = 0.0;          // --vmc-fps
+};
+
 struct CommandLine {
   DaemonOptions daemon;
   LiveRenderOptions render;
   HttpCommandLine http;
+  FaceOutputCommandLine faceOutputs;
   std::string record;           // --record PATH: record video (and speech audio) from start-up
   bool audioOut = false;        // --audio-out: play speech on the sound device (real time)
   std::string audioPlayer;      // --audio-player CMD: the player instead of aplay
