@@ -5,6 +5,7 @@ file(GLOB VAGUS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 # themselves, and no library knows about its benchmark.
 set(VAGUS_BENCH_LINKS_http vagus_http)
 set(VAGUS_BENCH_LINKS_media vagus_media vagus_server_render)
+set(VAGUS_BENCH_LINKS_outputs vagus_outputs)
 set(VAGUS_BENCH_LINKS_server vagus_server_render)
 set(VAGUS_BENCH_LINKS_stimuli vagus_grid)
 set(VAGUS_BENCH_LINKS_stream vagus_http nlohmann_json::nlohmann_json)
