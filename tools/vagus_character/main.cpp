@@ -1,6 +1,10 @@
 // vagus-character: what a character holds and how the AU rig drives it, and the export of a
 // character to glTF (docs/CHARACTERS.md). The default head in data/characters is written by
 // `vagus-character export ict --out data/characters/default.glb --quantise`.
+// `vagus-character tension` draws the TensionMap of a face held in Action Units as the paper
+// visualises it (Figure 4, right): stretch red, compression blue, on a grey face.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -11,7 +15,10 @@
 
 #include "vagus/character_io.h"
 #include "vagus/cli.h"
+#include "vagus/image_io.h"
+#include "vagus/renderer.h"
 #include "vagus/rig.h"
+#include "vagus/tension_map.h"
 
 namespace {
 
@@ -108,6 +115,169 @@ void print_info(const Character& c, bool withRig) {
   if (withRig) print_rig(c);
 }
 
+// "12=1", "12L=0.5", "12R=0.5" -> the AU, its side and its value; false when it is not one.
+bool parse_au(const std::string& text, int& au, vagus::Side& side, float& value) {
+  char sideChar = 0;
+  char end = 0;
+  if (std::sscanf(text.c_str(), "%d%c=%f%c", &au, &sideChar, &value, &end) == 3 &&
+      (sideChar == 'L' || sideChar == 'R')) {
+    side = sideChar == 'L' ? vagus::Side::Left : vagus::Side::Right;
+  } else if (std::sscanf(text.c_str(), "%d=%f%c", &au, &value, &end) == 2) {
+    side = vagus::Side::Both;
+  } else {
+    return false;
+  }
+  return au >= 1 && au <= vagus::kMaxActionUnit && std::isfinite(value) && value >= 0.0f &&
+         value <= 1.0f;
+}
+
+struct TensionView {
+  std::vector<std::string> aus;
+  std::string out, size = "640x640", view = "front", target;
+  float zoom = 1.0f;
+};
+
+// The TensionMap of the posed face against the rest mesh (the renderer's own computation,
+// MeshUpload), drawn with a z-buffer: skin grey with stretch in red and compression in blue
+// (the paper's vertex colours), lit by one light from the camera; the eyes and the mouth's
+// parts dark grey; the translucent overlays (tear line, eye blend and occlusion, lashes) left
+// out. The camera is vagus-render's for the same --view, --zoom and --target.
+int draw_tension(const Character& c, const TensionView& t) {
+  int width = 0, height = 0;
+  char end = 0;
+  if (std::sscanf(t.size.c_str(), "%dx%d%c", &width, &height, &end) != 2 || width < 1 ||
+      height < 1 || width > 8192 || height > 8192) {
+    std::fprintf(stderr, "vagus-character: --size wants WxH (1..8192), not '%s'\n", t.size.c_str());
+    return 2;
+  }
+  vagus::CameraView view;
+  if (!vagus::parse_camera_view(t.view, view)) {
+    std::fprintf(stderr, "vagus-character: --view is front, three-quarter or profile\n");
+    return 2;
+  }
+  vagus::FaceState state;
+  for (const auto& a : t.aus) {
+    int au = 0;
+    vagus::Side side = vagus::Side::Both;
+    float value = 0.0f;
+    if (!parse_au(a, au, side, value)) {
+      std::fprintf(stderr, "vagus-character: --au wants e.g. 12=1 or 12L=0.5, not '%s'\n",
+                   a.c_str());
+      return 2;
+    }
+    state.actionUnits.set(au, side, value);
+  }
+  std::string log;
+  auto rig = vagus::CharacterRig::create(c, &log);
+  if (!rig) {
+    std::fprintf(stderr, "vagus-character: %s\n", log.c_str());
+    return 1;
+  }
+  const vagus::DeformedMesh& mesh = rig->update(state);
+  const vagus::TensionMap map(c.positions, c.indices);
+  std::vector<glm::vec2> tension(c.positions.size(), glm::vec2(0.0f));
+  map.compute(mesh.positions, tension);
+
+  // The camera vagus-render uses for the same --view, --zoom and --target.
+  const float aspect = static_cast<float>(width) / static_cast<float>(height);
+  vagus::Camera camera = vagus::camera_preset(view, c, aspect);
+  if (t.zoom != 1.0f || !t.target.empty()) {
+    const glm::vec3 offset = (camera.eye - camera.target) / t.zoom;
+    if (!t.target.empty()) {
+      float x, y, z;
+      if (std::sscanf(t.target.c_str(), "%f,%f,%f%c", &x, &y, &z, &end) != 3) {
+        std::fprintf(stderr, "vagus-character: --target wants x,y,z in metres\n");
+        return 2;
+      }
+      camera.target = glm::vec3(x, y, z);
+    }
+    camera.eye = camera.target + offset;
+    camera.nearPlane = std::max(0.005f, glm::length(offset) * 0.3f);
+  }
+  const glm::mat4 clip = vagus::view_projection(camera, aspect);
+  const glm::vec3 light = glm::normalize(camera.eye - camera.target);
+
+  struct Screen { float x, y, z; bool ok; };
+  std::vector<Screen> screen(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const glm::vec4 p = clip * glm::vec4(mesh.positions[i], 1.0f);
+    screen[i].ok = p.w > 1e-6f;
+    if (!screen[i].ok) continue;
+    screen[i].x = (p.x / p.w * 0.5f + 0.5f) * static_cast<float>(width);
+    screen[i].y = (0.5f - p.y / p.w * 0.5f) * static_cast<float>(height);
+    screen[i].z = p.z / p.w;
+  }
+  std::vector<float> depth(static_cast<std::size_t>(width) * height, 2.0f);
+  // vagus-render's background (sRGB 41, 43, 48), so the image sits beside its stills.
+  std::vector<glm::vec3> colour(depth.size(), glm::vec3(0.02217f, 0.02416f, 0.02956f));
+  for (const auto& sub : c.submeshes) {
+    if (sub.material < 0 || static_cast<std::size_t>(sub.material) >= c.materials.size()) continue;
+    const auto kind = c.materials[static_cast<std::size_t>(sub.material)].kind;
+    using K = vagus::MaterialKind;
+    if (kind == K::LacrimalFluid || kind == K::EyeBlend || kind == K::EyeOcclusion ||
+        kind == K::Eyelashes)
+      continue;
+    const bool skin = kind == K::Skin;
+    for (std::uint32_t k = sub.firstIndex; k + 2 < sub.firstIndex + sub.indexCount; k += 3) {
+      const std::uint32_t v[3] = {c.indices[k], c.indices[k + 1], c.indices[k + 2]};
+      if (!screen[v[0]].ok || !screen[v[1]].ok || !screen[v[2]].ok) continue;
+      const Screen &a = screen[v[0]], &b = screen[v[1]], &d = screen[v[2]];
+      const float area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+      if (std::abs(area) < 1e-12f) continue;
+      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, d.x}))));
+      const int x1 = std::min(width - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, d.x}))));
+      const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, d.y}))));
+      const int y1 = std::min(height - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, d.y}))));
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) {
+          const float px = static_cast<float>(x) + 0.5f, py = static_cast<float>(y) + 0.5f;
+          const float w0 = ((b.x - px) * (d.y - py) - (b.y - py) * (d.x - px)) / area;
+          const float w1 = ((d.x - px) * (a.y - py) - (d.y - py) * (a.x - px)) / area;
+          const float w2 = 1.0f - w0 - w1;
+          if (w0 < 0.0f || w1 < 0.0f || w2 < 0.0f) continue;
+          const float z = w0 * a.z + w1 * b.z + w2 * d.z;
+          const std::size_t at = static_cast<std::size_t>(y) * width + x;
+          if (z < -1.0f || z >= depth[at]) continue;
+          depth[at] = z;
+          const glm::vec3 n = glm::normalize(w0 * mesh.normals[v[0]] + w1 * mesh.normals[v[1]] +
+                                             w2 * mesh.normals[v[2]]);
+          const float lit = 0.35f + 0.65f * std::max(glm::dot(n, light), 0.0f);
+          if (!skin) {
+            colour[at] = glm::vec3(0.25f * lit);
+            continue;
+          }
+          const glm::vec2 s = w0 * tension[v[0]] + w1 * tension[v[1]] + w2 * tension[v[2]];
+          const float stretch = std::clamp(s.x, 0.0f, 1.0f);
+          const float compression = std::clamp(s.y, 0.0f, 1.0f);
+          glm::vec3 base(0.78f);
+          base = glm::mix(base, glm::vec3(0.95f, 0.08f, 0.05f), stretch);
+          base = glm::mix(base, glm::vec3(0.08f, 0.20f, 0.95f), compression);
+          colour[at] = base * lit;
+        }
+      }
+    }
+  }
+  vagus::Image image;
+  image.width = width;
+  image.height = height;
+  image.rgba.resize(depth.size() * 4);
+  for (std::size_t i = 0; i < depth.size(); ++i) {
+    for (int ch = 0; ch < 3; ++ch) {
+      const float linear = std::clamp(colour[i][ch], 0.0f, 1.0f);
+      const float srgb = linear <= 0.0031308f ? 12.92f * linear
+                                              : 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+      image.rgba[i * 4 + ch] = static_cast<std::uint8_t>(std::lround(srgb * 255.0f));
+    }
+    image.rgba[i * 4 + 3] = 255;
+  }
+  std::string error;
+  if (!vagus::write_png(t.out, image, &error)) {
+    std::fprintf(stderr, "vagus-character: %s\n", error.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 int character_main(int argc, char** argv) {
   CLI::App app("Shows what a character holds and how the AU rig drives it, and exports "
                "characters to glTF (docs/CHARACTERS.md).",
@@ -136,6 +306,25 @@ int character_main(int argc, char** argv) {
   exp->add_flag("--quantise", quantise,
                 "store morph deltas as 16-bit integers (KHR_mesh_quantization)");
 
+  TensionView tv;
+  auto* ten = app.add_subcommand(
+      "tension", "draw the TensionMap of the face held in Action Units as a PNG: stretch red, "
+                 "compression blue (the paper's Figure 4, right)");
+  ten->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf (default: the "
+                                      "default character)")
+      ->type_name("CHARACTER");
+  vagus::cli::repeatable(ten->add_option("--au", tv.aus,
+                                         "hold an Action Unit at V (0..1): 12=1, 12L=0.5; repeatable"))
+      ->type_name("AU=V");
+  ten->add_option("-o,--out", tv.out, "the PNG to write")->required()->type_name("FILE.png");
+  ten->add_option("--size", tv.size, "image size")->type_name("WxH")->default_str("640x640");
+  ten->add_option("--view", tv.view, "front | three-quarter | profile (vagus-render's cameras)")
+      ->type_name("V")->default_str("front");
+  ten->add_option("--zoom", tv.zoom, "move the camera F times closer (as vagus-render)")
+      ->check(CLI::Range(0.1f, 100.0f))->type_name("F");
+  ten->add_option("--target", tv.target, "aim the camera at a point (as vagus-render)")
+      ->type_name("X,Y,Z");
+
   std::string message;
   switch (vagus::cli::parse(app, argc, argv, message)) {
     case vagus::cli::Parsed::Run: break;
@@ -145,8 +334,8 @@ int character_main(int argc, char** argv) {
       std::fprintf(stderr, "vagus-character: %s\n", message.c_str());
       return 2;
   }
-  if (!*info && !*exp) {
-    std::fprintf(stderr, "vagus-character: say what to do: info or export (see --help)\n");
+  if (!*info && !*exp && !*ten) {
+    std::fprintf(stderr, "vagus-character: say what to do: info, export or tension (see --help)\n");
     return 2;
   }
 
@@ -161,6 +350,7 @@ int character_main(int argc, char** argv) {
     print_info(*c, !noRig);
     return 0;
   }
+  if (*ten) return draw_tension(*c, tv);
   if (identityModes >= 0 && static_cast<std::size_t>(identityModes) < c->identities.size())
     c->identities.resize(static_cast<std::size_t>(identityModes));
   vagus::GltfWriteOptions options;

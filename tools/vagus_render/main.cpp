@@ -34,6 +34,7 @@ static int render_main(int argc, char** argv) {
   std::vector<std::string> aus, effectors;
   bool dryRun = false, noFxaa = false, software = false, noSidecar = false;
   float melanin = job.renderer.skin.melanin;
+  float wrinkles = job.renderer.skin.wrinkleStrength;
   int samples = 0;
   job.renderer.width = 1280;
   job.renderer.height = 720;
@@ -119,6 +120,9 @@ static int render_main(int argc, char** argv) {
       ->type_name("E=V");
   jobOption(app.add_option("--melanin", melanin, "skin melanin 0 (light) .. 1 (dark)"))
       ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V");
+  jobOption(app.add_option("--wrinkles", wrinkles,
+                           "strength of the wrinkles shaded from the TensionMap, 0 (none) .. 1"))
+      ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V")->default_str("1");
   jobOption(app.add_option("--samples", samples, "MSAA samples (default: by size)"))
       ->check(CLI::Range(1, 16))->type_name("N")->default_str("");
   jobOption(app.add_option("--zoom", job.zoom, "move the camera F times closer"))
@@ -183,6 +187,7 @@ static int render_main(int argc, char** argv) {
   if (debugView == "material-id") job.renderer.debugView = vagus::DebugView::MaterialId;
   else if (debugView == "normals") job.renderer.debugView = vagus::DebugView::Normals;
   job.renderer.skin.melanin = melanin;
+  job.renderer.skin.wrinkleStrength = wrinkles;
   if (samples > 0) job.renderer.samples = samples;
   if (noFxaa) job.renderer.fxaa = false;
   if (noSidecar) job.sidecar = false;
