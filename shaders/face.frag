@@ -62,12 +62,13 @@ in HairData {
   float coverage;
   float height;
   float len;
+  float lean;     // distance along the skin per unit of height
+  float cell;     // metres between strands
+  float rootShade;  // layer 0's opacity at full coverage
   vec3 diffuse;   // the lights and the sky on a unit albedo
   vec3 specular;  // the highlights
 } hIn;
 uniform vec3 uHairColour;  // linear
-uniform float uHairCell;   // metres between strands in the rest pose
-uniform float uHairLean;   // distance along the scalp per unit of height
 uniform sampler3D uStrandField;   // make_strand_field, texture unit 4
 uniform float uStrandFieldCells;  // lattice cells per tile of it
 #endif
@@ -394,7 +395,7 @@ vec3 material_id_colour(int m) {
 // (hair.vert): the strands' own colour and the layer's depth are what vary per pixel.
 vec4 hair_shade() {
   float h = hIn.height;
-  vec3 q = (vIn.rest - hIn.combRest * (uHairLean * h * hIn.len)) / uHairCell;
+  vec3 q = (vIn.rest - hIn.combRest * (hIn.lean * h * hIn.len)) / hIn.cell;
   vec4 root = texture(uStrandField, q / uStrandFieldCells);
   float dist = root.r;                              // cells (kStrandFieldRange = 1)
   vec3 rnd = root.gba;
@@ -402,11 +403,16 @@ vec4 hair_shade() {
   float t = h / (0.55 + 0.45 * rnd.x);              // each strand its own length
   float radius = 0.45 * sqrt(max(1.0 - t, 0.0));   // tapering to the tip
   if (h > 0.0 && (grows == 0.0 || dist > radius)) discard;
+  if (uDebugView == 1) {
+    // Material ids (kHairIdColour): the roots' layer counts where it hides the skin.
+    if (h == 0.0 && hIn.coverage * hIn.rootShade < 0.5) discard;
+    return vec4(96.0 / 255.0, 48.0 / 255.0, 0.0, 1.0);
+  }
   vec3 albedo = uHairColour * (h > 0.0 ? 0.7 + 0.6 * rnd.z : 0.8);
   // Deeper layers see less of the lights and the sky: the strands above shade them.
   float occlusion = mix(0.30, 1.0, h);
   vec3 radiance = (albedo * hIn.diffuse + hIn.specular) * occlusion * uExposure;
-  float alpha = h > 0.0 ? 1.0 : clamp(hIn.coverage * 1.2, 0.0, 1.0);
+  float alpha = h > 0.0 ? 1.0 : clamp(hIn.coverage * 1.2, 0.0, 1.0) * hIn.rootShade;
   return vec4(encode_srgb(aces(radiance)) * alpha, alpha);
 }
 #endif

@@ -10,12 +10,15 @@ layout(location = 0) in vec3 aPosition;  // deformed, character space (metres)
 layout(location = 1) in vec3 aNormal;    // deformed
 layout(location = 3) in vec3 aRest;      // rest position: the strand pattern's space
 layout(location = 7) in vec4 aStrand;    // comb direction in the rest pose, coverage
+// Length (a fraction of uHairLength; 0: a brow, uBrowLength), lean, strand spacing
+// (metres), the roots' shade.
+layout(location = 8) in vec4 aShape;
 
 uniform mat4 uViewProj;
 uniform mat4 uLightViewProj;
 uniform float uShadowNormalOffset;
-uniform float uHairLength;   // metres at full coverage
-uniform float uHairLean;     // distance along the scalp per unit of height
+uniform float uHairLength;   // metres at the crown
+uniform float uBrowLength;   // metres
 uniform float uRootLift;     // metres: layer 0 above the skin
 uniform int uShellCount;
 uniform mat3 uHeadRotation;  // the comb turns with the head
@@ -43,6 +46,9 @@ out HairData {
   float coverage;
   float height;
   float len;
+  float lean;       // distance along the skin per unit of height
+  float cell;       // metres between strands
+  float rootShade;  // layer 0's opacity at full coverage
   vec3 diffuse;
   vec3 specular;
 } hOut;
@@ -68,7 +74,8 @@ void main() {
   float h = float(gl_InstanceID) / float(max(uShellCount - 1, 1));
   vec3 n = normalize(aNormal);
   // Shorter toward the hairline, where the hair thins out.
-  float len = uHairLength * sqrt(clamp(aStrand.w, 0.0, 1.0));
+  float len = (aShape.x > 0.0 ? aShape.x * uHairLength : uBrowLength) *
+              sqrt(clamp(aStrand.w, 0.0, 1.0));
   vec3 p = aPosition + n * (uRootLift + h * len);
   vOut.worldPos = p;
   vOut.normal = n;
@@ -82,8 +89,11 @@ void main() {
   hOut.coverage = aStrand.w;
   hOut.height = h;
   hOut.len = len;
+  hOut.lean = aShape.y;
+  hOut.cell = aShape.z;
+  hOut.rootShade = aShape.w;
 
-  vec3 tangent = normalize(uHeadRotation * aStrand.xyz * uHairLean + n);
+  vec3 tangent = normalize(uHeadRotation * aStrand.xyz * aShape.y + n);
   vec3 v = normalize(uCameraPos - p);
   vec3 t1 = normalize(tangent + 0.12 * n), t2 = normalize(tangent - 0.12 * n);
   // The TRT highlight takes the hair's hue at a steady brightness.

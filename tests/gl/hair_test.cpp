@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "gl/hair_maps.h"
+#include "gl/skin_maps.h"
 #include "gl_test_support.h"
 
 namespace vagus {
@@ -70,22 +71,40 @@ TEST(HairLayout, GrowsOnTheScalpNotOnTheFace) {
   EXPECT_FLOAT_EQ(layout.strands[back].w, 1.0f);  // the occiput
   // Down the back of the head, as short hair lies.
   EXPECT_LT(layout.strands[back].y, -0.5f);
-  // The face: in front of the ears, from the brows (3 cm above the eyes) down. Its only hair
-  // is the sideburns, at the sides.
+  // The face: in front of the ears, from 3 cm above the eyes down. Its only hair is the brows
+  // (and the sideburns, at the sides).
+  std::size_t brows = 0, strongest = 0;
+  const std::vector<glm::vec4> skin = gl::compute_skin_attributes(c);
   for (std::size_t i = 0; i < c.skinVertexCount; ++i) {
     const glm::vec3& p = c.positions[i];
     if (p.y > s.eyeMid.y + 0.03f || p.z < s.eyeMid.z - 0.04f || std::abs(p.x) > 0.05f) continue;
     ++face;
-    if (layout.strands[i].w > 0.0f) ++faceHair;
+    if (skin[i].w > skin[strongest].w) strongest = i;
+    if (layout.strands[i].w <= 0.0f) continue;
+    if (layout.shape[i].y == gl::kBrowLean) ++brows;
+    else ++faceHair;
   }
   EXPECT_GT(face, 1000u);
   EXPECT_EQ(faceHair, 0u);
+  // The brows grow where the skin paints them, lying flat, out from the midline.
+  EXPECT_GT(brows, 50u);
+  EXPECT_GT(layout.strands[strongest].w, 0.5f);
+  EXPECT_EQ(layout.shape[strongest].y, gl::kBrowLean);
+  EXPECT_GT(layout.strands[strongest].x * (c.positions[strongest].x - s.eyeMid.x), 0.0f);
+  EXPECT_GT(std::abs(layout.strands[strongest].x), 0.6f);
+  ASSERT_GT(layout.browIndexCount, 0u);
+  // The brows' triangles first (the bald head draws only those), then the scalp's.
+  for (std::size_t k = 0; k + 2 < layout.indices.size(); k += 3) {
+    bool brow = false;
+    for (std::size_t j = k; j < k + 3; ++j) brow |= layout.shape[layout.indices[j]].y == gl::kBrowLean;
+    EXPECT_EQ(k < layout.browIndexCount, brow) << k;
+  }
   // The area the hair grows on, against the whole skin's (head, neck and shoulders).
   auto area = [&](std::uint32_t a, std::uint32_t b, std::uint32_t e) {
     return 0.5 * glm::length(glm::cross(c.positions[b] - c.positions[a], c.positions[e] - c.positions[a]));
   };
   double hairArea = 0.0, skinArea = 0.0;
-  for (std::size_t k = 0; k + 2 < layout.indices.size(); k += 3)
+  for (std::size_t k = layout.browIndexCount; k + 2 < layout.indices.size(); k += 3)
     hairArea += area(layout.indices[k], layout.indices[k + 1], layout.indices[k + 2]);
   for (const Submesh& sm : c.submeshes)
     if (c.materials[static_cast<std::size_t>(sm.material)].kind == MaterialKind::Skin)

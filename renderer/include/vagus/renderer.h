@@ -117,7 +117,7 @@ inline constexpr int kMaxHairShells = 64;
 struct HairDesc {
   HairStyle style = HairStyle::Short;
   glm::vec3 colour{0.0f};   // linear; 0: dark brown (0.030, 0.019, 0.012)
-  float length = 0.0f;      // metres; 0: 0.011
+  float length = 0.0f;      // metres at the crown (the back and sides are shorter); 0: 0.014
   int shells = 0;           // layers, 2..kMaxHairShells; 0: kDefaultHairShells
 };
 // "none", "short"; parse_hair_style is false for anything else.
@@ -143,6 +143,9 @@ enum class SkinShading : std::uint8_t {
 // The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0 or 255 per channel,
 // 128 for Eyelashes' grey); distinct for every kind.
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind);
+// The hair (HairPass: scalp and brows, no MaterialKind of its own) in DebugView::MaterialId, so
+// that a mask of the skin leaves out the skin the hair covers.
+inline constexpr std::array<std::uint8_t, 3> kHairIdColour{96, 48, 0};
 
 struct RendererDesc {
   Backend backend = Backend::Default;

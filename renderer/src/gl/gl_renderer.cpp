@@ -376,7 +376,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     };
   const bool idView = !shaded;
   face_.draw_parts(mesh_.parts(), false, deferred, idView, cull_, beginMouth);
-  if (shaded && hair_.active(desc_.hair)) {
+  if ((shaded || desc_.debugView == DebugView::MaterialId) && hair_.active(desc_.hair)) {
     hair_.draw(uniforms, desc_.hair, cull_);
     face_.forget_program();
     mesh_.bind();

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "gl/skin_maps.h"
 #include "vagus/character_io.h"
 
 namespace vagus::gl {
@@ -116,7 +117,10 @@ HairLayout compute_hair_layout(const Character& c, const Hairline& line) {
   HairLayout out;
   out.skull = fit_skull(c);
   out.strands.assign(c.positions.size(), glm::vec4(0.0f));
+  out.shape.assign(c.positions.size(), glm::vec4(0.0f));
   if (!out.skull.valid) return out;
+  // The brows where the skin paints them (compute_skin_attributes' eyebrow density).
+  const std::vector<glm::vec4> skin = compute_skin_attributes(c);
   const Skull& s = out.skull;
   auto elevation = [&](const glm::vec3& p) {
     const glm::vec3 d = glm::normalize(p - s.centre);
@@ -130,6 +134,24 @@ HairLayout compute_hair_layout(const Character& c, const Hairline& line) {
     const std::size_t src = i >= c.seam_first() ? c.seamSources[i - c.seam_first()] : i;
     if (!is_skin_vertex(c, src)) continue;
     const glm::vec3 d = glm::normalize(c.positions[src] - s.centre);
+    const glm::vec3 nrm = src < c.normals.size() ? glm::normalize(c.normals[src]) : d;
+    auto tangent = [&nrm](glm::vec3 v, glm::vec3 fallback) {
+      v -= nrm * glm::dot(nrm, v);
+      const float len = glm::length(v);
+      return len > 1e-5f ? v / len : fallback;
+    };
+    const float brow = skin[src].w;
+    if (brow > 0.02f) {
+      // Out from the midline, rising over the brow's head and falling toward its tail.
+      const float side = c.positions[src].x >= s.eyeMid.x ? 1.0f : -1.0f;
+      const float along = std::clamp((std::abs(c.positions[src].x - s.eyeMid.x) / s.interocular -
+                                      0.12f) / 0.8f, 0.0f, 1.0f);
+      const glm::vec3 comb =
+          tangent(glm::vec3(side, 0.45f - 0.9f * along, 0.0f), glm::vec3(side, 0.0f, 0.0f));
+      out.strands[i] = glm::vec4(comb, std::min(brow, 1.0f));
+      out.shape[i] = glm::vec4(0.0f, kBrowLean, kBrowCell, 0.0f);
+      continue;
+    }
     const float azimuth = std::atan2(d.x, d.z);
     const float rel = std::asin(std::clamp(d.y, -1.0f, 1.0f)) - eyeElevation;
     const float edge = hairline_elevation(line, azimuth);
@@ -137,13 +159,14 @@ HairLayout compute_hair_layout(const Character& c, const Hairline& line) {
     const float coverage = t * t * (3.0f - 2.0f * t);
     if (coverage <= 0.0f) continue;
     // Away from the whorl and a little down, in the skin's tangent plane.
-    const glm::vec3 nrm = src < c.normals.size() ? glm::normalize(c.normals[src]) : d;
-    glm::vec3 comb = (d - whorl) + glm::vec3(0.0f, -0.35f, 0.0f);
-    comb -= nrm * glm::dot(nrm, comb);
-    const float len = glm::length(comb);
-    comb = len > 1e-5f ? comb / len : glm::vec3(0.0f, -1.0f, 0.0f);
+    const glm::vec3 comb =
+        tangent((d - whorl) + glm::vec3(0.0f, -0.35f, 0.0f), glm::vec3(0.0f, -1.0f, 0.0f));
     out.strands[i] = glm::vec4(comb, coverage);
+    const float up = std::clamp((rel - line.overEar) / line.taperHeight, 0.0f, 1.0f);
+    const float length = line.sideLength + (1.0f - line.sideLength) * up * up * (3.0f - 2.0f * up);
+    out.shape[i] = glm::vec4(length, kScalpLean, kScalpCell, 1.0f);
   }
+  std::vector<std::uint32_t> scalp;
   for (const Submesh& sm : c.submeshes) {
     if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size() ||
         c.materials[sm.material].kind != MaterialKind::Skin)
@@ -152,9 +175,12 @@ HairLayout compute_hair_layout(const Character& c, const Hairline& line) {
       const std::uint32_t a = c.indices[k], b = c.indices[k + 1], e = c.indices[k + 2];
       if (a >= n || b >= n || e >= n) continue;
       if (std::max({out.strands[a].w, out.strands[b].w, out.strands[e].w}) <= 0.0f) continue;
-      out.indices.insert(out.indices.end(), {a, b, e});
+      const bool brow = std::max({out.shape[a].y, out.shape[b].y, out.shape[e].y}) == kBrowLean;
+      (brow ? out.indices : scalp).insert(brow ? out.indices.end() : scalp.end(), {a, b, e});
     }
   }
+  out.browIndexCount = out.indices.size();
+  out.indices.insert(out.indices.end(), scalp.begin(), scalp.end());
   return out;
 }
 

@@ -33,20 +33,41 @@ struct Hairline {
   float temple = 1.05f;      // the receded corners either side of the forehead
   float temporal = 0.80f;    // the line's dip above the temple, toward the sideburn
   float sideburn = -0.12f;   // in front of the ear, down to the tragus' top
-  float overEar = 0.22f;     // the arc above the ear, a finger's width over it
+  float overEar = 0.12f;     // the arc above the ear, a finger's width over it
   float behindEar = -0.30f;  // down behind the ear, over the mastoid
   float nape = -0.55f;       // the back hairline
   float feather = 0.05f;     // half-width of the soft edge (radians)
+  // Short back and sides: the hair is this fraction of the crown's length up to the arc over
+  // the ears and reaches full length taperHeight (radians) above it.
+  float sideLength = 0.35f;
+  float taperHeight = 0.6f;
 };
 float hairline_elevation(const Hairline& line, float azimuth);
+
+// How the brows' hair differs from the scalp's: shorter, and lying almost flat along the skin
+// from the brow's head by the nose out toward its tail.
+// Strand spacing: scalp hair grows at about 200 per cm^2 (0.7 mm apart), a strand here stands
+// for a small tuft; brow hairs are finer and denser.
+inline constexpr float kScalpLean = 1.8f;      // along the skin per unit of height: ~30 degrees
+inline constexpr float kScalpCell = 0.0009f;   // metres between strands
+inline constexpr float kBrowLength = 0.0022f;  // metres off the skin, whatever the scalp's
+inline constexpr float kBrowLean = 5.0f;       // ~11 degrees: brow hairs lie almost flat
+inline constexpr float kBrowCell = 0.00035f;
 
 struct HairLayout {
   Skull skull;
   // Per vertex: the comb direction in the rest pose (unit, tangent to the skin; zero where no
   // hair grows) and the coverage in w (0 bare skin .. 1 full density).
   std::vector<glm::vec4> strands;
-  // The skin triangles with any hair (indices into Character::positions).
+  // Per vertex: the length (a fraction of HairDesc::length, the crown's; 0: a brow, whose
+  // hairs are kBrowLength whatever the scalp's), the lean (kScalpLean,
+  // kBrowLean), the strand spacing (kScalpCell, kBrowCell) and the roots' shade (how much the
+  // innermost layer darkens the skin: the scalp's 1, the brows' less, their skin is painted).
+  std::vector<glm::vec4> shape;
+  // The skin triangles with any hair (indices into Character::positions): the brows' first
+  // (browIndexCount of them), then the scalp's. The brows stay with HairStyle::None.
   std::vector<std::uint32_t> indices;
+  std::size_t browIndexCount = 0;
 };
 // Empty (no indices) when the character has no skin or no eyes to place the skull by.
 HairLayout compute_hair_layout(const Character& character, const Hairline& line = {});

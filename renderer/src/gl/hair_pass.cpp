@@ -32,13 +32,7 @@ namespace gl {
 namespace {
 
 constexpr glm::vec3 kDefaultHairColour{0.030f, 0.019f, 0.012f};  // dark brown, linear
-constexpr float kDefaultHairLength = 0.011f;                      // metres
-// Strand spacing in the rest pose: scalp hair grows at about 200 per cm^2 (0.7 mm apart);
-// a strand here stands for a small tuft.
-constexpr float kHairCell = 0.0009f;
-// How far a strand travels along the scalp per unit of height: short hair lies at about 30
-// degrees to the skin.
-constexpr float kHairLean = 1.8f;
+constexpr float kDefaultHairLength = 0.014f;  // metres at the crown
 // Layer 0 floats this far above the skin, clear of its depth.
 constexpr float kRootLift = 0.0003f;
 
@@ -47,7 +41,7 @@ constexpr int kStrandFieldCells = 16;
 constexpr int kStrandFieldTexelsPerCell = 4;
 constexpr GLenum kStrandFieldUnit = GL_TEXTURE4;
 
-constexpr std::size_t kStrandFloats = 7;  // rest position, comb direction, coverage
+constexpr std::size_t kStrandFloats = 11;  // rest position, comb direction, coverage, shape
 
 }  // namespace
 
@@ -58,6 +52,7 @@ bool HairPass::load(const std::filesystem::path& dir, std::string& error) {
 void HairPass::create(const Character& c, const MeshUpload& mesh) {
   const HairLayout layout = compute_hair_layout(c);
   count_ = static_cast<GLsizei>(layout.indices.size());
+  browCount_ = static_cast<GLsizei>(layout.browIndexCount);
   if (count_ == 0) return;
   std::vector<float> data(c.positions.size() * kStrandFloats);
   for (std::size_t i = 0; i < c.positions.size(); ++i) {
@@ -70,6 +65,7 @@ void HairPass::create(const Character& c, const MeshUpload& mesh) {
     d[4] = s.y;
     d[5] = s.z;
     d[6] = s.w;
+    for (int k = 0; k < 4; ++k) d[7 + k] = layout.shape[i][k];
   }
   vao_ = GlVertexArray::create();
   glBindVertexArray(vao_.id());
@@ -89,6 +85,9 @@ void HairPass::create(const Character& c, const MeshUpload& mesh) {
   glEnableVertexAttribArray(7);
   glVertexAttribPointer(7, 4, GL_FLOAT, GL_FALSE, kStride,
                         reinterpret_cast<void*>(3 * sizeof(float)));
+  glEnableVertexAttribArray(8);
+  glVertexAttribPointer(8, 4, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(7 * sizeof(float)));
   glBindVertexArray(0);
 
   const std::vector<std::uint8_t> field =
@@ -124,9 +123,8 @@ void HairPass::draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull
   glUniform3fv(program_.uniform("uHairColour"), 1, glm::value_ptr(glm::max(colour, 0.0f)));
   glUniform1f(program_.uniform("uHairLength"),
               hair.length > 0.0f ? std::min(hair.length, 0.1f) : kDefaultHairLength);
-  glUniform1f(program_.uniform("uHairCell"), kHairCell);
-  glUniform1f(program_.uniform("uHairLean"), kHairLean);
   glUniform1f(program_.uniform("uRootLift"), kRootLift);
+  glUniform1f(program_.uniform("uBrowLength"), kBrowLength);
   glUniform1i(program_.uniform("uShellCount"), shells);
   glUniform1i(program_.uniform("uStrandField"), 4);
   glUniform1f(program_.uniform("uStrandFieldCells"), static_cast<float>(kStrandFieldCells));
@@ -139,7 +137,9 @@ void HairPass::draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
   glBindVertexArray(vao_.id());
-  glDrawElementsInstanced(GL_TRIANGLES, count_, GL_UNSIGNED_INT, nullptr, shells);
+  // The bald head keeps its brows.
+  const GLsizei count = hair.style == HairStyle::None ? browCount_ : count_;
+  glDrawElementsInstanced(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr, shells);
   glBindVertexArray(0);
   glDisable(GL_BLEND);
 }

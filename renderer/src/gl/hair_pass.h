@@ -1,4 +1,4 @@
-// The hair pass: scalp hair as shells (Lengyel et al. 2001), the skin's hair-bearing
+// The hair pass: scalp hair and the brows as shells (Lengyel et al. 2001), the skin's hair-bearing
 // triangles drawn again, instanced, each instance a layer pushed out along the deformed
 // normal. Layer 0 is the roots' shade, blended by the hair's coverage so the hairline is
 // soft; the layers above are alpha-tested strands from a 3D cell pattern in the rest pose,
@@ -25,7 +25,9 @@ class HairPass {
   // The hair's layout (hair_maps.h) over the mesh's position and normal buffers.
   void create(const Character& character, const MeshUpload& mesh);
   // Whether there is anything to draw for `hair`.
-  bool active(const HairDesc& hair) const { return hair.style != HairStyle::None && count_ > 0; }
+  bool active(const HairDesc& hair) const {
+    return (hair.style == HairStyle::None ? browCount_ : count_) > 0;
+  }
   // Into the bound framebuffer, after the opaque parts; leaves blending off and the
   // mesh's vertex array unbound.
   void draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull);
@@ -35,7 +37,7 @@ class HairPass {
   GlVertexArray vao_;
   GlBuffer strandVbo_, ibo_;
   GlTexture strandField_;
-  GLsizei count_ = 0;
+  GLsizei count_ = 0, browCount_ = 0;  // indices: the brows' come first
 };
 
 }  // namespace vagus::gl
