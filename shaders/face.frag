@@ -122,6 +122,8 @@ uniform vec3 uEyeCentreLeft, uEyeCentreRight;  // rest positions
 uniform float uEyeRadius;        // metres, the fitted eyeball sphere (left; the eyes match)
 const float kLashRootRadii = 1.07;  // the lid margin, in eyeball radii from the eye centre
 uniform vec3 uEyeCentreWorldLeft, uEyeCentreWorldRight;  // deformed (head pose)
+uniform vec3 uIrisCentreLeft, uIrisCentreRight;  // rest, on each iris's optical axis
+uniform float uIrisPlane;  // rest z of the iris plane before the eye centre (0: the surface)
 uniform int uEyeCoat;           // 1: the Sclera mesh is a clear coat over an eyeball (ICT)
 uniform vec2 uMouthDepth;        // rest z of the mouth's back and front (teeth, tongue AO)
 
@@ -279,11 +281,17 @@ struct Surface {
   float cavity;   // ambient occlusion
 };
 
+// The key light's visibility at this fragment, left by shade(); and how much of the softbox's
+// reflection a wet eye surface shows (see main).
+float keyVisibility = 1.0;
+float catchLight = 0.0;
+
 // teeth: enamel (see main); interior: inside the mouth, where s.cavity also stands for the
 // lips and cheeks that hide the lights.
 vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
   vec3 v = normalize(uCameraPos - vIn.worldPos);
   float sh = shadow_factor();
+  keyVisibility = sh;
   vec3 dirs[3] = vec3[3](uKeyDir, uFillDir, uRimDir);
   vec3 cols[3] = vec3[3](uKeyColour, uFillColour, uRimColour);
   vec3 diffuse = vec3(0.0), spec = vec3(0.0);
@@ -343,12 +351,43 @@ vec3 eye_local(out bool left) {
   return vIn.rest - (left ? uEyeCentreLeft : uEyeCentreRight);
 }
 
+#if defined(VAGUS_EYE)
+// A direction in the frame of one surface's screen derivatives (ax, ay) carried into the
+// frame of another's (bx, by): the deformed and the rest positions of an eyeball, which
+// moves rigidly, so this is its rotation (or the inverse) with no uniform for it.
+vec3 carry(vec3 v, vec3 ax, vec3 ay, vec3 bx, vec3 by) {
+  vec3 an = cross(ax, ay);
+  vec3 r1 = cross(ay, an), r2 = cross(an, ax);
+  return (dot(v, r1) * bx + dot(v, r2) * by + dot(v, an) * cross(bx, by)) /
+         max(dot(an, an), 1e-30);
+}
+
+// Widens a small roughness by the normal's change across the pixel (Kaplanyan et al. 2016),
+// so a sharp highlight on a few pixels of cornea fades instead of flickering.
+float specular_aa(vec3 n, float roughness) {
+  vec3 dn = fwidth(n);
+  float a2 = roughness * roughness + min(2.0 * dot(dn, dn), 0.25);
+  return sqrt(a2);
+}
+
+const float kCorneaRadii = 0.65;   // 7.8 mm on a 12 mm eyeball
+const float kChamberRadii = 0.2;   // the anterior chamber's depth at the pupil, about 2.4 mm
+const float kLimbalRing = 0.9;     // how dark the ring at the iris's edge is (young eyes: 1)
+const float kCatchLight = 0.6;     // the softbox's reflected radiance per unit of key colour
+#endif
+
+// About the iris's optical axis (+z): the iris and limbus patterns are drawn in this frame.
+vec3 iris_local(out bool left) {
+  left = vIn.rest.x > 0.0;
+  return vIn.rest - (left ? uIrisCentreLeft : uIrisCentreRight);
+}
+
 // On an eyeball that carries both the iris and the sclera (ICT-FaceKit's inner sphere),
 // whether this fragment lies outside the iris.
 bool eyeball_is_sclera() {
   if (uEyeCoat == 0) return false;
   bool left;
-  vec3 local = eye_local(left);
+  vec3 local = iris_local(left);
   return length(local.xy) > uIrisRadius;
 }
 
@@ -356,7 +395,7 @@ bool eyeball_is_sclera() {
 // limbus at the cornea's edge. Sets the surface's gloss too.
 vec3 sclera_colour(inout Surface s) {
   bool left;
-  vec3 local = eye_local(left);
+  vec3 local = iris_local(left);
   float ring = length(local.xy);
   float front = local.z > 0.0 ? 1.0 : 0.0;
   float corneaEdge = uIrisRadius * 1.02;
@@ -442,7 +481,7 @@ void main() {
   if (uDebugView == 1) {
     // The cornea is clear in this view too: the iris shows through the sclera shell.
     bool left;
-    vec3 local = eye_local(left);
+    vec3 local = iris_local(left);
     bool cornea = uMaterial == kSclera &&
                   (uEyeCoat != 0 || (local.z > 0.0 && length(local.xy) < uIrisRadius * 1.02));
     int id = uMaterial == kIris && eyeball_is_sclera() ? kSclera : uMaterial;
@@ -521,30 +560,49 @@ void main() {
   } else if (uMaterial == kIris && eyeball_is_sclera()) {
     s.albedo = sclera_colour(s);
   } else if (uMaterial == kIris) {
-    // Iris: radial fibres, a dark limbal ring, the pupil a disc of radius uPupilRadius.
+    // Iris: radial fibres, a dark limbal ring, the pupil a disc of radius uPupilRadius, all
+    // seen through the cornea: the view ray refracts at its surface and meets the iris a
+    // chamber's depth further in, so the pattern shifts toward the viewer as the eye turns
+    // away and is magnified a little head-on (Jimenez et al. 2012).
     bool left;
-    vec3 local = eye_local(left);
-    float ring = length(local.xy);
-    vec4 fine = texture(uDetail, vIn.uv * 4.0);
-    float angle = atan(local.y, local.x);
-    float fibre = 0.5 + 0.5 * sin(angle * 61.0 + fine.g * 6.0) * sin(angle * 23.0 + fine.r * 3.0);
+    vec3 local = iris_local(left);
+    vec3 px = dFdx(vIn.worldPos), py = dFdy(vIn.worldPos);
+    vec3 rx = dFdx(vIn.rest), ry = dFdy(vIn.rest);
+    vec3 view = carry(normalize(uCameraPos - vIn.worldPos), px, py, rx, ry);
+    float rc = uEyeRadius * kCorneaRadii;
+    vec3 nc = normalize(vec3(local.xy, sqrt(max(rc * rc - dot(local.xy, local.xy), 0.0))));
+    vec3 t = refract(-normalize(view), nc, 1.0 / 1.376);
+    // Where the ray meets the iris plane: through a hole in the mesh for the pupil, the
+    // ball's back would otherwise carry the pattern, shrunk by its distance.
+    vec3 vr = normalize(view);
+    if (uIrisPlane > 0.0) local.xy += vr.xy * ((uIrisPlane - local.z) / max(vr.z, 0.3));
+    float u0 = length(local.xy) / max(uIrisRadius, 1e-5);
+    // The anterior chamber is deepest at the pupil and closes at the iris root.
+    float depth = kChamberRadii * uEyeRadius * max(1.0 - u0 * u0, 0.0);
+    vec2 xy = local.xy + t.xy * (depth / max(-t.z, 0.3));
+    float ring = length(xy);
+    vec2 q = xy / max(uIrisRadius, 1e-5);
+    vec4 fine = texture(uDetail, q * 0.35 + (left ? 0.25 : 0.75));
+    float angle = atan(q.y, q.x);
+    float fibre = 0.5 + 0.5 * sin(angle * 61.0 + fine.r * 6.0) * sin(angle * 23.0 + fine.b * 3.0);
     float u = clamp(ring / max(uIrisRadius, 1e-5), 0.0, 1.0);
     vec3 iris = mix(vec3(0.055, 0.026, 0.011), vec3(0.16, 0.085, 0.035), fibre * 0.7 + 0.3 * fine.r);
     iris = mix(iris, vec3(0.20, 0.13, 0.05), smoothstep(0.45, 0.25, u) * 0.5);  // collarette
-    iris = mix(iris, vec3(0.02, 0.012, 0.008), smoothstep(0.80, 1.0, u));      // limbal ring
+    // The limbal ring: a dark band at the iris's edge, where the sclera begins to overlap it.
+    iris = mix(iris, vec3(0.018, 0.014, 0.012), smoothstep(0.78, 0.97, u) * kLimbalRing);
     float inPupil = 1.0 - smoothstep(uPupilRadius * 0.94, uPupilRadius * 1.04, ring);
     s.albedo = mix(iris, vec3(0.003), inPupil);
-    if (uEyeCoat == 0) {
-      // No clear coat in front (a separate iris mesh): the cornea's highlight goes here, on
-      // the eyeball sphere's normal, since the iris itself is nearly flat.
-      s.n = normalize(vIn.worldPos - (left ? uEyeCentreWorldLeft : uEyeCentreWorldRight));
-      s.roughness = 0.05;
-      s.f0 = 0.025;
-      s.specular = 1.5;
-    } else {
-      s.roughness = 0.35;
-      s.specular = 0.3;
-    }
+    // The highlight is the cornea's, a wet and sharp one, on its normal: the iris's own
+    // surface is hidden under the tear film.
+    // It lies where the view ray leaves the cornea, about a chamber's depth out along it.
+    vec2 xyc = local.xy + vr.xy * (kChamberRadii * uEyeRadius / max(vr.z, 0.3));
+    vec3 ncOut = normalize(vec3(xyc, sqrt(max(rc * rc - dot(xyc, xyc), 0.0))));
+    s.n = normalize(carry(ncOut, rx, ry, px, py));
+    // The studio's surroundings are dim: a faint sky in the cornea, so the pupil stays black.
+    s.roughness = specular_aa(s.n, 0.03);
+    s.f0 = 0.025;
+    s.specular = 0.4;
+    catchLight = 1.0;
   } else if (uMaterial == kSclera && uEyeCoat != 0) {
     // The clear, wet outer shell of the eyeball (cornea and the tear film over the sclera):
     // reflection only, added over what lies beneath.
@@ -555,7 +613,7 @@ void main() {
     alpha = 0.0;
   } else if (uMaterial == kSclera) {
     bool left;
-    vec3 local = eye_local(left);
+    vec3 local = iris_local(left);
     if (local.z > 0.0 && length(local.xy) < uIrisRadius * 1.02) {
       alpha = 0.0;  // the clear cornea over a separate iris mesh
       s.albedo = vec3(0.0);
@@ -639,7 +697,21 @@ void main() {
 #endif
   }
 
-  vec3 radiance = shade(s, curvature, teeth, interior) * uExposure;
+  vec3 radiance = shade(s, curvature, teeth, interior);
+#if defined(VAGUS_EYE)
+  // The key and the fill are softboxes: on a wet surface each one's reflection is a small
+  // bright patch of the key's angular size (uKeySpread), the
+  // catch-lights, not GGX's points.
+  {
+    vec3 r = reflect(-normalize(uCameraPos - vIn.worldPos), s.n);
+    float k = max(uKeySpread, 0.05), k2 = k * k;
+    float key = smoothstep(1.0 - 2.0 * k2, 1.0 - 0.5 * k2, dot(r, uKeyDir));
+    float fill = smoothstep(1.0 - 2.0 * k2, 1.0 - 0.5 * k2, dot(r, uFillDir));
+    radiance += catchLight * kCatchLight *
+                (key * keyVisibility * uKeyColour + fill * 0.35 * uFillColour);
+  }
+#endif
+  radiance *= uExposure;
   vec3 encoded = encode_srgb(aces(radiance));
   // Blending is premultiplied (ONE, ONE_MINUS_SRC_ALPHA); the tear film's reflection adds.
   fragColour = vec4(uMaterial == kLacrimalFluid ? encoded : encoded * alpha, alpha);

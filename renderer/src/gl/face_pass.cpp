@@ -92,6 +92,9 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(u.character.leftEye.centre));
   glUniform3fv(p.uniform("uEyeCentreRight"), 1, glm::value_ptr(u.character.rightEye.centre));
   glUniform1f(p.uniform("uEyeRadius"), u.character.leftEye.radius);
+  glUniform3fv(p.uniform("uIrisCentreLeft"), 1, glm::value_ptr(u.mesh.iris_centre_left()));
+  glUniform3fv(p.uniform("uIrisCentreRight"), 1, glm::value_ptr(u.mesh.iris_centre_right()));
+  glUniform1f(p.uniform("uIrisPlane"), u.mesh.iris_plane());
   const glm::vec2 mouthDepth = u.mesh.mouth_depth();
   glUniform2fv(p.uniform("uMouthDepth"), 1, glm::value_ptr(mouthDepth));
   glUniform1i(p.uniform("uEyeCoat"), u.mesh.eye_coat() ? 1 : 0);

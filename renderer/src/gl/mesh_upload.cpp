@@ -141,7 +141,52 @@ void MeshUpload::measure_eyes_and_mouth(const Character& c) {
   // the human eye: 11.7 mm visible iris on a 24 mm eyeball.
   eyeCoat_ = irisBack < -0.5f * eyeRadius;
   irisRadius_ = (irisMax > 0.0f && !eyeCoat_) ? irisMax : eyeRadius * (kIrisDiameterMm / 24.0f);
+  irisCentreLeft_ = c.leftEye.centre;
+  irisCentreRight_ = c.rightEye.centre;
+  if (eyeCoat_) measure_iris_plate(c, eyeRadius);
   if (mouthFront > mouthBack) mouthDepth_ = glm::vec2(mouthBack, mouthFront);
+}
+
+// On a whole eyeball the iris is its flattened front, the plate: the vertices within 6 % of
+// the radius of the frontmost. Its centre is the optical axis (the sclera's fitted sphere,
+// bulged by the cornea, sits off it by a millimetre or more), its extent the iris radius and
+// its depth the iris plane (the plate has a hole for the pupil, seen through to the ball's back).
+void MeshUpload::measure_iris_plate(const Character& c, float eyeRadius) {
+  const std::size_t n = c.positions.size();
+  float front[2] = {-1e9f, -1e9f};
+  auto each_iris_vertex = [&](auto&& f) {
+    for (const auto& sm : c.submeshes) {
+      if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
+      if (c.materials[static_cast<std::size_t>(sm.material)].kind != MaterialKind::Iris) continue;
+      for (std::uint32_t k = 0; k < sm.indexCount; ++k) {
+        const std::uint32_t v = c.indices[sm.firstIndex + k];
+        if (v >= n) continue;
+        const glm::vec3 p = c.positions[v];
+        const int side = p.x > 0.0f ? 0 : 1;
+        f(side, p - (side == 0 ? c.leftEye.centre : c.rightEye.centre));
+      }
+    }
+  };
+  each_iris_vertex([&](int side, glm::vec3 local) { front[side] = std::max(front[side], local.z); });
+  glm::vec2 sum[2] = {glm::vec2(0.0f), glm::vec2(0.0f)};
+  float count[2] = {0.0f, 0.0f};
+  const float depth = 0.06f * eyeRadius;
+  each_iris_vertex([&](int side, glm::vec3 local) {
+    if (local.z < front[side] - depth) return;
+    sum[side] += glm::vec2(local);
+    count[side] += 1.0f;
+  });
+  if (count[0] < 8.0f || count[1] < 8.0f) return;
+  const glm::vec2 axis[2] = {sum[0] / count[0], sum[1] / count[1]};
+  float reach = 0.0f;
+  each_iris_vertex([&](int side, glm::vec3 local) {
+    if (local.z >= front[side] - depth)
+      reach = std::max(reach, glm::length(glm::vec2(local) - axis[side]));
+  });
+  irisCentreLeft_ = c.leftEye.centre + glm::vec3(axis[0], 0.0f);
+  irisCentreRight_ = c.rightEye.centre + glm::vec3(axis[1], 0.0f);
+  irisRadius_ = std::clamp(reach, 0.3f * eyeRadius, irisRadius_);
+  irisPlane_ = 0.5f * (front[0] + front[1]) - 0.5f * depth;
 }
 
 void MeshUpload::upload_static(const Character& c) {

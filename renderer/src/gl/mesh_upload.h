@@ -82,6 +82,12 @@ class MeshUpload {
   // measure_eyes_and_mouth).
   bool eye_coat() const { return eyeCoat_; }
   glm::vec2 mouth_depth() const { return mouthDepth_; }
+  // Rest-pose points on each iris's optical axis (at the eye centre's depth); the eye
+  // centres unless the iris was measured on a whole eyeball.
+  glm::vec3 iris_centre_left() const { return irisCentreLeft_; }
+  glm::vec3 iris_centre_right() const { return irisCentreRight_; }
+  // The iris plane's rest z in front of the eye centres (0: none measured).
+  float iris_plane() const { return irisPlane_; }
   glm::vec3 eye_centre_left() const { return eyeWorldLeft_; }
   glm::vec3 eye_centre_right() const { return eyeWorldRight_; }
   // The head's rotation in the last upload (DeformedMesh::head).
@@ -92,6 +98,7 @@ class MeshUpload {
 
  private:
   void measure_eyes_and_mouth(const Character& c);
+  void measure_iris_plate(const Character& c, float eyeRadius);
 
   std::size_t vertexCount_ = 0;
   std::vector<Part> parts_;
@@ -111,6 +118,8 @@ class MeshUpload {
   bool eyeCoat_ = false;
   glm::vec2 mouthDepth_{0.0f, 0.01f};
   glm::vec3 eyeWorldLeft_{0.0f}, eyeWorldRight_{0.0f};
+  glm::vec3 irisCentreLeft_{0.0f}, irisCentreRight_{0.0f};
+  float irisPlane_ = 0.0f;
   glm::mat3 headRotation_{1.0f};
 };
 
