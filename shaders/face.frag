@@ -438,10 +438,16 @@ vec4 hair_shade() {
   vec4 root = texture(uStrandField, q / uStrandFieldCells);
   float dist = root.r;                              // cells (kStrandFieldRange = 1)
   vec3 rnd = root.gba;
-  float grows = step(rnd.y, hIn.coverage * 1.15);  // the hairline thins out
+  // The hairline thins out; below an eighth of full density nothing grows (stray strands
+  // there read as specks at a normal viewing size).
+  float grows = step(rnd.y, hIn.coverage * 1.15) * step(0.125, hIn.coverage);
   float t = h / (0.55 + 0.45 * rnd.x);              // each strand its own length
   float radius = 0.45 * sqrt(max(1.0 - t, 0.0));   // tapering to the tip
-  if (h > 0.0 && (grows == 0.0 || dist > radius)) discard;
+  // The strand's edge, smoothed over a pixel: strands finer than a pixel blend instead of
+  // aliasing into specks (the layers go inner to outer, so blending them is in order).
+  float edge = clamp(fwidth(dist), 1e-3, 0.2);  // at grazing angles fwidth grows without bound
+  float strand = grows * (1.0 - smoothstep(radius - edge, radius + edge, dist));
+  if (h > 0.0 && strand < 0.02) discard;
   if (uDebugView == 1) {
     // Material ids (kHairIdColour): the roots' layer counts where it hides the skin.
     if (h == 0.0 && hIn.coverage * hIn.rootShade < 0.5) discard;
@@ -451,7 +457,7 @@ vec4 hair_shade() {
   // Deeper layers see less of the lights and the sky: the strands above shade them.
   float occlusion = mix(0.30, 1.0, h);
   vec3 radiance = (albedo * hIn.diffuse + hIn.specular) * occlusion * uExposure;
-  float alpha = h > 0.0 ? 1.0 : clamp(hIn.coverage * 1.2, 0.0, 1.0) * hIn.rootShade;
+  float alpha = h > 0.0 ? strand : clamp(hIn.coverage * 1.2, 0.0, 1.0) * hIn.rootShade;
   return vec4(encode_srgb(aces(radiance)) * alpha, alpha);
 }
 #endif

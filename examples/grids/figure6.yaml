@@ -7,6 +7,8 @@ description: >-
   full intensity, each with autonomic signs consistent with the expression (happiness
   parasympathetic, fear sympathetic) and inconsistent ones (the tones swapped), frontal, one
   identity, settled stills at 30 s.
+# Figure 6's fear exactly (AU20 at 0.38; the built-in bundle has 0.75).
+expressions: [figure6]
 emotions: [happiness, fear]
 intensities: [1.0]
 autonomic: [consistent, inconsistent]

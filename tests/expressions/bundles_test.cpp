@@ -69,7 +69,9 @@ TEST(ExpressionLibrary, EveryShippedBundleLoadsWithoutIssues) {
                                                         "happiness", "sadness", "surprise"}));
 }
 
-// Figure 6 of the paper fixes happiness and fear exactly.
+// Figure 6 of the paper fixes happiness and fear, but for fear's AU20: at Figure 6's 0.38 an
+// expression classifier reads surprise, at the other AUs' 0.75 fear (docs/EXPRESSIONS.md);
+// examples/grids/figure6 keeps the paper's own.
 TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
   const ExpressionLibrary library = ExpressionLibrary::with_builtin();
   const auto happy = library.evaluate("happiness", 1.0f);
@@ -84,7 +86,7 @@ TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
   ASSERT_TRUE(fear);
   EXPECT_EQ(fear->units, (std::vector<int>{1, 2, 4, 5, 7, 20, 26}));
   for (int au : {1, 2, 4, 5, 7, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
-  EXPECT_FLOAT_EQ(fear->actionUnits.get(20), 0.38f);
+  EXPECT_FLOAT_EQ(fear->actionUnits.get(20), 0.75f);
   EXPECT_FLOAT_EQ(fear->sympathetic, 100.0f);
   EXPECT_FLOAT_EQ(fear->parasympathetic, 0.0f);
 

@@ -106,6 +106,11 @@ TEST(GridExpand, Figure6IsHappinessAndFearConsistentAndInconsistent) {
   EXPECT_EQ(row(1)[s + 1], "0");
   EXPECT_EQ(row(2)[s], "100");
   EXPECT_EQ(row(3)[s + 1], "100");
+  // Its fear is the paper's own, AU20 at 0.38 (the built-in bundle has 0.75).
+  ASSERT_EQ(r.grid->userBundles.size(), 1u);
+  EXPECT_EQ(r.grid->userBundles[0].name, "fear");
+  for (const auto& a : r.grid->userBundles[0].actionUnits)
+    EXPECT_FLOAT_EQ(a.weight, a.au == 20 ? 38.0f : 75.0f) << a.au;
 }
 
 TEST(GridExpand, CountsAreTheProductOfTheAxes) {

@@ -25,13 +25,12 @@ const kClass = {
   fear: 'fearful', anger: 'angry', disgust: 'disgusted',
 };
 // Recognized top-1 today, on the ICT-FaceKit head: a regression fails the test.
-const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'disgust'];
-// Not yet recognized (fear is judged surprised, anger neutral): reported, not asserted.
-const kOpen = ['fear', 'anger'];
-// The verdict changes with inconsistent autonomic signs: surprise reads neutral (0.66) with the
-// pupils constricted to 0.15 by a parasympathetic tone, surprised (0.92) with the same image's
-// pupils held at 0.5. Reported, not asserted.
-const kAutonomicOpen = ['surprise'];
+const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'disgust'];
+// Not yet recognized (anger is judged neutral): reported, not asserted.
+const kOpen = ['anger'];
+// The verdict changes with inconsistent autonomic signs: fear reads sad (0.76) with the pupils
+// constricted and the skin flushed by a parasympathetic tone. Reported, not asserted.
+const kAutonomicOpen = ['fear'];
 // Share of the recognized bundles' grid images judged right, at least (measured: see
 // docs/EXPRESSIONS.md).
 const kGridFloor = 0.5;
