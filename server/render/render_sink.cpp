@@ -94,6 +94,7 @@ void RenderSink::render_main() {
   desc.width = options_.width;
   desc.height = options_.height;
   parse_hair_style(options_.hair, desc.hair.style);
+  parse_light_preset(options_.light, desc.light.preset);
   desc.windowTitle = "Vagus - " + (character_ ? character_->name : std::string("no character"));
   CreateResult made;
   if (character_) {
@@ -359,6 +360,7 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
     HairDesc hair;
     parse_hair_style(options_.hair, hair.style);
     info.hair = hair;
+    parse_light_preset(options_.light, info.light.preset);
     error = output_->write_file(sidecar_path(still.asked),
                                 sidecar_text(make_sidecar(still.state, info)))
                 .message();

@@ -137,6 +137,9 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
   a.add_option("--hair", r.hair, "scalp hair: short | none (the bald head)")
       ->check(CLI::IsMember({"none", "short"}))->group(rendering)->type_name("STYLE")
       ->default_str(r.hair);
+  a.add_option("--light", r.light, "light preset: studio | even")
+      ->check(CLI::IsMember({"studio", "even"}))->group(rendering)->type_name("PRESET")
+      ->default_str(r.light);
   a.add_option("--output-dir", r.outputDir, "where relative still, record and clip paths go")
       ->check(cli::kNonEmpty)->group(rendering)->type_name("DIR");
   a.add_option("--still-on-exit", r.stillOnExit,

@@ -198,6 +198,24 @@ TEST(GridExpand, HairIsAnAxisWithItsOwnIdsAndManifestColumn) {
             std::string::npos);
 }
 
+TEST(GridExpand, LightsNameTheirPreset) {
+  const Grid g = parse_ok(header(R"("lights": [100, {"luminance": 100, "preset": "even"}])"));
+  ASSERT_EQ(g.lights.size(), 2u);
+  EXPECT_EQ(g.lights[0].preset, LightPreset::Studio);
+  EXPECT_EQ(g.lights[1].preset, LightPreset::Even);
+  EXPECT_EQ(g.lights[1].name, "L100-even");
+  const auto items = expand(g);
+  ASSERT_EQ(items.size(), 2u);
+  EXPECT_NE(items[0].id, items[1].id);
+  const auto& columns = manifest_columns();
+  const auto col = static_cast<std::size_t>(
+      std::find(columns.begin(), columns.end(), "light_preset") - columns.begin());
+  ASSERT_LT(col, columns.size());
+  EXPECT_EQ(manifest_row(g, 2, items[1], {})[col], "even");
+  EXPECT_NE(parse_errors(header(R"("lights": [{"preset": "noir"}])")).find("/lights/0/preset: 'noir' is not studio or even"),
+            std::string::npos);
+}
+
 TEST(GridIds, HashesAreTheStandardOnes) {
   // FNV-1a 64 and SHA-256 test vectors: ids and checksums mean the same on every platform.
   EXPECT_EQ(fnv1a64(""), 0xcbf29ce484222325ull);

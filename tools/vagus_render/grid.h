@@ -81,6 +81,7 @@ struct Light {
   float exposure = 0.0f;           // LightRig::exposure; 0: the renderer's default (1)
   float keyIntensity = 0.0f;       // LightRig::keyIntensity; 0: default (2.4)
   bool sceneExposure = false;      // LightRig::useSceneLuminance: the image darkens with it
+  LightPreset preset = LightPreset::Studio;  // LightRig::preset
 };
 
 struct Grid {

@@ -69,7 +69,8 @@ std::string item_parameters(const Grid& g, const Item& item) {
                 {"luminance", num(item.light.luminance)},
                 {"exposure", num(item.light.exposure)},
                 {"keyIntensity", num(item.light.keyIntensity)},
-                {"sceneExposure", item.light.sceneExposure}};
+                {"sceneExposure", item.light.sceneExposure},
+                {"preset", light_preset_name(item.light.preset)}};
   j["hair"] = hair_style_name(item.hair);
   for (const auto& b : g.userBundles) {
     if (b.name != item.emotion) continue;

@@ -36,7 +36,7 @@ const std::vector<std::string>& manifest_columns() {
       "index", "id", "grid", "grid_items", "emotion", "intensity", "autonomic", "autonomic_kind",
       "sympathetic", "parasympathetic", "identity", "identity_kind", "identity_seed",
       "identity_sigma", "identity_weights", "melanin", "view", "yaw_deg", "pitch_deg", "zoom",
-      "light", "luminance", "exposure", "key_intensity", "scene_exposure", "hair", "seed", "still_time",
+      "light", "luminance", "exposure", "key_intensity", "scene_exposure", "light_preset", "hair", "seed", "still_time",
       "video_duration", "width", "height", "fps", "character", "bml", "png", "png_bytes",
       "png_sha256", "mp4", "mp4_bytes", "mp4_sha256", "status", "error"};
   return columns;
@@ -105,6 +105,7 @@ ManifestRow manifest_row(const Grid& g, std::size_t gridItems, const Item& item,
           item.light.exposure > 0 ? num(item.light.exposure) : "",
           item.light.keyIntensity > 0 ? num(item.light.keyIntensity) : "",
           item.light.sceneExposure ? "true" : "false",
+          light_preset_name(item.light.preset),
           hair_style_name(item.hair),
           std::to_string(item.seed),
           g.still ? num(g.stillTime) : "",

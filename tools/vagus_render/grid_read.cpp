@@ -417,7 +417,7 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
         l.luminance = static_cast<float>(*d);
         l.name = "L" + num(*d);
       } else if (v.is_object()) {
-        r.only(v, p, {"name", "luminance", "exposure", "keyIntensity", "sceneExposure"});
+        r.only(v, p, {"name", "luminance", "exposure", "keyIntensity", "sceneExposure", "preset"});
         if (v.contains("luminance"))
           if (auto d = r.number(v["luminance"], p + "/luminance", 0.001, 1e6)) l.luminance = static_cast<float>(*d);
         if (v.contains("exposure"))
@@ -426,11 +426,14 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
           if (auto d = r.number(v["keyIntensity"], p + "/keyIntensity", 0.01, 100)) l.keyIntensity = static_cast<float>(*d);
         if (v.contains("sceneExposure"))
           if (auto b = r.boolean(v["sceneExposure"], p + "/sceneExposure")) l.sceneExposure = *b;
-        l.name = "L" + num(l.luminance);
+        if (v.contains("preset"))
+          if (auto n = r.string(v["preset"], p + "/preset"))
+            if (!parse_light_preset(*n, l.preset)) r.error(p + "/preset", "'" + *n + "' is not studio or even");
+        l.name = "L" + num(l.luminance) + (l.preset == LightPreset::Studio ? "" : std::string("-") + light_preset_name(l.preset));
         if (v.contains("name"))
           if (auto n = r.string(v["name"], p + "/name")) l.name = *n;
       } else {
-        r.error(p, "wants a luminance (cd/m2) or {name, luminance, exposure, keyIntensity, sceneExposure}");
+        r.error(p, "wants a luminance (cd/m2) or {name, luminance, exposure, keyIntensity, sceneExposure, preset}");
         return;
       }
       g.lights.push_back(l);

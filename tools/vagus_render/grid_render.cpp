@@ -102,6 +102,7 @@ struct StimulusRenderer::Impl {
     light.exposure = item.light.exposure;
     light.keyIntensity = item.light.keyIntensity;
     light.useSceneLuminance = item.light.sceneExposure;
+    light.preset = item.light.preset;
     renderer->set_light(light);
     SkinDesc skin = desc.skin;
     if (item.identity.melanin >= 0) skin.melanin = item.identity.melanin;
@@ -128,6 +129,7 @@ struct StimulusRenderer::Impl {
     light.exposure = item.light.exposure;
     light.keyIntensity = item.light.keyIntensity;
     light.useSceneLuminance = item.light.sceneExposure;
+    light.preset = item.light.preset;
     si.light = light;
     si.skin = desc.skin;
     if (item.identity.melanin >= 0) si.skin.melanin = item.identity.melanin;

@@ -73,8 +73,23 @@ glm::mat4 view_projection(const Camera& camera, float aspect);
 bool project_to_pixel(const Camera& camera, int width, int height, const glm::vec3& point,
                       glm::vec2& pixel);
 
+// Named starting points for a LightRig: its zero fields take the preset's values, then the
+// defaults below.
+enum class LightPreset : std::uint8_t {
+  Studio,  // the defaults: a soft key from the upper left, a cool fill, a rim (three-point)
+  Even,    // a broad frontal key, strong fill, little shadow: for stimuli that want the face
+           // evenly lit (the shading carries less of the expression's shape, and no side)
+};
+struct LightRig;
+// "studio", "even"; parse_light_preset is false for anything else.
+const char* light_preset_name(LightPreset preset);
+bool parse_light_preset(const std::string& name, LightPreset& preset);
+// The rig with its zero fields filled from its preset (Studio: unchanged).
+LightRig apply_light_preset(LightRig light);
+
 // Three-point light plus an environment term. Intensities are linear radiance scales.
 struct LightRig {
+  LightPreset preset = LightPreset::Studio;
   glm::vec3 keyDirection{0.0f};   // toward the light; 0: upper left front (-0.45, 0.55, 0.70)
   glm::vec3 keyColour{0.0f};      // 0: warm white (1.00, 0.96, 0.90)
   float keyIntensity = 0.0f;      // 0: 2.4

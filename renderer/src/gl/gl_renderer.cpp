@@ -120,7 +120,7 @@ class GlRenderer final : public Renderer {
     camera_ = camera_preset(view, *character_, static_cast<float>(width_) / height_);
   }
   Camera camera() const override { return camera_; }
-  void set_light(const LightRig& light) override { desc_.light = light; }
+  void set_light(const LightRig& light) override { desc_.light = apply_light_preset(light); }
   void set_skin(const SkinDesc& skin) override {
     const bool reseed = skin.mapSeed != desc_.skin.mapSeed;
     desc_.skin = skin;
@@ -197,6 +197,7 @@ class GlRenderer final : public Renderer {
 
 bool GlRenderer::init(std::string& error) {
   const auto start = std::chrono::steady_clock::now();
+  desc_.light = apply_light_preset(desc_.light);
   width_ = desc_.width ? desc_.width : kDefaultFrameWidth;
   height_ = desc_.height ? desc_.height : kDefaultFrameHeight;
   if (width_ < 1 || height_ < 1 || width_ > kMaxFrameWidth || height_ > kMaxFrameHeight) {

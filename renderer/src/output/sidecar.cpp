@@ -77,7 +77,8 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                  {"up", vec(info.camera.up)},
                  {"fovY", num(info.camera.fovY)}};
   const LightRig& L = info.light;
-  j["light"] = {{"keyDirection", vec(L.keyDirection)},   {"keyColour", vec(L.keyColour)},
+  j["light"] = {{"preset", light_preset_name(L.preset)},
+                {"keyDirection", vec(L.keyDirection)},   {"keyColour", vec(L.keyColour)},
                 {"keyIntensity", num(L.keyIntensity)},   {"fillDirection", vec(L.fillDirection)},
                 {"fillIntensity", num(L.fillIntensity)}, {"rimDirection", vec(L.rimDirection)},
                 {"rimIntensity", num(L.rimIntensity)},   {"environment", num(L.environment)},

@@ -20,7 +20,8 @@ struct LiveRenderOptions {
   int width = kDefaultRenderWidth, height = kDefaultRenderHeight;
   double fps = kDefaultRenderFps;
   bool window = false;      // a GLFW window (X11) instead of the offscreen EGL context
-  std::string hair = "short";  // --hair: HairStyle by name (none, short)
+  std::string hair = "short";    // --hair: HairStyle by name (none, short)
+  std::string light = "studio";  // --light: LightPreset by name (studio, even)
   std::string outputDir = kDefaultOutputDir;  // where relative still paths go
   std::string stillOnExit;  // a still of the face as it was when shutdown began
   int maxPendingStills = kDefaultMaxPendingStills;
