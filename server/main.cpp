@@ -267,6 +267,7 @@ int main(int argc, char** argv) {
         j["render"] = {{"ready", r.ready},         {"error", r.error},
                        {"device", r.device},       {"fps", r.fps},
                        {"framesDrawn", r.framesDrawn}, {"framesDropped", r.framesDropped},
+                       {"framesResent", r.framesResent},
                        {"lastDrawMs", r.lastDrawMs}, {"stillsWritten", r.stillsWritten},
                        {"stillsFailed", r.stillsFailed}, {"startupSeconds", r.startupSeconds},
                        {"width", sink->options().width}, {"height", sink->options().height}};

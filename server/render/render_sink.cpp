@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <system_error>
@@ -27,6 +28,48 @@ using Clock = std::chrono::steady_clock;
 constexpr int kRenderThreadNiceness = 10;
 // The window backend's events are polled at least this often while nothing is drawn.
 constexpr auto kWindowPoll = std::chrono::milliseconds(50);
+// An unchanged face is not redrawn; its last frame is sent again this often.
+constexpr auto kUnchangedResend = std::chrono::milliseconds(500);
+
+// Fixational drift turns the eyes (and the lids with them) by about 0.0003 rad every tick,
+// which no frame can show: the iris moves 0.08 px at 1280x720 for this much. Drift adds up
+// against the frame drawn last, so the eyes are redrawn once it would show.
+constexpr float kUnseenEyeTurn = 0.003f;  // radians, and lid closure (0..1)
+
+// Every field of a FaceState that the pixels depend on: not its clock, seed or blink count;
+// the sweat/tear map by its size and revision (bumped whenever its content changes).
+bool same_look(const FaceState& a, const FaceState& b) {
+  auto near = [](float x, float y) { return std::fabs(x - y) < kUnseenEyeTurn; };
+  auto eye = [&](const EyeState& x, const EyeState& y) {
+    return near(x.yaw, y.yaw) && near(x.pitch, y.pitch) && near(x.lidClosure, y.lidClosure);
+  };
+  const Effectors& e = a.effectors;
+  const Effectors& f = b.effectors;
+  return a.actionUnits.left == b.actionUnits.left &&
+         a.actionUnits.right == b.actionUnits.right && a.sympathetic == b.sympathetic &&
+         a.parasympathetic == b.parasympathetic && e.skinTone == f.skinTone &&
+         e.pupil == f.pupil && e.scleraRedness == f.scleraRedness && e.sweat == f.sweat &&
+         e.tearLine == f.tearLine && a.pupilDiameterMm == b.pupilDiameterMm &&
+         a.luminance == b.luminance && eye(a.leftEye, b.leftEye) &&
+         eye(a.rightEye, b.rightEye) && a.gazeTarget.x == b.gazeTarget.x &&
+         a.gazeTarget.y == b.gazeTarget.y && a.gazeTarget.z == b.gazeTarget.z &&
+         a.head.yaw == b.head.yaw && a.head.pitch == b.head.pitch &&
+         a.head.roll == b.head.roll && a.identity == b.identity &&
+         a.sweatTear.width == b.sweatTear.width && a.sweatTear.height == b.sweatTear.height &&
+         a.sweatTear.revision == b.sweatTear.revision && a.character == b.character;
+}
+// A field added to FaceState must be weighed in same_look() above.
+#if defined(__x86_64__) && defined(__GLIBCXX__)
+static_assert(sizeof(FaceState) == 1008, "compare the new FaceState field in same_look()");
+#endif
+
+// The state without its map's pixels, which same_look() never reads: a cheap copy.
+FaceState look_of(FaceState& s) {
+  std::vector<std::uint8_t> rg = std::move(s.sweatTear.rg);
+  FaceState look = s;
+  s.sweatTear.rg = std::move(rg);
+  return look;
+}
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
@@ -134,21 +177,28 @@ void RenderSink::render_main() {
 void RenderSink::render_loop(Renderer* renderer, const std::string& renderError) {
   bool windowClosed = false;
 
-  // Live frames are paced here: the mailbox always holds the newest state (tick() replaces
-  // it), and a frame is drawn from it once one is due, at most one per 1/fps of wall clock.
-  // So the latest frame shows the clock's latest state also in virtual time, where ticks come
-  // in bursts and then stop. A quarter-period tolerance keeps 30 fps on a 60 Hz tick although
-  // ticks wake a little early or late.
-  const auto period = std::chrono::duration_cast<Clock::duration>(
+  // Live frames are drawn when the face changes: tick() fills the mailbox only with a state
+  // that looks different from the one last taken, and the render thread draws it at once,
+  // unless the last frame began less than 1/fps ago (the cap: then at that moment). So a
+  // change after a still spell is drawn without waiting for a frame slot, an unchanged face
+  // costs no frames at all, and the pipeline is one frame deep: the newest state, drawn
+  // next, never a queue behind the frame being drawn.
+  const auto interval = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / std::max(options_.fps, 1e-3)));
-  Clock::time_point nextFrame{};
+  Clock::time_point lastFrame{};  // when the last live frame began
+  Clock::time_point lastSent{};   // ... or was last sent again (not a draw: not capped)
   std::unique_lock lock(m_);
   while (true) {
-    auto due = [&] { return mailbox_.has_value() && Clock::now() + period / 4 >= nextFrame; };
-    auto work = [&] { return quit_ || !stills_.empty() || due(); };
+    const bool live = renderer && !windowClosed;
+    auto due = [&] { return mailbox_.has_value() && Clock::now() >= lastFrame + interval; };
+    auto resend = [&] {
+      return live && latest_ && !mailbox_ && Clock::now() >= lastSent + kUnchangedResend;
+    };
+    auto work = [&] { return quit_ || !stills_.empty() || due() || resend(); };
     if (!work()) {
       Clock::time_point until = Clock::time_point::max();
-      if (mailbox_) until = nextFrame - period / 4;
+      if (mailbox_) until = lastFrame + interval;
+      else if (live && latest_) until = lastSent + kUnchangedResend;
       if (renderer && options_.window && !windowClosed)
         until = std::min(until, Clock::now() + kWindowPoll);
       if (until == Clock::time_point::max()) {
@@ -193,14 +243,15 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
     if (due()) {
       FaceState state = std::move(*mailbox_);
       mailbox_.reset();
-      if (!renderer || windowClosed) continue;
+      if (!live) continue;
       const auto now = Clock::now();
-      if (nextFrame != Clock::time_point{} && now - nextFrame >= period) {
-        // Frames that fell due while the last one was drawing were skipped, never queued.
-        stats_.framesDropped += static_cast<std::uint64_t>((now - nextFrame) / period);
-      }
-      nextFrame += period;
-      if (nextFrame <= now) nextFrame = now + period;
+      // A change that waited past its first allowed moment because the last frame was
+      // still drawing missed frames: counted, never queued.
+      const auto allowed = std::max(changedSince_, lastFrame + interval);
+      if (lastFrame != Clock::time_point{} && now - allowed >= interval)
+        stats_.framesDropped += static_cast<std::uint64_t>((now - allowed) / interval);
+      lastFrame = lastSent = now;
+      shown_ = look_of(state);  // ticks during the draw compare with what it will show
       lock.unlock();
       auto t0 = Clock::now();
       std::shared_ptr<const vagus::Image> frame;
@@ -211,6 +262,7 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
       } catch (const std::exception& e) {
         log(std::string("live frame not drawn: ") + e.what());  // the next one may be
         lock.lock();
+        shown_.reset();  // nothing shows it: the next tick is drawn
         continue;
       }
       auto t1 = Clock::now();
@@ -222,21 +274,45 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
       while (t1 - recent_.front() > std::chrono::seconds(1)) recent_.pop_front();
       continue;
     }
+    if (resend()) {
+      // The unchanged face again, not redrawn: a viewer who just came gets a picture, and
+      // a recording's time goes on.
+      auto frame = latest_;
+      const double time = latestTime_;
+      lastSent = Clock::now();
+      ++stats_.framesResent;
+      lock.unlock();
+      try {
+        if (listener_) listener_(frame, time);
+      } catch (const std::exception& e) {
+        log(std::string("live frame not sent again: ") + e.what());
+      }
+      lock.lock();
+      continue;
+    }
     if (quit_) break;
   }
 }
 
-void RenderSink::tick(double /*time*/, const FaceState& state) {
+void RenderSink::tick(double time, const FaceState& state) {
   if (options_.fps <= 0) return;
+  bool changed = false;
   {
     std::lock_guard lock(m_);
     if (!stats_.ready || quit_) return;
-    // The newest state replaces an undrawn one: the render thread draws the latest when a
-    // frame is due and never queues behind itself. About 0.05 ms with ICT-FaceKit's 512x512
-    // sweat/tear map.
+    latestTime_ = time;
+    if (shown_ && same_look(state, *shown_)) {
+      // Back to (or still at) the face drawn last: nothing new to show.
+      mailbox_.reset();
+      return;
+    }
+    // The newest state replaces an undrawn one: the render thread draws the latest and
+    // never queues behind itself. About 0.05 ms with ICT-FaceKit's 512x512 sweat/tear map.
+    if (!mailbox_) changedSince_ = Clock::now();
     mailbox_ = state;
+    changed = true;
   }
-  cv_.notify_one();
+  if (changed) cv_.notify_one();
 }
 
 std::filesystem::path RenderSink::resolve_still_path(std::string_view path) const {

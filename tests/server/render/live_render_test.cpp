@@ -331,6 +331,8 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
   vagus::FaceState state;
   for (int i = 0; i < 200 && sink->stats().framesDrawn < 3; ++i) {
     state.time = i * 0.03;
+    // A face that looks the same is not redrawn: this one moves its jaw.
+    state.actionUnits.set(26, vagus::Side::Both, static_cast<float>(i % 10) / 10.0f);
     sink->tick(state.time, state);
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }
@@ -344,6 +346,6 @@ TEST(RenderSinkLibrary, DrawsDueTicksAndHandsFramesToTheListener) {
   // One frame, one buffer: the listener was handed the very frame the sink keeps as latest.
   EXPECT_EQ(latest, last);
   EXPECT_EQ(latest->rgba.size(), 64u * 48u * 4u);
-  ASSERT_EQ(sizes.size(), stats.framesDrawn);
+  ASSERT_EQ(sizes.size(), stats.framesDrawn + stats.framesResent);
   EXPECT_EQ(sizes.front(), std::make_pair(64, 48));
 }

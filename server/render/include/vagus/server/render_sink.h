@@ -51,7 +51,8 @@ struct RenderStats {
   bool ready = false;           // the renderer was created and warmed
   std::string error;            // why it was not, when it was not
   std::uint64_t framesDrawn = 0;   // live frames (stills not counted)
-  std::uint64_t framesDropped = 0; // due frames skipped because the last was still drawing
+  std::uint64_t framesDropped = 0; // frame slots a change missed: the last was still drawing
+  std::uint64_t framesResent = 0;  // an unchanged face's last frame sent again, not redrawn
   std::uint64_t stillsWritten = 0;
   std::uint64_t stillsFailed = 0;  // refused or failed to write
   double fps = 0.0;             // live frames per second over the last second or so
@@ -126,7 +127,10 @@ class RenderSink : public TickSink {
   mutable std::mutex m_;
   std::condition_variable cv_;
   bool started_ = false, quit_ = false;
-  std::optional<FaceState> mailbox_;
+  std::optional<FaceState> mailbox_;  // the newest state that looks unlike shown_
+  std::optional<FaceState> shown_;    // the look of the frame drawn last (no map pixels)
+  std::chrono::steady_clock::time_point changedSince_{};  // the mailbox filled
+  double latestTime_ = 0.0;           // the clock of the latest tick, changed or not
   std::deque<Still> stills_;
   RenderStats stats_;
   std::shared_ptr<const vagus::Image> latest_;
