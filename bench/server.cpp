@@ -5,7 +5,9 @@
 //    Reports p50, p99 and max in milliseconds over every sync point of a burst of blocks.
 //    Target: p99 <= 2 ms. VAGUS_BENCH_TRACE=1 prints every sample (sync point id, ms) on stderr.
 //  BM_FeedbackLatencyWhileRendering: the same with vagusd's live renderer on (RenderSink,
-//    640x480 at 30 fps, the default character): rendering must not make feedback later.
+//    640x480 at 30 fps, the default character, its jaw opening slowly all along so that every
+//    tick changes the face): rendering must not make feedback later. LP_NUM_THREADS=N sizes
+//    llvmpipe's rasteriser.
 //  BM_FeedbackLatencyWhileSynthesising: the same while another client's four speeches of 4,096
 //    words are being synthesised (off the clock thread, in the speech pool).
 //  BM_Throughput16Clients: 16 clients together send 1,000 blocks/s for a few seconds; every
@@ -170,6 +172,11 @@ BENCHMARK(BM_FeedbackLatencyWhileSynthesising)
     ->UseRealTime();
 
 #ifdef VAGUS_BENCH_RENDER
+const char* kSlowJaw = R"(<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmlext="http://www.bml-initiative.org/bml/coreextensions-1.0" id="slowjaw">
+  <bmlext:faceFacs id="au26" au="26" side="BOTH" amount="1" start="0" attackPeak="4" relax="4.5" end="5"/>
+</bml>
+)";
+
 void BM_FeedbackLatencyWhileRendering(benchmark::State& state) {
   static auto character =
       std::make_shared<const vagus::Character>(vagus::load_default_character(nullptr));
@@ -178,7 +185,9 @@ void BM_FeedbackLatencyWhileRendering(benchmark::State& state) {
   for (auto _ : state) {
     auto sink = std::make_shared<vagus::server::RenderSink>(vagus::server::LiveRenderOptions{},
                                                             character);
-    latencies = measure_latency(sink);
+    // A face that changes at every tick, so that frames are drawn at the cap all along (an
+    // unchanged face is not redrawn at all).
+    latencies = measure_latency(sink, kSlowJaw);
     stats = sink->stats();
   }
   if (!stats.ready) {
