@@ -3,11 +3,14 @@
 //
 //  BM_BmlToStreamedFrame: from sending a BML block (a jaw drop at once) on the BML port to the
 //    arrival of the first frame on GET /stream.raw?format=rgba whose mouth region shows the
-//    change, detected in the pixels. Reports p50 and max in ms against one frame period.
+//    change, detected in the pixels. Reports p50, p99 and max in ms against one frame period. The
+//    face is still before each block (fixational drift aside), so this is a change after a
+//    still spell: drawn at once, not at the next frame slot.
 //    (The raw RGBA stream has no encode; the MJPEG stream adds one JPEG encode, measured in
 //    bench_http.)
 //  BM_RenderRateWithViewers/N/raw: the renderer's frames per second (from /status, over a few
-//    seconds) while N viewers read /stream.mjpg (raw 0) or /stream.raw?format=rgba (raw 1).
+//    seconds, the jaw moving all along so that every tick changes the face) while N viewers
+//    read /stream.mjpg (raw 0) or /stream.raw?format=rgba (raw 1).
 //    Reports fps and the ratio to the rate with no viewer measured just before (target: 8
 //    viewers cost 10 % or less), and vagusd's CPU time per drawn frame (user + system, from
 //    /proc) alone and watched: the rate is capped at 30 fps, the CPU time shows the cost.
@@ -116,6 +119,11 @@ const char* kJawDrop = R"(<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0"
   <bmlext:faceFacs id="au27" au="27" side="BOTH" amount="1" start="0" attackPeak="0.001" relax="0.5" end="0.6"/>
 </bml>)";
 
+// The jaw opening and closing slowly over 40 s: the face changes at every tick.
+const char* kSlowJaw = R"(<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmlext="http://www.bml-initiative.org/bml/coreextensions-1.0" id="slowjaw">
+  <bmlext:faceFacs id="au26" au="26" side="BOTH" amount="1" start="0" attackPeak="20" relax="20" end="40"/>
+</bml>)";
+
 void BM_BmlToStreamedFrame(benchmark::State& state) {
   Vagusd d;
   if (!d.ok()) {
@@ -172,10 +180,11 @@ void BM_BmlToStreamedFrame(benchmark::State& state) {
   if (ms.empty()) return;
   std::sort(ms.begin(), ms.end());
   state.counters["p50_ms"] = ms[ms.size() / 2];
+  state.counters["p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
   state.counters["max_ms"] = ms.back();
   state.counters["frame_period_ms"] = 1000.0 / 30.0;
 }
-BENCHMARK(BM_BmlToStreamedFrame)->UseManualTime()->Iterations(12)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmlToStreamedFrame)->UseManualTime()->Iterations(30)->Unit(benchmark::kMillisecond);
 
 struct RenderStatus {
   double fps = 0.0;
@@ -252,6 +261,13 @@ void BM_RenderRateWithViewers(benchmark::State& state) {
     state.SkipWithError("vagusd did not start");
     return;
   }
+  // A face that changes at every tick for the whole run: an unchanged one is not redrawn.
+  int bml = connect_to(d.bml);
+  if (bml < 0) {
+    state.SkipWithError("cannot connect");
+    return;
+  }
+  send_all(bml, kSlowJaw);
   std::this_thread::sleep_for(std::chrono::seconds(2));  // past the first frames
   double alone = 0.0, watched = 0.0, cpu_alone = 0.0, cpu_watched = 0.0;
   for (auto _ : state) {
@@ -285,6 +301,7 @@ void BM_RenderRateWithViewers(benchmark::State& state) {
     for (auto& t : readers) t.join();
     state.counters["stream_MB"] = static_cast<double>(bytes.load()) / 1e6;
   }
+  ::close(bml);
   state.counters["fps_alone"] = alone;
   state.counters["fps_watched"] = watched;
   state.counters["ratio"] = alone > 0 ? watched / alone : 0.0;
