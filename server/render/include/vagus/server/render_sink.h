@@ -7,13 +7,17 @@
 //   sink->stats().framesDrawn;
 //
 // Rendering never delays feedback. The renderer lives on its own thread (a GL context is
-// bound to the thread that made it), started at a lower scheduling priority so that the clock
-// and I/O threads win a busy core; its llvmpipe worker threads inherit that priority. The
-// clock thread's tick() only copies the FaceState into a one-slot mailbox, replacing an
-// undrawn one; the render thread draws the newest state whenever a frame is due (at most one
-// per 1/fps of wall clock). A frame that falls due while the last one is still being drawn is
-// dropped (counted), never queued, and the latest frame always shows the latest state, also
-// in virtual time. Stills are queued (bounded) ahead of live frames and
+// bound to the thread that made it), started at a lower scheduling priority and on short
+// scheduler slices so that the clock and I/O threads win a busy core at once; its llvmpipe
+// worker threads inherit both. The clock thread's tick() only compares the FaceState with the
+// look of the frame drawn last and, when it differs, copies it into a one-slot mailbox,
+// replacing an undrawn one. The render thread draws it at once, unless the last frame began
+// less than 1/fps ago (then at that moment): a change after a still spell is drawn without
+// waiting for a frame slot, and a face that looks the same (fixational drift too small to
+// show aside) is not redrawn but its last frame is sent again twice a second. A change that
+// waits while the last frame is still being drawn replaces the undrawn state, never queues
+// (the frame slots it missed are counted as dropped), and the latest frame always shows the
+// latest state, also in virtual time. Stills are queued (bounded) ahead of live frames and
 // draw the exact state of the moment they were asked for, so the same BML, seed and clock
 // give the same still whatever the machine's load.
 //
@@ -76,7 +80,7 @@ class RenderSink : public TickSink {
   Status open();
 
   // Called on the render thread with every live frame, right after it is drawn (a video or
-  // MJPEG publisher, a recorder). Set before open(); it must be quick, as it holds up the
+  // MJPEG publisher, a recorder), and again with the last one while the face stays the same. Set before open(); it must be quick, as it holds up the
   // next frame, never the feedback. `time` is the realizer clock of the state drawn. The
   // frame is the renderer's own, moved (not copied) into one immutable shared buffer: keep
   // the pointer to hold on to it, everyone shares the same pixels.
