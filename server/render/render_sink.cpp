@@ -37,7 +37,7 @@ constexpr auto kWindowPoll = std::chrono::milliseconds(50);
 constexpr auto kUnchangedResend = std::chrono::milliseconds(500);
 
 // Fixational drift turns the eyes (and the lids with them) by about 0.0003 rad every tick,
-// which no frame can show: the iris moves 0.08 px at 1280x720 for this much. Drift adds up
+// which no frame can show: the iris moves about 0.08 px at 1280x720 for kUnseenEyeTurn. Drift adds up
 // against the frame drawn last, so the eyes are redrawn once it would show.
 constexpr float kUnseenEyeTurn = 0.003f;  // radians, and lid closure (0..1)
 
@@ -88,11 +88,11 @@ struct SchedAttr {
   std::uint64_t runtime = 0, deadline = 0, period = 0;
 };
 
-// A nice value alone leaves a woken clock or I/O thread waiting up to a whole slice
-// (about 3 ms on 2 cores) for a core that llvmpipe holds: EEVDF lets a running task finish
-// its slice. Short slices for this thread and the rasteriser threads it creates (they
-// inherit them) let the feedback threads in within kRenderSlice. Linux 6.12 on; earlier
-// kernels refuse and keep the nice value alone.
+// A nice value alone may leave a woken clock or I/O thread waiting for the rest of a slice
+// (1.4 ms on a 2-core machine) on a core that llvmpipe holds: EEVDF lets a running task
+// finish its slice. Short slices for this thread and the rasteriser threads it creates (they
+// inherit them) bound that wait by kRenderSlice. Linux 6.12 on; earlier kernels ignore the
+// slice and keep the nice value.
 void lower_slice() {
 #ifdef SYS_sched_setattr
   SchedAttr attr;
