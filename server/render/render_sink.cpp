@@ -2,7 +2,6 @@
 
 #include "instruction_text.h"
 
-#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -28,9 +27,6 @@ using Clock = std::chrono::steady_clock;
 // The render thread's nice value relative to the daemon: the clock and I/O threads, which
 // carry feedback, win a contested core; llvmpipe's workers inherit it from their creator.
 constexpr int kRenderThreadNiceness = 10;
-// The longest the render and rasteriser threads run on before a woken feedback thread may
-// take the core (the kernel's least: 0.1 ms).
-constexpr auto kRenderSlice = std::chrono::microseconds(100);
 // The window backend's events are polled at least this often while nothing is drawn.
 constexpr auto kWindowPoll = std::chrono::milliseconds(50);
 // An unchanged face is not redrawn; its last frame is sent again this often.
@@ -77,31 +73,6 @@ FaceState look_of(FaceState& s) {
 }
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
-
-// The kernel's struct sched_attr (glibc has no wrapper before 2.41).
-struct SchedAttr {
-  std::uint32_t size = sizeof(SchedAttr);
-  std::uint32_t policy = SCHED_OTHER;
-  std::uint64_t flags = 0;
-  std::int32_t nice = 0;
-  std::uint32_t priority = 0;
-  std::uint64_t runtime = 0, deadline = 0, period = 0;
-};
-
-// A nice value alone may leave a woken clock or I/O thread waiting for the rest of a slice
-// (1.4 ms on a 2-core machine) on a core that llvmpipe holds: EEVDF lets a running task
-// finish its slice. Short slices for this thread and the rasteriser threads it creates (they
-// inherit them) bound that wait by kRenderSlice. Linux 6.12 on; earlier kernels ignore the
-// slice and keep the nice value.
-void lower_slice() {
-#ifdef SYS_sched_setattr
-  SchedAttr attr;
-  attr.nice = kRenderThreadNiceness;
-  attr.runtime = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(kRenderSlice).count());
-  static_cast<void>(::syscall(SYS_sched_setattr, 0, &attr, 0u));
-#endif
-}
 
 using detail::warning;
 
@@ -161,7 +132,6 @@ Status RenderSink::open() {
 void RenderSink::render_main() {
   // Per-thread on Linux: only this thread (and the GL threads it creates) is lowered.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kRenderThreadNiceness);
-  lower_slice();
 
   RendererDesc desc;
   desc.backend = options_.window ? Backend::Window : Backend::Offscreen;
