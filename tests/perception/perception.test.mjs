@@ -28,8 +28,9 @@ const kClass = {
 const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'disgust'];
 // Not yet recognized (anger is judged neutral): reported, not asserted.
 const kOpen = ['anger'];
-// The verdict changes with inconsistent autonomic signs: fear reads sad (0.76) with the pupils
-// constricted and the skin flushed by a parasympathetic tone. Reported, not asserted.
+// Close to changing with inconsistent autonomic signs: fear reads fearful 0.56 (surprised 0.21)
+// with the pupils constricted and the skin flushed by a parasympathetic tone, and read sad
+// (0.76) before the hair's strand edges were smoothed. Reported, not asserted.
 const kAutonomicOpen = ['fear'];
 // Share of the recognized bundles' grid images judged right, at least (measured: see
 // docs/EXPRESSIONS.md).
