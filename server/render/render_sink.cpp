@@ -138,6 +138,7 @@ void RenderSink::render_main() {
   desc.width = options_.width;
   desc.height = options_.height;
   parse_hair_style(options_.hair, desc.hair.style);
+  desc.hair.shells = options_.hairShells;
   parse_light_preset(options_.light, desc.light.preset);
   desc.windowTitle = "Vagus - " + (character_ ? character_->name : std::string("no character"));
   CreateResult made;
@@ -436,6 +437,7 @@ void RenderSink::write_still(Renderer& renderer, const Still& still) {
     info.view = kCameraViewNames[0];
     HairDesc hair;
     parse_hair_style(options_.hair, hair.style);
+    hair.shells = options_.hairShells;
     info.hair = hair;
     parse_light_preset(options_.light, info.light.preset);
     error = output_->write_file(sidecar_path(still.asked),

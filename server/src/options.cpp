@@ -137,6 +137,8 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
   a.add_option("--hair", r.hair, "scalp hair: short | none (the bald head)")
       ->check(CLI::IsMember({"none", "short"}))->group(rendering)->type_name("STYLE")
       ->default_str(r.hair);
+  a.add_option("--hair-shells", r.hairShells, "layers of the hair: fewer are faster, more finer")
+      ->check(CLI::Range(2, 64))->group(rendering)->type_name("N");
   a.add_option("--light", r.light, "light preset: studio | even")
       ->check(CLI::IsMember({"studio", "even"}))->group(rendering)->type_name("PRESET")
       ->default_str(r.light);

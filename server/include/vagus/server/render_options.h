@@ -14,6 +14,9 @@ inline constexpr const char* kDefaultOutputDir = "out";
 // Stills that could not be started yet (the renderer is busy) wait in a queue this long;
 // more are answered with a warning at once, so one client cannot queue unbounded work.
 inline constexpr int kDefaultMaxPendingStills = 16;
+// The live tier's hair: half the still tier's shells (kDefaultHairShells), which costs about
+// 6 ms a frame at 640x480 on llvmpipe where the full 16 cost 20 (bench_render BM_FrameHair).
+inline constexpr int kDefaultLiveHairShells = 8;
 
 struct LiveRenderOptions {
   bool enabled = true;      // --no-render (or --render-fps 0): no character, no GL
@@ -21,6 +24,7 @@ struct LiveRenderOptions {
   double fps = kDefaultRenderFps;
   bool window = false;      // a GLFW window (X11) instead of the offscreen EGL context
   std::string hair = "short";    // --hair: HairStyle by name (none, short)
+  int hairShells = kDefaultLiveHairShells;  // --hair-shells
   std::string light = "studio";  // --light: LightPreset by name (studio, even)
   std::string outputDir = kDefaultOutputDir;  // where relative still paths go
   std::string stillOnExit;  // a still of the face as it was when shutdown began
