@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds the daemon, HTTP, speech-wiring and security tests with ThreadSanitizer in build-tsan
-# and runs them: vagusd's I/O, clock, speech-synthesis and file-writing threads under a
-# data-race detector. Only what those tests need is built (no GL tests, no benchmarks).
+# Builds the daemon, HTTP, speech-wiring, security and face-output tests with ThreadSanitizer
+# in build-tsan and runs them: vagusd's I/O, clock, speech-synthesis, file-writing and
+# face-output threads under a data-race detector. Only what those tests need is built (no GL
+# tests, no benchmarks).
 #   bash scripts/tsan.sh
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -14,9 +15,9 @@ if [ ! -f "$dir/build.ninja" ]; then
   cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${launcher[@]}" \
     -DVAGUS_TSAN=ON -DVAGUS_BUILD_BENCH=OFF -DVAGUS_BUILD_GL_TESTS=OFF >/dev/null
 fi
-cmake --build "$dir" -j "$jobs" --target test_server test_http test_security test_speech_wiring \
+cmake --build "$dir" -j "$jobs" --target test_server test_http test_security test_speech_wiring test_outputs \
   vagusd vagus-send vagus-render
 # halt_on_error: the first race fails its test; second_deadlock_stack: both stacks of a
 # lock-order report.
 (cd "$dir" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-   ctest --output-on-failure --timeout 900 -j 2 -L '^(server|http|security|speech_wiring)$')
+   ctest --output-on-failure --timeout 900 -j 2 -L '^(server|http|security|speech_wiring|outputs)$')
