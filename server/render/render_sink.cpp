@@ -59,18 +59,12 @@ bool same_look(const FaceState& a, const FaceState& b) {
          a.sweatTear.width == b.sweatTear.width && a.sweatTear.height == b.sweatTear.height &&
          a.sweatTear.revision == b.sweatTear.revision && a.character == b.character;
 }
-// A field added to FaceState must be weighed in same_look() above.
+// A field added to FaceState must be weighed in same_look() above and copied by
+// without_map_pixels() (face_state.h).
 #if defined(__x86_64__) && defined(__GLIBCXX__)
 static_assert(sizeof(FaceState) == 1008, "compare the new FaceState field in same_look()");
 #endif
 
-// The state without its map's pixels, which same_look() never reads: a cheap copy.
-FaceState look_of(FaceState& s) {
-  std::vector<std::uint8_t> rg = std::move(s.sweatTear.rg);
-  FaceState look = s;
-  s.sweatTear.rg = std::move(rg);
-  return look;
-}
 
 void log(const std::string& line) { std::fprintf(stderr, "vagusd: %s\n", line.c_str()); }
 
@@ -254,7 +248,8 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
       if (lastFrame != Clock::time_point{} && now - allowed >= interval)
         stats_.framesDropped += static_cast<std::uint64_t>((now - allowed) / interval);
       lastFrame = lastSent = now;
-      shown_ = look_of(state);  // ticks during the draw compare with what it will show
+      // Ticks during the draw compare with what it will show (same_look reads no pixels).
+      shown_ = without_map_pixels(state);
       lock.unlock();
       auto t0 = Clock::now();
       std::shared_ptr<const vagus::Image> frame;

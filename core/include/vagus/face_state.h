@@ -115,4 +115,30 @@ struct FaceState {
   std::string character;        // name of the character this state was made for
 };
 
+// A copy without the sweat/tear map's pixels (its size and revision kept): what the face
+// channels and the live renderer's change test read, for the price of the small fields. Every
+// field but sweatTear.rg is copied.
+inline FaceState without_map_pixels(const FaceState& s) {
+  FaceState c;
+  c.time = s.time;
+  c.seed = s.seed;
+  c.actionUnits = s.actionUnits;
+  c.sympathetic = s.sympathetic;
+  c.parasympathetic = s.parasympathetic;
+  c.effectors = s.effectors;
+  c.pupilDiameterMm = s.pupilDiameterMm;
+  c.luminance = s.luminance;
+  c.leftEye = s.leftEye;
+  c.rightEye = s.rightEye;
+  c.gazeTarget = s.gazeTarget;
+  c.head = s.head;
+  c.blinkCount = s.blinkCount;
+  c.identity = s.identity;
+  c.sweatTear.width = s.sweatTear.width;
+  c.sweatTear.height = s.sweatTear.height;
+  c.sweatTear.revision = s.sweatTear.revision;
+  c.character = s.character;
+  return c;
+}
+
 }  // namespace vagus

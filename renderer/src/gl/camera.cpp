@@ -3,6 +3,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "enum_names.h"
 #include "vagus/renderer.h"
 
 namespace vagus {
@@ -67,12 +68,7 @@ bool project_to_pixel(const Camera& camera, int width, int height, const glm::ve
 }
 
 bool parse_camera_view(const std::string& text, CameraView& view) {
-  for (std::size_t i = 0; i < kCameraViewNames.size(); ++i)
-    if (text == kCameraViewNames[i]) {
-      view = static_cast<CameraView>(i);
-      return true;
-    }
-  return false;
+  return detail::parse_enum_name(kCameraViewNames, text, view);
 }
 
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind) {

@@ -6,6 +6,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "enum_names.h"
 #include "gl/hair_maps.h"
 
 namespace vagus {
@@ -14,18 +15,10 @@ namespace {
 constexpr std::array<const char*, 2> kHairStyleNames{"none", "short"};
 }  // namespace
 
-const char* hair_style_name(HairStyle style) {
-  const auto i = static_cast<std::size_t>(style);
-  return i < kHairStyleNames.size() ? kHairStyleNames[i] : "none";
-}
+const char* hair_style_name(HairStyle style) { return detail::enum_name(kHairStyleNames, style); }
 
 bool parse_hair_style(const std::string& name, HairStyle& style) {
-  for (std::size_t i = 0; i < kHairStyleNames.size(); ++i)
-    if (name == kHairStyleNames[i]) {
-      style = static_cast<HairStyle>(i);
-      return true;
-    }
-  return false;
+  return detail::parse_enum_name(kHairStyleNames, name, style);
 }
 
 namespace gl {

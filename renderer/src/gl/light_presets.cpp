@@ -1,5 +1,6 @@
 #include <array>
 
+#include "enum_names.h"
 #include "vagus/renderer.h"
 
 namespace vagus {
@@ -8,17 +9,11 @@ constexpr std::array<const char*, 2> kLightPresetNames{"studio", "even"};
 }  // namespace
 
 const char* light_preset_name(LightPreset preset) {
-  const auto i = static_cast<std::size_t>(preset);
-  return i < kLightPresetNames.size() ? kLightPresetNames[i] : "studio";
+  return detail::enum_name(kLightPresetNames, preset);
 }
 
 bool parse_light_preset(const std::string& name, LightPreset& preset) {
-  for (std::size_t i = 0; i < kLightPresetNames.size(); ++i)
-    if (name == kLightPresetNames[i]) {
-      preset = static_cast<LightPreset>(i);
-      return true;
-    }
-  return false;
+  return detail::parse_enum_name(kLightPresetNames, name, preset);
 }
 
 LightRig apply_light_preset(LightRig L) {

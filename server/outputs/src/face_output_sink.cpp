@@ -5,31 +5,6 @@
 #include <utility>
 
 namespace vagus::outputs {
-namespace {
-
-// What the channels are made of: everything but the sweat/tear texture, which is no channel
-// (docs/OUTPUTS.md) and would cost the clock thread a copy of a whole texture per tick.
-FaceState channel_inputs(const FaceState& s) {
-  FaceState c;
-  c.time = s.time;
-  c.seed = s.seed;
-  c.actionUnits = s.actionUnits;
-  c.sympathetic = s.sympathetic;
-  c.parasympathetic = s.parasympathetic;
-  c.effectors = s.effectors;
-  c.pupilDiameterMm = s.pupilDiameterMm;
-  c.luminance = s.luminance;
-  c.leftEye = s.leftEye;
-  c.rightEye = s.rightEye;
-  c.gazeTarget = s.gazeTarget;
-  c.head = s.head;
-  c.blinkCount = s.blinkCount;
-  c.identity = s.identity;
-  c.character = s.character;
-  return c;
-}
-
-}  // namespace
 
 FaceOutputSink::FaceOutputSink(std::vector<std::unique_ptr<FaceOutput>> outputs,
                                std::size_t queueFrames)
@@ -50,7 +25,9 @@ void FaceOutputSink::start() {
 }
 
 void FaceOutputSink::tick(double time, const FaceState& state) {
-  Frame f{time, channel_inputs(state)};
+  // Not the sweat/tear map: it is no channel (docs/OUTPUTS.md), and copying it would cost
+  // the clock thread a whole texture per tick.
+  Frame f{time, without_map_pixels(state)};
   std::lock_guard lock(m_);
   if (queue_.size() >= queueFrames_) {
     queue_.pop_front();
