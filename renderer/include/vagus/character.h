@@ -12,6 +12,8 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include "vagus/anatomy.h"
+
 namespace vagus {
 
 // What a part of the mesh is; selects the shading model.
@@ -95,6 +97,9 @@ struct Character {
   // seamSources[k]; they share its position, normal and deformation. Morph targets list only
   // the original vertices (for ICT-FaceKit, vertex i < 26,719 is ICT vertex i).
   std::vector<std::uint32_t> seamSources;
+  // Joints by role, head, face region and landmarks (anatomy.h): filled by the loaders with
+  // find_anatomy, never cached.
+  Anatomy anatomy;
 
   // The first seam copy; every vertex below it is an original.
   std::uint32_t seam_first() const {
