@@ -45,7 +45,7 @@ void expect_same(const Character& a, const Character& b) {
     EXPECT_EQ(a.materials[i].name, b.materials[i].name);
     EXPECT_EQ(a.materials[i].kind, b.materials[i].kind);
     EXPECT_EQ(a.materials[i].baseColour, b.materials[i].baseColour);
-    EXPECT_EQ(a.materials[i].alphaBlend, b.materials[i].alphaBlend);
+    EXPECT_EQ(a.materials[i].alphaMode, b.materials[i].alphaMode);
   }
   ASSERT_EQ(a.expressions.size(), b.expressions.size());
   for (std::size_t i = 0; i < a.expressions.size(); ++i)

@@ -270,7 +270,7 @@ TEST(Gltf, TexturesAreDecodedAndWritten) {
   for (int i = 0; i < 6; ++i)
     t.pixels.insert(t.pixels.end(), {static_cast<std::uint8_t>(40 * i), 7, 200, 255});
   c.textures.push_back(t);
-  c.materials[0].baseColourTexture = 0;
+  c.materials[0].baseColourMap.texture = 0;
   std::string error;
   const fs::path file = temp_path("textured.glb");
   ASSERT_TRUE(save_gltf(c, file, &error)) << error;
@@ -280,7 +280,7 @@ TEST(Gltf, TexturesAreDecodedAndWritten) {
   EXPECT_EQ(back->textures[0].width, 3);
   EXPECT_EQ(back->textures[0].height, 2);
   EXPECT_EQ(back->textures[0].pixels, t.pixels);
-  EXPECT_EQ(back->materials[0].baseColourTexture, 0);
+  EXPECT_EQ(back->materials[0].baseColourMap.texture, 0);
 }
 
 TEST(Gltf, BadFilesAreErrorValues) {

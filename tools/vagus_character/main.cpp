@@ -38,6 +38,8 @@ const char* kind_text(vagus::MaterialKind k) {
     case K::EyeOcclusion: return "eye occlusion";
     case K::Eyelashes: return "eyelashes";
     case K::Generic: return "generic";
+    case K::Hair: return "hair";
+    case K::Eyeball: return "eyeball";
   }
   return "?";
 }
@@ -101,7 +103,7 @@ void print_info(const Character& c, bool withRig) {
   for (const auto& s : c.submeshes) {
     const auto& m = c.materials.at(static_cast<std::size_t>(s.material));
     std::printf("  %-24s %-16s %6u triangles, material %s%s\n", s.name.c_str(), kind_text(m.kind),
-                s.indexCount / 3, m.name.c_str(), m.baseColourTexture >= 0 ? " (textured)" : "");
+                s.indexCount / 3, m.name.c_str(), m.baseColourMap.present() ? " (textured)" : "");
   }
   std::printf("textures: %zu\n", c.textures.size());
   std::printf("expressions: %zu (%zu moved vertices)\n", c.expressions.size(),

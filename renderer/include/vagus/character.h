@@ -29,6 +29,21 @@ enum class MaterialKind : std::uint8_t {
   EyeOcclusion,
   Eyelashes,
   Generic,        // anything a glTF file brings that is none of the above
+  Hair,           // an imported avatar's hair cards or hair cap: textured, alpha-tested or blended
+  Eyeball,        // an imported avatar's textured eyeball (sclera and iris in one texture)
+};
+
+// glTF's alphaMode: OPAQUE, MASK (alpha-tested at alphaCutoff) or BLEND.
+enum class AlphaMode : std::uint8_t { Opaque, Mask, Blend };
+
+// A texture as a material uses it: which one, which UV set, and KHR_texture_transform
+// (uv' = translate(offset) * rotate(rotation) * scale(scale) * uv, as the extension defines).
+struct TextureSlot {
+  int texture = -1;  // index into Character::textures, -1: none
+  int texCoord = 0;  // TEXCOORD_n
+  glm::vec2 offset{0.0f}, scale{1.0f};
+  float rotation = 0.0f;  // radians
+  bool present() const { return texture >= 0; }
 };
 
 struct Material {
@@ -37,8 +52,18 @@ struct Material {
   glm::vec4 baseColour{0.8f, 0.8f, 0.8f, 1.0f};  // linear RGBA
   float roughness = 0.5f;
   float metallic = 0.0f;
-  int baseColourTexture = -1;  // index into Character::textures, -1: none
-  bool alphaBlend = false;
+  glm::vec3 emissive{0.0f};  // linear, times KHR_materials_emissive_strength
+  AlphaMode alphaMode = AlphaMode::Opaque;
+  float alphaCutoff = 0.5f;  // AlphaMode::Mask
+  bool doubleSided = false;
+  TextureSlot baseColourMap;         // sRGB
+  TextureSlot normalMap;             // tangent space; normalScale scales its x and y
+  float normalScale = 1.0f;
+  TextureSlot occlusionMap;          // red channel; occlusionStrength blends it in
+  float occlusionStrength = 1.0f;
+  TextureSlot emissiveMap;           // sRGB
+  TextureSlot metallicRoughnessMap;  // green: roughness, blue: metallic (linear)
+  bool blended() const { return alphaMode == AlphaMode::Blend; }
 };
 
 struct Texture {

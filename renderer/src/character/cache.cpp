@@ -142,8 +142,8 @@ std::vector<std::uint8_t> serialise(const Character& c) {
     w.pod(m.baseColour);
     w.pod(m.roughness);
     w.pod(m.metallic);
-    w.pod(m.baseColourTexture);
-    w.pod<std::uint8_t>(m.alphaBlend ? 1 : 0);
+    w.pod(m.baseColourMap.texture);
+    w.pod<std::uint8_t>(m.blended() ? 1 : 0);
   }
   w.pod<std::uint64_t>(c.textures.size());
   for (const auto& t : c.textures) {
@@ -194,9 +194,9 @@ bool deserialise(Reader& r, Character& c) {
   for (auto& m : c.materials) {
     std::uint8_t blend = 0;
     if (!(r.str(m.name) && r.pod(m.kind) && r.pod(m.baseColour) && r.pod(m.roughness) &&
-          r.pod(m.metallic) && r.pod(m.baseColourTexture) && r.pod(blend)))
+          r.pod(m.metallic) && r.pod(m.baseColourMap.texture) && r.pod(blend)))
       return false;
-    m.alphaBlend = blend != 0;
+    m.alphaMode = blend != 0 ? AlphaMode::Blend : AlphaMode::Opaque;
   }
   if (!r.count(n, kTextureMinBytes)) return false;
   c.textures.resize(static_cast<std::size_t>(n));
@@ -245,9 +245,9 @@ bool consistent(const Character& c) {
         static_cast<std::size_t>(s.material) >= c.materials.size())
       return false;
   for (const auto& m : c.materials)
-    if (static_cast<std::uint8_t>(m.kind) > static_cast<std::uint8_t>(MaterialKind::Generic) ||
-        m.baseColourTexture < -1 ||
-        (m.baseColourTexture >= 0 && static_cast<std::size_t>(m.baseColourTexture) >= c.textures.size()))
+    if (static_cast<std::uint8_t>(m.kind) > static_cast<std::uint8_t>(MaterialKind::Eyeball) ||
+        m.baseColourMap.texture < -1 ||
+        (m.baseColourMap.present() && static_cast<std::size_t>(m.baseColourMap.texture) >= c.textures.size()))
       return false;
   // A texture is uploaded as width x height x channels bytes: its pixels must be exactly that.
   for (const auto& t : c.textures) {

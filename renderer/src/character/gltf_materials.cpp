@@ -9,7 +9,7 @@
 namespace vagus::gltf_detail {
 namespace {
 
-constexpr std::array<std::pair<MaterialKind, const char*>, 11> kKindNames{{
+constexpr std::array<std::pair<MaterialKind, const char*>, 13> kKindNames{{
     {MaterialKind::Skin, "Skin"},
     {MaterialKind::MouthSocket, "MouthSocket"},
     {MaterialKind::GumsTongue, "GumsTongue"},
@@ -21,6 +21,8 @@ constexpr std::array<std::pair<MaterialKind, const char*>, 11> kKindNames{{
     {MaterialKind::EyeOcclusion, "EyeOcclusion"},
     {MaterialKind::Eyelashes, "Eyelashes"},
     {MaterialKind::Generic, "Generic"},
+    {MaterialKind::Hair, "Hair"},
+    {MaterialKind::Eyeball, "Eyeball"},
 }};
 
 // A foreign material's kind from its name.
@@ -109,8 +111,8 @@ bool read_textures_and_materials(const tinygltf::Model& model, Character& c, std
     mat.metallic = static_cast<float>(pbr.metallicFactor);
     if (pbr.baseColorTexture.index >= 0 &&
         static_cast<std::size_t>(pbr.baseColorTexture.index) < c.textures.size())
-      mat.baseColourTexture = pbr.baseColorTexture.index;
-    mat.alphaBlend = m.alphaMode == "BLEND";
+      mat.baseColourMap.texture = pbr.baseColorTexture.index;
+    mat.alphaMode = m.alphaMode == "BLEND" ? AlphaMode::Blend : m.alphaMode == "MASK" ? AlphaMode::Mask : AlphaMode::Opaque;
     c.materials.push_back(mat);
   }
   return true;

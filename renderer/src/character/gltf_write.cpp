@@ -219,9 +219,9 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error,
                                               mat.baseColour.a};
     g.pbrMetallicRoughness.roughnessFactor = mat.roughness;
     g.pbrMetallicRoughness.metallicFactor = mat.metallic;
-    if (mat.baseColourTexture >= 0 && static_cast<std::size_t>(mat.baseColourTexture) < c.textures.size())
-      g.pbrMetallicRoughness.baseColorTexture.index = mat.baseColourTexture;
-    g.alphaMode = mat.alphaBlend ? "BLEND" : "OPAQUE";
+    if (mat.baseColourMap.present() && static_cast<std::size_t>(mat.baseColourMap.texture) < c.textures.size())
+      g.pbrMetallicRoughness.baseColorTexture.index = mat.baseColourMap.texture;
+    g.alphaMode = mat.blended() ? "BLEND" : "OPAQUE";
     tinygltf::Value::Object extras;
     extras["vagusKind"] = tinygltf::Value(std::string(kind_name(mat.kind)));
     g.extras = tinygltf::Value(std::move(extras));

@@ -316,7 +316,7 @@ std::optional<Character> import_ict_facekit(const fs::path& dir, std::string* er
     mat.kind = m.kind;
     mat.baseColour = m.colour;
     mat.roughness = m.roughness;
-    mat.alphaBlend = m.alphaBlend;
+    mat.alphaMode = m.alphaBlend ? AlphaMode::Blend : AlphaMode::Opaque;
     c.materials.push_back(mat);
   }
   for (const auto& part : kIctParts) {

@@ -19,7 +19,7 @@ bool is_transparent(const Material& m) {
     case MaterialKind::Eyelashes: return true;
     default: break;
   }
-  return m.alphaBlend;
+  return m.blended();
 }
 
 // Draw order inside each list: skin first (it hides most of the rest: early depth rejects),
@@ -32,6 +32,8 @@ int draw_rank(MaterialKind kind) {
     case MaterialKind::GumsTongue: return 4;
     case MaterialKind::MouthSocket: return 5;
     case MaterialKind::Generic: return 6;
+    case MaterialKind::Eyeball: return 7;
+    case MaterialKind::Hair: return 14;
     case MaterialKind::Sclera: return 9;
     case MaterialKind::EyeOcclusion: return 10;
     case MaterialKind::EyeBlend: return 11;
