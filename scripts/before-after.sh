@@ -24,6 +24,8 @@
 # (fc-match sans).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+fig=before-after.sh fig_env=BEFORE_AFTER
+source "$root/scripts/figure-common.sh"
 build="${1:-$root/build}"
 before="${BEFORE_RENDER:-}"
 after="$build/tools/vagus_render/vagus-render"
@@ -38,15 +40,9 @@ if [ -z "$before" ] || [ ! -x "$before" ]; then
   echo "before-after.sh: BEFORE_RENDER must name an older vagus-render binary" >&2
   exit 2
 fi
-if [ ! -x "$after" ]; then
-  if [ "${BEFORE_AFTER_NO_BUILD:-0}" = "1" ]; then
-    echo "before-after.sh: $after not found" >&2
-    exit 1
-  fi
-  bash "$root/scripts/build.sh" "$build"
-fi
-command -v ffmpeg >/dev/null || { echo "before-after.sh: ffmpeg is needed for the montage" >&2; exit 1; }
-command -v python3 >/dev/null || { echo "before-after.sh: python3 is needed to read the sidecars" >&2; exit 1; }
+figure_tools "$build" "$after"
+figure_need ffmpeg "for the montage"
+figure_need python3 "to read the sidecars"
 font="$(fc-match -f '%{file}' sans 2>/dev/null || true)"
 [ -f "$font" ] || { echo "before-after.sh: no font for the labels (fc-match sans)" >&2; exit 1; }
 
@@ -96,14 +92,12 @@ label() {  # input, label file -> a filter chain that pads a strip on top and wr
   printf "[%s]pad=iw:ih+%d:0:%d:0x292b30,drawtext=fontfile='%s':textfile='%s':fontcolor=white:fontsize=%d:x=(w-text_w)/2:y=(%d-text_h)/2" \
     "$1" "$strip" "$strip" "$font" "$2" "$fontsize" "$strip"
 }
-ffmpeg -hide_banner -loglevel error -y -i "$outdir/before-after/before.png" \
-  -i "$outdir/before-after/after.png" \
-  -filter_complex "$(label 0 "$work/before.txt")[b];$(label 1 "$work/after.txt")[a];[b][a]hstack=inputs=2" \
-  -frames:v 1 -f image2 -c:v png "$outdir/before-after.png.part"
-mv "$outdir/before-after.png.part" "$outdir/before-after.png"
+figure_montage "$outdir/before-after.png" \
+  "$(label 0 "$work/before.txt")[b];$(label 1 "$work/after.txt")[a];[b][a]hstack=inputs=2" \
+  "$outdir/before-after/before.png" "$outdir/before-after/after.png"
 
 json_string() { python3 -c 'import json, sys; print(json.dumps(sys.argv[1]))' "$1"; }
-cat > "$outdir/before-after.json.part" <<JSON
+figure_write "$outdir/before-after.json" <<JSON
 {
   "format": "vagus-figure",
   "figure": "before and after: the same job rendered by two builds",
@@ -122,5 +116,4 @@ cat > "$outdir/before-after.json.part" <<JSON
   "sidecars": "before-after/before.json, before-after/after.json"
 }
 JSON
-mv "$outdir/before-after.json.part" "$outdir/before-after.json"
 echo "before-after.sh: $outdir/before-after.png"

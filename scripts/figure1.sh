@@ -22,6 +22,8 @@
 # missing).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+fig=figure1.sh fig_env=FIGURE1
+source "$root/scripts/figure-common.sh"
 build="${1:-$root/build}"
 size="${FIGURE1_SIZE:-640}"
 read -r -a times <<<"${FIGURE1_TIMES:-1 4 8 16}"
@@ -35,17 +37,10 @@ if [ "${#times[@]}" -ne 4 ]; then
   echo "figure1.sh: FIGURE1_TIMES wants four times, not '${FIGURE1_TIMES:-}'" >&2
   exit 2
 fi
-if [ ! -x "$render" ]; then
-  if [ "${FIGURE1_NO_BUILD:-0}" = "1" ]; then
-    echo "figure1.sh: $render not found" >&2
-    exit 1
-  fi
-  bash "$root/scripts/build.sh" "$build"
-fi
-command -v ffmpeg >/dev/null || { echo "figure1.sh: ffmpeg is needed for the montage" >&2; exit 1; }
+figure_tools "$build" "$render"
+figure_need ffmpeg "for the montage"
 
-character_args=()
-if [ -n "${FIGURE1_CHARACTER:-}" ]; then character_args=(--character "$FIGURE1_CHARACTER"); fi
+figure_character_args
 
 mkdir -p "$outdir/figure1"
 outdir="$(cd "$outdir" && pwd)"
@@ -61,16 +56,13 @@ for t in "${times[@]}"; do
   echo "figure1.sh: $outdir/figure1/$still.png"
 done
 
-# 2x2 montage; written beside the target and renamed so a reader never sees half a file.
+# 2x2 montage.
 tiles=()
-for s in "${stills[@]}"; do tiles+=(-i "$outdir/figure1/$s.png"); done
-ffmpeg -hide_banner -loglevel error -y "${tiles[@]}" \
-  -filter_complex "[0][1]hstack=inputs=2[top];[2][3]hstack=inputs=2[bottom];[top][bottom]vstack=inputs=2" \
-  -frames:v 1 -f image2 -c:v png "$outdir/figure1.png.part"
-mv "$outdir/figure1.png.part" "$outdir/figure1.png"
+for s in "${stills[@]}"; do tiles+=("$outdir/figure1/$s.png"); done
+figure_montage "$outdir/figure1.png" "[0][1]hstack=inputs=2[top];[2][3]hstack=inputs=2[bottom];[top][bottom]vstack=inputs=2" "${tiles[@]}"
 
 # The montage's own sidecar: which still is where, and how they were made.
-cat > "$outdir/figure1.json.part" <<JSON
+figure_write "$outdir/figure1.json" <<JSON
 {
   "format": "vagus-figure",
   "figure": "Tisserand et al. (IVA 2020), Figure 1",
@@ -93,5 +85,4 @@ cat > "$outdir/figure1.json.part" <<JSON
   "sidecars": "figure1/<still>.json"
 }
 JSON
-mv "$outdir/figure1.json.part" "$outdir/figure1.json"
 echo "figure1.sh: $outdir/figure1.png"

@@ -25,6 +25,8 @@
 # docs/images), FIGURE2_NO_BUILD=1 (fail instead of building when vagus-render is missing).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+fig=figure2.sh fig_env=FIGURE2
+source "$root/scripts/figure-common.sh"
 build="${1:-$root/build}"
 size="${FIGURE2_SIZE:-640}"
 eyes_height=$(( (size / 2 + 1) / 2 * 2 ))  # even, for the montage
@@ -37,19 +39,12 @@ eyes_target="${FIGURE3_TARGET:-0,0.035,0.08}"
 outdir="${FIGURE2_OUT:-$root/docs/images}"
 render="$build/tools/vagus_render/vagus-render"
 
-if [ ! -x "$render" ]; then
-  if [ "${FIGURE2_NO_BUILD:-0}" = "1" ]; then
-    echo "figure2.sh: $render not found" >&2
-    exit 1
-  fi
-  bash "$root/scripts/build.sh" "$build"
-fi
-command -v ffmpeg >/dev/null || { echo "figure2.sh: ffmpeg is needed for the montages" >&2; exit 1; }
+figure_tools "$build" "$render"
+figure_need ffmpeg "for the montages"
 
 # Left to right, as the paper's tiers.
 conditions=(sympathetic neutral parasympathetic)
-character_args=()
-if [ -n "${FIGURE2_CHARACTER:-}" ]; then character_args=(--character "$FIGURE2_CHARACTER"); fi
+figure_character_args
 
 mkdir -p "$outdir/figure2"
 outdir="$(cd "$outdir" && pwd)"
@@ -67,21 +62,18 @@ for c in "${conditions[@]}"; do
   echo "figure2.sh: $outdir/figure2/eyes_$c.png"
 done
 
-# 1x3 montages; written beside the target and renamed so a reader never sees half a file.
+# 1x3 montages.
 for kind in face eyes; do
   figure=figure2
   if [ "$kind" = eyes ]; then figure=figure3; fi
   tiles=()
-  for c in "${conditions[@]}"; do tiles+=(-i "$outdir/figure2/${kind}_$c.png"); done
-  ffmpeg -hide_banner -loglevel error -y "${tiles[@]}" \
-    -filter_complex "[0][1][2]hstack=inputs=3" \
-    -frames:v 1 -f image2 -c:v png "$outdir/$figure.png.part"
-  mv "$outdir/$figure.png.part" "$outdir/$figure.png"
+  for c in "${conditions[@]}"; do tiles+=("$outdir/figure2/${kind}_$c.png"); done
+  figure_montage "$outdir/$figure.png" "[0][1][2]hstack=inputs=3" "${tiles[@]}"
 done
 
 # The montages' own sidecars: which still is where, and how they were made.
 sidecar() {  # figure number, tile prefix, height, zoom, target
-  cat > "$outdir/figure$1.json.part" <<JSON
+  figure_write "$outdir/figure$1.json" <<JSON
 {
   "format": "vagus-figure",
   "figure": "Tisserand et al. (IVA 2020), Figure $1",
@@ -102,8 +94,7 @@ sidecar() {  # figure number, tile prefix, height, zoom, target
   "sidecars": "figure2/$2_<condition>.json"
 }
 JSON
-  mv "$outdir/figure$1.json.part" "$outdir/figure$1.json"
-}
+  }
 sidecar 2 face "$size" "$zoom" "$target"
 sidecar 3 eyes "$eyes_height" "$eyes_zoom" "$eyes_target"
 echo "figure2.sh: $outdir/figure2.png"

@@ -25,6 +25,8 @@
 # is missing). Needs ffmpeg and python3 (to read the still's sidecar).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+fig=figure4.sh fig_env=FIGURE4
+source "$root/scripts/figure-common.sh"
 build="${1:-$root/build}"
 size="${FIGURE4_SIZE:-640}"
 time="${FIGURE4_TIME:-2}"
@@ -35,18 +37,11 @@ outdir="${FIGURE4_OUT:-$root/docs/images}"
 render="$build/tools/vagus_render/vagus-render"
 character="$build/tools/vagus_character/vagus-character"
 
-if [ ! -x "$render" ] || [ ! -x "$character" ]; then
-  if [ "${FIGURE4_NO_BUILD:-0}" = "1" ]; then
-    echo "figure4.sh: $render or $character not found" >&2
-    exit 1
-  fi
-  bash "$root/scripts/build.sh" "$build"
-fi
-command -v ffmpeg >/dev/null || { echo "figure4.sh: ffmpeg is needed for the montage" >&2; exit 1; }
-command -v python3 >/dev/null || { echo "figure4.sh: python3 is needed to read the sidecar" >&2; exit 1; }
+figure_tools "$build" "$render" "$character"
+figure_need ffmpeg "for the montage"
+figure_need python3 "to read the sidecar"
 
-character_args=()
-if [ -n "${FIGURE4_CHARACTER:-}" ]; then character_args=(--character "$FIGURE4_CHARACTER"); fi
+figure_character_args
 
 mkdir -p "$outdir/figure4"
 outdir="$(cd "$outdir" && pwd)"
@@ -78,15 +73,12 @@ if [ -n "${FIGURE4_CHARACTER:-}" ]; then tension_character=("$FIGURE4_CHARACTER"
   --view front --zoom "$zoom" --target "$target" -o "$outdir/figure4/tension_map.png"
 echo "figure4.sh: $outdir/figure4/tension_map.png (${au_args[*]})"
 
-# 1x3 montage; written beside the target and renamed so a reader never sees half a file.
-ffmpeg -hide_banner -loglevel error -y -i "$outdir/figure4/wrinkles_off.png" \
-  -i "$outdir/figure4/wrinkles_on.png" -i "$outdir/figure4/tension_map.png" \
-  -filter_complex "[0][1][2]hstack=inputs=3" \
-  -frames:v 1 -f image2 -c:v png "$outdir/figure4.png.part"
-mv "$outdir/figure4.png.part" "$outdir/figure4.png"
+# 1x3 montage.
+figure_montage "$outdir/figure4.png" "[0][1][2]hstack=inputs=3" "$outdir/figure4/wrinkles_off.png" \
+  "$outdir/figure4/wrinkles_on.png" "$outdir/figure4/tension_map.png"
 
 # The montage's own sidecar: which image is where, and how they were made.
-cat > "$outdir/figure4.json.part" <<JSON
+figure_write "$outdir/figure4.json" <<JSON
 {
   "format": "vagus-figure",
   "figure": "Tisserand et al. (IVA 2020), Figure 4",
@@ -107,5 +99,4 @@ cat > "$outdir/figure4.json.part" <<JSON
   "sidecars": "figure4/wrinkles_off.json, figure4/wrinkles_on.json"
 }
 JSON
-mv "$outdir/figure4.json.part" "$outdir/figure4.json"
 echo "figure4.sh: $outdir/figure4.png"

@@ -22,6 +22,8 @@
 # docs/images), FIGURE6_NO_BUILD=1 (fail instead of building when vagus-render is missing).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+fig=figure6.sh fig_env=FIGURE6
+source "$root/scripts/figure-common.sh"
 build="${1:-$root/build}"
 size="${FIGURE6_SIZE:-640}"
 time="${FIGURE6_TIME:-30}"
@@ -31,19 +33,12 @@ target="${FIGURE6_TARGET:-0,0.012,0.055}"
 outdir="${FIGURE6_OUT:-$root/docs/images}"
 render="$build/tools/vagus_render/vagus-render"
 
-if [ ! -x "$render" ]; then
-  if [ "${FIGURE6_NO_BUILD:-0}" = "1" ]; then
-    echo "figure6.sh: $render not found" >&2
-    exit 1
-  fi
-  bash "$root/scripts/build.sh" "$build"
-fi
-command -v ffmpeg >/dev/null || { echo "figure6.sh: ffmpeg is needed for the montage" >&2; exit 1; }
+figure_tools "$build" "$render"
+figure_need ffmpeg "for the montage"
 
 # Row-major: happiness consistent, happiness inconsistent, fear consistent, fear inconsistent.
 conditions=(happiness_consistent happiness_inconsistent fear_consistent fear_inconsistent)
-character_args=()
-if [ -n "${FIGURE6_CHARACTER:-}" ]; then character_args=(--character "$FIGURE6_CHARACTER"); fi
+figure_character_args
 
 mkdir -p "$outdir/figure6"
 outdir="$(cd "$outdir" && pwd)"
@@ -56,16 +51,13 @@ for c in "${conditions[@]}"; do
   echo "figure6.sh: $outdir/figure6/$c.png"
 done
 
-# 2x2 montage; written beside the target and renamed so a reader never sees half a file.
+# 2x2 montage.
 tiles=()
-for c in "${conditions[@]}"; do tiles+=(-i "$outdir/figure6/$c.png"); done
-ffmpeg -hide_banner -loglevel error -y "${tiles[@]}" \
-  -filter_complex "[0][1]hstack=inputs=2[top];[2][3]hstack=inputs=2[bottom];[top][bottom]vstack=inputs=2" \
-  -frames:v 1 -f image2 -c:v png "$outdir/figure6.png.part"
-mv "$outdir/figure6.png.part" "$outdir/figure6.png"
+for c in "${conditions[@]}"; do tiles+=("$outdir/figure6/$c.png"); done
+figure_montage "$outdir/figure6.png" "[0][1]hstack=inputs=2[top];[2][3]hstack=inputs=2[bottom];[top][bottom]vstack=inputs=2" "${tiles[@]}"
 
 # The montage's own sidecar: which still is where, and how they were made.
-cat > "$outdir/figure6.json.part" <<EOF
+figure_write "$outdir/figure6.json" <<EOF
 {
   "format": "vagus-figure",
   "figure": "Tisserand et al. (IVA 2020), Figure 6",
@@ -87,5 +79,4 @@ cat > "$outdir/figure6.json.part" <<EOF
   "sidecars": "figure6/<condition>.json"
 }
 EOF
-mv "$outdir/figure6.json.part" "$outdir/figure6.json"
 echo "figure6.sh: $outdir/figure6.png"
