@@ -150,6 +150,31 @@ TEST(AuMapping, DataDirIsOverridable) {
 
 // ---------------------------------------------------------------------------------- Rig eval
 
+// Avatars exported with Apple's ARKit names (Ready Player Me, VRoid) write the side as a word:
+// the same mapping reaches them, with no warning, and drives the same shapes.
+TEST(Rig, ArkitSideWordsReachTheMappingsUnderscoreNames) {
+  Character c = test::builtin();
+  for (auto& t : c.expressions) {
+    const std::string& n = t.name;
+    if (n.size() > 2 && n.compare(n.size() - 2, 2, "_L") == 0) t.name = n.substr(0, n.size() - 2) + "Left";
+    else if (n.size() > 2 && n.compare(n.size() - 2, 2, "_R") == 0) t.name = n.substr(0, n.size() - 2) + "Right";
+  }
+  ASSERT_LT(c.find_expression_exactly("mouthSmile_L"), 0);
+  const int smileL = c.find_expression_exactly("mouthSmileLeft");
+  ASSERT_GE(smileL, 0);
+  EXPECT_EQ(c.find_expression("mouthSmile_L"), smileL);
+  EXPECT_EQ(c.find_expression("eyeBlinkRight"), c.find_expression_exactly("eyeBlinkRight"));
+  EXPECT_LT(c.find_expression("mouthSmile_X"), 0);
+  Rig renamed(c, mapping_for(c));
+  for (const auto& w : renamed.warnings()) EXPECT_EQ(w.find("mouthSmile"), std::string::npos) << w;
+  FaceState s;
+  s.actionUnits.set(12, Side::Left, 0.4f);
+  s.leftEye.lidClosure = 1.0f;
+  const RigPose p = renamed.evaluate(s);
+  EXPECT_NEAR(p.expressionWeights[static_cast<std::size_t>(smileL)], 0.4f, 1e-6f);
+  EXPECT_NEAR(p.expressionWeights[static_cast<std::size_t>(c.find_expression_exactly("eyeBlinkLeft"))], 1.0f, 1e-6f);
+}
+
 TEST(Rig, IntensitiesBlendLinearlyAndClamp) {
   const Character& c = test::builtin();
   Rig rig(c, mapping_for(c));

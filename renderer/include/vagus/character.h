@@ -131,7 +131,22 @@ struct Character {
     return static_cast<std::uint32_t>(positions.size() - seamSources.size());
   }
 
+  // By name, else by the other spelling of its side: ICT-FaceKit and Vagus's mappings write
+  // `eyeBlink_L`, Apple's ARKit list and the avatars exported with it (Ready Player Me, VRoid,
+  // Avaturn) `eyeBlinkLeft`; either finds the other.
   int find_expression(const std::string& name) const {
+    if (const int i = find_expression_exactly(name); i >= 0) return i;
+    const auto ends = [&](const char* suffix) {
+      const std::size_t n = std::char_traits<char>::length(suffix);
+      return name.size() > n && name.compare(name.size() - n, n, suffix) == 0;
+    };
+    if (ends("_L")) return find_expression_exactly(name.substr(0, name.size() - 2) + "Left");
+    if (ends("_R")) return find_expression_exactly(name.substr(0, name.size() - 2) + "Right");
+    if (ends("Left")) return find_expression_exactly(name.substr(0, name.size() - 4) + "_L");
+    if (ends("Right")) return find_expression_exactly(name.substr(0, name.size() - 5) + "_R");
+    return -1;
+  }
+  int find_expression_exactly(const std::string& name) const {
     for (std::size_t i = 0; i < expressions.size(); ++i)
       if (expressions[i].name == name) return static_cast<int>(i);
     return -1;
