@@ -58,18 +58,19 @@ fs::path write_cache(const std::string& payload) {
   return file;
 }
 
-// name, source, then empty positions, normals, uvs and indices.
+// name, source, then empty positions, normals, uvs, uvs1 and indices.
 Payload empty_mesh() {
   Payload p;
-  p.count(0).count(0).count(0).count(0).count(0).count(0);
+  p.count(0).count(0).count(0).count(0).count(0).count(0).count(0);
   return p;
 }
 
-// The rest of a payload after `textures`: no targets, joints, skinning, eyes at 0, no seams.
+// The rest of a payload after `textures`: no targets, joints, skinning (influences 1-4 and
+// 5-8), eyes at 0, no seams, no import notes.
 void finish(Payload& p) {
-  p.count(0).count(0).count(0).count(0).count(0);
+  p.count(0).count(0).count(0).count(0).count(0).count(0).count(0);
   for (int e = 0; e < 2; ++e) p.pod(glm::vec3(0.0f)).pod(0.01f).pod(std::uint32_t{0}).pod(std::uint32_t{0});
-  p.pod(std::uint32_t{0}).count(0);
+  p.pod(std::uint32_t{0}).count(0).count(0);
 }
 
 TEST(CacheHostile, AWellFormedForgeryLoads) {
@@ -102,7 +103,7 @@ TEST(CacheHostile, TexturesMustHoldTheirPixels) {
   // 4096 x 4096 RGBA announced, 4 bytes present: the renderer would upload 64 MB from them.
   Payload p = empty_mesh();
   p.count(0).count(0).count(1);
-  p.pod(4096).pod(4096).pod(4).count(4).pod(std::uint32_t{0xFFFFFFFFu});
+  p.pod(4096).pod(4096).pod(4).count(4).pod(std::uint32_t{0xFFFFFFFFu}).pod(std::uint8_t{1});
   finish(p);
   std::string error;
   EXPECT_FALSE(load_character_cache(write_cache(p.bytes), kKey, &error).has_value());
@@ -112,7 +113,13 @@ TEST(CacheHostile, TexturesMustHoldTheirPixels) {
 TEST(CacheHostile, MaterialsMustNameTexturesThatExist) {
   Payload p = empty_mesh();
   p.count(0).count(1);  // no submeshes, one material naming texture 5
-  p.count(0).pod(MaterialKind::Skin).pod(glm::vec4(1.0f)).pod(0.5f).pod(0.0f).pod(5).pod(std::uint8_t{0});
+  p.count(0).pod(MaterialKind::Skin).pod(glm::vec4(1.0f)).pod(0.5f).pod(0.0f).pod(glm::vec3(0.0f));
+  p.pod(AlphaMode::Opaque).pod(0.5f).pod(std::uint8_t{0});
+  TextureSlot slot;
+  slot.texture = 5;
+  p.pod(slot);
+  for (int k = 0; k < 4; ++k) p.pod(TextureSlot{});
+  p.pod(1.0f).pod(1.0f);  // normalScale, occlusionStrength
   p.count(0);  // no textures
   finish(p);
   std::string error;

@@ -69,6 +69,9 @@ struct Material {
 struct Texture {
   int width = 0, height = 0, channels = 4;
   std::vector<std::uint8_t> pixels;  // row 0 first, 8 bits per channel, sRGB for colour
+  // sRGB colour (a base colour or emissive map); false: linear data (normal, occlusion,
+  // metallic-roughness), when only data slots use it.
+  bool colour = true;
 };
 
 // A contiguous run of triangles drawn with one material.
@@ -107,6 +110,7 @@ struct Character {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;
   std::vector<glm::vec2> uvs;
+  std::vector<glm::vec2> uvs1;  // TEXCOORD_1: empty unless a material slot uses texCoord 1
   std::vector<std::uint32_t> indices;  // triangles
   std::vector<Submesh> submeshes;
   std::vector<Material> materials;
@@ -115,7 +119,11 @@ struct Character {
   std::vector<MorphTarget> identities;   // identity (PCA) modes, weights in FaceState::identity
   std::vector<Joint> joints;             // empty for ICT-FaceKit and the built-in head
   std::vector<glm::u16vec4> jointIndices;  // per vertex, when skinned
-  std::vector<glm::vec4> jointWeights;
+  std::vector<glm::vec4> jointWeights;     // per vertex, all eight influences summing to 1
+  // Influences five to eight (glTF JOINTS_1/WEIGHTS_1): empty unless the file has them, else
+  // per vertex like jointIndices (zero weights where a vertex has four or fewer).
+  std::vector<glm::u16vec4> jointIndices1;
+  std::vector<glm::vec4> jointWeights1;
   Eye leftEye, rightEye;
   std::uint32_t skinVertexCount = 0;  // vertices [0, skinVertexCount) are face/head/neck skin
   // UV seams: the last seamSources.size() vertices are copies, with their own UV, of vertex
@@ -125,6 +133,10 @@ struct Character {
   // Joints by role, head, face region and landmarks (anatomy.h): filled by the loaders with
   // find_anatomy, never cached.
   Anatomy anatomy;
+  // What an importer left out and why (a texture in a format it does not decode, an absent
+  // image file, a bind it could not honour): the character loads without it, and tools show
+  // these lines to the user.
+  std::vector<std::string> importNotes;
 
   // The first seam copy; every vertex below it is an original.
   std::uint32_t seam_first() const {

@@ -50,7 +50,7 @@ Character make_builtin_head();
 // modification time of every source file; a missing, stale, truncated or corrupt cache file
 // is reported through nullopt (and a reason), never a crash.
 // Bump whenever the importers or the file layout change: old cache files are then rebuilt.
-inline constexpr std::uint32_t kCharacterCacheVersion = 1;
+inline constexpr std::uint32_t kCharacterCacheVersion = 2;
 bool save_character_cache(const Character& character, const std::filesystem::path& file,
                           std::uint64_t key, std::string* error);
 std::optional<Character> load_character_cache(const std::filesystem::path& file,
@@ -104,6 +104,18 @@ inline constexpr int kMaxGltfImageSide = 8192;
 inline constexpr std::uint64_t kMaxGltfImageBytes = 1ull << 30;
 // JSON nesting (arrays and objects): the glTF schema needs under 10; the JSON reader recurses.
 inline constexpr int kMaxGltfJsonDepth = 64;
+// Lines in Character::importNotes, past which one line says that more were left out.
+inline constexpr std::size_t kMaxImportNotes = 256;
+// The kind of a foreign material from its name, else its mesh's, else its node's (the first
+// that says anything): Ready Player Me (Wolf3D_*), VRoid/VRM (FaceMouth, EyeIris, EyeWhite,
+// Face_, Body_, Hair_, ...), MPFB/MakeHuman (eyebrow*, eyelashes*, high-poly eyes, teeth*,
+// tongue*), Avaturn (avaturn_*) and ICT-style names; Generic when none does.
+MaterialKind guess_material_kind(const std::string& materialName, const std::string& meshName = {},
+                                 const std::string& nodeName = {});
+// What load_gltf reads besides the core: KHR_texture_transform, KHR_materials_emissive_strength,
+// KHR_mesh_quantization; KHR_texture_basisu and EXT_texture_webp through a PNG/JPEG fallback
+// `source` (a texture without one is left out with a note in Character::importNotes). A file
+// whose extensionsRequired names anything else is refused, naming it.
 std::optional<Character> load_gltf(const std::filesystem::path& file, std::string* error);
 // The same from bytes in memory (.glb when they start with "glTF", else .gltf JSON); buffers
 // and images must be embedded (data: URIs or the GLB chunk): nothing is read from disk.

@@ -7,6 +7,7 @@
 // A file that is short, has another magic, version or key, or whose payload hash differs is
 // rejected; the caller then imports again and rewrites it.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cstdio>
@@ -32,8 +33,13 @@ constexpr std::uint64_t kMaxCacheFileBytes = 1ull << 30;
 // bytes left before the list is allocated, so a forged count cannot allocate more than the
 // file could describe.
 constexpr std::size_t kSubmeshMinBytes = 8 + 4 + 4 * 4;
-constexpr std::size_t kMaterialMinBytes = 8 + 1 + 16 + 4 + 4 + 4 + 1;
-constexpr std::size_t kTextureMinBytes = 4 * 3 + 8;
+// A texture slot is written whole: texture, texCoord, offset, scale, rotation.
+static_assert(sizeof(TextureSlot) == 4 + 4 + 8 + 8 + 4);
+constexpr std::size_t kMaterialSlots = 5;
+constexpr std::size_t kMaterialMinBytes =
+    8 + 1 + 16 + 4 + 4 + 12 + 1 + 4 + 1 + kMaterialSlots * sizeof(TextureSlot) + 4 + 4;
+constexpr std::size_t kTextureMinBytes = 4 * 3 + 8 + 1;
+constexpr std::size_t kNoteMinBytes = 8;
 constexpr std::size_t kTargetMinBytes = 8 * 3;
 constexpr std::size_t kJointMinBytes = 8 + 4 + 12 + 16 + 12 + 64;
 // Texture sides beyond this mean corruption (as for glTF images).
@@ -118,6 +124,14 @@ bool read_target(Reader& r, MorphTarget& t) {
          t.vertices.size() == t.deltas.size();
 }
 
+// The material's texture slots, in the order the file holds them.
+std::array<const TextureSlot*, kMaterialSlots> slots(const Material& m) {
+  return {&m.baseColourMap, &m.normalMap, &m.occlusionMap, &m.emissiveMap, &m.metallicRoughnessMap};
+}
+std::array<TextureSlot*, kMaterialSlots> slots(Material& m) {
+  return {&m.baseColourMap, &m.normalMap, &m.occlusionMap, &m.emissiveMap, &m.metallicRoughnessMap};
+}
+
 std::vector<std::uint8_t> serialise(const Character& c) {
   Writer w;
   w.str(c.name);
@@ -125,6 +139,7 @@ std::vector<std::uint8_t> serialise(const Character& c) {
   w.vec(c.positions);
   w.vec(c.normals);
   w.vec(c.uvs);
+  w.vec(c.uvs1);
   w.vec(c.indices);
   w.pod<std::uint64_t>(c.submeshes.size());
   for (const auto& s : c.submeshes) {
@@ -142,8 +157,13 @@ std::vector<std::uint8_t> serialise(const Character& c) {
     w.pod(m.baseColour);
     w.pod(m.roughness);
     w.pod(m.metallic);
-    w.pod(m.baseColourMap.texture);
-    w.pod<std::uint8_t>(m.blended() ? 1 : 0);
+    w.pod(m.emissive);
+    w.pod(m.alphaMode);
+    w.pod(m.alphaCutoff);
+    w.pod<std::uint8_t>(m.doubleSided ? 1 : 0);
+    for (const TextureSlot* t : slots(m)) w.pod(*t);
+    w.pod(m.normalScale);
+    w.pod(m.occlusionStrength);
   }
   w.pod<std::uint64_t>(c.textures.size());
   for (const auto& t : c.textures) {
@@ -151,6 +171,7 @@ std::vector<std::uint8_t> serialise(const Character& c) {
     w.pod(t.height);
     w.pod(t.channels);
     w.vec(t.pixels);
+    w.pod<std::uint8_t>(t.colour ? 1 : 0);
   }
   w.pod<std::uint64_t>(c.expressions.size());
   for (const auto& t : c.expressions) write_target(w, t);
@@ -167,6 +188,8 @@ std::vector<std::uint8_t> serialise(const Character& c) {
   }
   w.vec(c.jointIndices);
   w.vec(c.jointWeights);
+  w.vec(c.jointIndices1);
+  w.vec(c.jointWeights1);
   for (const Eye* e : {&c.leftEye, &c.rightEye}) {
     w.pod(e->centre);
     w.pod(e->radius);
@@ -175,13 +198,15 @@ std::vector<std::uint8_t> serialise(const Character& c) {
   }
   w.pod(c.skinVertexCount);
   w.vec(c.seamSources);
+  w.pod<std::uint64_t>(c.importNotes.size());
+  for (const auto& note : c.importNotes) w.str(note);
   return std::move(w.bytes);
 }
 
 bool deserialise(Reader& r, Character& c) {
   std::uint64_t n = 0;
   if (!(r.str(c.name) && r.str(c.source) && r.vec(c.positions) && r.vec(c.normals) &&
-        r.vec(c.uvs) && r.vec(c.indices)))
+        r.vec(c.uvs) && r.vec(c.uvs1) && r.vec(c.indices)))
     return false;
   if (!r.count(n, kSubmeshMinBytes)) return false;
   c.submeshes.resize(static_cast<std::size_t>(n));
@@ -192,16 +217,24 @@ bool deserialise(Reader& r, Character& c) {
   if (!r.count(n, kMaterialMinBytes)) return false;
   c.materials.resize(static_cast<std::size_t>(n));
   for (auto& m : c.materials) {
-    std::uint8_t blend = 0;
+    std::uint8_t doubleSided = 0;
     if (!(r.str(m.name) && r.pod(m.kind) && r.pod(m.baseColour) && r.pod(m.roughness) &&
-          r.pod(m.metallic) && r.pod(m.baseColourMap.texture) && r.pod(blend)))
+          r.pod(m.metallic) && r.pod(m.emissive) && r.pod(m.alphaMode) && r.pod(m.alphaCutoff) &&
+          r.pod(doubleSided)))
       return false;
-    m.alphaMode = blend != 0 ? AlphaMode::Blend : AlphaMode::Opaque;
+    m.doubleSided = doubleSided != 0;
+    for (TextureSlot* t : slots(m))
+      if (!r.pod(*t)) return false;
+    if (!(r.pod(m.normalScale) && r.pod(m.occlusionStrength))) return false;
   }
   if (!r.count(n, kTextureMinBytes)) return false;
   c.textures.resize(static_cast<std::size_t>(n));
-  for (auto& t : c.textures)
-    if (!(r.pod(t.width) && r.pod(t.height) && r.pod(t.channels) && r.vec(t.pixels))) return false;
+  for (auto& t : c.textures) {
+    std::uint8_t colour = 1;
+    if (!(r.pod(t.width) && r.pod(t.height) && r.pod(t.channels) && r.vec(t.pixels) && r.pod(colour)))
+      return false;
+    t.colour = colour != 0;
+  }
   for (auto* list : {&c.expressions, &c.identities}) {
     if (!r.count(n, kTargetMinBytes)) return false;
     list->resize(static_cast<std::size_t>(n));
@@ -214,11 +247,16 @@ bool deserialise(Reader& r, Character& c) {
     if (!(r.str(j.name) && r.pod(j.parent) && r.pod(j.restTranslation) && r.pod(j.restRotation) &&
           r.pod(j.restScale) && r.pod(j.inverseBind)))
       return false;
-  if (!(r.vec(c.jointIndices) && r.vec(c.jointWeights))) return false;
+  if (!(r.vec(c.jointIndices) && r.vec(c.jointWeights) && r.vec(c.jointIndices1) && r.vec(c.jointWeights1)))
+    return false;
   for (Eye* e : {&c.leftEye, &c.rightEye})
     if (!(r.pod(e->centre) && r.pod(e->radius) && r.pod(e->firstVertex) && r.pod(e->vertexCount)))
       return false;
   if (!(r.pod(c.skinVertexCount) && r.vec(c.seamSources))) return false;
+  if (!r.count(n, kNoteMinBytes)) return false;
+  c.importNotes.resize(static_cast<std::size_t>(n));
+  for (auto& note : c.importNotes)
+    if (!r.str(note)) return false;
   return r.ok && r.p == r.end;
 }
 
@@ -226,6 +264,7 @@ bool deserialise(Reader& r, Character& c) {
 bool consistent(const Character& c) {
   const std::size_t n = c.positions.size();
   if (c.normals.size() != n || c.uvs.size() != n || c.seamSources.size() > n) return false;
+  if (!c.uvs1.empty() && c.uvs1.size() != n) return false;
   if (c.indices.size() % 3 != 0) return false;
   for (std::uint32_t i : c.indices)
     if (i >= n) return false;
@@ -244,11 +283,16 @@ bool consistent(const Character& c) {
         s.firstVertex + static_cast<std::uint64_t>(s.vertexCount) > n || s.material < 0 ||
         static_cast<std::size_t>(s.material) >= c.materials.size())
       return false;
-  for (const auto& m : c.materials)
+  for (const auto& m : c.materials) {
     if (static_cast<std::uint8_t>(m.kind) > static_cast<std::uint8_t>(MaterialKind::Eyeball) ||
-        m.baseColourMap.texture < -1 ||
-        (m.baseColourMap.present() && static_cast<std::size_t>(m.baseColourMap.texture) >= c.textures.size()))
+        static_cast<std::uint8_t>(m.alphaMode) > static_cast<std::uint8_t>(AlphaMode::Blend))
       return false;
+    // Every slot: a texture that exists (or none), and a UV set the character has.
+    for (const TextureSlot* t : slots(m))
+      if (t->texture < -1 || (t->present() && static_cast<std::size_t>(t->texture) >= c.textures.size()) ||
+          t->texCoord < 0 || t->texCoord > 1 || (t->present() && t->texCoord == 1 && c.uvs1.empty()))
+        return false;
+  }
   // A texture is uploaded as width x height x channels bytes: its pixels must be exactly that.
   for (const auto& t : c.textures) {
     if (t.width == 0 && t.height == 0 && t.pixels.empty()) continue;  // an image that did not load
@@ -266,10 +310,23 @@ bool consistent(const Character& c) {
       for (int k = 0; k < 4; ++k)
         if (ji[k] >= c.joints.size() && !c.joints.empty()) return false;
   }
+  if (!c.jointIndices1.empty() || !c.jointWeights1.empty()) {
+    if (c.jointIndices1.size() != n || c.jointWeights1.size() != n || c.jointIndices.size() != n) return false;
+    for (const auto& ji : c.jointIndices1)
+      for (int k = 0; k < 4; ++k)
+        if (ji[k] >= c.joints.size()) return false;
+  }
   if (c.skinVertexCount > n) return false;
   for (const Eye* e : {&c.leftEye, &c.rightEye})
     if (e->firstVertex + static_cast<std::uint64_t>(e->vertexCount) > originals) return false;
   return true;
+}
+
+// The importer's notes as log lines.
+std::string import_notes(const Character& c) {
+  std::string out;
+  for (const auto& note : c.importNotes) out += "character: " + c.name + ": " + note + "\n";
+  return out;
 }
 
 std::uint64_t mix(std::uint64_t h, std::uint64_t v) { return hash_bytes(reinterpret_cast<const std::uint8_t*>(&v), 8, h); }
@@ -456,7 +513,7 @@ Character load_default_character(std::string* log) {
       if (!fs::exists(file, ec)) continue;
       std::string error;
       if (auto c = load_gltf(file, &error)) {
-        if (log) *log += "character: " + c->name + " from " + file.string() + "\n";
+        if (log) *log += "character: " + c->name + " from " + file.string() + "\n" + import_notes(*c);
         return std::move(*c);
       }
       if (log) *log += "character: " + error + " (skipped)\n";
@@ -493,7 +550,7 @@ std::optional<Character> load_character(std::string_view which, std::string* log
   if (ends_with(".gltf") || ends_with(".glb")) {
     std::string error;
     auto c = load_gltf(std::filesystem::path(std::string(which)), &error);
-    if (log) *log += error;
+    if (log) *log += c ? import_notes(*c) : error;
     return c;
   }
   if (log)

@@ -53,7 +53,13 @@ int json_depth(const unsigned char* p, std::size_t size, int limit);
 struct ImageBudget {
   const tinygltf::Model* model = nullptr;
   std::uint64_t decodedBytes = 0;  // RGBA8 bytes of the images decoded so far
+  // Images left without pixels on purpose, and why: a format that is not decoded (KTX2,
+  // WebP), an external file that is absent. Their textures are then unusable, not the file.
+  std::map<int, std::string> undecoded;
 };
+// The bytes' image format when it is one Vagus recognises but does not decode ("KTX2",
+// "WebP", ...), else nullptr.
+const char* undecoded_format(const unsigned char* bytes, std::size_t size);
 // tinygltf's image callback (`user`: an ImageBudget): the image's buffer view checked against
 // its buffer (tinygltf 2.7 hands the view over unchecked), its dimensions read from the header
 // and bounded before anything is decoded, then decoded to RGBA8.
@@ -65,9 +71,16 @@ bool load_image_bounded(tinygltf::Image* image, int index, std::string* err, std
 
 const char* kind_name(MaterialKind k);
 std::string lower(std::string s);
-// The model's textures (RGBA8 copies, within kMaxGltfImageBytes) and materials into `c`;
-// false and why when the textures exceed the budget.
-bool read_textures_and_materials(const tinygltf::Model& model, Character& c, std::string& why);
+// One name's kind, or nothing when it says nothing (guess_material_kind tries several).
+std::optional<MaterialKind> kind_by_name(const std::string& name);
+// A line for Character::importNotes, within kMaxImportNotes.
+void add_import_note(Character& c, std::string note);
+// The model's textures (RGBA8 copies, within kMaxGltfImageBytes) and materials into `c`
+// (every field of Material, KHR_texture_transform, KHR_materials_emissive_strength); a
+// texture that cannot be used (see ImageBudget::undecoded) leaves its slots empty and a note.
+// False and why when the textures exceed the budget.
+bool read_textures_and_materials(const tinygltf::Model& model, const ImageBudget& images, Character& c,
+                                 std::string& why);
 
 // ------------------------------------------------------------------------------ Nodes, skin
 
@@ -76,10 +89,14 @@ struct NodeTree {
   std::vector<glm::mat4> world;  // per node; a cycle (malformed) is cut where it closes
 };
 NodeTree node_tree(const tinygltf::Model& model);
-// The first skin's joints into c.joints, parents first; `skinJointToCharacter` maps
-// skin.joints[k] to the Character::joints index. False and why on a malformed skin.
-bool read_skin(const tinygltf::Model& model, const NodeTree& nodes, Character& c,
-               std::vector<int>& skinJointToCharacter, std::string& why);
+// Every skin's joints into c.joints, parents first, once per node (skins may share joints);
+// skinJointToCharacter[s][k] is the Character::joints index of skins[s].joints[k]. A shared
+// joint keeps the first skin's inverse bind matrix; bindCorrection[s] takes skin s's bind
+// space into the one the stored matrices expect (identity when they agree), and a vertex of
+// skin s is moved by it before it is stored. False and why on a malformed skin.
+bool read_skins(const tinygltf::Model& model, const NodeTree& nodes, Character& c,
+                std::vector<std::vector<int>>& skinJointToCharacter, std::vector<glm::mat4>& bindCorrection,
+                std::string& why);
 
 // ------------------------------------------------------------------------------ Morph targets
 

@@ -54,6 +54,15 @@ std::vector<unsigned char> without_empty_png_data(const unsigned char* bytes, st
 
 }  // namespace
 
+const char* undecoded_format(const unsigned char* bytes, std::size_t size) {
+  static constexpr unsigned char kKtx2[12] = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n', 0x1A, '\n'};
+  if (size >= 12 && std::memcmp(bytes, kKtx2, 12) == 0) return "KTX2";
+  if (size >= 12 && std::memcmp(bytes, "RIFF", 4) == 0 && std::memcmp(bytes + 8, "WEBP", 4) == 0) return "WebP";
+  if (size >= 12 && std::memcmp(bytes + 4, "ftypavif", 8) == 0) return "AVIF";
+  if (size >= 4 && std::memcmp(bytes, "DDS ", 4) == 0) return "DDS";
+  return nullptr;
+}
+
 bool load_image_bounded(tinygltf::Image* image, const int index, std::string* err, std::string*,
                         int, int, const unsigned char* bytes, int size, void* user) {
   auto* budget = static_cast<ImageBudget*>(user);
@@ -70,6 +79,14 @@ bool load_image_bounded(tinygltf::Image* image, const int index, std::string* er
     if (!view_span(*budget->model, image->bufferView, 0, 1, length, true, stride, why)) return fail(why);
   }
   if (size <= 0) return fail("empty");
+  // A format that is recognised but not decoded costs its textures, not the file.
+  if (const char* format = undecoded_format(bytes, static_cast<std::size_t>(size))) {
+    budget->undecoded[index] = std::string("its image ") + std::to_string(index) + " is " + format +
+                               ", which is not decoded (give the texture a PNG or JPEG fallback `source`)";
+    image->image.clear();
+    image->width = image->height = 0;
+    return true;
+  }
   const std::vector<unsigned char> cleaned = without_empty_png_data(bytes, static_cast<std::size_t>(size));
   if (!cleaned.empty()) {
     bytes = cleaned.data();

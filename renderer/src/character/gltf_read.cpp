@@ -2,10 +2,13 @@
 // scene, merged into one Character (node transforms applied unless skinned; primitives that
 // share a POSITION accessor share their vertices); morph targets by name
 // (mesh.extras.targetNames), dense or sparse, kept sparse; materials (pbrMetallicRoughness),
-// textures decoded to RGBA8; the first skin's joints, parents first. Vagus-specific data
+// textures decoded to RGBA8 (external images read from under the file's folder); every skin's
+// joints in one list, parents first, up to eight influences per vertex. Vagus-specific data
 // (material kinds, eyes, seams, identity modes) rides in "extras" and is optional: a foreign
 // file gets guesses from names.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
@@ -56,6 +59,60 @@ bool scoped_read(std::vector<unsigned char>* out, std::string* err, const std::s
   return ok || fail("cannot read");
 }
 
+// The extensions a file may require: those read here, and the texture formats whose
+// textures are left out with a note (a file that needs them loads untextured).
+constexpr std::array<const char*, 5> kSupportedRequiredExtensions{
+    "KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_emissive_strength",
+    "KHR_texture_basisu", "EXT_texture_webp"};
+
+// A URI's %XX escapes decoded (glTF URIs are RFC 3986).
+std::string uri_decode(const std::string& uri) {
+  std::string out;
+  for (std::size_t i = 0; i < uri.size(); ++i) {
+    auto hex = [](char ch) {
+      return ch >= '0' && ch <= '9' ? ch - '0' : ch >= 'a' && ch <= 'f' ? ch - 'a' + 10 : ch >= 'A' && ch <= 'F' ? ch - 'A' + 10 : -1;
+    };
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      out += static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+// Images that name an external file (tinygltf leaves them to us): read from under the glTF
+// file's folder and decoded through the same bounds as embedded ones. An absent file costs
+// its textures (ImageBudget::undecoded), not the character.
+bool read_external_images(tinygltf::Model& model, const FileScope& scope, ImageBudget& budget,
+                          std::string& why) {
+  for (std::size_t i = 0; i < model.images.size(); ++i) {
+    tinygltf::Image& img = model.images[i];
+    if (img.uri.empty() || !img.image.empty() || img.bufferView >= 0) continue;
+    const int index = static_cast<int>(i);
+    if (scope.root.empty()) {
+      budget.undecoded[index] = "its image " + std::to_string(i) + " is the external file " + img.uri +
+                                ", which is not read for a glTF in memory";
+      continue;
+    }
+    std::vector<unsigned char> bytes;
+    std::string err;
+    if (!scoped_read(&bytes, &err, (scope.root / uri_decode(img.uri)).string(), const_cast<FileScope*>(&scope)) ||
+        bytes.empty()) {
+      budget.undecoded[index] = "its image " + std::to_string(i) + " (" + img.uri +
+                                ") cannot be read: absent, empty or outside the glTF file's folder";
+      continue;
+    }
+    if (!load_image_bounded(&img, index, &err, nullptr, 0, 0, bytes.data(), static_cast<int>(bytes.size()),
+                            &budget)) {
+      why = err;
+      return false;
+    }
+  }
+  return true;
+}
+
 bool refuse_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
   if (err) *err += "the glTF reader writes no files\n";
   return false;
@@ -89,8 +146,10 @@ std::vector<int> scene_mesh_nodes(const tinygltf::Model& model, const NodeTree& 
 struct MeshReader {
   const tinygltf::Model& model;
   const NodeTree& nodes;
-  const std::vector<int>& skinJointToCharacter;
+  const std::vector<std::vector<int>>& skinJointToCharacter;  // per skin
+  const std::vector<glm::mat4>& bindCorrection;                // per skin
   Character& c;
+  bool needUv1 = false;  // a material slot uses TEXCOORD_1
   int defaultMaterial = 0;
   bool needDefaultMaterial = false;
   std::map<std::pair<int, int>, std::uint32_t> sharedBase;  // (node, POSITION accessor) -> base
@@ -100,9 +159,13 @@ struct MeshReader {
 
   bool read_node(int nodeIdx, std::string& why);
   // A fresh POSITION accessor's `count` vertices from `base` (`count` becomes what was read).
+  // `skin`: the node's skin, -1 when it has none.
   bool read_vertices(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim,
-                     int positionAccessor, bool skinned, const glm::mat4& xf, std::uint32_t base,
+                     int positionAccessor, int skin, const glm::mat4& xf, std::uint32_t base,
                      std::size_t& count, std::string& why);
+  // The primitive's skin influences (JOINTS_n/WEIGHTS_n, n < 2) for `count` vertices from `base`.
+  void read_influences(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim, int skin,
+                       std::uint32_t base, std::size_t count);
 };
 
 bool MeshReader::read_node(int nodeIdx, std::string& why) {
@@ -114,9 +177,13 @@ bool MeshReader::read_node(int nodeIdx, std::string& why) {
   if (static_cast<std::size_t>(node.mesh) >= model.meshes.size()) return fail("mesh index out of range");
   const tinygltf::Mesh& mesh = model.meshes[static_cast<std::size_t>(node.mesh)];
   if (mesh.extras.IsObject() && mesh.extras.Has("vagus")) vagusExtras = &mesh.extras.Get("vagus");
-  const bool skinned = node.skin >= 0 && !c.joints.empty();
-  // glTF: a skinned mesh ignores its node's transform (the joints place it).
-  const glm::mat4 xf = skinned ? glm::mat4(1.0f) : nodes.world[static_cast<std::size_t>(nodeIdx)];
+  const int skin = node.skin >= 0 && static_cast<std::size_t>(node.skin) < model.skins.size() && !c.joints.empty()
+                       ? node.skin
+                       : -1;
+  // glTF: a skinned mesh ignores its node's transform (the joints place it); its vertices move
+  // into the bind space the joints' stored inverse bind matrices expect.
+  const glm::mat4 xf = skin >= 0 ? bindCorrection[static_cast<std::size_t>(skin)]
+                                 : nodes.world[static_cast<std::size_t>(nodeIdx)];
   for (const auto& prim : mesh.primitives) {
     if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
     auto pos = prim.attributes.find("POSITION");
@@ -134,7 +201,7 @@ bool MeshReader::read_node(int nodeIdx, std::string& why) {
         return fail("more than kMaxGltfVertices (" + std::to_string(kMaxGltfVertices) + ") vertices");
       base = static_cast<std::uint32_t>(c.positions.size());
       it->second = base;
-      if (!read_vertices(mesh, prim, pos->second, skinned, xf, base, count, why)) return false;
+      if (!read_vertices(mesh, prim, pos->second, skin, xf, base, count, why)) return false;
     }
     // Triangles.
     const std::uint32_t firstIndex = static_cast<std::uint32_t>(c.indices.size());
@@ -177,16 +244,17 @@ bool MeshReader::read_node(int nodeIdx, std::string& why) {
 }
 
 bool MeshReader::read_vertices(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim,
-                               int positionAccessor, bool skinned, const glm::mat4& xf,
+                               int positionAccessor, int skin, const glm::mat4& xf,
                                std::uint32_t base, std::size_t& count, std::string& why) {
   const glm::mat3 nxf = glm::transpose(glm::inverse(glm::mat3(xf)));
-  std::vector<float> p, n, uv, jw, ji;
+  std::vector<float> p, n, uv;
   if (!read_floats(model, positionAccessor, 3, p, &why)) return false;
   count = p.size() / 3;
   for (std::size_t i = 0; i < count; ++i)
     c.positions.push_back(glm::vec3(xf * glm::vec4(p[3 * i], p[3 * i + 1], p[3 * i + 2], 1.0f)));
+  std::string attributeWhy;
   if (auto a = prim.attributes.find("NORMAL"); a != prim.attributes.end() &&
-                                                read_floats(model, a->second, 3, n, &why) &&
+                                                read_floats(model, a->second, 3, n, &attributeWhy) &&
                                                 n.size() == 3 * count) {
     for (std::size_t i = 0; i < count; ++i) {
       const glm::vec3 v = nxf * glm::vec3(n[3 * i], n[3 * i + 1], n[3 * i + 2]);
@@ -197,36 +265,88 @@ bool MeshReader::read_vertices(const tinygltf::Mesh& mesh, const tinygltf::Primi
     hasNormals = false;
     c.normals.resize(c.positions.size(), glm::vec3(0.0f, 0.0f, 1.0f));
   }
+  const std::size_t uv0First = c.uvs.size();
   if (auto a = prim.attributes.find("TEXCOORD_0"); a != prim.attributes.end() &&
-                                                    read_floats(model, a->second, 2, uv, &why) &&
+                                                    read_floats(model, a->second, 2, uv, &attributeWhy) &&
                                                     uv.size() == 2 * count) {
     for (std::size_t i = 0; i < count; ++i) c.uvs.emplace_back(uv[2 * i], uv[2 * i + 1]);
   } else {
     c.uvs.resize(c.positions.size(), glm::vec2(0.0f));
   }
-  const bool skinData = skinned && prim.attributes.count("JOINTS_0") && prim.attributes.count("WEIGHTS_0") &&
-                        read_floats(model, prim.attributes.at("JOINTS_0"), 4, ji, &why) &&
-                        read_floats(model, prim.attributes.at("WEIGHTS_0"), 4, jw, &why) &&
-                        ji.size() == 4 * count && jw.size() == 4 * count;
-  if (!c.joints.empty()) {
-    c.jointIndices.resize(base, glm::u16vec4(0));
-    c.jointWeights.resize(base, glm::vec4(0.0f));
-    for (std::size_t i = 0; i < count; ++i) {
-      glm::u16vec4 j(0);
-      glm::vec4 w(0.0f);
-      if (skinData)
-        for (int k = 0; k < 4; ++k) {
-          if (const auto sj = as_index(ji[4 * i + static_cast<std::size_t>(k)], skinJointToCharacter.size())) {
-            j[k] = static_cast<std::uint16_t>(skinJointToCharacter[*sj]);
-            w[k] = jw[4 * i + static_cast<std::size_t>(k)];
-          }
-        }
-      c.jointIndices.push_back(j);
-      c.jointWeights.push_back(w);
+  if (needUv1) {
+    c.uvs1.resize(base, glm::vec2(0.0f));
+    const auto a = prim.attributes.find("TEXCOORD_1");
+    if (a != prim.attributes.end() && read_floats(model, a->second, 2, uv, &attributeWhy) && uv.size() == 2 * count) {
+      for (std::size_t i = 0; i < count; ++i) c.uvs1.emplace_back(uv[2 * i], uv[2 * i + 1]);
+    } else {
+      // A map on TEXCOORD_1 over a primitive without it: its TEXCOORD_0 is the nearest meaning.
+      c.uvs1.insert(c.uvs1.end(), c.uvs.begin() + static_cast<std::ptrdiff_t>(uv0First), c.uvs.end());
+      if (a != prim.attributes.end())
+        add_import_note(c, "mesh '" + mesh.name + "': TEXCOORD_1 unreadable (" + attributeWhy + "); TEXCOORD_0 used");
     }
   }
+  if (!c.joints.empty()) read_influences(mesh, prim, skin, base, count);
   // Morph targets (POSITION only), by name across primitives and meshes.
   return targets.add(model, mesh, prim, count, base, xf, why);
+}
+
+void MeshReader::read_influences(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim, int skin,
+                                 std::uint32_t base, std::size_t count) {
+  // Sets n = 0 and 1: influences 1-4 and 5-8. A set that cannot be read is left out with a note.
+  std::vector<float> ji[2], jw[2];
+  bool have[2] = {false, false};
+  for (int set = 0; set < 2 && skin >= 0; ++set) {
+    const auto j = prim.attributes.find("JOINTS_" + std::to_string(set));
+    const auto w = prim.attributes.find("WEIGHTS_" + std::to_string(set));
+    if (j == prim.attributes.end() || w == prim.attributes.end()) break;
+    std::string why;
+    have[set] = read_floats(model, j->second, 4, ji[set], &why) && read_floats(model, w->second, 4, jw[set], &why) &&
+                ji[set].size() == 4 * count && jw[set].size() == 4 * count;
+    if (!have[set]) {
+      add_import_note(c, "mesh '" + mesh.name + "': JOINTS_" + std::to_string(set) + "/WEIGHTS_" +
+                             std::to_string(set) + " unreadable (" + (why.empty() ? "sizes differ" : why) +
+                             "); those influences are left out");
+      break;
+    }
+  }
+  const std::vector<int>* map = skin >= 0 ? &skinJointToCharacter[static_cast<std::size_t>(skin)] : nullptr;
+  const bool eight = have[1] || !c.jointIndices1.empty();
+  c.jointIndices.resize(base, glm::u16vec4(0));
+  c.jointWeights.resize(base, glm::vec4(0.0f));
+  if (eight) {
+    c.jointIndices1.resize(base, glm::u16vec4(0));
+    c.jointWeights1.resize(base, glm::vec4(0.0f));
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    glm::u16vec4 j[2]{glm::u16vec4(0), glm::u16vec4(0)};
+    glm::vec4 w[2]{glm::vec4(0.0f), glm::vec4(0.0f)};
+    float sum = 0.0f;
+    for (int set = 0; set < 2; ++set) {
+      if (!have[set]) continue;
+      for (int k = 0; k < 4; ++k) {
+        const std::size_t at = 4 * i + static_cast<std::size_t>(k);
+        const float weight = jw[set][at];
+        if (!(weight > 0.0f) || !std::isfinite(weight)) continue;  // negative, NaN: no influence
+        if (const auto sj = as_index(ji[set][at], map->size())) {
+          j[set][k] = static_cast<std::uint16_t>((*map)[*sj]);
+          w[set][k] = weight;
+          sum += weight;
+        }
+      }
+    }
+    // glTF's weights sum to 1; quantised ones (UNSIGNED_BYTE/SHORT) and careless exporters
+    // miss by a little or a lot: renormalised, so that a vertex is never scaled by its skin.
+    if (sum > 0.0f && std::fabs(sum - 1.0f) > 1e-6f) {
+      w[0] /= sum;
+      w[1] /= sum;
+    }
+    c.jointIndices.push_back(j[0]);
+    c.jointWeights.push_back(w[0]);
+    if (eight) {
+      c.jointIndices1.push_back(j[1]);
+      c.jointWeights1.push_back(w[1]);
+    }
+  }
 }
 
 // Vagus extras: seams, identity targets, the skin's range, the name.
@@ -347,23 +467,30 @@ std::optional<Character> load_gltf_bytes(const unsigned char* bytes, std::size_t
                          : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes),
                                                       length, baseDir);
   if (!ok) return fail(err.empty() ? "cannot load" : err);
+  for (const std::string& ext : model.extensionsRequired)
+    if (std::find_if(kSupportedRequiredExtensions.begin(), kSupportedRequiredExtensions.end(),
+                     [&](const char* s) { return ext == s; }) == kSupportedRequiredExtensions.end())
+      return fail("requires the extension " + ext + ", which Vagus does not support");
   if (model.nodes.size() > kMaxGltfNodes)
     return fail(std::to_string(model.nodes.size()) + " nodes exceed kMaxGltfNodes (" +
                 std::to_string(kMaxGltfNodes) + ")");
-  if (!model.skins.empty() && model.skins.front().joints.size() > kMaxGltfJoints)
-    return fail(std::to_string(model.skins.front().joints.size()) + " joints exceed kMaxGltfJoints (" +
-                std::to_string(kMaxGltfJoints) + ")");
+  if (!read_external_images(model, scope, budget, err)) return fail(err);
 
   Character c;
   c.name = characterName;
   c.source = source;
-  if (!read_textures_and_materials(model, c, err)) return fail(err);
-  // Skin: the first one; joints ordered parents first.
+  if (!read_textures_and_materials(model, budget, c, err)) return fail(err);
+  // Skins: every skin's joints in one list, parents first.
   const NodeTree nodes = node_tree(model);
-  std::vector<int> skinJointToCharacter;  // skin.joints[k] -> Character::joints index
-  if (!read_skin(model, nodes, c, skinJointToCharacter, err)) return fail(err);
+  std::vector<std::vector<int>> skinJointToCharacter;  // [skin][k] -> Character::joints index
+  std::vector<glm::mat4> bindCorrection;
+  if (!read_skins(model, nodes, c, skinJointToCharacter, bindCorrection, err)) return fail(err);
 
-  MeshReader reader{model, nodes, skinJointToCharacter, c};
+  MeshReader reader{model, nodes, skinJointToCharacter, bindCorrection, c};
+  for (const Material& m : c.materials)
+    for (const TextureSlot* t : {&m.baseColourMap, &m.normalMap, &m.occlusionMap, &m.emissiveMap,
+                                 &m.metallicRoughnessMap})
+      if (t->present() && t->texCoord == 1) reader.needUv1 = true;
   reader.defaultMaterial = static_cast<int>(c.materials.size());
   for (int nodeIdx : scene_mesh_nodes(model, nodes))
     if (!reader.read_node(nodeIdx, err)) return fail(err);
@@ -384,6 +511,9 @@ std::optional<Character> load_gltf_bytes(const unsigned char* bytes, std::size_t
       c.materials[static_cast<std::size_t>(c.submeshes.front().material)].kind == MaterialKind::Skin)
     c.skinVertexCount = std::min(originals, c.submeshes.front().firstVertex + c.submeshes.front().vertexCount);
   if (!reader.hasNormals) compute_smooth_normals(c.positions, c.indices, c.seamSources, c.normals);
+
+  // Further readers of the model (extensions, anatomy) go here, each one call on (model, c):
+  // the mesh, materials and joints above are complete.
   return c;
 }
 

@@ -1,11 +1,14 @@
 #include "character/gltf_detail.h"
 
+#include <cmath>
 #include <cstring>
 
 #define GLM_ENABLE_EXPERIMENTAL
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/gtx/matrix_decompose.hpp>
+
+#include "vagus/character_io.h"
 
 namespace vagus::gltf_detail {
 namespace {
@@ -74,24 +77,49 @@ NodeTree node_tree(const tinygltf::Model& model) {
   return t;
 }
 
-bool read_skin(const tinygltf::Model& model, const NodeTree& nodes, Character& c,
-               std::vector<int>& skinJointToCharacter, std::string& why) {
+bool read_skins(const tinygltf::Model& model, const NodeTree& nodes, Character& c,
+                std::vector<std::vector<int>>& skinJointToCharacter, std::vector<glm::mat4>& bindCorrection,
+                std::string& why) {
+  skinJointToCharacter.assign(model.skins.size(), {});
+  bindCorrection.assign(model.skins.size(), glm::mat4(1.0f));
   if (model.skins.empty()) return true;
-  const tinygltf::Skin& skin = model.skins.front();
-  std::vector<glm::mat4> inverseBind(skin.joints.size(), glm::mat4(1.0f));
-  if (skin.inverseBindMatrices >= 0) {
-    std::vector<float> ibm;
-    if (!read_floats(model, skin.inverseBindMatrices, 16, ibm, &why)) return false;
-    for (std::size_t k = 0; k < skin.joints.size() && (k + 1) * 16 <= ibm.size(); ++k)
-      inverseBind[k] = glm::make_mat4(ibm.data() + k * 16);
-  }
-  std::map<int, std::size_t> nodeToSkin;
-  for (std::size_t k = 0; k < skin.joints.size(); ++k) {
-    if (skin.joints[k] < 0 || static_cast<std::size_t>(skin.joints[k]) >= model.nodes.size()) {
-      why = "skin joint out of range";
+  // Every skin's joint nodes, once each: the first skin that names a node gives its bind.
+  std::map<int, std::size_t> nodeToJoint;  // node -> index in jointNodes
+  std::vector<int> jointNodes;
+  std::vector<glm::mat4> jointBind;
+  std::vector<std::size_t> jointOwner;  // the skin whose bind the joint keeps
+  std::vector<std::vector<glm::mat4>> skinBinds(model.skins.size());
+  for (std::size_t s = 0; s < model.skins.size(); ++s) {
+    const tinygltf::Skin& skin = model.skins[s];
+    if (skin.joints.size() > kMaxGltfJoints) {
+      why = "skin " + std::to_string(s) + ": " + std::to_string(skin.joints.size()) +
+            " joints exceed kMaxGltfJoints (" + std::to_string(kMaxGltfJoints) + ")";
       return false;
     }
-    nodeToSkin[skin.joints[k]] = k;
+    std::vector<glm::mat4>& inverseBind = skinBinds[s];
+    inverseBind.assign(skin.joints.size(), glm::mat4(1.0f));
+    if (skin.inverseBindMatrices >= 0) {
+      std::vector<float> ibm;
+      if (!read_floats(model, skin.inverseBindMatrices, 16, ibm, &why)) return false;
+      for (std::size_t k = 0; k < skin.joints.size() && (k + 1) * 16 <= ibm.size(); ++k)
+        inverseBind[k] = glm::make_mat4(ibm.data() + k * 16);
+    }
+    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+      const int node = skin.joints[k];
+      if (node < 0 || static_cast<std::size_t>(node) >= model.nodes.size()) {
+        why = "skin joint out of range";
+        return false;
+      }
+      if (nodeToJoint.try_emplace(node, jointNodes.size()).second) {
+        if (jointNodes.size() >= kMaxGltfJoints) {
+          why = "the skins' joints together exceed kMaxGltfJoints (" + std::to_string(kMaxGltfJoints) + ")";
+          return false;
+        }
+        jointNodes.push_back(node);
+        jointBind.push_back(inverseBind[k]);
+        jointOwner.push_back(s);
+      }
+    }
   }
   const std::vector<int>& nodeParent = nodes.parent;
   const std::vector<glm::mat4>& nodeWorld = nodes.world;
@@ -100,32 +128,32 @@ bool read_skin(const tinygltf::Model& model, const NodeTree& nodes, Character& c
     std::size_t steps = 0;
     for (int p = nodeParent[static_cast<std::size_t>(node)]; p >= 0 && steps < model.nodes.size();
          p = nodeParent[static_cast<std::size_t>(p)], ++steps)
-      if (nodeToSkin.count(p)) return p;
+      if (nodeToJoint.count(p)) return p;
     return -1;
   };
   // Parents before their children, without recursion.
   std::vector<std::size_t> order, chain;
-  std::vector<char> placed(skin.joints.size(), 0);
-  for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+  std::vector<char> placed(jointNodes.size(), 0);
+  for (std::size_t k = 0; k < jointNodes.size(); ++k) {
     chain.clear();
     for (std::size_t j = k; !placed[j];) {
       placed[j] = 1;
       chain.push_back(j);
-      const int p = joint_parent(skin.joints[j]);
+      const int p = joint_parent(jointNodes[j]);
       if (p < 0) break;
-      j = nodeToSkin[p];
+      j = nodeToJoint[p];
     }
     order.insert(order.end(), chain.rbegin(), chain.rend());
   }
-  skinJointToCharacter.assign(skin.joints.size(), -1);
-  for (std::size_t o = 0; o < order.size(); ++o) skinJointToCharacter[order[o]] = static_cast<int>(o);
+  std::vector<int> jointToCharacter(jointNodes.size(), -1);
+  for (std::size_t o = 0; o < order.size(); ++o) jointToCharacter[order[o]] = static_cast<int>(o);
   for (std::size_t k : order) {
-    const int node = skin.joints[k];
+    const int node = jointNodes[k];
     const tinygltf::Node& n = model.nodes[static_cast<std::size_t>(node)];
     Joint j;
     j.name = n.name.empty() ? "joint" + std::to_string(node) : n.name;
     const int p = joint_parent(node);
-    j.parent = p >= 0 ? skinJointToCharacter[nodeToSkin[p]] : -1;
+    j.parent = p >= 0 ? jointToCharacter[nodeToJoint[p]] : -1;
     // Parents first: a cycle of joints (malformed) is cut where it would break that.
     if (j.parent >= static_cast<int>(c.joints.size())) j.parent = -1;
     // A root joint carries the transforms of its non-joint ancestors.
@@ -133,8 +161,41 @@ bool read_skin(const tinygltf::Model& model, const NodeTree& nodes, Character& c
         p >= 0 ? glm::inverse(nodeWorld[static_cast<std::size_t>(p)]) * nodeWorld[static_cast<std::size_t>(node)]
                : nodeWorld[static_cast<std::size_t>(node)];
     decompose(local, j.restTranslation, j.restRotation, j.restScale);
-    j.inverseBind = inverseBind[k];
+    j.inverseBind = jointBind[k];
     c.joints.push_back(j);
+  }
+  for (std::size_t s = 0; s < model.skins.size(); ++s) {
+    const tinygltf::Skin& skin = model.skins[s];
+    auto& map = skinJointToCharacter[s];
+    map.resize(skin.joints.size());
+    // A skin that binds shared joints otherwise than their first skin: one matrix that takes
+    // its bind space into theirs, when one exists (skins of one armature placed apart).
+    bool haveCorrection = false, agree = true;
+    glm::mat4 correction(1.0f);
+    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+      const std::size_t u = nodeToJoint[skin.joints[k]];
+      map[k] = jointToCharacter[u];
+      if (jointOwner[u] == s) continue;
+      const glm::mat4 ck = glm::inverse(jointBind[u]) * skinBinds[s][k];
+      if (!haveCorrection) {
+        correction = ck;
+        haveCorrection = true;
+        continue;
+      }
+      for (int col = 0; col < 4; ++col)
+        for (int row = 0; row < 4; ++row)
+          if (!(std::fabs(ck[col][row] - correction[col][row]) <= 1e-4f)) agree = false;
+    }
+    bool finite = true;
+    for (int col = 0; col < 4; ++col)
+      for (int row = 0; row < 4; ++row) finite = finite && std::isfinite(correction[col][row]);
+    if (haveCorrection && agree && finite) {
+      bindCorrection[s] = correction;
+    } else if (haveCorrection) {
+      add_import_note(c, "skin " + std::to_string(s) +
+                             " binds the joints it shares with an earlier skin in another pose; "
+                             "its vertices follow the earlier skin's bind");
+    }
   }
   return true;
 }

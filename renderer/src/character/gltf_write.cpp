@@ -1,5 +1,7 @@
 // glTF 2.0 export: one mesh, one primitive per submesh, all sharing one set of vertex
-// accessors and one set of sparse morph target accessors (expressions, then identities).
+// accessors (TEXCOORD_1 and JOINTS_1/WEIGHTS_1 when the character has them) and one set of
+// sparse morph target accessors (expressions, then identities); every Material field, with
+// KHR_texture_transform and KHR_materials_emissive_strength where a material needs them.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -14,6 +16,26 @@ using gltf_detail::kind_name;
 using gltf_detail::lower;
 
 namespace {
+
+// A texture slot as glTF's textureInfo: index, texCoord and, when the slot has one,
+// KHR_texture_transform (`used` then gets the extension). False when there is no texture.
+template <class Info>
+bool write_slot(const TextureSlot& slot, std::size_t textures, Info& info, bool& transformUsed) {
+  if (!slot.present() || static_cast<std::size_t>(slot.texture) >= textures) return false;
+  info.index = slot.texture;
+  info.texCoord = slot.texCoord;
+  if (slot.offset != glm::vec2(0.0f) || slot.scale != glm::vec2(1.0f) || slot.rotation != 0.0f) {
+    tinygltf::Value::Object xf;
+    xf["offset"] = tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(static_cast<double>(slot.offset.x)),
+                                                          tinygltf::Value(static_cast<double>(slot.offset.y))});
+    xf["scale"] = tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(static_cast<double>(slot.scale.x)),
+                                                         tinygltf::Value(static_cast<double>(slot.scale.y))});
+    xf["rotation"] = tinygltf::Value(static_cast<double>(slot.rotation));
+    info.extensions["KHR_texture_transform"] = tinygltf::Value(std::move(xf));
+    transformUsed = true;
+  }
+  return true;
+}
 
 struct GltfWriter {
   tinygltf::Model model;
@@ -166,12 +188,22 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error,
   uvs.resize(n, glm::vec2(0.0f));
   const int uv = w.accessor(w.view(uvs.data(), uvs.size() * sizeof(glm::vec2), TINYGLTF_TARGET_ARRAY_BUFFER),
                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
-  int joints = -1, weights = -1;
+  int uv1 = -1;
+  if (c.uvs1.size() == n)
+    uv1 = w.accessor(w.view(c.uvs1.data(), n * sizeof(glm::vec2), TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
+  int joints = -1, weights = -1, joints1 = -1, weights1 = -1;
   if (skinned) {
     joints = w.accessor(w.view(c.jointIndices.data(), n * sizeof(glm::u16vec4), TINYGLTF_TARGET_ARRAY_BUFFER),
                         TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, n);
     weights = w.accessor(w.view(c.jointWeights.data(), n * sizeof(glm::vec4), TINYGLTF_TARGET_ARRAY_BUFFER),
                          TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, n);
+    if (c.jointIndices1.size() == n && c.jointWeights1.size() == n) {
+      joints1 = w.accessor(w.view(c.jointIndices1.data(), n * sizeof(glm::u16vec4), TINYGLTF_TARGET_ARRAY_BUFFER),
+                           TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, n);
+      weights1 = w.accessor(w.view(c.jointWeights1.data(), n * sizeof(glm::vec4), TINYGLTF_TARGET_ARRAY_BUFFER),
+                            TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, n);
+    }
   }
   std::vector<int> targets;
   tinygltf::Value::Array names, identityNames;
@@ -212,16 +244,33 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error,
     tex.source = static_cast<int>(m.images.size()) - 1;
     m.textures.push_back(tex);
   }
+  bool transformUsed = false, strengthUsed = false;
+  const std::size_t textures = c.textures.size();
   for (const auto& mat : c.materials) {
     tinygltf::Material g;
     g.name = mat.name;
-    g.pbrMetallicRoughness.baseColorFactor = {mat.baseColour.r, mat.baseColour.g, mat.baseColour.b,
-                                              mat.baseColour.a};
-    g.pbrMetallicRoughness.roughnessFactor = mat.roughness;
-    g.pbrMetallicRoughness.metallicFactor = mat.metallic;
-    if (mat.baseColourMap.present() && static_cast<std::size_t>(mat.baseColourMap.texture) < c.textures.size())
-      g.pbrMetallicRoughness.baseColorTexture.index = mat.baseColourMap.texture;
-    g.alphaMode = mat.blended() ? "BLEND" : "OPAQUE";
+    auto& pbr = g.pbrMetallicRoughness;
+    pbr.baseColorFactor = {mat.baseColour.r, mat.baseColour.g, mat.baseColour.b, mat.baseColour.a};
+    pbr.roughnessFactor = mat.roughness;
+    pbr.metallicFactor = mat.metallic;
+    write_slot(mat.baseColourMap, textures, pbr.baseColorTexture, transformUsed);
+    write_slot(mat.metallicRoughnessMap, textures, pbr.metallicRoughnessTexture, transformUsed);
+    if (write_slot(mat.normalMap, textures, g.normalTexture, transformUsed)) g.normalTexture.scale = mat.normalScale;
+    if (write_slot(mat.occlusionMap, textures, g.occlusionTexture, transformUsed))
+      g.occlusionTexture.strength = mat.occlusionStrength;
+    write_slot(mat.emissiveMap, textures, g.emissiveTexture, transformUsed);
+    // emissiveFactor is at most 1: brighter emission is the factor times the strength.
+    const float strength = std::max({mat.emissive.r, mat.emissive.g, mat.emissive.b, 1.0f});
+    g.emissiveFactor = {mat.emissive.r / strength, mat.emissive.g / strength, mat.emissive.b / strength};
+    if (strength > 1.0f) {
+      tinygltf::Value::Object es;
+      es["emissiveStrength"] = tinygltf::Value(static_cast<double>(strength));
+      g.extensions["KHR_materials_emissive_strength"] = tinygltf::Value(std::move(es));
+      strengthUsed = true;
+    }
+    g.alphaMode = mat.alphaMode == AlphaMode::Blend ? "BLEND" : mat.alphaMode == AlphaMode::Mask ? "MASK" : "OPAQUE";
+    g.alphaCutoff = mat.alphaCutoff;
+    g.doubleSided = mat.doubleSided;
     tinygltf::Value::Object extras;
     extras["vagusKind"] = tinygltf::Value(std::string(kind_name(mat.kind)));
     g.extras = tinygltf::Value(std::move(extras));
@@ -236,9 +285,14 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error,
     p.attributes["POSITION"] = pos;
     p.attributes["NORMAL"] = nrm;
     p.attributes["TEXCOORD_0"] = uv;
+    if (uv1 >= 0) p.attributes["TEXCOORD_1"] = uv1;
     if (skinned) {
       p.attributes["JOINTS_0"] = joints;
       p.attributes["WEIGHTS_0"] = weights;
+    }
+    if (joints1 >= 0) {
+      p.attributes["JOINTS_1"] = joints1;
+      p.attributes["WEIGHTS_1"] = weights1;
     }
     if (n <= 0x10000) {  // 16-bit indices when every vertex fits them
       const std::vector<std::uint16_t> idx16(c.indices.begin() + first, c.indices.begin() + first + count);
@@ -281,6 +335,8 @@ bool save_gltf(const Character& c, const fs::path& file, std::string* error,
   meshNode.name = c.name;
   meshNode.mesh = 0;
   if (scale != 1.0f) meshNode.scale = {scale, scale, scale};
+  if (transformUsed) m.extensionsUsed.push_back("KHR_texture_transform");
+  if (strengthUsed) m.extensionsUsed.push_back("KHR_materials_emissive_strength");
   if (quantStep > 0.0f) {
     m.extensionsUsed.push_back("KHR_mesh_quantization");
     m.extensionsRequired.push_back("KHR_mesh_quantization");

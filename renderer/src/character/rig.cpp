@@ -388,14 +388,22 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
                            : local;
     }
     for (std::size_t j = 0; j < jn; ++j) jointWorld_[j] = jointWorld_[j] * c.joints[j].inverseBind;
+    // Up to eight influences (JOINTS_0 and JOINTS_1); the sum of the weights used divides, so
+    // that weights which do not sum to 1 (or name a missing joint) never scale the vertex.
+    const bool eight = c.jointIndices1.size() >= n && c.jointWeights1.size() >= n;
     for (std::uint32_t i = 0; i < n; ++i) {
-      const glm::u16vec4 ji = c.jointIndices[i];
-      const glm::vec4 jw = c.jointWeights[i];
       glm::vec4 acc(0.0f);
+      float sum = 0.0f;
       const glm::vec4 src(p[i], 1.0f);
-      for (int k = 0; k < 4; ++k)
-        if (jw[k] > 0.0f && ji[k] < jn) acc += jw[k] * (jointWorld_[ji[k]] * src);
-      const float sum = jw[0] + jw[1] + jw[2] + jw[3];
+      auto add = [&](const glm::u16vec4& ji, const glm::vec4& jw) {
+        for (int k = 0; k < 4; ++k)
+          if (jw[k] > 0.0f && ji[k] < jn) {
+            acc += jw[k] * (jointWorld_[ji[k]] * src);
+            sum += jw[k];
+          }
+      };
+      add(c.jointIndices[i], c.jointWeights[i]);
+      if (eight) add(c.jointIndices1[i], c.jointWeights1[i]);
       if (sum > 1e-6f) p[i] = glm::vec3(acc) / sum;
     }
   }
