@@ -91,6 +91,12 @@ bool read_external_images(tinygltf::Model& model, const FileScope& scope, ImageB
     tinygltf::Image& img = model.images[i];
     if (img.uri.empty() || !img.image.empty() || img.bufferView >= 0) continue;
     const int index = static_cast<int>(i);
+    if (img.uri.rfind("data:", 0) == 0) {  // tinygltf decodes data: URIs of the types it knows
+      const std::string type = img.uri.substr(5, std::min<std::size_t>(img.uri.find_first_of(";,"), 64) - 5);
+      budget.undecoded[index] = "its image " + std::to_string(i) + " is a data: URI of type " + type +
+                                ", which is not decoded (PNG and JPEG are)";
+      continue;
+    }
     if (scope.root.empty()) {
       budget.undecoded[index] = "its image " + std::to_string(i) + " is the external file " + img.uri +
                                 ", which is not read for a glTF in memory";

@@ -87,8 +87,6 @@ bool read_skins(const tinygltf::Model& model, const NodeTree& nodes, Character& 
   std::map<int, std::size_t> nodeToJoint;  // node -> index in jointNodes
   std::vector<int> jointNodes;
   std::vector<glm::mat4> jointBind;
-  std::vector<std::size_t> jointOwner;  // the skin whose bind the joint keeps
-  std::vector<std::vector<glm::mat4>> skinBinds(model.skins.size());
   for (std::size_t s = 0; s < model.skins.size(); ++s) {
     const tinygltf::Skin& skin = model.skins[s];
     if (skin.joints.size() > kMaxGltfJoints) {
@@ -96,29 +94,55 @@ bool read_skins(const tinygltf::Model& model, const NodeTree& nodes, Character& 
             " joints exceed kMaxGltfJoints (" + std::to_string(kMaxGltfJoints) + ")";
       return false;
     }
-    std::vector<glm::mat4>& inverseBind = skinBinds[s];
-    inverseBind.assign(skin.joints.size(), glm::mat4(1.0f));
+    std::vector<glm::mat4> inverseBind(skin.joints.size(), glm::mat4(1.0f));
     if (skin.inverseBindMatrices >= 0) {
       std::vector<float> ibm;
       if (!read_floats(model, skin.inverseBindMatrices, 16, ibm, &why)) return false;
       for (std::size_t k = 0; k < skin.joints.size() && (k + 1) * 16 <= ibm.size(); ++k)
         inverseBind[k] = glm::make_mat4(ibm.data() + k * 16);
     }
-    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
-      const int node = skin.joints[k];
+    for (const int node : skin.joints)
       if (node < 0 || static_cast<std::size_t>(node) >= model.nodes.size()) {
         why = "skin joint out of range";
         return false;
       }
-      if (nodeToJoint.try_emplace(node, jointNodes.size()).second) {
-        if (jointNodes.size() >= kMaxGltfJoints) {
-          why = "the skins' joints together exceed kMaxGltfJoints (" + std::to_string(kMaxGltfJoints) + ")";
-          return false;
-        }
-        jointNodes.push_back(node);
-        jointBind.push_back(inverseBind[k]);
-        jointOwner.push_back(s);
+    // A skin that binds joints an earlier skin named otherwise than it: one matrix that takes
+    // its bind space into theirs, when one exists (skins of one armature placed apart). Its
+    // vertices move by it, and the joints it brings keep matrices in that same space.
+    bool haveCorrection = false, agree = true;
+    glm::mat4 correction(1.0f);
+    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+      const auto known = nodeToJoint.find(skin.joints[k]);
+      if (known == nodeToJoint.end()) continue;
+      const glm::mat4 ck = glm::inverse(jointBind[known->second]) * inverseBind[k];
+      if (!haveCorrection) {
+        correction = ck;
+        haveCorrection = true;
+        continue;
       }
+      for (int col = 0; col < 4; ++col)
+        for (int row = 0; row < 4; ++row)
+          if (!(std::fabs(ck[col][row] - correction[col][row]) <= 1e-4f)) agree = false;
+    }
+    for (int col = 0; col < 4; ++col)
+      for (int row = 0; row < 4; ++row) agree = agree && std::isfinite(correction[col][row]);
+    agree = agree && std::fabs(glm::determinant(correction)) > 1e-12f;  // invertible
+    if (haveCorrection && !agree) {
+      correction = glm::mat4(1.0f);
+      add_import_note(c, "skin " + std::to_string(s) +
+                             " binds the joints it shares with an earlier skin in another pose; "
+                             "its vertices follow the earlier skin's bind");
+    }
+    bindCorrection[s] = correction;
+    const glm::mat4 uncorrect = glm::inverse(correction);
+    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
+      if (!nodeToJoint.try_emplace(skin.joints[k], jointNodes.size()).second) continue;
+      if (jointNodes.size() >= kMaxGltfJoints) {
+        why = "the skins' joints together exceed kMaxGltfJoints (" + std::to_string(kMaxGltfJoints) + ")";
+        return false;
+      }
+      jointNodes.push_back(skin.joints[k]);
+      jointBind.push_back(inverseBind[k] * uncorrect);
     }
   }
   const std::vector<int>& nodeParent = nodes.parent;
@@ -166,36 +190,9 @@ bool read_skins(const tinygltf::Model& model, const NodeTree& nodes, Character& 
   }
   for (std::size_t s = 0; s < model.skins.size(); ++s) {
     const tinygltf::Skin& skin = model.skins[s];
-    auto& map = skinJointToCharacter[s];
-    map.resize(skin.joints.size());
-    // A skin that binds shared joints otherwise than their first skin: one matrix that takes
-    // its bind space into theirs, when one exists (skins of one armature placed apart).
-    bool haveCorrection = false, agree = true;
-    glm::mat4 correction(1.0f);
-    for (std::size_t k = 0; k < skin.joints.size(); ++k) {
-      const std::size_t u = nodeToJoint[skin.joints[k]];
-      map[k] = jointToCharacter[u];
-      if (jointOwner[u] == s) continue;
-      const glm::mat4 ck = glm::inverse(jointBind[u]) * skinBinds[s][k];
-      if (!haveCorrection) {
-        correction = ck;
-        haveCorrection = true;
-        continue;
-      }
-      for (int col = 0; col < 4; ++col)
-        for (int row = 0; row < 4; ++row)
-          if (!(std::fabs(ck[col][row] - correction[col][row]) <= 1e-4f)) agree = false;
-    }
-    bool finite = true;
-    for (int col = 0; col < 4; ++col)
-      for (int row = 0; row < 4; ++row) finite = finite && std::isfinite(correction[col][row]);
-    if (haveCorrection && agree && finite) {
-      bindCorrection[s] = correction;
-    } else if (haveCorrection) {
-      add_import_note(c, "skin " + std::to_string(s) +
-                             " binds the joints it shares with an earlier skin in another pose; "
-                             "its vertices follow the earlier skin's bind");
-    }
+    skinJointToCharacter[s].resize(skin.joints.size());
+    for (std::size_t k = 0; k < skin.joints.size(); ++k)
+      skinJointToCharacter[s][k] = jointToCharacter[nodeToJoint[skin.joints[k]]];
   }
   return true;
 }
