@@ -390,8 +390,10 @@ TEST(GltfImport, TwoSkinsShareOneJointList) {
 
 // Eight joints under a root, at x = 0.1 * k; the triangle's first vertex bound to all eight
 // equally (JOINTS_0: 1-4, JOINTS_1: 5-8), weights given as `weights` (8 per vertex).
-Doc eight_influences(const std::vector<float>& weights) {
+// `plainAround`: an unskinned triangle (at x = 5) before the skeleton and another after.
+Doc eight_influences(const std::vector<float>& weights, bool plainAround = false) {
   Doc d;
+  if (plainAround) d.root(d.node({{"mesh", d.triangle("before", -1, 5.0f)}}));
   json children = json::array();
   const int root = d.node({{"name", "root"}});
   for (int k = 1; k <= 8; ++k) {
@@ -404,7 +406,9 @@ Doc eight_influences(const std::vector<float>& weights) {
     const glm::mat4 m = translate(-0.1f * static_cast<float>(k), 0, 0);
     ibm.insert(ibm.end(), &m[0][0], &m[0][0] + 16);
   }
-  d.j["skins"] = {{{"joints", {0, 1, 2, 3, 4, 5, 6, 7, 8}}, {"inverseBindMatrices", d.floats(ibm, "MAT4", 16)}}};
+  json skinJoints = json::array({root});
+  skinJoints.insert(skinJoints.end(), children.begin(), children.end());
+  d.j["skins"] = {{{"joints", skinJoints}, {"inverseBindMatrices", d.floats(ibm, "MAT4", 16)}}};
   const std::uint16_t j0[12] = {1, 2, 3, 4, 1, 2, 3, 4, 1, 2, 3, 4};
   const std::uint16_t j1[12] = {5, 6, 7, 8, 5, 6, 7, 8, 5, 6, 7, 8};
   std::vector<float> w0, w1;
@@ -415,6 +419,7 @@ Doc eight_influences(const std::vector<float>& weights) {
   d.root(d.node({{"mesh", d.triangle("body", -1, 0.0f, 0.0f,
                                      {{"JOINTS_0", aj0}, {"WEIGHTS_0", aw0}, {"JOINTS_1", aj1}, {"WEIGHTS_1", aw1}})},
                  {"skin", 0}}));
+  if (plainAround) d.root(d.node({{"mesh", d.triangle("after", -1, 6.0f)}}));
   return d;
 }
 
@@ -444,6 +449,52 @@ TEST(GltfImport, EightInfluencesDeformAVertex) {
       glm::angleAxis(glm::half_pi<float>(), glm::vec3(0, 0, 1));
   deformer.deform(pose, m);
   EXPECT_LT(glm::distance(m.positions[0], glm::vec3(0.1f + 0.0125f, -0.1f - 0.0125f, 0.0f)), 1e-5f);
+}
+
+TEST(GltfImport, UnskinnedMeshesBesideEightInfluencesKeepTheirPlace) {
+  std::string error;
+  const auto c = eight_influences(std::vector<float>(24, 0.125f), true).load(error);
+  ASSERT_TRUE(c) << error;
+  ASSERT_EQ(c->positions.size(), 9u);
+  ASSERT_EQ(c->jointIndices.size(), 9u);
+  ASSERT_EQ(c->jointWeights1.size(), 9u);
+  EXPECT_EQ(c->jointWeights[0], glm::vec4(0.0f));   // "before"
+  EXPECT_EQ(c->jointWeights1[3], glm::vec4(0.125f));  // the skinned triangle
+  EXPECT_EQ(c->jointWeights1[8], glm::vec4(0.0f));  // "after"
+  Deformer deformer(*c, DeformerOptions{false});
+  RigPose pose;
+  for (const auto& j : c->joints) pose.jointRotations.push_back(j.restRotation);
+  pose.jointRotations[8] = glm::angleAxis(glm::half_pi<float>(), glm::vec3(0, 0, 1));
+  DeformedMesh m;
+  deformer.deform(pose, m);
+  EXPECT_EQ(m.positions[0], c->positions[0]);  // unskinned: where the file put it
+  EXPECT_EQ(m.positions[8], c->positions[8]);
+  EXPECT_LT(glm::distance(m.positions[3], glm::vec3(0.1f, -0.1f, 0.0f)), 1e-5f);
+}
+
+TEST(GltfImport, SkinsThatBindSharedJointsApartAreNoted) {
+  Doc d;
+  const int root = d.node({{"name", "root"}, {"children", {1}}});
+  d.node({{"name", "a"}, {"translation", {0, 0.1, 0}}});
+  d.root(root);
+  const std::vector<float> ibm0 = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+                                   1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -0.1f, 0, 1};
+  // Skin 1 moves root by +Z and a by +X: no one matrix takes it into skin 0's bind.
+  const std::vector<float> ibm1 = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 1,
+                                   1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, -0.1f, 0, 1};
+  d.j["skins"] = {{{"joints", {0, 1}}, {"inverseBindMatrices", d.floats(ibm0, "MAT4", 16)}},
+                  {{"joints", {0, 1}}, {"inverseBindMatrices", d.floats(ibm1, "MAT4", 16)}}};
+  const std::uint8_t j[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+  const int aj = d.accessor(j, sizeof j, 5121, 3, "VEC4");
+  const int aw = d.floats({1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, "VEC4", 4);
+  d.root(d.node({{"mesh", d.triangle("first", -1, 0.0f, 0.1f, {{"JOINTS_0", aj}, {"WEIGHTS_0", aw}})}, {"skin", 0}}));
+  d.root(d.node({{"mesh", d.triangle("second", -1, 0.0f, 0.1f, {{"JOINTS_0", aj}, {"WEIGHTS_0", aw}})}, {"skin", 1}}));
+  std::string error;
+  const auto c = d.load(error);
+  ASSERT_TRUE(c) << error;
+  EXPECT_EQ(c->joints.size(), 2u);
+  EXPECT_TRUE(has_note(*c, {"skin 1", "another pose"}));
+  EXPECT_EQ(c->positions[3], c->positions[0]);  // left in the first skin's bind
 }
 
 TEST(GltfImport, WeightsThatDoNotSumToOneAreRenormalised) {
