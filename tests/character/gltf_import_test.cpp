@@ -300,18 +300,24 @@ TEST(GltfImport, UnknownRequiredExtensionsAreRefusedByName) {
 
 TEST(GltfImport, ExternalImagesAreReadAndAbsentOnesAreNoted) {
   Doc d;
-  d.j["images"] = {{{"uri", "skin%20colour.png"}}, {{"uri", "missing.png"}}};
-  d.j["textures"] = {{{"source", 0}}, {{"source", 1}}};
+  d.j["images"] = {{{"uri", "skin%20colour.png"}}, {{"uri", "missing.png"}}, {{"uri", "../outside.png"}}};
+  d.j["textures"] = {{{"source", 0}}, {{"source", 1}}, {{"source", 2}}};
   d.j["materials"] = {{{"name", "skin"},
                        {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}},
-                       {"emissiveTexture", {{"index", 1}}}}};
+                       {"emissiveTexture", {{"index", 1}}},
+                       {"normalTexture", {{"index", 2}}}}};
   d.root(d.node({{"mesh", d.triangle("m", 0)}}));
-  const fs::path file = temp_path("external.gltf");
+  const fs::path folder = temp_path("external");
+  fs::create_directories(folder);
+  const fs::path file = folder / "external.gltf";
   std::ofstream(file) << d.text();
   const auto bytes = png(7, 8, 9);
   std::ofstream(file.parent_path() / "skin colour.png", std::ios::binary)
       .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   fs::remove(file.parent_path() / "missing.png");
+  // A file that exists, but beside the glTF file's folder: never read.
+  std::ofstream(file.parent_path().parent_path() / "outside.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   std::string error;
   const auto c = load_gltf(file, &error);
   ASSERT_TRUE(c) << error;
@@ -319,6 +325,8 @@ TEST(GltfImport, ExternalImagesAreReadAndAbsentOnesAreNoted) {
   EXPECT_EQ(c->textures[0].pixels, (std::vector<std::uint8_t>{7, 8, 9, 255}));
   EXPECT_FALSE(c->materials[0].emissiveMap.present());
   EXPECT_TRUE(has_note(*c, {"emissive", "missing.png"}));
+  EXPECT_FALSE(c->materials[0].normalMap.present());
+  EXPECT_TRUE(has_note(*c, {"normal", "../outside.png", "outside the glTF file's folder"}));
   // load_character passes the notes on to its log.
   std::string log;
   ASSERT_TRUE(load_character(file.string(), &log));
