@@ -5,7 +5,7 @@
 //   gltf_accessors.cpp  accessors and buffer views, bounds-checked; JSON nesting
 //   gltf_images.cpp     tinygltf's and stb's implementation; the bounded image decoder
 //   gltf_materials.cpp  material kinds by name, textures and materials
-//   gltf_skin.cpp       the node hierarchy and the first skin's joints
+//   gltf_skin.cpp       the node hierarchy and every skin's joints in one list
 //   gltf_morph.cpp      morph targets by name, kept sparse
 //   gltf_read.cpp       load_gltf, load_gltf_memory: the model into a Character
 //   gltf_write.cpp      save_gltf

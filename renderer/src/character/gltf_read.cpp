@@ -67,11 +67,14 @@ constexpr std::array<const char*, 5> kSupportedRequiredExtensions{
 
 // A URI's %XX escapes decoded (glTF URIs are RFC 3986).
 std::string uri_decode(const std::string& uri) {
+  auto hex = [](char ch) {
+    if (ch >= '0' && ch <= '9') return ch - '0';
+    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+    return -1;
+  };
   std::string out;
   for (std::size_t i = 0; i < uri.size(); ++i) {
-    auto hex = [](char ch) {
-      return ch >= '0' && ch <= '9' ? ch - '0' : ch >= 'a' && ch <= 'f' ? ch - 'a' + 10 : ch >= 'A' && ch <= 'F' ? ch - 'A' + 10 : -1;
-    };
     if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
       out += static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
       i += 2;
