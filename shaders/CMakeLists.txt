@@ -7,6 +7,9 @@ file(GLOB VAGUS_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.vert
 if(GLSLANG_VALIDATOR)
   foreach(shader ${VAGUS_SHADERS})
     get_filename_component(name ${shader} NAME)
+    if(name STREQUAL "hair.vert")  # needs hair_light.glsl: linted below
+      continue()
+    endif()
     add_test(NAME shader_lint.${name} COMMAND ${GLSLANG_VALIDATOR} ${shader})
     set_tests_properties(shader_lint.${name} PROPERTIES LABELS shaders)
   endforeach()
@@ -14,7 +17,7 @@ else()
   message(WARNING "glslangValidator not found: shader lint tests are not defined")
 endif()
 
-# face.frag is compiled in four variants (renderer/src/gl/face_pass.cpp), the hair
+# face.frag is compiled in six variants (four, the imported materials' two) (renderer/src/gl/face_pass.cpp), the hair
 # (hair_pass.cpp) and the deferred skin (renderer/src/gl/deferred_skin.cpp); lint each.
 if(GLSLANG_VALIDATOR)
   foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_HAIR VAGUS_DEFERRED)
@@ -23,5 +26,28 @@ if(GLSLANG_VALIDATOR)
                      -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${define}
                      -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
     set_tests_properties(shader_lint.face.frag.${define} PROPERTIES LABELS shaders)
+  endforeach()
+  # The variants that call hair_light.glsl's functions, with it inserted as the renderer does
+  # (hair_pass.cpp, face_pass.cpp).
+  set(library ${CMAKE_CURRENT_SOURCE_DIR}/hair_light.glsl)
+  add_test(NAME shader_lint.hair.vert
+           COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                   -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/hair.vert -DDEFINE=VAGUS_HAIR
+                   -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+  add_test(NAME shader_lint.face.frag.VAGUS_MATERIAL
+           COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                   -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=VAGUS_MATERIAL
+                   -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+  set_tests_properties(shader_lint.hair.vert shader_lint.face.frag.VAGUS_MATERIAL
+                       PROPERTIES LABELS shaders)
+  # The shadow map's alpha test (shadow_pass.cpp).
+  foreach(name shadow.vert shadow.frag)
+    add_test(NAME shader_lint.${name}.VAGUS_ALPHA_TEST
+             COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                     -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/${name} -DDEFINE=VAGUS_ALPHA_TEST
+                     -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+    set_tests_properties(shader_lint.${name}.VAGUS_ALPHA_TEST PROPERTIES LABELS shaders)
   endforeach()
 endif()

@@ -13,9 +13,14 @@
 // diffuse through a pre-integrated skin LUT (Penner 2011) indexed by N.L and curvature;
 // GGX specular; pores, wrinkles (TensionMap compression), sweat and tears perturb the normal
 // by surface gradients (Mikkelsen 2010), so no tangents are needed.
+//
+// VAGUS_MATERIAL: an imported avatar's textured materials (Generic, Hair, Eyeball; with
+// VAGUS_SKIN as well, a Skin with a base colour texture), glTF's metallic-roughness model with
+// hair_light.glsl inserted before this file's body (the hair cards' lighting).
 
+// (The lint of everything leaves VAGUS_MATERIAL out: it needs hair_light.glsl, linted apart.)
 #if !defined(VAGUS_SKIN) && !defined(VAGUS_EYE) && !defined(VAGUS_MOUTH) && \
-    !defined(VAGUS_DEBUG) && !defined(VAGUS_HAIR)
+    !defined(VAGUS_DEBUG) && !defined(VAGUS_HAIR) && !defined(VAGUS_MATERIAL)
 #define VAGUS_SKIN
 #define VAGUS_EYE
 #define VAGUS_MOUTH
@@ -85,6 +90,8 @@ const int kEyeBlend = 7;
 const int kEyeOcclusion = 8;
 const int kEyelashes = 9;
 const int kGeneric = 10;
+const int kHair = 11;
+const int kEyeball = 12;
 
 uniform int uMaterial;
 uniform vec4 uBaseColour;        // material's own colour (Generic), linear
@@ -229,12 +236,13 @@ vec3 melanin_albedo(float m) {
   return m < 0.5 ? mix(light, medium, m * 2.0) : mix(medium, dark, m * 2.0 - 1.0);
 }
 
-vec3 skin_albedo(float perfusion, float noise) {
+// At the skinTone effector's value `tone`.
+vec3 skin_albedo_toned(float perfusion, float noise, float tone) {
   vec3 albedo = melanin_albedo(clamp(uMelanin, 0.0, 1.0));
   albedo *= 0.94 + 0.12 * noise;
   // Resting blood perfusion reddens cheeks, nose, lips and ears a little.
   albedo *= mix(vec3(1.0), vec3(1.15, 0.74, 0.72), perfusion * 0.85);
-  float t = clamp(uSkinTone, 0.0, 1.0) - 0.5;
+  float t = clamp(tone, 0.0, 1.0) - 0.5;
   float flush = max(t, 0.0) * 2.0, pale = max(-t, 0.0) * 2.0;
   // Flushing: more oxygenated hemoglobin, a multiplicative red shift so it shows on dark skin.
   albedo *= mix(vec3(1.0), vec3(1.22, 0.66, 0.64), flush * (0.35 + 0.65 * perfusion));
@@ -243,6 +251,10 @@ vec3 skin_albedo(float perfusion, float noise) {
   vec3 sallow = lum * vec3(1.10, 1.02, 0.80);
   albedo = mix(albedo, sallow, pale * (0.45 + 0.55 * perfusion) * 0.85);
   return albedo;
+}
+
+vec3 skin_albedo(float perfusion, float noise) {
+  return skin_albedo_toned(perfusion, noise, uSkinTone);
 }
 
 // Wrinkle creases across the direction of compression. q: the CreaseField's doubled-angle
@@ -286,6 +298,8 @@ struct Surface {
 // reflection a wet eye surface shows (see main).
 float keyVisibility = 1.0;
 float catchLight = 0.0;
+// The specular's colour: a metal's base colour (VAGUS_MATERIAL), white for everything else.
+vec3 specularTint = vec3(1.0);
 
 // teeth: enamel (see main); interior: inside the mouth, where s.cavity also stands for the
 // lips and cheeks that hide the lights.
@@ -344,7 +358,7 @@ vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
   float fres = s.f0 + (1.0 - s.f0) * c2 * c2 * c;
   vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * s.cavity;
   if (interior) spec *= s.cavity;  // the lips hide the lights' reflections too
-  return s.albedo * (diffuse + ambient) + (spec + envSpec) * s.specular;
+  return s.albedo * (diffuse + ambient) + (spec + envSpec) * s.specular * specularTint;
 }
 
 vec3 eye_local(out bool left) {
@@ -420,11 +434,187 @@ vec3 sclera_colour(inout Surface s) {
 
 vec3 material_id_colour(int m) {
   // Distinct flat colours for image-statistics tests (see RendererDesc::debugView).
-  const vec3 ids[11] = vec3[11](vec3(1, 0, 0), vec3(0, 1, 0), vec3(0, 0, 1), vec3(1, 1, 0),
+  // Must match material_id_colour() in renderer/src/gl/camera.cpp; Hair is kHairIdColour.
+  const vec3 ids[13] = vec3[13](vec3(1, 0, 0), vec3(0, 1, 0), vec3(0, 0, 1), vec3(1, 1, 0),
                                 vec3(1, 0, 1), vec3(0, 1, 1), vec3(1, 0.5, 0), vec3(0.5, 0, 1),
-                                vec3(0, 0.5, 0), vec3(0.5, 0.5, 0.5), vec3(1, 1, 1));
-  return ids[clamp(m, 0, 10)];
+                                vec3(0, 0.5, 0), vec3(0.5, 0.5, 0.5), vec3(1, 1, 1),
+                                vec3(96.0 / 255.0, 48.0 / 255.0, 0.0), vec3(0, 0.5, 1));
+  return ids[clamp(m, 0, 12)];
 }
+
+
+#if defined(VAGUS_MATERIAL)
+// An imported avatar's materials. Every map has its own KHR_texture_transform
+// (uUvTransform[k], uv' = T R S uv) and reads TEXCOORD_0: a Character carries one UV set.
+// The colour maps are sRGB textures (decoded by the sampler), the others linear.
+in float vFaceWeight;
+uniform sampler2D uBaseColourMap, uNormalMap, uOcclusionMap, uEmissiveMap, uMetalRoughMap;
+uniform int uMapMask;  // bit k: map k is present (kBaseMap ... kMetalRoughMap)
+uniform mat3 uUvTransform[5];
+uniform float uMetallic;
+uniform vec3 uEmissive;      // linear
+uniform int uAlphaMode;      // AlphaMode: 0 opaque, 1 mask, 2 blend
+uniform float uAlphaCutoff;
+uniform float uNormalScale, uOcclusionStrength;
+uniform vec2 uIrisUv;        // Eyeball: the iris centre in UV (MeshUpload: the front-most vertex's)
+uniform float uIrisUvRadius; // Eyeball: the iris radius in UV (measured on the texture)
+uniform float uPupilRatio;   // the pupil's diameter over the iris's, from FaceState's pupil
+const int kBaseMap = 0, kNormalMap = 1, kOcclusionMap = 2, kEmissiveMap = 3, kMetalRoughMap = 4;
+// An eye texture's own pupil, as a fraction of its iris radius: painted at a middling pupil
+// (4.9 mm of an 11.7 mm iris, effector pupil 0.5).
+const float kTexturePupilRatio = 0.42;
+
+bool has_map(int k) { return (uMapMask & (1 << k)) != 0; }
+vec2 map_uv(int k, vec2 uv) { return (uUvTransform[k] * vec3(uv, 1.0)).xy; }
+
+// The surface's directions of increasing u (t) and v (b) from screen derivatives, unit and
+// tangent to n: no tangent attribute is needed (the glTF sample viewer's rule for meshes
+// without tangents).
+void uv_directions(vec3 n, out vec3 t, out vec3 b) {
+  vec3 dpdx = dFdx(vIn.worldPos), dpdy = dFdy(vIn.worldPos);
+  vec2 dx = dFdx(vIn.uv), dy = dFdy(vIn.uv);
+  float det = dx.x * dy.y - dy.x * dx.y;
+  float inv = det < 0.0 ? -1.0 : 1.0;
+  t = (dy.y * dpdx - dx.y * dpdy) * inv;
+  b = (dx.x * dpdy - dy.x * dpdx) * inv;
+  t -= n * dot(n, t);
+  b -= n * dot(n, b);
+  vec3 side = abs(n.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+  t = dot(t, t) > 1e-20 ? normalize(t) : normalize(cross(side, n));
+  b = dot(b, b) > 1e-20 ? normalize(b) : normalize(cross(n, t));
+}
+
+#if defined(VAGUS_SKIN)
+// A textured skin: the texture is the skin at rest; the haemoglobin and melanin model's
+// change from its neutral tone (skinTone 0.5) multiplies it, and sweat, tears and tension
+// wrinkles act on it as on the generated skin, all weighted by the face region. Returns the
+// curvature for the skin LUT.
+float textured_skin(inout Surface s) {
+  float w = clamp(vFaceWeight, 0.0, 1.0);
+  vec4 sweatTear = texture(uSweatTear, vIn.uv);
+  float wet = clamp(max(sweatTear.r, sweatTear.g), 0.0, 1.0) * w;
+  vec4 coarse = texture(uDetail, vIn.uv * 3.0);
+  float stretch = clamp(vIn.tension.x, 0.0, 1.0);
+  float compression = clamp(vIn.tension.y * uWrinkleStrength, 0.0, 1.0) * w;
+  float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r) *
+                 (0.7 + 0.3 * coarse.r);
+  float perfusion = clamp(vIn.skin.x * uPerfusionGain, 0.0, 1.0) * (1.0 - 0.4 * stretch);
+  vec3 rest = skin_albedo_toned(perfusion, 0.5, 0.5);
+  vec3 now = skin_albedo_toned(perfusion, 0.5, uSkinTone);
+  s.albedo *= mix(vec3(1.0), now / max(rest, vec3(1e-4)), w);
+  s.albedo *= 1.0 - 0.22 * compression * crease;
+  float h = -crease * 0.0006 * compression + (sweatTear.g + sweatTear.r) * 0.0004 * w;
+  vec3 mapped = s.n;
+  s.n = bump(mapped, h);
+  s.nDiffuse = normalize(mix(mapped, s.n, 0.35));
+  s.cavity *= 1.0 - 0.25 * compression * coarse.b;
+  s.roughness = mix(s.roughness, 0.12, wet);
+  s.f0 = mix(0.028, 0.02, wet);
+  s.specular = mix(0.8, 1.6, wet);
+  return vIn.skin.y;
+}
+#endif
+
+vec4 material_shade(vec3 n) {
+  vec2 uv = vIn.uv;
+  bool eyeball = uMaterial == kEyeball;
+  float irisR = max(uIrisUvRadius, 1e-4);
+  vec2 fromIris = uv - uIrisUv;
+  float ring = length(fromIris);
+  if (eyeball && ring < irisR) {
+    // The pupil: the texture's own (kTexturePupilRatio of the iris) drawn at the wanted size
+    // by reading the iris stretched radially about its centre, [0, wanted] from [0, own] and
+    // the rest of the iris from [own, iris].
+    float own = kTexturePupilRatio * irisR;
+    float want = clamp(uPupilRatio, 0.05, 0.95) * irisR;
+    float from = ring < want ? ring * own / want
+                             : own + (ring - want) * (irisR - own) / (irisR - want);
+    uv = uIrisUv + fromIris * (from / max(ring, 1e-7));
+  }
+  vec4 base = uBaseColour;
+  if (has_map(kBaseMap)) base *= texture(uBaseColourMap, map_uv(kBaseMap, uv));
+  float alpha = base.a;
+  if (uAlphaMode == 1) {
+    if (alpha < uAlphaCutoff) discard;
+    alpha = 1.0;
+  } else if (uAlphaMode == 0) {
+    alpha = 1.0;
+  } else if (alpha < 0.004 || (uDebugView == 1 && alpha < 0.5)) {
+    discard;  // nothing to blend; a blended part's id where it is mostly there
+  }
+  if (uDebugView == 1) return vec4(material_id_colour(uMaterial), 1.0);
+
+  vec3 t, b;
+  uv_directions(gl_FrontFacing ? n : -n, t, b);
+  if (!gl_FrontFacing) {
+    t = -t;
+    b = -b;
+  }
+  if (has_map(kNormalMap)) {
+    vec3 tn = texture(uNormalMap, map_uv(kNormalMap, uv)).xyz * 2.0 - 1.0;
+    tn.xy *= uNormalScale;
+    // b = n x t, the bitangent glTF's normal maps are drawn for (+Y up the image).
+    n = normalize(mat3(t, cross(n, t), n) * tn);
+  }
+  if (uDebugView == 2) return vec4(n * 0.5 + 0.5, 1.0);
+
+  float roughness = uRoughness, metallic = uMetallic;
+  if (has_map(kMetalRoughMap)) {
+    vec4 mr = texture(uMetalRoughMap, map_uv(kMetalRoughMap, uv));
+    roughness *= mr.g;
+    metallic *= mr.b;
+  }
+  roughness = clamp(roughness, 0.03, 1.0);
+  metallic = clamp(metallic, 0.0, 1.0);
+  float occlusion = 1.0;
+  if (has_map(kOcclusionMap))
+    occlusion = mix(1.0, texture(uOcclusionMap, map_uv(kOcclusionMap, uv)).r,
+                    clamp(uOcclusionStrength, 0.0, 1.0));
+  vec3 emissive = uEmissive;
+  if (has_map(kEmissiveMap)) emissive *= texture(uEmissiveMap, map_uv(kEmissiveMap, uv)).rgb;
+
+  Surface s;
+  s.n = n;
+  s.nDiffuse = n;
+  s.roughness = roughness;
+  s.f0 = mix(0.04, 1.0, metallic);
+  s.specular = 1.0;
+  s.cavity = occlusion;
+  s.albedo = base.rgb * (1.0 - metallic);
+  specularTint = mix(vec3(1.0), base.rgb, metallic);
+  vec3 radiance;
+  if (uMaterial == kHair) {
+    // Hair cards: the strands run along the texture's v (as most exports lay them out).
+    vec3 v = normalize(uCameraPos - vIn.worldPos);
+    vec3 hue = base.rgb / max(base.r + base.g + base.b, 1e-3);
+    vec3 dirs[3] = vec3[3](uKeyDir, uFillDir, uRimDir);
+    vec3 cols[3] = vec3[3](uKeyColour, uFillColour, uRimColour);
+    vec3 diffuse, specular;
+    hair_light(b, n, v, hue, shadow_factor(), dirs, cols, diffuse, specular);
+    radiance = (base.rgb * (diffuse + 0.7 * hemisphere(n)) + specular) * occlusion;
+  } else {
+    float curvature = 0.0;
+#if defined(VAGUS_SKIN)
+    if (uMaterial == kSkin) curvature = textured_skin(s);
+#endif
+    if (eyeball) {
+      // scleraRedness tints the sclera's texels (outside the iris) toward injected pink-red
+      // at their own brightness, most away from the cornea.
+      float red = smoothstep(0.3, 1.0, clamp(uScleraRedness, 0.0, 1.0));
+      float sclera = smoothstep(irisR * 1.02, irisR * 1.3, ring);
+      float spread = 0.7 + 0.3 * smoothstep(irisR * 1.3, irisR * 2.5, ring);
+      float lum = dot(s.albedo, vec3(0.2126, 0.7152, 0.0722));
+      s.albedo = mix(s.albedo, lum * vec3(1.0, 0.30, 0.26), red * 0.8 * sclera * spread);
+      s.roughness = 0.1;
+      s.f0 = 0.025;
+      s.specular = 1.2;
+    }
+    radiance = shade(s, curvature, false, false);
+  }
+  radiance = (radiance + emissive) * uExposure;
+  return vec4(encode_srgb(aces(radiance)) * alpha, alpha);
+}
+#endif
 
 #if defined(VAGUS_HAIR)
 // Short hair: the strand that reaches this layer, or discard. The roots sit in a tileable
@@ -487,6 +677,10 @@ void main() {
 #endif
 #if defined(VAGUS_HAIR)
   fragColour = hair_shade();
+  return;
+#endif
+#if defined(VAGUS_MATERIAL)
+  fragColour = material_shade(n);
   return;
 #endif
 #if defined(VAGUS_DEBUG)

@@ -9,6 +9,9 @@ layout(location = 3) in vec3 aRest;      // rest position: eye-local and mouth-d
 layout(location = 4) in vec4 aSkin;      // perfusion, curvature (0..1), cavity, eyebrow
 layout(location = 5) in vec4 aTension;   // TensionMap stretch, compression (0..1); CreaseField q
 layout(location = 6) in float aLip;      // vermilion of the lips, 0..1
+// How much of the face region a vertex is in (Anatomy::faceWeight; 1 on a Skin part when
+// none was found): the physiology on a textured skin (face.frag, VAGUS_MATERIAL).
+layout(location = 9) in float aFaceWeight;
 
 uniform mat4 uViewProj;
 uniform mat4 uLightViewProj;
@@ -24,6 +27,7 @@ out VertexData {
   float lip;
   vec4 shadowPos;
 } vOut;
+out float vFaceWeight;
 
 void main() {
   vOut.worldPos = aPosition;
@@ -33,6 +37,7 @@ void main() {
   vOut.skin = aSkin;
   vOut.tension = aTension;
   vOut.lip = aLip;
+  vFaceWeight = aFaceWeight;
   // Normal offset: look the shadow up a little off the surface (no acne, no bias peter-panning).
   vOut.shadowPos = uLightViewProj * vec4(aPosition + normalize(aNormal) * uShadowNormalOffset, 1.0);
   gl_Position = uViewProj * vec4(aPosition, 1.0);

@@ -3,8 +3,8 @@
 // deformed normal from the roots (0) to the tips (1). The face's vertex block is filled so
 // face.frag (VAGUS_HAIR) reads it as it does for the skin. The strands are lit here, per
 // vertex: on llvmpipe every shell's pixels would otherwise pay the whole light loop, and a
-// short crop's sheen is broad. Kajiya-Kay fibres (the tangent is the strand's direction)
-// with Marschner's two shifted highlights, the white R and the hair-coloured TRT.
+// short crop's sheen is broad. The fibres' lighting is hair_light.glsl's (inserted by
+// HairPass after the defines).
 
 layout(location = 0) in vec3 aPosition;  // deformed, character space (metres)
 layout(location = 1) in vec3 aNormal;    // deformed
@@ -53,12 +53,6 @@ out HairData {
   vec3 specular;
 } hOut;
 
-float pow8(float x) {
-  x *= x;
-  x *= x;
-  return x * x;
-}
-
 // The key light's visibility: Chebyshev's bound on a coarse level of the blurred moments
 // (the hair's shadow is soft; a vertex has no screen derivatives for the finer levels).
 float key_visibility(vec4 shadowPos) {
@@ -95,23 +89,12 @@ void main() {
 
   vec3 tangent = normalize(uHeadRotation * aStrand.xyz * aShape.y + n);
   vec3 v = normalize(uCameraPos - p);
-  vec3 t1 = normalize(tangent + 0.12 * n), t2 = normalize(tangent - 0.12 * n);
   // The TRT highlight takes the hair's hue at a steady brightness.
   vec3 hue = uHairColour / max(uHairColour.r + uHairColour.g + uHairColour.b, 1e-3);
   vec3 dirs[3] = vec3[3](uKeyDir, uFillDir, uRimDir);
   vec3 cols[3] = vec3[3](uKeyColour, uFillColour, uRimColour);
-  float visibility = key_visibility(vOut.shadowPos);
-  vec3 diffuse = vec3(0.0), specular = vec3(0.0);
-  for (int i = 0; i < 3; ++i) {
-    vec3 l = dirs[i];
-    vec3 hv = normalize(l + v);
-    float tl = dot(tangent, l), th1 = dot(t1, hv), th2 = dot(t2, hv);
-    vec3 light = cols[i] * (i == 0 ? visibility : 1.0);
-    diffuse += light * sqrt(max(1.0 - tl * tl, 0.0)) * clamp(dot(n, l) * 0.5 + 0.5, 0.0, 1.0);
-    float facing = step(0.0, dot(n, l));
-    float r = 0.05 * pow8(pow8(max(1.0 - th1 * th1, 0.0)));  // (sin)^128: narrow, white
-    specular += light * facing * (vec3(r) + 0.18 * hue * pow8(max(1.0 - th2 * th2, 0.0)));
-  }
+  vec3 diffuse, specular;
+  hair_light(tangent, n, v, hue, key_visibility(vOut.shadowPos), dirs, cols, diffuse, specular);
   // The sky and the ground (face.frag's hemisphere), dimmed: the crop shades itself.
   vec3 sky = vec3(0.55, 0.62, 0.75), ground = vec3(0.32, 0.27, 0.23);
   hOut.diffuse = diffuse + 0.7 * mix(ground, sky, n.y * 0.5 + 0.5) * uEnvironment;

@@ -1,6 +1,7 @@
 # Lints one compile-time variant of a shader: inserts `#define <DEFINE> 1` after the #version
 # line (as the renderer does) and runs glslangValidator on the result.
-# cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_SKIN -DOUT=dir -P lint_variant.cmake
+# cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_SKIN [-DLIBRARY=hair_light.glsl]
+#   -DOUT=dir -P lint_variant.cmake
 file(READ ${SOURCE} text)
 string(FIND "${text}" "\n" eol)
 math(EXPR after "${eol} + 1")
@@ -9,7 +10,11 @@ string(SUBSTRING "${text}" ${after} -1 tail)
 get_filename_component(name ${SOURCE} NAME_WE)
 get_filename_component(ext ${SOURCE} EXT)
 set(variant ${OUT}/${name}_${DEFINE}${ext})
-file(WRITE ${variant} "${head}#define ${DEFINE} 1\n${tail}")
+set(library "")
+if(LIBRARY)  # functions the renderer inserts after the defines (hair_light.glsl)
+  file(READ ${LIBRARY} library)
+endif()
+file(WRITE ${variant} "${head}#define ${DEFINE} 1\n${library}${tail}")
 execute_process(COMMAND ${VALIDATOR} ${variant} RESULT_VARIABLE rc OUTPUT_VARIABLE out
                 ERROR_VARIABLE out)
 if(NOT rc EQUAL 0)

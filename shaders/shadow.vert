@@ -1,5 +1,16 @@
 #version 450 core
-// Key-light shadow map: the skin seen from the light (orthographic).
+// Key-light shadow map: the skin seen from the light (orthographic). VAGUS_ALPHA_TEST: an
+// alpha-masked part (hair cards), its base colour map's UV passed on for shadow.frag's test.
 layout(location = 0) in vec3 aPosition;
 uniform mat4 uLightViewProj;
-void main() { gl_Position = uLightViewProj * vec4(aPosition, 1.0); }
+#if defined(VAGUS_ALPHA_TEST)
+layout(location = 2) in vec2 aUv;
+uniform mat3 uUvTransform;  // the base colour map's KHR_texture_transform
+out vec2 vUv;
+#endif
+void main() {
+#if defined(VAGUS_ALPHA_TEST)
+  vUv = (uUvTransform * vec3(aUv, 1.0)).xy;
+#endif
+  gl_Position = uLightViewProj * vec4(aPosition, 1.0);
+}

@@ -134,6 +134,9 @@ struct HairDesc {
   glm::vec3 colour{0.0f};   // linear; 0: dark brown (0.030, 0.019, 0.012)
   float length = 0.0f;      // metres at the crown (the back and sides are shorter); 0: 0.014
   int shells = 0;           // layers, 2..kMaxHairShells; 0: kDefaultHairShells
+  // A character with hair of its own (a MaterialKind::Hair part) draws no shells (nor their
+  // brows) unless this is set.
+  bool overOwnHair = false;
 };
 // "none", "short"; parse_hair_style is false for anything else.
 const char* hair_style_name(HairStyle style);
@@ -155,11 +158,11 @@ enum class SkinShading : std::uint8_t {
   Deferred,
 };
 
-// The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0 or 255 per channel,
-// 128 for Eyelashes' grey); distinct for every kind.
+// The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0, 128 or 255 per channel;
+// Hair: kHairIdColour); distinct for every kind.
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind);
-// The hair (HairPass: scalp and brows, no MaterialKind of its own) in DebugView::MaterialId, so
-// that a mask of the skin leaves out the skin the hair covers.
+// The hair (HairPass's scalp and brows, and an avatar's MaterialKind::Hair parts) in
+// DebugView::MaterialId, so that a mask of the skin leaves out the skin the hair covers.
 inline constexpr std::array<std::uint8_t, 3> kHairIdColour{96, 48, 0};
 
 struct RendererDesc {

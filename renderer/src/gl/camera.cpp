@@ -73,7 +73,7 @@ bool parse_camera_view(const std::string& text, CameraView& view) {
 
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind) {
   // Must match material_id_colour() in shaders/face.frag.
-  static constexpr std::array<std::array<std::uint8_t, 3>, 11> kIds = {{{255, 0, 0},
+  static constexpr std::array<std::array<std::uint8_t, 3>, 13> kIds = {{{255, 0, 0},
                                                                         {0, 255, 0},
                                                                         {0, 0, 255},
                                                                         {255, 255, 0},
@@ -83,7 +83,9 @@ std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind) {
                                                                         {128, 0, 255},
                                                                         {0, 128, 0},
                                                                         {128, 128, 128},
-                                                                        {255, 255, 255}}};
+                                                                        {255, 255, 255},
+                                                                        kHairIdColour,
+                                                                        {0, 128, 255}}};
   const auto i = static_cast<std::size_t>(kind);
   return i < kIds.size() ? kIds[i] : kIds.back();
 }

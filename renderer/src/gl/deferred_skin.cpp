@@ -50,7 +50,8 @@ void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
   glClear(GL_DEPTH_BUFFER_BIT);
   glUseProgram(gbuffer_.id());
   for (const Part& part : parts) {
-    if (part.kind != MaterialKind::Skin || part.transparent) continue;
+    // A textured skin is shaded forward with its material (FacePass).
+    if (part.kind != MaterialKind::Skin || part.transparent || part.textured) continue;
     cull.set(part.cull);
     draw_part(part);
   }

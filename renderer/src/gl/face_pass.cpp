@@ -87,6 +87,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform1f(p.uniform("uPupil"), pupil);
   glUniform1f(p.uniform("uPupilRadius"), irisRadius * pupilMm / kIrisDiameterMm);
   glUniform1f(p.uniform("uIrisRadius"), irisRadius);
+  glUniform1f(p.uniform("uPupilRatio"), pupilMm / kIrisDiameterMm);
   glUniform1f(p.uniform("uScleraRedness"), clamp01(e.scleraRedness));
   glUniform1f(p.uniform("uTearLine"), clamp01(e.tearLine));
   glUniform3fv(p.uniform("uEyeCentreLeft"), 1, glm::value_ptr(u.character.leftEye.centre));
@@ -106,6 +107,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform1i(p.uniform("uDetail"), 1);
   glUniform1i(p.uniform("uSweatTear"), 2);
   glUniform1i(p.uniform("uShadowMap"), 3);
+  MaterialTextures::set_units(p);
   // Deferred skin: the G-buffer's units, and a pixel's size for its discontinuity test.
   for (int i = 0; i < kGBufferTargets; ++i)
     glUniform1i(p.uniform(kGBufferSamplers[i]), kGBufferFirstUnit + i);
@@ -117,12 +119,19 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
 
 bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error) {
   static constexpr const char* kVariantDefines[kVariantCount] = {
-      "#define VAGUS_SKIN 1\n", "#define VAGUS_EYE 1\n", "#define VAGUS_MOUTH 1\n",
-      "#define VAGUS_DEBUG 1\n"};
-  for (int v = 0; v < kVariantCount; ++v)
-    if (!variants_[static_cast<std::size_t>(v)].load(shaderDir, "face.vert", "face.frag", error,
-                                                     kVariantDefines[v]))
+      "#define VAGUS_SKIN 1\n",     "#define VAGUS_EYE 1\n",
+      "#define VAGUS_MOUTH 1\n",    "#define VAGUS_DEBUG 1\n",
+      "#define VAGUS_MATERIAL 1\n", "#define VAGUS_MATERIAL 1\n#define VAGUS_SKIN 1\n"};
+  // The imported materials' hair cards are lit as the shell hair is (hair_light.glsl).
+  std::string library;
+  if (!read_shader_library(shaderDir, "hair_light.glsl", library, error)) return false;
+  for (int v = 0; v < kVariantCount; ++v) {
+    const bool material = v == kMaterialVariant || v == kTexturedSkinVariant;
+    if (!variants_[static_cast<std::size_t>(v)].load(
+            shaderDir, "face.vert", "face.frag", error,
+            std::string(kVariantDefines[v]) + (material ? library : std::string())))
       return false;
+  }
   return true;
 }
 
@@ -169,9 +178,11 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
   bool inMouth = false;
   for (const Part& part : parts) {
     if (part.transparent != transparent) continue;
-    if (skipSkin && part.kind == MaterialKind::Skin) continue;
+    const bool textured = part.textured && character_ && textures_ && part.material >= 0 &&
+                          static_cast<std::size_t>(part.material) < character_->materials.size();
+    if (skipSkin && part.kind == MaterialKind::Skin && !textured) continue;
+    if (idView && part.transparent && part.kind != MaterialKind::Sclera && !textured) continue;
     cull.set(part.cull);
-    if (idView && part.transparent && part.kind != MaterialKind::Sclera) continue;
     const bool mouth = !transparent && beginMouth && is_mouth_interior(part.kind);
     if (mouth && !inMouth) {
       beginMouth();
@@ -182,7 +193,10 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
       inMouth = false;
     }
     Program* program = &variants_[kDebugVariant];
-    if (!idView) {
+    if (textured) {
+      program = &variants_[part.kind == MaterialKind::Skin ? kTexturedSkinVariant
+                                                           : kMaterialVariant];
+    } else if (!idView) {
       switch (part.kind) {
         case MaterialKind::Skin: program = &variants_[kSkinVariant]; break;
         case MaterialKind::Sclera:
@@ -199,8 +213,13 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
       current_ = program;
     }
     glUniform1i(program->uniform("uMaterial"), static_cast<int>(part.kind));
-    glUniform4fv(program->uniform("uBaseColour"), 1, glm::value_ptr(part.baseColour));
-    glUniform1f(program->uniform("uRoughness"), part.roughness);
+    if (textured) {
+      textures_->bind(*program, character_->materials[static_cast<std::size_t>(part.material)],
+                      part);
+    } else {
+      glUniform4fv(program->uniform("uBaseColour"), 1, glm::value_ptr(part.baseColour));
+      glUniform1f(program->uniform("uRoughness"), part.roughness);
+    }
     draw_part(part);
   }
   if (inMouth) glEndConditionalRender();

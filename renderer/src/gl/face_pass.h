@@ -13,6 +13,7 @@
 #include <glm/glm.hpp>
 
 #include "gl/gl_handles.h"
+#include "gl/material_textures.h"
 #include "gl/mesh_upload.h"
 #include "gl/shader_program.h"
 #include "gl/shadow_pass.h"
@@ -46,12 +47,19 @@ struct FaceUniforms {
   int height = 0;
 };
 // Uses `p` and sets every uniform the face programs declare; texture units 0..3 hold the
-// skin LUT, the detail, the sweat/tear texture and the shadow map.
+// skin LUT, the detail, the sweat/tear texture and the shadow map, kMaterialFirstUnit.. an
+// imported part's maps (MaterialTextures::bind, per draw).
 void set_face_uniforms(Program& p, const FaceUniforms& u);
 
 class FacePass {
  public:
   bool load(const std::filesystem::path& shaderDir, std::string& error);
+  // The character's materials and their textures, for the textured parts (Part::textured);
+  // both outlive the pass.
+  void set_materials(const Character& character, const MaterialTextures& textures) {
+    character_ = &character;
+    textures_ = &textures;
+  }
   // The frame's colour and depth buffers, with `samples` samples (1: single-sampled).
   bool create_targets(int width, int height, int samples, std::string& error);
   void release_targets();
@@ -62,7 +70,8 @@ class FacePass {
   // Binds the framebuffer and clears it: the background, and the depth unless it is kept
   // (it holds the skin's from the G-buffer).
   void clear(bool shaded, bool keepDepth);
-  // The opaque or the transparent parts (skipSkin: the skin is shaded from the G-buffer).
+  // The opaque or the transparent parts (skipSkin: the skin is shaded from the G-buffer; a
+  // textured skin is not in it). Textured parts draw in the MaterialId view too, alpha-tested.
   // `beginMouth`, where the mouth's occlusion is tested, begins each run of mouth interior
   // parts (MouthOcclusion::begin); the run ends its conditional rendering.
   void draw_parts(const std::vector<Part>& parts, bool transparent, bool skipSkin, bool idView,
@@ -71,10 +80,21 @@ class FacePass {
   void forget_program() { current_ = nullptr; }
 
  private:
-  // The program variants (see face.frag): skin, eyes, mouth and generic, debug views.
-  enum Variant { kSkinVariant, kEyeVariant, kMouthVariant, kDebugVariant, kVariantCount };
+  // The program variants (see face.frag): skin, eyes, mouth, debug views, the imported
+  // materials and the textured skin.
+  enum Variant {
+    kSkinVariant,
+    kEyeVariant,
+    kMouthVariant,
+    kDebugVariant,
+    kMaterialVariant,
+    kTexturedSkinVariant,
+    kVariantCount
+  };
   std::array<Program, kVariantCount> variants_;
   Program* current_ = nullptr;
+  const Character* character_ = nullptr;
+  const MaterialTextures* textures_ = nullptr;
   struct Targets {
     GlFramebuffer framebuffer;
     GlRenderbuffer colour, depth;

@@ -23,6 +23,7 @@
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
 #include "gl/hair_pass.h"
+#include "gl/material_textures.h"
 #include "gl/mesh_upload.h"
 #include "gl/mouth_occlusion.h"
 #include "gl/null_renderer.h"
@@ -185,6 +186,8 @@ class GlRenderer final : public Renderer {
 
   MeshUpload mesh_;
   SkinTextures textures_;
+  MaterialTextures materials_;
+  bool ownHair_ = false;  // the character brings Hair parts: no shells unless asked for
   ShadowPass shadow_;
   DeferredSkin deferredSkin_;
   FacePass face_;
@@ -290,6 +293,9 @@ bool GlRenderer::init(std::string& error) {
 void GlRenderer::upload_static() {
   const Character& c = *character_;
   mesh_.upload_static(c);
+  materials_.create(c);
+  face_.set_materials(c, materials_);
+  ownHair_ = has_own_hair(c);
   mouth_.create(c);
   hair_.create(c, mesh_);
   emptyVao_ = GlVertexArray::create();
@@ -345,7 +351,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   const bool shadowCurrent = shadow_.current(light.viewProj, mesh_, desc_.shadowReuseTexels);
   timings_.shadowReused = shaded && shadowCurrent;
   if (shaded && !shadowCurrent)
-    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_);
+    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_);
   lap(timings_.shadow);
 
   // Face pass. Flip Y so row 0 of the framebuffer is the image's top row.
@@ -377,7 +383,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     };
   const bool idView = !shaded;
   face_.draw_parts(mesh_.parts(), false, deferred, idView, cull_, beginMouth);
-  if ((shaded || desc_.debugView == DebugView::MaterialId) && hair_.active(desc_.hair)) {
+  const bool shells = hair_.active(desc_.hair) && (!ownHair_ || desc_.hair.overOwnHair);
+  if ((shaded || desc_.debugView == DebugView::MaterialId) && shells) {
     hair_.draw(uniforms, desc_.hair, cull_);
     face_.forget_program();
     mesh_.bind();
@@ -386,7 +393,9 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDepthMask(GL_FALSE);
-    face_.draw_parts(mesh_.parts(), true, false, idView, cull_, beginMouth);
+    // Blended parts back to front (after the built-in transparent ones), depth-tested.
+    face_.draw_parts(transparent_order(mesh_.parts(), camera_.eye), true, false, idView, cull_,
+                     beginMouth);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "gl/material_textures.h"
 #include "gl/skin_maps.h"
 
 namespace vagus::gl {
@@ -55,13 +56,23 @@ float default_roughness(MaterialKind kind, float fallback) {
   return fallback;
 }
 
-constexpr std::size_t kStatic = 10;  // floats per vertex of the static attributes
+constexpr std::size_t kStatic = 11;  // floats per vertex of the static attributes
 
-// Static attributes, kStatic floats per vertex: uv, rest position, skin parameters, vermilion.
+// The kinds an imported avatar brings that the built-in heads never do.
+bool is_imported_kind(MaterialKind kind) {
+  return kind == MaterialKind::Generic || kind == MaterialKind::Hair ||
+         kind == MaterialKind::Eyeball;
+}
+
+// Static attributes, kStatic floats per vertex: uv, rest position, skin parameters,
+// vermilion, face weight (Anatomy::faceWeight; 1 everywhere when it has none, so that a
+// textured skin's physiology covers the whole Skin part).
 std::vector<float> static_attributes(const Character& c) {
   const std::size_t n = c.positions.size();
   const std::vector<glm::vec4> skin = compute_skin_attributes(c);
   const std::vector<float> lips = compute_vermilion(c);
+  const std::vector<float>& face = c.anatomy.faceWeight;
+  const bool hasFace = face.size() == n;
   std::vector<float> data(n * kStatic);
   for (std::size_t i = 0; i < n; ++i) {
     const glm::vec2 uv = i < c.uvs.size() ? c.uvs[i] : glm::vec2(0.0f);
@@ -76,6 +87,7 @@ std::vector<float> static_attributes(const Character& c) {
     d[7] = skin[i].z;
     d[8] = skin[i].w;
     d[9] = lips[i];
+    d[10] = hasFace ? (std::isfinite(face[i]) ? std::clamp(face[i], 0.0f, 1.0f) : 0.0f) : 1.0f;
   }
   return data;
 }
@@ -90,13 +102,41 @@ std::vector<Part> sorted_parts(const Character& c) {
     part.offsetBytes = static_cast<std::size_t>(sm.firstIndex) * sizeof(std::uint32_t);
     if (sm.material >= 0 && static_cast<std::size_t>(sm.material) < c.materials.size()) {
       const Material& m = c.materials[static_cast<std::size_t>(sm.material)];
+      part.material = sm.material;
       part.kind = m.kind;
       part.baseColour = m.baseColour;
       part.roughness = default_roughness(m.kind, m.roughness);
       part.transparent = is_transparent(m);
-      // The skin is closed and faces outward: its back faces are never seen. (Eyes are not
-      // culled: the built-in head's iris is a one-sided disc wound either way.)
-      part.cull = m.kind == MaterialKind::Skin;
+      // The skin is closed and faces outward: its back faces are never seen (unless its
+      // material says it is double-sided). Eyes are not culled: the built-in head's iris is a
+      // one-sided disc wound either way. An imported part is culled unless double-sided.
+      part.cull = (m.kind == MaterialKind::Skin || is_imported_kind(m.kind)) && !m.doubleSided;
+      part.textured = is_imported_kind(m.kind) ||
+                      (m.kind == MaterialKind::Skin && m.baseColourMap.present());
+      part.mask = m.alphaMode == AlphaMode::Mask;
+      part.blend = m.blended() && (part.textured || m.kind == MaterialKind::Skin);
+      // The centroid (for the blended parts' order) and, on an eyeball, the iris centre.
+      glm::dvec3 sum(0.0);
+      double used = 0.0;
+      std::uint32_t front = ~0u;
+      for (std::uint32_t k = 0; k < sm.indexCount; ++k) {
+        const std::size_t at = static_cast<std::size_t>(sm.firstIndex) + k;
+        if (at >= c.indices.size()) break;
+        const std::uint32_t v = c.indices[at];
+        if (v >= c.positions.size()) continue;
+        sum += glm::dvec3(c.positions[v]);
+        used += 1.0;
+        if (front == ~0u || c.positions[v].z > c.positions[front].z) front = v;
+      }
+      if (used > 0.0) part.centroid = glm::vec3(sum / used);
+      if (m.kind == MaterialKind::Eyeball) {
+        if (front != ~0u && front < c.uvs.size()) part.irisUv = c.uvs[front];
+        const int t = m.baseColourMap.texture;
+        part.irisUvRadius = t >= 0 && static_cast<std::size_t>(t) < c.textures.size()
+                                ? measure_iris_uv_radius(c.textures[static_cast<std::size_t>(t)],
+                                                         m.baseColourMap, part.irisUv)
+                                : kIrisUvRadiusFallback;
+      }
     }
     parts.push_back(part);
   }
@@ -107,6 +147,29 @@ std::vector<Part> sorted_parts(const Character& c) {
 }
 
 }  // namespace
+
+std::vector<Part> transparent_order(const std::vector<Part>& parts, glm::vec3 eye) {
+  std::vector<Part> order;
+  for (const Part& p : parts)
+    if (p.transparent && !p.blend) order.push_back(p);
+  const std::size_t builtIn = order.size();
+  for (const Part& p : parts)
+    if (p.transparent && p.blend) order.push_back(p);
+  std::stable_sort(order.begin() + static_cast<std::ptrdiff_t>(builtIn), order.end(),
+                   [eye](const Part& a, const Part& b) {
+                     return glm::distance(a.centroid, eye) > glm::distance(b.centroid, eye);
+                   });
+  return order;
+}
+
+bool has_own_hair(const Character& c) {
+  for (const Submesh& sm : c.submeshes)
+    if (sm.indexCount > 0 && sm.material >= 0 &&
+        static_cast<std::size_t>(sm.material) < c.materials.size() &&
+        c.materials[static_cast<std::size_t>(sm.material)].kind == MaterialKind::Hair)
+      return true;
+  return false;
+}
 
 bool is_mouth_interior(MaterialKind kind) {
   return kind == MaterialKind::Teeth || kind == MaterialKind::GumsTongue ||
@@ -242,6 +305,9 @@ void MeshUpload::upload_static(const Character& c) {
   glEnableVertexAttribArray(6);
   glVertexAttribPointer(6, 1, GL_FLOAT, GL_FALSE, kStride,
                         reinterpret_cast<void*>(9 * sizeof(float)));
+  glEnableVertexAttribArray(9);
+  glVertexAttribPointer(9, 1, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(10 * sizeof(float)));
   tension_.assign(n, glm::vec4(0.0f));
   tensionScalar_.assign(n, glm::vec2(0.0f));
   crease_.assign(n, glm::vec2(0.0f));

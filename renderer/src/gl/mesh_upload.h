@@ -29,7 +29,25 @@ struct Part {
   float roughness = 0.5f;
   bool transparent = false;
   bool cull = false;
+  int material = -1;  // index into Character::materials, -1: none
+  // Shaded with its glTF material (face.frag's VAGUS_MATERIAL, MaterialTextures): Generic,
+  // Hair and Eyeball parts, and Skin with a base colour texture.
+  bool textured = false;
+  bool mask = false;   // AlphaMode::Mask: alpha-tested, in the shadow map too
+  bool blend = false;  // AlphaMode::Blend of an imported kind: drawn back to front
+  glm::vec3 centroid{0.0f};  // of the vertices its triangles use, rest pose
+  // Eyeball: the iris centre in UV (the UV of the part's front-most vertex, max +Z in the
+  // rest pose) and its radius in UV (measure_iris_uv_radius on the base colour texture).
+  glm::vec2 irisUv{0.5f};
+  float irisUvRadius = 0.0f;
 };
+
+// The transparent parts in drawing order: the built-in kinds' (eye occlusion, eye blend,
+// tear line, lashes) in their rank order, then the blended ones (Part::blend) back to front
+// by the distance of their centroids from `eye`.
+std::vector<Part> transparent_order(const std::vector<Part>& parts, glm::vec3 eye);
+// Whether the character brings hair of its own (a Hair part): the shells stay off.
+bool has_own_hair(const Character& character);
 
 // Draws a part's triangles through the bound vertex array.
 inline void draw_part(const Part& part) {

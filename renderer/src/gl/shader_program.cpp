@@ -50,6 +50,13 @@ GLuint compile(GLenum type, const std::filesystem::path& file, const std::string
 
 }  // namespace
 
+bool read_shader_library(const std::filesystem::path& dir, const std::string& name,
+                         std::string& text, std::string& error) {
+  if (read_text(dir / name, text)) return true;
+  error = "cannot read shader library " + (dir / name).string();
+  return false;
+}
+
 std::filesystem::path shader_dir(const std::string& preferred) {
   if (!preferred.empty()) return preferred;
   if (const char* env = std::getenv("VAGUS_SHADER_DIR"); env && *env) return env;

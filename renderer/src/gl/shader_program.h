@@ -14,6 +14,12 @@ namespace vagus::gl {
 // shaders/ (compile definition VAGUS_SHADER_DIR).
 std::filesystem::path shader_dir(const std::string& preferred);
 
+// A library of functions (no #version, no uniforms of its own) to pass with a program's
+// defines, which Program::load inserts after each source's #version line: hair_light.glsl.
+// false and a message when it cannot be read.
+bool read_shader_library(const std::filesystem::path& dir, const std::string& name,
+                         std::string& text, std::string& error);
+
 // Move-only (its GlProgram deletes the program).
 class Program {
  public:

@@ -23,6 +23,8 @@ float shadow_softness(const LightRig& light) {
 
 bool ShadowPass::load(const std::filesystem::path& shaderDir, std::string& error) {
   return shadow_.load(shaderDir, "shadow.vert", "shadow.frag", error) &&
+         alphaTest_.load(shaderDir, "shadow.vert", "shadow.frag", error,
+                         "#define VAGUS_ALPHA_TEST 1\n") &&
          blur_.load(shaderDir, "fullscreen.vert", "shadow_blur.frag", error);
 }
 
@@ -61,7 +63,8 @@ bool ShadowPass::current(const glm::mat4& lightViewProj, const MeshUpload& mesh,
 }
 
 void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
-                      const LightRig& light, const GlVertexArray& fullScreen) {
+                      const LightRig& light, const GlVertexArray& fullScreen,
+                      const Character& character, const MaterialTextures& textures) {
   valid_ = true;
   matrix_ = lightViewProj;
   positions_ = mesh.positions();
@@ -73,10 +76,30 @@ void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, Cu
   glUseProgram(shadow_.id());
   glUniformMatrix4fv(shadow_.uniform("uLightViewProj"), 1, GL_FALSE,
                      glm::value_ptr(lightViewProj));
+  auto casts = [](const Part& part) {
+    return !part.transparent &&
+           (part.kind == MaterialKind::Skin || part.kind == MaterialKind::Hair);
+  };
   for (const Part& part : mesh.parts()) {
-    if (part.transparent) continue;
+    if (!casts(part) || part.mask) continue;
     cull.set(part.cull);
-    if (part.kind == MaterialKind::Skin) draw_part(part);
+    draw_part(part);
+  }
+  bool alphaTest = false;
+  for (const Part& part : mesh.parts()) {
+    if (!casts(part) || !part.mask || part.material < 0 ||
+        static_cast<std::size_t>(part.material) >= character.materials.size())
+      continue;
+    if (!alphaTest) {
+      glUseProgram(alphaTest_.id());
+      glUniformMatrix4fv(alphaTest_.uniform("uLightViewProj"), 1, GL_FALSE,
+                         glm::value_ptr(lightViewProj));
+      alphaTest = true;
+    }
+    textures.bind_alpha_test(alphaTest_,
+                             character.materials[static_cast<std::size_t>(part.material)]);
+    cull.set(part.cull);
+    draw_part(part);
   }
   // Separable Gaussian blur of the moments: x into the temporary, y back.
   const float sigma = shadow_softness(light) / texelWorld_;  // texels

@@ -12,6 +12,7 @@
 
 #include "gl/gl_handles.h"
 #include "gl/mesh_upload.h"
+#include "gl/material_textures.h"
 #include "gl/shader_program.h"
 #include "vagus/renderer.h"
 
@@ -32,10 +33,12 @@ class ShadowPass {
   // `reuseTexels` texels (RendererDesc::shadowReuseTexels) since: a sub-texel change is
   // invisible through the soft filter.
   bool current(const glm::mat4& lightViewProj, const MeshUpload& mesh, float reuseTexels) const;
-  // Draws the skin's moments (only the skin casts the key light's shadow: the eyes, teeth and
-  // tongue lie inside it), blurs and mipmaps them. `fullScreen`: an empty vertex array.
+  // Draws the moments of the skin and of an imported avatar's hair (the eyes, teeth and
+  // tongue lie inside the skin; blended parts cast nothing), alpha-masked parts through their
+  // base colour's alpha; blurs and mipmaps them. `fullScreen`: an empty vertex array.
   void draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
-            const LightRig& light, const GlVertexArray& fullScreen);
+            const LightRig& light, const GlVertexArray& fullScreen, const Character& character,
+            const MaterialTextures& textures);
 
   GLuint moments() const { return moments_.id(); }
   int size() const { return size_; }
@@ -45,7 +48,7 @@ class ShadowPass {
   Program& depth_program() { return shadow_; }
 
  private:
-  Program shadow_, blur_;
+  Program shadow_, blur_, alphaTest_;
   int size_ = kDefaultShadowMapSize;
   float texelWorld_ = 0.0f;
   // framebuffer_: moments + depth; the blur goes moments -> temp (x) -> moments (y).
