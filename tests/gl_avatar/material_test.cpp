@@ -12,6 +12,7 @@
 
 #include "gl/material_textures.h"
 #include "gl/mesh_upload.h"
+#include "vagus/character_io.h"
 #include "vagus/renderer.h"
 
 namespace vagus {
@@ -294,6 +295,94 @@ TEST(ImportedMaterial, HairCardTakesItsTextureColour) {
   EXPECT_GT(p.r, p.g + 10) << p.r << " " << p.g << " " << p.b;
   EXPECT_GT(p.g, p.b + 5);
   EXPECT_LT(p.b, 150);  // not a white slab
+}
+
+TEST(ImportedMaterial, NormalMapTiltsTowardTheKeyLight) {
+  // The key light comes from the character's right (-X, +Y, +Z). A normal map tilting the
+  // normal toward -X (against +u) catches more of it than one tilting it toward +X.
+  auto lit = [](std::uint8_t x) {
+    Character c;
+    c.name = "quad";
+    Material m = generic({0.7f, 0.7f, 0.7f, 1.0f});
+    m.normalMap.texture = add_texture(c, 8, 8, [x](float, float) {
+      return Texel{x, 128, 217, 255};
+    });
+    add_quad(c, add_material(c, m), 0.0f);
+    return luma(mean_at(draw(c), kMid, kMid));
+  };
+  const double towardKey = lit(38), away = lit(217);
+  EXPECT_GT(towardKey, away + 10.0) << towardKey << " " << away;
+}
+
+TEST(ImportedMaterial, OcclusionDarkensTheAmbient) {
+  Character c;
+  c.name = "quad";
+  Material m = generic({0.8f, 0.8f, 0.8f, 1.0f});
+  m.occlusionMap.texture = add_texture(c, 16, 16, [](float u, float) {
+    return u < 0.5f ? Texel{0, 0, 0, 255} : Texel{255, 255, 255, 255};
+  });
+  add_quad(c, add_material(c, m), 0.0f);
+  RendererDesc d = desc_for_tests();  // the sky and the ground only
+  d.light.keyIntensity = d.light.fillIntensity = d.light.rimIntensity = 1e-4f;
+  d.light.environment = 1.0f;
+  const Image f = draw(c, d);
+  EXPECT_LT(luma(mean_at(f, kLeft, kMid)), luma(mean_at(f, kRight, kMid)) - 30.0);
+}
+
+TEST(ImportedMaterial, MetallicFromItsMapLosesTheDiffuse) {
+  Character c;
+  c.name = "quad";
+  Material m = generic({0.8f, 0.3f, 0.2f, 1.0f});
+  m.metallic = 1.0f;
+  m.roughness = 1.0f;
+  // Blue: metallic (left half metal), green: roughness (0.8 everywhere).
+  m.metallicRoughnessMap.texture = add_texture(c, 16, 16, [](float u, float) {
+    return Texel{0, 204, static_cast<std::uint8_t>(u < 0.5f ? 255 : 0), 255};
+  });
+  add_quad(c, add_material(c, m), 0.0f);
+  const Image f = draw(c);
+  EXPECT_LT(luma(mean_at(f, kLeft, kMid)), luma(mean_at(f, kRight, kMid)) - 20.0);
+}
+
+TEST(ImportedMaterial, OwnHairTurnsTheShellsOff) {
+  // The default head with one triangle of its skin given a Hair material: the character
+  // brings its own hair, so the shells (and their brows) stay off unless asked for.
+  std::string log;
+  Character c = load_default_character(&log);
+  ASSERT_FALSE(c.submeshes.empty());
+  Material hair;
+  hair.name = "hair";
+  hair.kind = MaterialKind::Hair;
+  const int material = add_material(c, hair);
+  Submesh sm = c.submeshes.front();
+  sm.name = "hair";
+  sm.material = material;
+  sm.indexCount = 3;
+  c.submeshes.push_back(sm);
+  ASSERT_TRUE(gl::has_own_hair(c));
+  auto hair_pixels = [&](bool over) {
+    RendererDesc d;
+    d.backend = Backend::Offscreen;
+    d.width = 96;
+    d.height = 96;
+    d.samples = 1;
+    d.warmUp = false;
+    d.debugView = DebugView::MaterialId;
+    d.hair.overOwnHair = over;
+    CreateResult made = create_renderer(d, std::make_shared<const Character>(c));
+    EXPECT_TRUE(made.renderer) << made.error;
+    if (!made.renderer) return std::size_t{0};
+    const Image ids = made.renderer->draw(state_of(c));
+    std::size_t n = 0;
+    for (std::size_t i = 0; i + 3 < ids.rgba.size(); i += 4)
+      n += std::abs(ids.rgba[i] - kHairIdColour[0]) < 3 &&
+           std::abs(ids.rgba[i + 1] - kHairIdColour[1]) < 3 &&
+           std::abs(ids.rgba[i + 2] - kHairIdColour[2]) < 3;
+    return n;
+  };
+  const std::size_t own = hair_pixels(false), shells = hair_pixels(true);
+  EXPECT_GT(shells, 200u);
+  EXPECT_LT(own * 5, shells) << own << " " << shells;
 }
 
 Character textured_skin(float faceWeight) {
