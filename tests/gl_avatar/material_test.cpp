@@ -385,6 +385,33 @@ TEST(ImportedMaterial, OwnHairTurnsTheShellsOff) {
   EXPECT_LT(own * 5, shells) << own << " " << shells;
 }
 
+TEST(ImportedMaterial, MaskedHairCastsOnlyWhatItDraws) {
+  // A hair card 4 cm before a wall, the key light from the upper left (the character's
+  // right): the card's shadow falls below it and to the right. Its left half masked away
+  // casts nothing there.
+  auto spot = [](std::uint8_t leftAlpha) {
+    Character c;
+    c.name = "card and wall";
+    add_quad(c, add_material(c, generic({0.8f, 0.8f, 0.8f, 1.0f})), 0.0f, 0.1f);
+    Material m;
+    m.name = "hair";
+    m.kind = MaterialKind::Hair;
+    m.alphaMode = AlphaMode::Mask;
+    m.baseColourMap.texture = add_texture(c, 16, 16, [leftAlpha](float u, float) {
+      return Texel{90, 60, 30, u < 0.5f ? leftAlpha : std::uint8_t{255}};
+    });
+    add_quad(c, add_material(c, m), 0.04f, 0.04f);
+    RendererDesc d = desc_for_tests();
+    d.light.fillIntensity = d.light.rimIntensity = 0.1f;
+    d.light.environment = 0.1f;
+    const Image f = draw(c, d);
+    // The wall just below the card's left half, in that half's shadow only.
+    return luma(at(f, 34, 42)) + luma(at(f, 36, 42)) + luma(at(f, 34, 43)) + luma(at(f, 36, 43));
+  };
+  const double shadowed = spot(255), open = spot(0);
+  EXPECT_GT(open, shadowed + 200.0) << open << " " << shadowed;
+}
+
 Character textured_skin(float faceWeight) {
   Character c;
   c.name = "skin";
