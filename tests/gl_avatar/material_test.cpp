@@ -447,6 +447,30 @@ TEST(ImportedMaterial, TexturedSkinFlushes) {
   EXPECT_NEAR(redness(outside, 1.0f), redness(outside, 0.0f), 0.02);
 }
 
+TEST(ImportedMaterial, SweatShinesOnTexturedSkin) {
+  // The key light from the camera: its highlight lies in the quad's middle, sharper and
+  // brighter where the skin is wet; outside the face region (faceWeight 0) nothing changes.
+  auto highlight = [](const Character& c, bool sweat) {
+    RendererDesc d = desc_for_tests();
+    d.light.keyDirection = glm::vec3(0.0f, 0.0f, 1.0f);
+    auto r = make_renderer(c, d);
+    if (!r) return 0.0;
+    FaceState s = state_of(c);
+    if (sweat) {
+      s.sweatTear.width = s.sweatTear.height = 8;
+      s.sweatTear.rg.assign(8 * 8 * 2, 0);
+      for (std::size_t i = 1; i < s.sweatTear.rg.size(); i += 2) s.sweatTear.rg[i] = 255;
+      s.sweatTear.revision = 1;
+    }
+    return luma(mean_at(r->draw(s), kMid, kMid));
+  };
+  const Character face = textured_skin(-1.0f);
+  const double wet = highlight(face, true), dry = highlight(face, false);
+  EXPECT_GT(wet, dry + 10.0) << wet << " " << dry;
+  const Character outside = textured_skin(0.0f);
+  EXPECT_NEAR(highlight(outside, true), highlight(outside, false), 1.0);
+}
+
 // An eye texture: white sclera, a brown iris of radius 0.3 in UV and the texture's own pupil
 // (0.42 of the iris) about the UV square's centre.
 Character eyeball() {
