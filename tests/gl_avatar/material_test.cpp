@@ -164,6 +164,25 @@ TEST(ImportedMaterial, BaseColourTextureShowsItsColour) {
   EXPECT_LT(std::abs(plain.g - plain.r), 40) << plain.r << " " << plain.g << " " << plain.b;
 }
 
+TEST(ImportedMaterial, MalformedTextureCountsAsAbsent) {
+  // Fewer bytes than its size says, an edge past the limit, an index past the list: the
+  // factor's colour is drawn, nothing is read out of bounds.
+  Character c;
+  c.name = "quad";
+  Material m = generic({0.1f, 0.1f, 0.9f, 1.0f});
+  m.baseColourMap.texture = add_texture(c, 8, 8, [](float, float) { return Texel{250, 250, 0, 255}; });
+  c.textures[0].pixels.resize(10);
+  m.normalMap.texture = 7;
+  Texture huge;
+  huge.width = gl::kMaxMaterialTextureEdge + 1;
+  huge.height = 1;
+  EXPECT_FALSE(gl::texture_valid(huge));
+  EXPECT_FALSE(gl::texture_valid(c.textures[0]));
+  add_quad(c, add_material(c, m), 0.0f);
+  const Px p = mean_at(draw(c), kMid, kMid);
+  EXPECT_GT(p.b, p.r + 40) << p.r << " " << p.g << " " << p.b;
+}
+
 TEST(ImportedMaterial, UvTransformShiftsTheTexture) {
   Character c;
   c.name = "quad";
