@@ -490,6 +490,37 @@ TEST(ImportedMaterial, SweatShinesOnTexturedSkin) {
   EXPECT_NEAR(highlight(outside, true), highlight(outside, false), 1.0);
 }
 
+TEST(ImportedMaterial, TensionWrinklesOnTexturedSkin) {
+  // AU4 (browDown_L here) squeezes the skin to half its width: the TensionMap's compression
+  // draws creases across it; outside the face region it stays smooth. Counted: the pixels of
+  // the squeezed skin darker than the smooth skin's by 4 or more.
+  auto creased = [](float faceWeight) {
+    Character c = textured_skin(faceWeight);
+    MorphTarget squeeze;
+    squeeze.name = "browDown_L";
+    for (std::uint32_t v = 0; v < 4; ++v) {
+      squeeze.vertices.push_back(v);
+      squeeze.deltas.emplace_back(-0.5f * c.positions[v].x, 0.0f, 0.0f);
+    }
+    c.expressions.push_back(squeeze);
+    RendererDesc d = desc_for_tests();
+    d.light.keyIntensity = 1.0f;  // below the tone curve's shoulder
+    auto r = make_renderer(c, d);
+    if (!r) return std::size_t{0};
+    FaceState s = state_of(c);
+    const Image smooth = r->draw(s);
+    s.actionUnits.set(4, Side::Left, 1.0f);
+    const Image squeezed = r->draw(s);
+    std::size_t n = 0;
+    for (int y = 20; y < 44; ++y)
+      for (int x = 22; x < 42; ++x) n += luma(at(squeezed, x, y)) < luma(at(smooth, x, y)) - 4.0;
+    return n;
+  };
+  const std::size_t face = creased(-1.0f), outside = creased(0.0f);
+  EXPECT_GT(face, 60u) << face;  // of 480
+  EXPECT_EQ(outside, 0u);
+}
+
 // An eye texture: white sclera, a brown iris of radius 0.3 in UV and the texture's own pupil
 // (0.42 of the iris) about the UV square's centre.
 Character eyeball() {
