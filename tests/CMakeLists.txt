@@ -16,9 +16,17 @@ function(vagus_test_runs_daemon target)
     VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endfunction()
 
+# The test-avatar generator (support/avatar_fixture.h): skinned glTF figures made in code for
+# the avatar tests and bench_avatar. tinygltf's implementation is compiled into vagus_renderer.
+add_library(vagus_avatar_fixture STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/avatar_fixture.cpp)
+target_include_directories(vagus_avatar_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(vagus_avatar_fixture PUBLIC glm::glm PRIVATE vagus_renderer vagus_image)
+vagus_target_defaults(vagus_avatar_fixture)
+
 # What each test binary links: the module its folder tests, and only what those tests drive it
 # with besides (a test of the parser does not link the renderer). A folder with sources and no
 # entry here stops the configure, so that a new one chooses.
+set(VAGUS_TEST_LINKS_avatar vagus_renderer vagus_avatar_fixture)
 set(VAGUS_TEST_LINKS_bml vagus_realizer)
 set(VAGUS_TEST_LINKS_character vagus_renderer)
 set(VAGUS_TEST_LINKS_cli vagus_cli vagus_server)
@@ -50,6 +58,9 @@ foreach(dir ${VAGUS_TEST_DIRS})
   endif()
   get_filename_component(module ${dir} NAME)
   if(module STREQUAL "fuzz")  # libFuzzer targets, not GoogleTest: the root adds them (VAGUS_FUZZ)
+    continue()
+  endif()
+  if(module STREQUAL "support")  # shared headers and vagus_avatar_fixture (above)
     continue()
   endif()
   if(NOT VAGUS_BUILD_GL_TESTS AND module MATCHES "^gl")

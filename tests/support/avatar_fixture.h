@@ -51,10 +51,13 @@ struct AvatarTruth {
   glm::vec3 bodyMin{0.0f}, bodyMax{0.0f};
   glm::vec3 hairColour{0.0f};     // sRGB 0..1 of the hair texture's opaque texels
   glm::vec3 skinColour{0.0f};     // sRGB 0..1 of the skin texture's face texels
+  glm::vec3 scleraColour{0.0f}, irisColour{0.0f};  // sRGB 0..1 of the eye texture
   std::string headJoint, neckJoint, leftEyeJoint, rightEyeJoint, leftUpperArmJoint,
       rightUpperArmJoint;         // the names this naming scheme gave them
   std::string headMesh, hairMaskMaterial, hairBlendMaterial, eyeMaterial, teethMaterial;
+  std::string skinMaterial;       // the head's skin
   int triangles = 0, morphTargets = 0, textures = 0;
+  int joints = 0, materials = 0;  // the skin's joints, the file's materials
 };
 
 // The avatar as GLB bytes (glTF 2.0 binary, every buffer and image embedded).
