@@ -238,6 +238,34 @@ glm::vec3 head_surface(const glm::vec3& d, bool face) {
 
 // ------------------------------------------------------------------------------ Geometry
 
+// Maps a uniform parameter t in [0, 1] onto [0, 1] with samples gathered around `centre`
+// (density 1 + gain * exp(-((x - centre) / width)^2)): the face gets finer rows and columns
+// than the back of the skull.
+class Warp {
+ public:
+  Warp(float centre, float width, float gain) {
+    cdf_[0] = 0.0f;
+    for (std::size_t i = 1; i < kSteps; ++i) {
+      const float x = (static_cast<float>(i) - 0.5f) / static_cast<float>(kSteps - 1);
+      const float q = (x - centre) / width;
+      cdf_[i] = cdf_[i - 1] + 1.0f + gain * std::exp(-q * q);
+    }
+    for (auto& c : cdf_) c /= cdf_[kSteps - 1];
+  }
+  float operator()(float t) const {
+    t = std::clamp(t, 0.0f, 1.0f);
+    const auto it = std::lower_bound(cdf_.begin(), cdf_.end(), t);
+    const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(1, it - cdf_.begin()));
+    const float a = cdf_[i - 1], b = cdf_[i];
+    const float f = b > a ? (t - a) / (b - a) : 0.0f;
+    return (static_cast<float>(i - 1) + f) / static_cast<float>(kSteps - 1);
+  }
+
+ private:
+  static constexpr std::size_t kSteps = 257;
+  std::array<float, kSteps> cdf_{};
+};
+
 using Influences = std::vector<std::pair<int, float>>;
 
 struct Prim {
@@ -586,8 +614,11 @@ std::vector<unsigned char> make_avatar_glb(const AvatarOptions& options, AvatarT
     GridSpec g;
     g.nu = seg(44);
     g.nv = seg(28);
-    auto dir = [](float u, float v) {
-      const float theta = 2.0f * kPi * (u - 0.5f), phi = kPi * std::clamp(v, 0.0f, 1.0f);
+    // Rows gather from the brows to the chin (polar 75..125 degrees), columns at the front.
+    const Warp rows(0.56f, 0.14f, face ? 3.0f : 0.0f), columns(0.5f, 0.1f, face ? 2.0f : 0.0f);
+    auto dir = [rows, columns](float u, float v) {
+      const float uu = u < 0.0f || u > 1.0f ? u : columns(u);  // finite differences step outside
+      const float theta = 2.0f * kPi * (uu - 0.5f), phi = kPi * rows(v);
       return glm::vec3(std::sin(phi) * std::sin(theta), std::cos(phi), std::sin(phi) * std::cos(theta));
     };
     g.pos = [&](float u, float v) { return head_surface(dir(u, v), face); };
@@ -687,7 +718,9 @@ std::vector<unsigned char> make_avatar_glb(const AvatarOptions& options, AvatarT
       meshes.push_back(std::move(eye));
     }
   // ---- Teeth: an upper and a lower arch behind the lips
+  std::size_t teethMesh = 0;
   if (face) {
+    teethMesh = meshes.size();
     MeshDef teeth;
     teeth.name = nm.meshes[4];
     Prim prim;
@@ -760,6 +793,11 @@ std::vector<unsigned char> make_avatar_glb(const AvatarOptions& options, AvatarT
       }
       return out;
     };
+    // The same confined to one side of the face (side 0 left, +X), as the ARKit shapes are.
+    auto sided = [&](int side, std::vector<glm::vec3> d) {
+      for (std::size_t i = 0; i < n; ++i) d[i] *= ramp(side_x(side, hp.p[i].x), 0.0f, 0.006f);
+      return d;
+    };
     auto surf = [](float x, float y) { return head_surface(front_dir(x, y), true) - kHeadCentre; };
     auto add = [](std::vector<glm::vec3> a, const std::vector<glm::vec3>& b2) {
       for (std::size_t i = 0; i < a.size(); ++i) a[i] += b2[i];
@@ -794,30 +832,30 @@ std::vector<unsigned char> make_avatar_glb(const AvatarOptions& options, AvatarT
       const glm::vec3 lid = eye + glm::vec3(0.0f, 0.008f, 0.008f);
       const glm::vec3 lowLid = eye + glm::vec3(0.0f, -0.010f, 0.008f);
       const glm::vec3 lidS(0.014f, 0.006f, 0.012f);
-      shapes["eyeBlink" + S] = bump(lid, lidS, {0.0f, -0.015f, 0.008f});
-      shapes["eyeLookDown" + S] = bump(lid, lidS, {0.0f, -0.004f, 0.001f});
-      shapes["eyeLookUp" + S] = bump(lid, lidS, {0.0f, 0.003f, 0.0f});
-      shapes["eyeLookIn" + S] = bump(lid, lidS, {-0.002f * sx, 0.0f, 0.0f});
-      shapes["eyeLookOut" + S] = bump(lid, lidS, {0.002f * sx, 0.0f, 0.0f});
-      shapes["eyeSquint" + S] = bump(lowLid, lidS, {0.0f, 0.004f, 0.001f});
-      shapes["eyeWide" + S] = bump(lid, lidS, {0.0f, 0.004f, 0.001f});
+      shapes["eyeBlink" + S] = sided(side, bump(lid, lidS, {0.0f, -0.015f, 0.008f}));
+      shapes["eyeLookDown" + S] = sided(side, bump(lid, lidS, {0.0f, -0.004f, 0.001f}));
+      shapes["eyeLookUp" + S] = sided(side, bump(lid, lidS, {0.0f, 0.003f, 0.0f}));
+      shapes["eyeLookIn" + S] = sided(side, bump(lid, lidS, {-0.003f * sx, 0.0f, 0.0f}));
+      shapes["eyeLookOut" + S] = sided(side, bump(lid, lidS, {0.003f * sx, 0.0f, 0.0f}));
+      shapes["eyeSquint" + S] = sided(side, bump(lowLid, lidS, {0.0f, 0.004f, 0.001f}));
+      shapes["eyeWide" + S] = sided(side, bump(lid, lidS, {0.0f, 0.004f, 0.001f}));
       const glm::vec3 corner = surf(side_x(side, kMouthHalfWidth), kMouthY);
       const glm::vec3 cs(0.008f, 0.007f, 0.02f);
-      shapes["mouthSmile" + S] = bump(corner, cs, {0.006f * sx, 0.007f, -0.002f});
-      shapes["mouthFrown" + S] = bump(corner, cs, {0.002f * sx, -0.006f, 0.0f});
-      shapes["mouthDimple" + S] = bump(corner, cs, {0.002f * sx, 0.0f, -0.004f});
-      shapes["mouthStretch" + S] = bump(corner, cs, {0.007f * sx, -0.002f, -0.001f});
+      shapes["mouthSmile" + S] = sided(side, bump(corner, cs, {0.006f * sx, 0.007f, -0.002f}));
+      shapes["mouthFrown" + S] = sided(side, bump(corner, cs, {0.002f * sx, -0.006f, 0.0f}));
+      shapes["mouthDimple" + S] = sided(side, bump(corner, cs, {0.002f * sx, 0.0f, -0.004f}));
+      shapes["mouthStretch" + S] = sided(side, bump(corner, cs, {0.007f * sx, -0.002f, -0.001f}));
       const glm::vec3 upper = surf(side_x(side, 0.012f), kMouthY + 0.007f);
       const glm::vec3 lower = surf(side_x(side, 0.012f), kMouthY - 0.007f);
       const glm::vec3 ls(0.009f, 0.004f, 0.02f);
-      shapes["mouthPress" + S] = add(bump(upper, ls, {0.0f, -0.002f, -0.001f}), bump(lower, ls, {0.0f, 0.002f, -0.001f}));
-      shapes["mouthLowerDown" + S] = bump(lower, ls, {0.0f, -0.005f, 0.0f});
-      shapes["mouthUpperUp" + S] = bump(upper, ls, {0.0f, 0.005f, 0.0f});
+      shapes["mouthPress" + S] = sided(side, add(bump(upper, ls, {0.0f, -0.002f, -0.001f}), bump(lower, ls, {0.0f, 0.002f, -0.001f})));
+      shapes["mouthLowerDown" + S] = sided(side, bump(lower, ls, {0.0f, -0.005f, 0.0f}));
+      shapes["mouthUpperUp" + S] = sided(side, bump(upper, ls, {0.0f, 0.005f, 0.0f}));
       const glm::vec3 browS(0.012f, 0.006f, 0.03f);
-      shapes["browDown" + S] = bump(surf(side_x(side, 0.028f), 0.030f), browS, {0.0f, -0.006f, 0.001f});
-      shapes["browOuterUp" + S] = bump(surf(side_x(side, 0.046f), 0.028f), browS, {0.0f, 0.007f, 0.0f});
-      shapes["cheekSquint" + S] = bump(surf(side_x(side, 0.040f), -0.008f), {0.014f, 0.010f, 0.03f}, {0.0f, 0.004f, 0.002f});
-      shapes["noseSneer" + S] = bump(surf(side_x(side, 0.010f), -0.012f), {0.006f, 0.006f, 0.03f}, {0.0f, 0.003f, 0.001f});
+      shapes["browDown" + S] = sided(side, bump(surf(side_x(side, 0.028f), 0.030f), browS, {0.0f, -0.006f, 0.001f}));
+      shapes["browOuterUp" + S] = sided(side, bump(surf(side_x(side, 0.046f), 0.028f), browS, {0.0f, 0.007f, 0.0f}));
+      shapes["cheekSquint" + S] = sided(side, bump(surf(side_x(side, 0.040f), -0.008f), {0.014f, 0.010f, 0.03f}, {0.0f, 0.004f, 0.002f}));
+      shapes["noseSneer" + S] = sided(side, bump(surf(side_x(side, 0.010f), -0.012f), {0.006f, 0.006f, 0.03f}, {0.0f, 0.003f, 0.001f}));
     }
     shapes["browInnerUp"] = add(bump(surf(0.012f, 0.028f), {0.010f, 0.006f, 0.03f}, {0.0f, 0.007f, 0.0f}),
                                 bump(surf(-0.012f, 0.028f), {0.010f, 0.006f, 0.03f}, {0.0f, 0.007f, 0.0f}));
@@ -858,7 +896,7 @@ std::vector<unsigned char> make_avatar_glb(const AvatarOptions& options, AvatarT
       head.targets.push_back(std::move(d));
     }
     // The lower teeth turn with the jaw.
-    MeshDef& teeth = meshes[3];
+    MeshDef& teeth = meshes[teethMesh];
     teeth.targetNames.emplace_back("jawOpen");
     teeth.targets.push_back(jaw_rotation(teeth.prims[0].p, kJawOpenRadians,
                                          [](const glm::vec3& r) { return r.y < kMouthY ? 1.0f : 0.0f; }));
