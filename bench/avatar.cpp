@@ -1,0 +1,192 @@
+// Imported avatars: the benchmark avatar of tests/support/avatar_fixture.h (a full-body
+// Ready Player Me-named figure, detail 3: about 50k triangles, the 52 ARKit shapes and 8
+// visemes, 4 textures, hair cards) loaded cold from its GLB and warm through the binary
+// cache, and drawn with the GL renderer with the camera on its head.
+// Targets: warm load <= 100 ms; >= 25 fps at 640x480.
+// VAGUS_BENCH_AVATAR_FRAME=file.png writes the first timed frame of each size there
+// (the size appended to the name) to show what was drawn.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "avatar_fixture.h"
+#include "temp_dir.h"
+#include "vagus/character_io.h"
+#include "vagus/image_io.h"
+#include "vagus/renderer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The cache key is the benchmark's own: its file is written here, never by a source scan.
+constexpr std::uint64_t kBenchCacheKey = 0xA7A7A2;
+
+struct Avatar {
+  fs::path folder, glb, cache;
+  vagus::test::AvatarTruth truth;
+  std::size_t bytes = 0;
+};
+
+vagus::test::AvatarOptions benchmark_options() {
+  vagus::test::AvatarOptions o;
+  o.detail = 3;
+  o.extraMorphTargets = 8;
+  return o;
+}
+
+const Avatar& avatar() {
+  static const Avatar a = [] {
+    Avatar made;
+    made.folder = vagus::test::unique_temp_dir("vagus-bench-avatar");
+    fs::create_directories(made.folder);
+    made.glb = made.folder / "avatar.glb";
+    made.cache = made.folder / "avatar.vcache";
+    vagus::test::write_avatar_glb(made.glb, benchmark_options(), &made.truth);
+    made.bytes = static_cast<std::size_t>(fs::file_size(made.glb));
+    return made;
+  }();
+  return a;
+}
+
+// Removes the benchmark's folder when the process ends.
+struct Cleanup {
+  ~Cleanup() {
+    std::error_code ec;
+    fs::remove_all(vagus::test::unique_temp_dir("vagus-bench-avatar"), ec);
+  }
+} cleanup;
+
+// CPU time of the whole process (llvmpipe's rasteriser threads included), ms: on a shared
+// machine a steadier measure of a frame's work than wall-clock time.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+void counters(benchmark::State& state, const vagus::Character& c) {
+  state.counters["triangles"] = static_cast<double>(c.indices.size() / 3);
+  state.counters["shapes"] = static_cast<double>(c.expressions.size());
+  state.counters["textures"] = static_cast<double>(c.textures.size());
+}
+
+void BM_ImportAvatarCold(benchmark::State& state) {
+  const Avatar& a = avatar();
+  std::optional<vagus::Character> c;
+  std::string error;
+  for (auto _ : state) {
+    c = vagus::load_gltf(a.glb, &error);
+    if (!c) {
+      state.SkipWithError(error.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(c->positions.data());
+  }
+  counters(state, *c);
+  state.counters["MB"] = static_cast<double>(a.bytes) / 1e6;
+}
+BENCHMARK(BM_ImportAvatarCold)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+void BM_ImportAvatarWarm(benchmark::State& state) {
+  const Avatar& a = avatar();
+  std::string error;
+  auto imported = vagus::load_gltf(a.glb, &error);
+  if (!imported || !vagus::save_character_cache(*imported, a.cache, kBenchCacheKey, &error)) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  std::optional<vagus::Character> c;
+  for (auto _ : state) {
+    c = vagus::load_character_cache(a.cache, kBenchCacheKey, &error);
+    if (!c) {
+      state.SkipWithError(error.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(c->positions.data());
+  }
+  counters(state, *c);
+  state.counters["MB"] = static_cast<double>(fs::file_size(a.cache)) / 1e6;
+}
+BENCHMARK(BM_ImportAvatarWarm)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// A camera on the head from the avatar's truth: on the middle of the head's skin, 0.75 m in
+// front, so that crown to chin fills most of a 25-degree frame whatever the renderer's own
+// framing does with a full body.
+vagus::Camera head_camera(const vagus::test::AvatarTruth& t) {
+  vagus::Camera cam;
+  const glm::vec3 mid = 0.5f * (t.leftEyeCentre + t.rightEyeCentre);
+  cam.target = glm::vec3(mid.x, 0.5f * (t.headMin.y + t.headMax.y), mid.z);
+  cam.eye = cam.target + glm::vec3(0.0f, 0.02f, 0.75f);
+  return cam;
+}
+
+// Jaw, pucker and a head turn that changes every frame, so the rig and upload run each time.
+// (The ARKit mapping's one-sided shapes are named _L/_R; the avatar's, as Ready Player Me
+// names them, Left/Right: AUs 26 and 18 drive shapes both spell the same.)
+vagus::FaceState moving_state(const std::string& name, double t) {
+  vagus::FaceState s;
+  s.character = name;
+  s.time = t;
+  s.actionUnits.set(26, vagus::Side::Both, 0.4f + 0.3f * static_cast<float>(std::sin(3.0 * t)));
+  s.actionUnits.set(18, vagus::Side::Both, 0.3f);
+  s.head.yaw = 0.15f * static_cast<float>(std::sin(t));
+  return s;
+}
+
+void BM_FrameAvatar(benchmark::State& state) {
+  const Avatar& a = avatar();
+  std::string error;
+  auto loaded = vagus::load_gltf(a.glb, &error);
+  if (!loaded) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  auto character = std::make_shared<const vagus::Character>(std::move(*loaded));
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  auto made = vagus::create_renderer(desc, character);
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  made.renderer->set_camera(head_camera(a.truth));
+  double t = 0.0;
+  vagus::Image first = made.renderer->draw(moving_state(character->name, t));  // outside the timing
+  if (const char* out = std::getenv("VAGUS_BENCH_AVATAR_FRAME")) {
+    fs::path file(out);
+    file.replace_filename(file.stem().string() + "-" + std::to_string(desc.width) + "x" +
+                          std::to_string(desc.height) + file.extension().string());
+    if (!vagus::write_png(file, first, &error)) state.SkipWithError(error.c_str());
+  }
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Image f = made.renderer->draw(moving_state(character->name, t));
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) /
+                             static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  counters(state, *character);
+  state.SetLabel(made.renderer->info().device);
+}
+BENCHMARK(BM_FrameAvatar)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();
