@@ -30,18 +30,24 @@ enum class AvatarNaming : std::uint8_t {
 struct AvatarOptions {
   AvatarNaming naming = AvatarNaming::ReadyPlayerMe;
   // Tessellation of every body part: 1 gives about 6k triangles, 3 about 50k (the benchmark's
-  // avatar).
+  // avatar). Clamped to 1..6.
   int detail = 1;
-  bool face = true;             // the 52 ARKit shapes on the head; false: a figure with no face
-  int extraMorphTargets = 0;    // viseme shapes beyond the 52 ARKit ones (the benchmark: 8)
+  bool face = true;             // the 52 ARKit shapes on the head, with eyes, eye joints and
+                                // teeth; false: a plain ellipsoid head, none of those
+  int extraMorphTargets = 0;    // Ready Player Me's viseme shapes beyond the 52 ARKit ones, in
+                                // its order (viseme_sil, viseme_PP, ...; at most 15; the benchmark: 8)
   bool jpegSkin = true;         // the skin's base colour as JPEG (else PNG)
   bool hairCards = true;        // hair cards: one MASK material, one BLEND material (PNG, alpha)
   bool eightInfluences = false; // JOINTS_1/WEIGHTS_1 carry influences 5..8
-  bool textureTransform = false;  // KHR_texture_transform on the skin's base colour texture
-  bool eyeJoints = true;        // eye meshes skinned to the LeftEye/RightEye joints
+  // KHR_texture_transform (scale 0.5) on both skins' base colour textures; the skin then fills
+  // the texture's top-left quadrant and the rest is magenta, so that ignoring it shows.
+  bool textureTransform = false;
+  bool eyeJoints = true;        // eye meshes skinned to the LeftEye/RightEye joints; false: no
+                                // eye joints, the eyes skinned to the head
 };
 
-// Where things are, in character space of the bind pose, after import.
+// Where things are, in character space of the bind pose, after import. Names and colours are
+// empty or zero for the parts an avatar was made without (no face: no eyes, no teeth).
 struct AvatarTruth {
   glm::vec3 leftEyeCentre{0.0f}, rightEyeCentre{0.0f};
   float eyeRadius = 0.0f;
