@@ -8,12 +8,14 @@
 #include <set>
 #include <string>
 
+#include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
 #include "avatar_fixture.h"
 #include "temp_dir.h"
 #include "vagus/character_io.h"
+#include "vagus/rig.h"
 
 namespace {
 
@@ -195,6 +197,38 @@ TEST(AvatarFixture, ParentsComeFirstAndBindAtTheJoints) {
   ASSERT_GE(eye, 0);
   const glm::vec4 at = c.joints[static_cast<std::size_t>(eye)].inverseBind * glm::vec4(t.leftEyeCentre, 1.0f);
   EXPECT_LT(glm::length(glm::vec3(at)), 1e-5f);
+}
+
+TEST(AvatarFixture, BentElbowCarriesTheHandAndLeavesTheUpperArm) {
+  AvatarTruth t;
+  const vagus::Character c = load({}, t);
+  const int fore = joint_index(c, "LeftForeArm");
+  ASSERT_GE(fore, 0);
+  vagus::RigPose pose;
+  pose.expressionWeights.assign(c.expressions.size(), 0.0f);
+  for (const auto& j : c.joints) pose.jointRotations.push_back(j.restRotation);
+  // A quarter turn about +Z at the elbow (0.45, 1.40, 0) lifts the forearm and hand straight up.
+  pose.jointRotations[static_cast<std::size_t>(fore)] =
+      glm::angleAxis(glm::radians(90.0f), glm::vec3(0.0f, 0.0f, 1.0f));
+  vagus::DeformerOptions options;
+  options.normals = false;
+  vagus::Deformer deformer(c, options);
+  vagus::DeformedMesh out;
+  deformer.deform(pose, out);
+  ASSERT_EQ(out.positions.size(), c.positions.size());
+  std::uint32_t tip = 0;
+  float tipX = 0.0f;
+  for (std::uint32_t v = 0; v < c.positions.size(); ++v)
+    if (c.positions[v].x > tipX) {
+      tipX = c.positions[v].x;
+      tip = v;
+    }
+  const glm::vec3 expected(0.45f, 1.40f + (tipX - 0.45f), c.positions[tip].z);
+  EXPECT_LT(glm::distance(out.positions[tip], expected), 0.01f);
+  for (std::uint32_t v = 0; v < c.positions.size(); ++v)
+    if (c.positions[v].x > 0.2f && c.positions[v].x < 0.35f && std::abs(c.positions[v].y - 1.40f) < 0.06f) {
+      EXPECT_LT(glm::distance(out.positions[v], c.positions[v]), 1e-4f);
+    }
 }
 
 TEST(AvatarFixture, EyesAreSkinnedWhollyToTheirJoints) {
