@@ -368,7 +368,7 @@ GridSpec tube(glm::vec3 a, glm::vec3 b, glm::vec3 e1, glm::vec3 e2, float r1, fl
   g.nv = along;
   g.pos = [=](float u, float v) {
     const float vc = std::clamp(v, 0.0f, 1.0f);
-    const float s = std::pow(std::max(std::sin(kPi * vc), 0.0f), 0.3f);
+    const float s = std::pow(std::max(std::sin(kPi * vc), 0.0f), 0.2f);
     const float phi = 2.0f * kPi * u;
     return a + (b - a) * vc + s * (r1 * std::cos(phi) * e1 + r2 * std::sin(phi) * e2);
   };
