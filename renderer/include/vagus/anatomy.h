@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -105,6 +106,26 @@ struct Anatomy {
   bool has(Landmark l) const { return hasLandmark[static_cast<std::size_t>(l)]; }
   const glm::vec3& at(Landmark l) const { return landmarks[static_cast<std::size_t>(l)]; }
 };
+
+// A vertex belongs to the face region when some expression moves it more than this (metres):
+// far above the shapes' numerical noise (ICT: 10 um), below any visible motion.
+inline constexpr float kFaceMoveThreshold = 0.5e-3f;
+// Anatomy::faceWeight falls from 1 at the face region to 0 over this distance (metres).
+inline constexpr float kFaceWeightFalloff = 0.015f;
+// The distance field behind faceWeight is computed on a grid of at most this many cells
+// (the cell grows for a larger figure); 2^21 cells is 8 MB of floats.
+inline constexpr std::size_t kMaxFaceGridCells = std::size_t{1} << 21;
+
+// Joints by role from the VRM humanoid map, then the joint names (case-insensitive, after any
+// "Armature|" or "mixamorig:" prefix). Returns the scheme that named the head.
+NamingScheme find_joint_roles(const Character& character,
+                              std::array<int, kJointRoleCount>& joints);
+
+// Fits Character::leftEye/rightEye, where no sclera gave them, to an avatar's eye meshes
+// (material kind Eyeball or Sclera, submeshes named EyeLeft/EyeRight or Eye_L/Eye_R, or the
+// vertices skinned wholly to an eye joint), else places them at the eye joints' bind
+// positions. +X is the character's left. True when it set either eye.
+bool fit_avatar_eyes(Character& character, std::string* log = nullptr);
 
 // Finds the anatomy of a character from its joints, parts and morph targets. `log` (optional)
 // gets one line per finding and per thing not found. Cheap (one pass over the morph deltas):

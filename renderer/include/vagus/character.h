@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -101,6 +102,14 @@ struct Eye {
   std::uint32_t firstVertex = 0, vertexCount = 0;  // the eyeball (sclera + iris) vertices
 };
 
+// A VRM expression preset (VRM 0.x blendShapeMaster.blendShapeGroups' presetName, VRM 1.0
+// expressions.preset's key: "joy"/"happy", "blink", "a", ...) and the morph targets it sets,
+// by Character::expressions name, with their weight (0..1).
+struct ExpressionPreset {
+  std::string preset;
+  std::vector<std::pair<std::string, float>> morphs;
+};
+
 struct Character {
   std::string name;    // "ict-facekit", "builtin-head", or the glTF file's stem
   std::string source;  // where it was loaded from
@@ -122,6 +131,9 @@ struct Character {
   // seamSources[k]; they share its position, normal and deformation. Morph targets list only
   // the original vertices (for ICT-FaceKit, vertex i < 26,719 is ICT vertex i).
   std::vector<std::uint32_t> seamSources;
+  // A VRM file's humanoid map: VRM bone name ("head", "leftUpperArm", ...) -> joints index.
+  std::vector<std::pair<std::string, int>> humanoidBones;
+  std::vector<ExpressionPreset> expressionPresets;  // a VRM file's expression presets
   // Joints by role, head, face region and landmarks (anatomy.h): filled by the loaders with
   // find_anatomy, never cached.
   Anatomy anatomy;

@@ -50,10 +50,10 @@ enum class DevicePreference : std::uint8_t {
   Hardware,  // the first non-software EGL device; falls back to software when none
 };
 
-// Camera presets for "views" of the face.
-enum class CameraView : std::uint8_t { Front, ThreeQuarter, Profile };
-inline constexpr std::array<const char*, 3> kCameraViewNames = {"front", "three-quarter",
-                                                                "profile"};
+// Camera presets for "views" of the face, and Body: the whole figure from the front.
+enum class CameraView : std::uint8_t { Front, ThreeQuarter, Profile, Body };
+inline constexpr std::array<const char*, 4> kCameraViewNames = {"front", "three-quarter",
+                                                                "profile", "body"};
 
 struct Camera {
   glm::vec3 eye{0.0f, 0.0f, 0.6f};     // character space, metres
@@ -63,7 +63,9 @@ struct Camera {
   float nearPlane = 0.0f, farPlane = 0.0f;  // 0: 0.05 m and 5 m
 };
 
-// A camera framing the character's head for a view. aspect = width / height.
+// A camera framing the character's head for a view (Body: the whole figure). aspect = width /
+// height. The head is framed from Character::anatomy: the fitted eyes, else the head box, else
+// the face box, else the top of the figure.
 Camera camera_preset(CameraView view, const Character& character, float aspect);
 
 // The projection * view matrix every backend uses (OpenGL clip space, y up).
@@ -257,7 +259,7 @@ CreateResult create_renderer(const RendererDesc& desc, std::shared_ptr<const Cha
 //   R = 255 * skinTone, G = 255 * pupil, B = 255 * (y / (height - 1)), A = 255.
 void null_frame_content(const FaceState& state, Image& frame);
 
-// Parses "front" | "three-quarter" | "profile"; false for anything else.
+// Parses "front" | "three-quarter" | "profile" | "body"; false for anything else.
 bool parse_camera_view(const std::string& text, CameraView& view);
 
 }  // namespace vagus

@@ -16,6 +16,8 @@
 // about their fitted centres (FaceState eye yaw/pitch plus AU61-64), then joints (glTF skins),
 // then the head pose (FaceState head plus AU51-58) as a rigid rotation about the head pivot,
 // blended into the neck (weight 1 above neckTopY, 0 below neckBaseY), then smooth normals.
+// On a skinned avatar whose anatomy names them, the eye joints carry the gaze and the head
+// and neck joints the head pose instead, and the body is posed (BodyPoseOptions).
 #pragma once
 
 #include <cstdint>
@@ -116,11 +118,30 @@ struct RigPose {
   std::vector<glm::quat> jointRotations; // per Character::joints: local rotation (rest * AU)
 };
 
+// The body's pose on a skinned avatar (joints by role, Character::anatomy). Gaze turns the eye
+// joints and the head pose the head and neck joints where the anatomy names them; the arms are
+// lowered out of the bind T-pose into a relaxed A-pose, and the chest and shoulders breathe.
+// Share of the head pose on the head joint; the neck joint takes the rest.
+inline constexpr float kHeadJointShare = 0.6f;
+// The relaxed upper arm's angle from straight down (radians, 25 degrees): a T-pose arm is
+// lowered 65 degrees, an arm already nearer the side not at all.
+inline constexpr float kRelaxedArmFromVertical = 0.436f;
+// Breathing: 15 breaths a minute; at full inhalation the chest pitches back 0.6 degrees (the
+// head rises and moves back about 3 mm) and each shoulder rises 1 degree (about 2 mm at the
+// upper arm). Driven by FaceState::time, so the same time gives the same frame.
+inline constexpr float kBreathingRateHz = 0.25f;
+inline constexpr float kBreathChestPitch = 0.0105f;
+inline constexpr float kBreathShoulderRise = 0.0175f;
+struct BodyPoseOptions {
+  bool relaxArms = true;
+  bool breathe = true;
+};
+
 // Maps a FaceState to a RigPose for one character; names are resolved once at construction.
 class Rig {
  public:
   Rig() = default;
-  Rig(const Character& character, AuMapping mapping);
+  Rig(const Character& character, AuMapping mapping, BodyPoseOptions body = {});
 
   RigPose evaluate(const FaceState& state) const;
   void evaluate(const FaceState& state, RigPose& out) const;  // reuses out's storage
@@ -146,6 +167,15 @@ class Rig {
   std::vector<int> lidLeft_, lidRight_;  // expression indices
   ResolvedGaze gazeLeft_, gazeRight_;
   std::vector<glm::quat> restRotations_;
+  // The body pose (joints by role): each joint's world rotation in the rest pose, the joints
+  // turned, and the world rotations and axes fixed at construction.
+  void pose_body(const FaceState& state, RigPose& out) const;
+  BodyPoseOptions body_;
+  std::vector<glm::quat> restWorld_;
+  int eyeJoint_[2] = {-1, -1}, headJoint_ = -1, neckJoint_ = -1, chestJoint_ = -1;
+  int shoulderJoint_[2] = {-1, -1}, upperArmJoint_[2] = {-1, -1};
+  glm::quat armRelax_[2] = {glm::quat(1, 0, 0, 0), glm::quat(1, 0, 0, 0)};
+  glm::vec3 shoulderRiseAxis_[2] = {glm::vec3(0.0f), glm::vec3(0.0f)};
   std::size_t expressionCount_ = 0, identityCount_ = 0;
   std::vector<std::string> warnings_;
 };
@@ -164,6 +194,7 @@ struct DeformerOptions {
   // estimate_neck()).
   std::optional<glm::vec3> headPivot;
   std::optional<float> neckBaseY, neckTopY;
+  BodyPoseOptions body;  // the Rig's body pose (CharacterRig passes it on)
 };
 
 // The neck blend estimated from the skin: pivot at the top of the neck, behind the jaw.
@@ -202,6 +233,10 @@ class Deformer {
   bool identityValid_ = false;
   glm::vec3 leftEyeOffset_{0.0f}, rightEyeOffset_{0.0f};  // eye centre moved by identity
   std::vector<glm::mat4> jointWorld_;
+  // Joints that carry the head pose and the eyeballs (Character::anatomy), -1: the rigid head
+  // blend and the eyeball vertex rotation do it instead.
+  int headJoint_ = -1;
+  int eyeJoint_[2] = {-1, -1};
 };
 
 // Rig + Deformer + the storage of one frame: what a renderer holds per character.

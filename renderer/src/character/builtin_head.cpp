@@ -398,6 +398,7 @@ Character make_builtin_head() {
         0, skinEnd));
   }
   compute_smooth_normals(c.positions, c.indices, c.seamSources, c.normals);
+  c.anatomy = find_anatomy(c);
   return c;
 }
 

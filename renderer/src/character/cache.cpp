@@ -349,6 +349,7 @@ std::optional<Character> load_character_cache(const fs::path& file, std::uint64_
   Character c;
   Reader r{payload, payload + payloadSize};
   if (!deserialise(r, c) || !consistent(c)) return fail("malformed payload");
+  c.anatomy = find_anatomy(c);  // not cached: found again from what was read
   return c;
 }
 

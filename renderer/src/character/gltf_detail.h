@@ -98,5 +98,15 @@ struct MorphTargets {
   // copies left out (they follow their originals).
   void finish(const std::vector<char>& isIdentity, Character& c);
 };
+// A mesh's morph target names: mesh.extras.targetNames, else <mesh>_target<N>.
+std::vector<std::string> target_names(const tinygltf::Mesh& mesh, std::size_t count);
+
+// ------------------------------------------------------------------------------ VRM (gltf_vrm.cpp)
+
+// VRM 0.x / 1.0 extensions: the humanoid map into c.humanoidBones, the expression presets into
+// c.expressionPresets (after the morph targets are read); a VRM 0.x figure is turned to face
+// +Z. False and why when the extension exceeds its limits.
+bool read_vrm(const tinygltf::Model& model, const std::vector<int>& skinJointToCharacter,
+              Character& c, std::string& why);
 
 }  // namespace vagus::gltf_detail

@@ -10,6 +10,8 @@ namespace {
 // Morph deltas shorter than this (metres) are dropped when a dense target is made sparse.
 constexpr float kGltfDeltaEpsilon = 1e-7f;
 
+}  // namespace
+
 std::vector<std::string> target_names(const tinygltf::Mesh& mesh, std::size_t count) {
   std::vector<std::string> names(count);
   const tinygltf::Value* list = nullptr;
@@ -23,8 +25,6 @@ std::vector<std::string> target_names(const tinygltf::Mesh& mesh, std::size_t co
   }
   return names;
 }
-
-}  // namespace
 
 bool MorphTargets::add(const tinygltf::Model& model, const tinygltf::Mesh& mesh,
                        const tinygltf::Primitive& prim, std::size_t count, std::uint32_t base,

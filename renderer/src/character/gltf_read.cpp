@@ -378,12 +378,15 @@ std::optional<Character> load_gltf_bytes(const unsigned char* bytes, std::size_t
   if (reader.vagusExtras && reader.vagusExtras->IsObject())
     read_vagus_extras(*reader.vagusExtras, reader.targets, isIdentity, c);
   reader.targets.finish(isIdentity, c);
+  if (!read_vrm(model, skinJointToCharacter, c, err)) return fail(err);
   fit_eyes(c);
   const std::uint32_t originals = c.seam_first();
   if (c.skinVertexCount == 0 && !c.submeshes.empty() &&
       c.materials[static_cast<std::size_t>(c.submeshes.front().material)].kind == MaterialKind::Skin)
     c.skinVertexCount = std::min(originals, c.submeshes.front().firstVertex + c.submeshes.front().vertexCount);
   if (!reader.hasNormals) compute_smooth_normals(c.positions, c.indices, c.seamSources, c.normals);
+  fit_avatar_eyes(c);  // eyes of eye meshes or joints, where no sclera gave them
+  c.anatomy = find_anatomy(c);
   return c;
 }
 

@@ -402,6 +402,7 @@ std::optional<Character> import_ict_facekit(const fs::path& dir, std::string* er
   if (c.expressions.empty()) return fail("no expression shapes in " + dir.string());
 
   compute_smooth_normals(c.positions, c.indices, c.seamSources, c.normals);
+  c.anatomy = find_anatomy(c);
   return c;
 }
 

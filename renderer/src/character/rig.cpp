@@ -33,6 +33,36 @@ glm::quat head_rotation(const HeadPose& h) {
          glm::angleAxis(-h.roll, glm::vec3(0, 0, 1));
 }
 
+// A skinned character: every original vertex has joint indices and weights.
+bool skinned(const Character& c) {
+  const std::size_t n = c.seam_first();
+  return !c.joints.empty() && c.jointIndices.size() >= n && c.jointWeights.size() >= n;
+}
+
+// The joint the anatomy gives a role, -1 when none (or out of range).
+int role_joint(const Character& c, JointRole role) {
+  const int j = c.anatomy.joint(role);
+  return j >= 0 && static_cast<std::size_t>(j) < c.joints.size() ? j : -1;
+}
+
+// The eye joint that carries an eyeball: one with no vertices of its own, or whose vertices are
+// mostly skinned to the joint. -1: the eyeball's vertices are rotated about its centre instead.
+int eyeball_joint(const Character& c, JointRole role, const Eye& eye) {
+  const int j = role_joint(c, role);
+  if (j < 0 || !skinned(c)) return -1;
+  if (eye.vertexCount == 0) return j;
+  const std::uint32_t end = std::min<std::uint32_t>(eye.firstVertex + eye.vertexCount, c.seam_first());
+  std::uint32_t on = 0;
+  for (std::uint32_t v = eye.firstVertex; v < end; ++v) {
+    const glm::vec4 w = c.jointWeights[v];
+    float mine = 0.0f;
+    for (int k = 0; k < 4; ++k)
+      if (c.jointIndices[v][k] == j) mine += w[k];
+    if (mine >= 0.5f * (w[0] + w[1] + w[2] + w[3]) && mine > 0.0f) ++on;
+  }
+  return 2 * on > eye.vertexCount ? j : -1;
+}
+
 float smoothstep(float e0, float e1, float x) {
   if (e1 <= e0) return x >= e1 ? 1.0f : 0.0f;
   float t = std::clamp((x - e0) / (e1 - e0), 0.0f, 1.0f);
@@ -43,10 +73,61 @@ float smoothstep(float e0, float e1, float x) {
 
 // ---------------------------------------------------------------------------------------- Rig
 
-Rig::Rig(const Character& character, AuMapping mapping) : mapping_(std::move(mapping)) {
+Rig::Rig(const Character& character, AuMapping mapping, BodyPoseOptions body)
+    : mapping_(std::move(mapping)), body_(body) {
   expressionCount_ = character.expressions.size();
   identityCount_ = character.identities.size();
   for (const auto& j : character.joints) restRotations_.push_back(j.restRotation);
+  if (skinned(character)) {
+    // The rest pose in character space (joints are stored parents first).
+    const std::size_t jn = character.joints.size();
+    restWorld_.resize(jn);
+    std::vector<glm::mat4> world(jn);
+    for (std::size_t j = 0; j < jn; ++j) {
+      const Joint& jt = character.joints[j];
+      const glm::mat4 local = glm::translate(glm::mat4(1.0f), jt.restTranslation) *
+                              glm::mat4_cast(jt.restRotation) * glm::scale(glm::mat4(1.0f), jt.restScale);
+      const bool child = jt.parent >= 0 && static_cast<std::size_t>(jt.parent) < j;
+      world[j] = child ? world[static_cast<std::size_t>(jt.parent)] * local : local;
+      restWorld_[j] = glm::normalize(child ? restWorld_[static_cast<std::size_t>(jt.parent)] * jt.restRotation
+                                           : jt.restRotation);
+    }
+    auto position = [&](int j) { return glm::vec3(world[static_cast<std::size_t>(j)][3]); };
+    eyeJoint_[0] = role_joint(character, JointRole::LeftEye);
+    eyeJoint_[1] = role_joint(character, JointRole::RightEye);
+    headJoint_ = role_joint(character, JointRole::Head);
+    neckJoint_ = role_joint(character, JointRole::Neck);
+    for (JointRole r : {JointRole::UpperChest, JointRole::Chest, JointRole::Spine})
+      if (chestJoint_ < 0) chestJoint_ = role_joint(character, r);
+    const JointRole shoulders[2] = {JointRole::LeftShoulder, JointRole::RightShoulder};
+    const JointRole uppers[2] = {JointRole::LeftUpperArm, JointRole::RightUpperArm};
+    const JointRole lowers[2] = {JointRole::LeftLowerArm, JointRole::RightLowerArm};
+    for (int s = 0; s < 2; ++s) {
+      shoulderJoint_[s] = role_joint(character, shoulders[s]);
+      upperArmJoint_[s] = role_joint(character, uppers[s]);
+      if (upperArmJoint_[s] < 0) continue;
+      int elbow = role_joint(character, lowers[s]);
+      for (std::size_t j = 0; j < jn && elbow < 0; ++j)
+        if (character.joints[j].parent == upperArmJoint_[s]) elbow = static_cast<int>(j);
+      // The axis that brings the arm to the side, from the shoulder-to-elbow direction, so any
+      // naming and any rest pose works.
+      if (elbow >= 0) {
+        const glm::vec3 along = position(elbow) - position(upperArmJoint_[s]);
+        const glm::vec3 down(0.0f, -1.0f, 0.0f);
+        const glm::vec3 axis = glm::cross(along, down);
+        if (glm::length(along) > 1e-6f && glm::length(axis) > 1e-6f * glm::length(along)) {
+          const float fromDown = std::acos(std::clamp(glm::dot(glm::normalize(along), down), -1.0f, 1.0f));
+          const float lower = std::max(0.0f, fromDown - kRelaxedArmFromVertical);
+          armRelax_[s] = glm::angleAxis(lower, glm::normalize(axis));
+        }
+      }
+      if (shoulderJoint_[s] >= 0) {
+        const glm::vec3 out = position(upperArmJoint_[s]) - position(shoulderJoint_[s]);
+        const glm::vec3 axis = glm::cross(out, glm::vec3(0.0f, 1.0f, 0.0f));
+        if (glm::length(axis) > 1e-6f) shoulderRiseAxis_[s] = glm::normalize(axis);
+      }
+    }
+  }
   auto find_joint = [&](const std::string& name) {
     for (std::size_t i = 0; i < character.joints.size(); ++i)
       if (character.joints[i].name == name) return static_cast<int>(i);
@@ -175,6 +256,7 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
   };
   gaze(gazeLeft_, out.leftEye, true);
   gaze(gazeRight_, out.rightEye, false);
+  if (!restWorld_.empty()) pose_body(state, out);
 
   for (auto& w : out.expressionWeights)
     w = std::isfinite(w) ? std::clamp(w, 0.0f, mapping_.maxMorphWeight) : 0.0f;
@@ -185,6 +267,40 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
   for (int idx : lidRight_) {
     auto& w = out.expressionWeights[static_cast<std::size_t>(idx)];
     w = std::max(w, out.rightEye.lidClosure);
+  }
+}
+
+void Rig::pose_body(const FaceState& state, RigPose& out) const {
+  // A rotation given in character space about a joint's own origin, as the change of its
+  // local rotation: local' = local * (W_rest^-1 * R * W_rest).
+  auto turn = [&](int j, const glm::quat& r) {
+    if (j < 0 || static_cast<std::size_t>(j) >= out.jointRotations.size()) return;
+    const glm::quat& w = restWorld_[static_cast<std::size_t>(j)];
+    auto& q = out.jointRotations[static_cast<std::size_t>(j)];
+    q = glm::normalize(q * (glm::inverse(w) * r * w));
+  };
+  const glm::quat id(1.0f, 0.0f, 0.0f, 0.0f);
+  turn(eyeJoint_[0], eye_rotation(out.leftEye.yaw, out.leftEye.pitch));
+  turn(eyeJoint_[1], eye_rotation(out.rightEye.yaw, out.rightEye.pitch));
+  if (headJoint_ >= 0) {
+    const glm::quat h = head_rotation(out.head);
+    if (neckJoint_ >= 0) {
+      turn(neckJoint_, glm::slerp(id, h, 1.0f - kHeadJointShare));
+      turn(headJoint_, glm::slerp(id, h, kHeadJointShare));
+    } else {
+      turn(headJoint_, h);
+    }
+  }
+  if (body_.relaxArms)
+    for (int s = 0; s < 2; ++s) turn(upperArmJoint_[s], armRelax_[s]);
+  if (body_.breathe && std::isfinite(state.time)) {
+    // 0 at exhalation (time 0), 1 at full inhalation; double phase: exact over long runs.
+    const double phase = 6.283185307179586 * static_cast<double>(kBreathingRateHz) * state.time;
+    const float inhale = static_cast<float>(0.5 - 0.5 * std::cos(std::fmod(phase, 6.283185307179586)));
+    turn(chestJoint_, glm::angleAxis(-kBreathChestPitch * inhale, glm::vec3(1.0f, 0.0f, 0.0f)));
+    for (int s = 0; s < 2; ++s)
+      if (glm::length(shoulderRiseAxis_[s]) > 0.5f)
+        turn(shoulderJoint_[s], glm::angleAxis(kBreathShoulderRise * inhale, shoulderRiseAxis_[s]));
   }
 }
 
@@ -297,6 +413,11 @@ Deformer::Deformer(const Character& character, DeformerOptions options)
                    normalIndices_.begin() + static_cast<std::ptrdiff_t>(t + 3));
   normalIndices_ = std::move(valid);
   identityBase_.assign(character.positions.begin(), character.positions.begin() + n);
+  if (skinned(character)) {
+    headJoint_ = role_joint(character, JointRole::Head);
+    eyeJoint_[0] = eyeball_joint(character, JointRole::LeftEye, character.leftEye);
+    eyeJoint_[1] = eyeball_joint(character, JointRole::RightEye, character.rightEye);
+  }
 }
 
 void Deformer::update_identity_base(const std::vector<float>& weights) {
@@ -366,6 +487,7 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
     centreOut = centre;
     if (eye.vertexCount == 0 || eye.firstVertex + eye.vertexCount > n) return;
     if (s.yaw == 0.0f && s.pitch == 0.0f) return;
+    if (&eye == &c.leftEye ? eyeJoint_[0] >= 0 : eyeJoint_[1] >= 0) return;  // its joint turns it
     const glm::mat3 r = glm::mat3_cast(eye_rotation(s.yaw, s.pitch));
     for (std::uint32_t i = eye.firstVertex; i < eye.firstVertex + eye.vertexCount; ++i)
       p[i] = centre + r * (p[i] - centre);
@@ -400,12 +522,15 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
     }
   }
 
-  // Head pose: rigid about the pivot, blended into the neck.
+  // Head pose: rigid about the pivot, blended into the neck; or, on an avatar whose head joint
+  // the Rig turned, that joint's skinning transform.
   const glm::quat hq = head_rotation(pose.head);
   const glm::vec3 pivot = neck_.headPivot;
-  out.head = glm::translate(glm::mat4(1.0f), pivot) * glm::mat4_cast(hq) *
-             glm::translate(glm::mat4(1.0f), -pivot);
-  if (pose.head.yaw != 0.0f || pose.head.pitch != 0.0f || pose.head.roll != 0.0f) {
+  const bool byJoints = headJoint_ >= 0 && static_cast<std::size_t>(headJoint_) < jointWorld_.size();
+  out.head = byJoints ? jointWorld_[static_cast<std::size_t>(headJoint_)]
+                      : glm::translate(glm::mat4(1.0f), pivot) * glm::mat4_cast(hq) *
+                            glm::translate(glm::mat4(1.0f), -pivot);
+  if (!byJoints && (pose.head.yaw != 0.0f || pose.head.pitch != 0.0f || pose.head.roll != 0.0f)) {
     const glm::mat3 r = glm::mat3_cast(hq);
     for (std::uint32_t i : headFull_) p[i] = pivot + r * (p[i] - pivot);
     const glm::quat id(1.0f, 0.0f, 0.0f, 0.0f);
@@ -415,8 +540,13 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
       p[i] = pivot + q * (p[i] - pivot);
     }
   }
-  out.leftEyeCentre = glm::vec3(out.head * glm::vec4(out.leftEyeCentre, 1.0f));
-  out.rightEyeCentre = glm::vec3(out.head * glm::vec4(out.rightEyeCentre, 1.0f));
+  auto eye_transform = [&](int joint) -> const glm::mat4& {
+    return joint >= 0 && static_cast<std::size_t>(joint) < jointWorld_.size()
+               ? jointWorld_[static_cast<std::size_t>(joint)]
+               : out.head;
+  };
+  out.leftEyeCentre = glm::vec3(eye_transform(eyeJoint_[0]) * glm::vec4(out.leftEyeCentre, 1.0f));
+  out.rightEyeCentre = glm::vec3(eye_transform(eyeJoint_[1]) * glm::vec4(out.rightEyeCentre, 1.0f));
 
   for (std::size_t k = 0; k < c.seamSources.size(); ++k) p[n + k] = p[c.seamSources[k]];
 
@@ -435,7 +565,7 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
 
 CharacterRig::CharacterRig(const Character& character, AuMapping mapping, DeformerOptions options)
     : character_(&character),
-      rig_(character, std::move(mapping)),
+      rig_(character, std::move(mapping), options.body),
       deformer_(character, std::move(options)) {}
 
 std::optional<CharacterRig> CharacterRig::create(const Character& character, std::string* log,
