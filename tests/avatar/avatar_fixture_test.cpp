@@ -70,7 +70,6 @@ float nearest(const vagus::Character& c, const glm::vec3& p, std::uint32_t* whic
   return best;
 }
 
-glm::vec3 turned(const glm::vec3& v) { return {-v.x, v.y, -v.z}; }
 
 const std::array<const char*, 52> kArkit = {
     "eyeBlinkLeft",      "eyeLookDownLeft",    "eyeLookInLeft",       "eyeLookOutLeft",
@@ -132,25 +131,13 @@ TEST_P(EachNaming, SkinnedFigureFillsTheBoundsOfItsTruth) {
   EXPECT_NEAR(t.bodyMax.y, 1.75f, 0.02f);
   EXPECT_GT(t.bodyMax.x - t.bodyMin.x, 1.6f);
   EXPECT_LT(t.bodyMax.z - t.bodyMin.z, 0.4f);
-  if (GetParam() == AvatarNaming::Vrm0) {
-    // VRM 0.x files face -Z: until the importer turns them, the loaded figure is the truth
-    // turned half a turn about Y, its nose on the -Z side.
-    const glm::vec3 a = turned(t.bodyMin), b = turned(t.bodyMax);
-    const glm::vec3 tlo = glm::min(a, b), thi = glm::max(a, b);
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(lo[k], tlo[k], 1e-4f) << k;
-      EXPECT_NEAR(hi[k], thi[k], 1e-4f) << k;
-    }
-    EXPECT_LT(nearest(c, turned(t.noseTip)), 0.004f);
-    EXPECT_LT(turned(t.noseTip).z, 0.0f);
-  } else {
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(lo[k], t.bodyMin[k], 1e-4f) << k;
-      EXPECT_NEAR(hi[k], t.bodyMax[k], 1e-4f) << k;
-    }
-    EXPECT_LT(nearest(c, t.noseTip), 0.004f);
-    EXPECT_GT(t.noseTip.z, t.leftEyeCentre.z);
+  // Every naming as its truth: the importer turns VRM 0.x figures (which face -Z) to face +Z.
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(lo[k], t.bodyMin[k], 1e-4f) << k;
+    EXPECT_NEAR(hi[k], t.bodyMax[k], 1e-4f) << k;
   }
+  EXPECT_LT(nearest(c, t.noseTip), 0.004f);
+  EXPECT_GT(t.noseTip.z, t.leftEyeCentre.z);
 }
 
 std::string naming_name(const ::testing::TestParamInfo<AvatarNaming>& param) {

@@ -405,18 +405,24 @@ bool fit_avatar_eyes(Character& c, std::string* log) {
   const std::vector<MaterialKind> kinds = vertex_kinds(c);
   // The eyeball vertices of each side: [0] the character's left (+X), [1] its right.
   std::vector<std::uint32_t> sets[2];
+  // A part named for the eyes: "EyeLeft", "Wolf3D_Eye", "SK_EyeRight", "eye.L", "Eyes"
+  // (lashes, brows, sockets and lids are named otherwise).
   auto eye_named = [](const std::string& name) {
     const std::string k = joint_key(name);
-    return k == "eyeleft" || k == "eyeright" || k == "lefteye" || k == "righteye" ||
-           k == "eye_l" || k == "eye_r" || k == "eye.l" || k == "eye.r";
+    auto ends = [&](std::string_view e) {
+      return k.size() >= e.size() && k.compare(k.size() - e.size(), e.size(), e) == 0;
+    };
+    return ends("eye") || ends("eyes") || ends("eyeleft") || ends("eyeright") || ends("lefteye") ||
+           ends("righteye") || ends("eye_l") || ends("eye_r") || ends("eye.l") || ends("eye.r") ||
+           k.find("eyeball") != std::string::npos;
   };
   std::vector<char> taken(c.positions.size(), 0);
   for (const Submesh& s : c.submeshes) {
     if (s.material < 0 || static_cast<std::size_t>(s.material) >= c.materials.size()) continue;
     const MaterialKind k = c.materials[static_cast<std::size_t>(s.material)].kind;
-    if (k != MaterialKind::Eyeball && k != MaterialKind::Sclera && !eye_named(s.name)) continue;
-    std::vector<std::uint32_t> verts;
-    glm::vec3 sum(0.0f);
+    if (k != MaterialKind::Eyeball && k != MaterialKind::Sclera && !eye_named(s.name) &&
+        !eye_named(c.materials[static_cast<std::size_t>(s.material)].name))
+      continue;
     const std::size_t end = std::min<std::size_t>(std::size_t{s.firstIndex} + s.indexCount, c.indices.size());
     for (std::size_t i = s.firstIndex; i < end; ++i) {
       std::uint32_t v = c.indices[i];
@@ -424,12 +430,9 @@ bool fit_avatar_eyes(Character& c, std::string* log) {
       if (v >= originals && v - originals < c.seamSources.size()) v = c.seamSources[v - originals];
       if (taken[v] || !finite(c.positions[v])) continue;
       taken[v] = 1;
-      verts.push_back(v);
-      sum += c.positions[v];
+      // By the vertex's own side: one part may hold both eyeballs.
+      sets[c.positions[v].x >= 0.0f ? 0 : 1].push_back(v);
     }
-    if (verts.empty()) continue;
-    const int side = sum.x / static_cast<float>(verts.size()) >= 0.0f ? 0 : 1;
-    sets[side].insert(sets[side].end(), verts.begin(), verts.end());
   }
   // Vertices skinned wholly to an eye joint.
   const int eyeJoint[2] = {roles[role_index(JointRole::LeftEye)], roles[role_index(JointRole::RightEye)]};
