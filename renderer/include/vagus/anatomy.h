@@ -122,8 +122,8 @@ NamingScheme find_joint_roles(const Character& character,
                               std::array<int, kJointRoleCount>& joints);
 
 // Fits Character::leftEye/rightEye, where no sclera gave them, to an avatar's eye meshes
-// (material kind Eyeball or Sclera, submeshes named EyeLeft/EyeRight or Eye_L/Eye_R, or the
-// vertices skinned wholly to an eye joint), else places them at the eye joints' bind
+// (material kind Eyeball or Sclera, parts or materials named for the eyes: EyeLeft, Wolf3D_Eye,
+// SK_EyeRight, eye.L; else the vertices skinned wholly to an eye joint), else places them at the eye joints' bind
 // positions. +X is the character's left. True when it set either eye.
 bool fit_avatar_eyes(Character& character, std::string* log = nullptr);
 
