@@ -9,6 +9,7 @@
 #include "vagus/anatomy.h"
 #include "vagus/character_io.h"
 #include "vagus/renderer.h"
+#include "vagus/rig.h"
 
 namespace {
 
@@ -141,6 +142,38 @@ TEST(AvatarAnatomy, FaceWithoutShapesStillFramedByItsHead) {
       cam, kW, kH, glm::vec3(0.0f, t.headMin.y + 0.55f * (t.headMax.y - t.headMin.y), z), brow));
   EXPECT_GE((chin.y - brow.y) / kH, 0.40f);
   EXPECT_LE(chin.y, static_cast<float>(kH));
+}
+
+TEST(AvatarAnatomy, RigTurnsEyeAndHeadJointsAndLowersTheArms) {
+  AvatarOptions o;
+  AvatarTruth t;
+  const vagus::Character c = load(o, t);
+  std::string log;
+  auto rig = vagus::CharacterRig::create(c, &log);
+  ASSERT_TRUE(rig) << log;
+  // The bind pose's frontmost left-eye vertex, the hand's tip and the vertex nearest the nose.
+  std::uint32_t eyeFront = c.leftEye.firstVertex, hand = 0, nose = 0;
+  for (std::uint32_t v = c.leftEye.firstVertex; v < c.leftEye.firstVertex + c.leftEye.vertexCount; ++v)
+    if (c.positions[v].z > c.positions[eyeFront].z) eyeFront = v;
+  for (std::uint32_t v = 0; v < c.seam_first(); ++v) {
+    if (c.positions[v].x > c.positions[hand].x) hand = v;
+    if (glm::distance(c.positions[v], t.noseTip) < glm::distance(c.positions[nose], t.noseTip)) nose = v;
+  }
+  ASSERT_GT(c.leftEye.vertexCount, 0u);
+  vagus::FaceState s;
+  const auto rest = rig->update(s).positions;
+  EXPECT_LT(rest[hand].y, c.positions[hand].y - 0.3f) << "the arm hangs down, not out";
+  EXPECT_LT(glm::distance(rest[eyeFront], c.positions[eyeFront]), 1e-4f);
+  s.leftEye.yaw = 0.3f;
+  const auto gaze = rig->update(s).positions;
+  const float turn = gaze[eyeFront].x - rest[eyeFront].x;
+  EXPECT_GT(turn, 0.6f * t.eyeRadius * std::sin(0.3f)) << "the eye joint turns the eyeball";
+  EXPECT_LT(turn, 1.4f * t.eyeRadius * std::sin(0.3f)) << "and only once";
+  EXPECT_LT(glm::distance(gaze[nose], rest[nose]), 1e-5f);
+  s.leftEye.yaw = 0.0f;
+  s.head.yaw = 0.5f;
+  const auto turned = rig->update(s).positions;
+  EXPECT_GT(turned[nose].x - rest[nose].x, 0.02f) << "head and neck joints turn the head";
 }
 
 }  // namespace
