@@ -25,8 +25,12 @@ target_include_directories(vagus_outputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/outp
 target_link_libraries(vagus_outputs PUBLIC vagus_server vagus_renderer PRIVATE PkgConfig::LIBLO)
 vagus_target_defaults(vagus_outputs)
 
+# vagus_stomp: BML over ActiveMQ's STOMP connector (--stomp); docs/BROKER.md.
+add_subdirectory(stomp)
+
 add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-target_link_libraries(vagusd PRIVATE vagus_server vagus_http vagus_outputs nlohmann_json::nlohmann_json)
+target_link_libraries(vagusd PRIVATE vagus_server vagus_http vagus_outputs vagus_stomp
+                                     nlohmann_json::nlohmann_json)
 # The control panel is served from the source tree unless --web-root or VAGUS_WEB_ROOT says
 # otherwise (there is no install layout yet).
 target_compile_definitions(vagusd PRIVATE

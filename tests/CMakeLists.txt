@@ -20,6 +20,7 @@ endfunction()
 # with besides (a test of the parser does not link the renderer). A folder with sources and no
 # entry here stops the configure, so that a new one chooses.
 set(VAGUS_TEST_LINKS_bml vagus_realizer)
+set(VAGUS_TEST_LINKS_broker NONE)  # runs vagusd, ActiveMQ and python3-stomp only
 set(VAGUS_TEST_LINKS_character vagus_renderer)
 set(VAGUS_TEST_LINKS_cli vagus_cli vagus_server)
 set(VAGUS_TEST_LINKS_expressions vagus_realizer)
@@ -41,6 +42,7 @@ set(VAGUS_TEST_LINKS_security vagus_server vagus_http vagus_realizer)
 set(VAGUS_TEST_LINKS_server vagus_server vagus_realizer)
 set(VAGUS_TEST_LINKS_speech vagus_realizer)
 set(VAGUS_TEST_LINKS_speech_wiring vagus_realizer)
+set(VAGUS_TEST_LINKS_stomp vagus_stomp vagus_server vagus_realizer)
 set(VAGUS_TEST_LINKS_tension vagus_renderer)
 
 file(GLOB VAGUS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)

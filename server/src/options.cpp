@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cstdint>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -215,9 +216,95 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
              "clip stop and record stop may end another client's take")
       ->group(trust);
 
+  // ---- BML over a message broker (docs/BROKER.md) ----
+  const std::string broker = "Message broker (STOMP 1.2, ActiveMQ; docs/BROKER.md)";
+  StompCommandLine& st = out.stomp;
+  a.add_option("--stomp", st.broker,
+               "take BML from and publish feedback to a STOMP broker at HOST, port " +
+                   std::to_string(kDefaultStompPort) + " unless given; retried while absent")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("HOST[:PORT]");
+  a.add_option("--stomp-request", st.requestTopic, "the topic BML requests arrive on")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("TOPIC");
+  a.add_option("--stomp-feedback", st.feedbackTopic, "the topic feedback is published on")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("TOPIC");
+  a.add_option("--stomp-vhmsg", st.vhmsgTopic,
+               "also take VHMsg vrSpeak messages from this topic (e.g. DEFAULT_SCOPE)")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("TOPIC");
+  a.add_option("--stomp-login", st.login, "the broker login (no passcode)")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("USER");
+  a.add_option("--stomp-login-file", st.loginFile,
+               "the broker login on the first line of PATH, its passcode on the second")
+      ->check(cli::kNonEmpty)->group(broker)->type_name("PATH");
+  a.add_flag("--stomp-allow-instructions", st.allowInstructions,
+             "perform <?vagus ...?> instructions that arrive from the broker (refused unless "
+             "given)")
+      ->group(broker);
+
   a.add_flag("--log-connections", d.logConnections, "one stderr line per connect/disconnect")
       ->group("Other");
   return app;
+}
+
+// A name that goes into a STOMP header unescaped (CONNECT) or as a destination: printable,
+// bounded.
+bool stomp_name_ok(std::string_view v) {
+  if (v.size() > kMaxStompNameBytes) return false;
+  for (char c : v)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
+  return true;
+}
+
+// Settles --stomp*: the host and port, the credentials file, the names. "" or what is wrong.
+std::string settle_stomp(StompCommandLine& st) {
+  if (st.broker.empty()) return {};
+  std::string_view b = st.broker, host = b, port;
+  if (b.front() == '[') {
+    auto close = b.find(']');
+    if (close == std::string_view::npos) return "--stomp: unclosed '[' in '" + st.broker + "'";
+    host = b.substr(1, close - 1);
+    if (close + 1 < b.size()) {
+      if (b[close + 1] != ':') return "--stomp: expected [IPV6]:PORT, got '" + st.broker + "'";
+      port = b.substr(close + 2);
+    }
+  } else if (auto colon = b.rfind(':'); colon != std::string_view::npos) {
+    host = b.substr(0, colon);
+    port = b.substr(colon + 1);
+  }
+  if (host.empty() || !stomp_name_ok(host)) return "--stomp: no host in '" + st.broker + "'";
+  st.host.assign(host);
+  if (!port.empty() || b.back() == ':') {
+    auto p = parse_unsigned(port);
+    if (!p || *p < 1 || *p > 65535)
+      return "--stomp: port must be within 1..65535, got '" + std::string(port) + "'";
+    st.port = static_cast<std::uint16_t>(*p);
+  }
+  if (!st.loginFile.empty()) {
+    if (!st.login.empty()) return "give --stomp-login or --stomp-login-file, not both";
+    std::ifstream f(st.loginFile, std::ios::binary);
+    if (!f) return "--stomp-login-file: cannot read " + st.loginFile;
+    // Two short lines: read at most what two names and their ends take.
+    std::string text(2 * kMaxStompNameBytes + 4, '\0');
+    f.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(f.gcount()));
+    auto nl = text.find('\n');
+    st.login = text.substr(0, nl);
+    st.passcode = nl == std::string::npos ? "" : text.substr(nl + 1);
+    if (auto end = st.passcode.find('\n'); end != std::string::npos) st.passcode.resize(end);
+    for (std::string* v : {&st.login, &st.passcode})
+      if (!v->empty() && v->back() == '\r') v->pop_back();
+    if (st.login.empty()) return "--stomp-login-file: the first line (the login) is empty";
+  }
+  if (!stomp_name_ok(st.login) || !stomp_name_ok(st.passcode))
+    return "--stomp-login: control characters or over " + std::to_string(kMaxStompNameBytes) +
+           " bytes";
+  for (const std::string* t : {&st.requestTopic, &st.feedbackTopic, &st.vhmsgTopic})
+    if (!stomp_name_ok(*t))
+      return "--stomp topics: control characters or over " +
+             std::to_string(kMaxStompNameBytes) + " bytes in '" + *t + "'";
+  if (st.requestTopic == st.feedbackTopic)
+    return "--stomp-request and --stomp-feedback must differ (feedback would be read as "
+           "requests)";
+  return {};
 }
 
 }  // namespace
@@ -282,6 +369,10 @@ CommandLineResult parse_command_line(int argc, const char* const* argv, CommandL
       out.message = "--token: " + s.message();
       return CommandLineResult::Error;
     }
+  }
+  if (std::string why = settle_stomp(out.stomp); !why.empty()) {
+    out.message = why;
+    return CommandLineResult::Error;
   }
   if (d.token.empty() && !is_loopback_address(d.bindAddress)) {
     out.message = protected_mode_refusal(d.bindAddress);

@@ -36,6 +36,8 @@ FORBIDDEN = {
     "vagus_http": {"vagus_realizer", "vagus_renderer", "vagus_media", "vagus_server"} | GL,
     # The face outputs map states through the renderer's channel layer, and draw nothing.
     "vagus_outputs": {"vagus_http", "vagus_media", "vagus_server_render"},
+    # BML over a broker: a client of the daemon, drawing nothing.
+    "vagus_stomp": {"vagus_http", "vagus_media", "vagus_renderer", "vagus_server_render"} | GL,
 }
 
 # Where each module's headers and sources live (relative to the source tree), most specific
@@ -49,6 +51,7 @@ MODULES = [
     ("media", "vagus_media"),
     ("server/render", "vagus_server_render"),
     ("server/outputs", "vagus_outputs"),
+    ("server/stomp", "vagus_stomp"),
     ("server/asio", "vagus_asio"),
     ("server/http", "vagus_http"),
     ("server/main.cpp", "vagusd"),

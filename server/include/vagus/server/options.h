@@ -33,11 +33,31 @@ struct FaceOutputCommandLine {
   double vmcFps = 0.0;          // --vmc-fps
 };
 
+// BML over a message broker's STOMP connector (docs/BROKER.md). The broker and the
+// credentials come from the command line only; what arrives from the broker is untrusted.
+inline constexpr std::uint16_t kDefaultStompPort = 61613;
+inline constexpr const char* kDefaultStompRequestTopic = "asap.bml.request";
+inline constexpr const char* kDefaultStompFeedbackTopic = "asap.bml.feedback";
+inline constexpr std::size_t kMaxStompNameBytes = 256;  // a topic, a login, a passcode
+struct StompCommandLine {
+  std::string broker;           // --stomp HOST[:PORT], "" off
+  std::string host;             // parsed from broker
+  std::uint16_t port = kDefaultStompPort;
+  std::string requestTopic = kDefaultStompRequestTopic;    // --stomp-request
+  std::string feedbackTopic = kDefaultStompFeedbackTopic;  // --stomp-feedback
+  std::string vhmsgTopic;       // --stomp-vhmsg TOPIC: vrSpeak from this VHMsg scope, "" none
+  std::string login;            // --stomp-login, or the first line of --stomp-login-file
+  std::string passcode;         // the second line of --stomp-login-file
+  std::string loginFile;        // --stomp-login-file PATH
+  bool allowInstructions = false;  // --stomp-allow-instructions
+};
+
 struct CommandLine {
   DaemonOptions daemon;
   LiveRenderOptions render;
   HttpCommandLine http;
   FaceOutputCommandLine faceOutputs;
+  StompCommandLine stomp;
   std::string record;           // --record PATH: record video (and speech audio) from start-up
   bool audioOut = false;        // --audio-out: play speech on the sound device (real time)
   std::string audioPlayer;      // --audio-player CMD: the player instead of aplay
