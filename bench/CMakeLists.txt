@@ -3,6 +3,7 @@
 file(GLOB VAGUS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # bench/ is read last, so every library exists here: the benchmarks link what they measure
 # themselves, and no library knows about its benchmark.
+set(VAGUS_BENCH_LINKS_broker vagus_stomp)
 set(VAGUS_BENCH_LINKS_http vagus_http)
 set(VAGUS_BENCH_LINKS_media vagus_media vagus_server_render)
 set(VAGUS_BENCH_LINKS_outputs vagus_outputs)

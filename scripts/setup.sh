@@ -18,6 +18,7 @@ PACKAGES=(
   liblo-dev liblo-tools
   python3 curl ccache
   clang-14 libclang-rt-14-dev
+  activemq default-jre-headless python3-stomp
 )
 
 missing=()

@@ -26,6 +26,7 @@
 #include "vagus/server/speech_stream_sink.h"
 #include "vagus/server/state_tap.h"
 #include "vagus/server/token.h"
+#include "vagus/stomp/bridge.h"
 
 namespace {
 
@@ -326,6 +327,32 @@ int main(int argc, char** argv) {
     ao.enabled = true;
     if (!cl.audioPlayer.empty()) ao.player = cl.audioPlayer;
     daemon.add_tick_sink(std::make_shared<vagus::server::AudioOutSink>(ao));
+  }
+  // BML over a message broker (docs/BROKER.md): a client of the daemon like a TCP connection,
+  // on its I/O thread; a broker that is absent is retried and logged, nothing else stops.
+  std::shared_ptr<vagus::stomp::StompBridge> stomp;
+  if (!cl.stomp.broker.empty()) {
+    vagus::stomp::BridgeOptions so;
+    so.client.host = cl.stomp.host;
+    so.client.port = cl.stomp.port;
+    so.client.login = cl.stomp.login;
+    so.client.passcode = cl.stomp.passcode;
+    so.requestTopic = cl.stomp.requestTopic;
+    so.feedbackTopic = cl.stomp.feedbackTopic;
+    so.vhmsgTopic = cl.stomp.vhmsgTopic;
+    so.allowInstructions = cl.stomp.allowInstructions;
+    so.maxDocumentBytes = cl.daemon.maxDocumentBytes;
+    stomp = std::make_shared<vagus::stomp::StompBridge>(
+        daemon.io_context(), so,
+        [&daemon](std::string text, vagus::server::ExternalCallback cb, std::string owner) {
+          daemon.submit(std::move(text), std::move(cb), std::move(owner));
+        });
+    stomp->start();
+    daemon.on_shutdown([stomp] { stomp->stop(); });
+    std::fprintf(stderr, "vagusd: BML over STOMP from %s:%u (%s -> %s)%s\n",
+                 cl.stomp.host.c_str(), cl.stomp.port, cl.stomp.requestTopic.c_str(),
+                 cl.stomp.feedbackTopic.c_str(),
+                 cl.stomp.allowInstructions ? ", instructions allowed" : "");
   }
   if (vagus::Status listening = daemon.listen(); !listening.ok()) {
     std::fprintf(stderr, "vagusd: %s\n", listening.message().c_str());

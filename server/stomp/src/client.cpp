@@ -191,7 +191,7 @@ void StompClient::on_connected(const Frame& f) {
     s.add("ack", "client-individual");
     s.add("activemq.prefetchSize", std::to_string(std::max<std::size_t>(1, options_.prefetch)));
     // The broker confirms the last one: from then on, nothing published is missed.
-    if (i + 1 == options_.subscriptions.size()) s.add("receipt", kSubscribedReceipt);
+    if (i + 1 == options_.subscriptions.size()) s.add("receipt", std::string(kSubscribedReceipt));
     queue_control(encode(s));
   }
   arm_heartbeats();
