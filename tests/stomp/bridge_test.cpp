@@ -39,6 +39,7 @@ TEST(StompRequest, InstructionsAreRefusedUnlessAllowed) {
   EXPECT_EQ(r.text.find("<?vagus"), std::string::npos);
   EXPECT_NE(r.text.find("id=\"b1\""), std::string::npos);
   ASSERT_EQ(r.warnings.size(), 2u);
+  EXPECT_EQ(r.instructionsRefused, 2u);
   EXPECT_NE(r.warnings[0].find("instruction refused"), std::string::npos);
   EXPECT_NE(r.warnings[0].find("--stomp-allow-instructions"), std::string::npos);
   auto allowed = request_from_message(body, false, true, kMax);

@@ -149,6 +149,33 @@ TEST(StompClient, PublishesTextMessagesQueuedWhileDisconnected) {
   EXPECT_EQ(send->body, "<blockProgress id=\"b:start\"/>");
 }
 
+TEST(StompClient, StopSendsWhatIsQueuedAndSaysGoodbye) {
+  FakeBroker broker;
+  auto r = std::make_unique<Running>(options_for(broker));
+  ASSERT_TRUE(broker.next_of("CONNECT"));
+  broker.connected();
+  ASSERT_TRUE(broker.next_of("SUBSCRIBE"));
+  constexpr int kQueued = 200;
+  r->on_io([&] {
+    for (int i = 0; i < kQueued; ++i) r->client->publish("/topic/f", "<f n=\"" + std::to_string(i) + "\"/>");
+    r->client->stop();  // the shutdown of vagusd: the last feedback still goes out
+    return 0;
+  });
+  int sends = 0;
+  bool bye = false;
+  while (auto f = broker.next(3.0)) {
+    if (f->command == "SEND") ++sends;
+    if (f->command == "DISCONNECT") {
+      bye = true;
+      break;
+    }
+  }
+  EXPECT_EQ(sends, kQueued);
+  EXPECT_TRUE(bye);
+  EXPECT_EQ(r->on_io([&] { return r->client->stats().dropped; }), 0u);
+  r.reset();
+}
+
 TEST(StompClient, ReconnectsAfterTheBrokerDropsAndSubscribesAgain) {
   FakeBroker broker;
   Running r(options_for(broker));

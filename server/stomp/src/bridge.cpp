@@ -146,6 +146,7 @@ BrokerRequest request_from_message(std::string_view body, bool fromVhmsgTopic,
         r.text += '\n';
         break;
       case server::BmlMessage::Kind::Instruction:
+        ++r.instructionsRefused;
         r.warnings.push_back(warning_line(
             "", bml::WarningType::CannotCreateBehaviour,
             "instruction refused: broker messages may not send <?vagus ...?> "
@@ -207,10 +208,8 @@ void StompBridge::on_message(const Frame& f, std::size_t subscription, std::uint
                                          options_.maxDocumentBytes);
   std::optional<std::string> ackId;
   if (auto a = f.header("ack")) ackId = std::string(*a);
-  for (auto& w : r.warnings) {
-    if (!r.vrspeak) ++stats_.instructionsRefused;
-    publish(std::move(w));
-  }
+  stats_.instructionsRefused += r.instructionsRefused;
+  for (auto& w : r.warnings) publish(std::move(w));
   if (r.ignored) ++stats_.ignored;
   if (r.text.empty()) {
     if (ackId) client_->ack(*ackId, session);

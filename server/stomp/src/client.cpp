@@ -58,26 +58,43 @@ void StompClient::start() {
 void StompClient::stop() {
   if (!running_) return;
   running_ = false;
-  ++session_;  // every handler in flight now belongs to a past connection
-  boost::system::error_code ec;
-  if (socketOpen_ && ready_) {
-    // A polite goodbye, best effort: the socket is closed right after.
-    std::string bye = encode(Frame{"DISCONNECT", {}, {}});
-    asio::write(socket_, asio::buffer(bye), ec);
-  }
-  socket_.close(ec);
-  socketOpen_ = false;
-  ready_ = false;
   resolver_.cancel();
-  retryTimer_.cancel();
   connectTimer_.cancel();
   sendBeat_.cancel();
   recvWatch_.cancel();
+  retryTimer_.cancel();
+  if (!socketOpen_ || !ready_) return close_now();
+  // What is queued still goes out, then DISCONNECT; at most kStopLinger, so that a broker
+  // that does not read cannot hold the shutdown.
+  closing_ = true;
+  const std::uint64_t session = session_;
+  auto self = shared_from_this();
+  retryTimer_.expires_after(kStopLinger);
+  retryTimer_.async_wait([this, self, session](boost::system::error_code ec) {
+    if (ec || session != session_) return;
+    close_now();
+  });
+  write();
+}
+
+void StompClient::close_now() {
+  ++session_;  // every handler in flight now belongs to a past connection
+  boost::system::error_code ec;
+  socket_.close(ec);
+  socketOpen_ = false;
+  ready_ = false;
+  writing_ = false;
+  closing_ = false;
+  retryTimer_.cancel();
   stats_.connected = false;
+  stats_.dropped += pending_.size();
+  pending_.clear();
+  pendingBytes_ = 0;
 }
 
 void StompClient::connect() {
   const std::uint64_t session = ++session_;
+  byeSent_ = false;
   parser_.reset();
   control_.clear();
   writing_ = false;
@@ -258,7 +275,7 @@ void StompClient::ack(std::string_view ackId, std::uint64_t session) {
 }
 
 void StompClient::write() {
-  if (writing_ || !socketOpen_ || !running_) return;
+  if (writing_ || !socketOpen_ || (!running_ && !closing_)) return;
   if (!control_.empty()) {
     inFlight_ = std::move(control_.front());
     control_.pop_front();
@@ -268,7 +285,12 @@ void StompClient::write() {
     pending_.pop_front();
     pendingBytes_ -= inFlight_.size();
     inFlightPublish_ = true;
+  } else if (closing_ && !byeSent_) {
+    inFlight_ = encode(Frame{"DISCONNECT", {}, {}});
+    inFlightPublish_ = false;
+    byeSent_ = true;
   } else {
+    if (closing_) close_now();  // the goodbye has gone
     return;
   }
   writing_ = true;
@@ -276,7 +298,7 @@ void StompClient::write() {
   auto self = shared_from_this();
   asio::async_write(socket_, asio::buffer(inFlight_),
                     [this, self, session](boost::system::error_code ec, std::size_t) {
-                      if (session != session_ || !running_) return;
+                      if (session != session_ || (!running_ && !closing_)) return;
                       writing_ = false;
                       if (ec) return drop(ec.message());
                       if (inFlightPublish_) ++stats_.published;
@@ -285,6 +307,7 @@ void StompClient::write() {
 }
 
 void StompClient::drop(const std::string& why) {
+  if (closing_) return close_now();  // stopping anyway: nothing to retry
   ++stats_.failures;
   ++session_;
   boost::system::error_code ec;

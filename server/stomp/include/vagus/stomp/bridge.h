@@ -74,6 +74,7 @@ struct BrokerRequest {
   std::string text;                   // to submit; empty: nothing
   std::vector<std::string> warnings;  // feedback lines to publish at once
   bool ignored = false;               // not for vagusd (another VHMsg on the VHMsg topic)
+  std::size_t instructionsRefused = 0;
   bool vrspeak = false;
 };
 // Pure: the body of a MESSAGE from the request topic (fromVhmsgTopic false) or the VHMsg

@@ -3,7 +3,7 @@
 //   auto client = std::make_shared<vagus::stomp::StompClient>(io, options, handlers);
 //   client->start();                              // connects, subscribes, retries for ever
 //   client->publish("/topic/asap.bml.feedback", xml);
-//   client->stop();                               // closes; pending handlers then return
+//   client->stop();                               // sends what is queued (kStopLinger), closes
 //
 // Everything runs on the io_context's thread; the public calls must be made there too. A
 // broker that is absent, refuses the CONNECT, sends an ERROR, breaks the protocol or stops
@@ -41,6 +41,8 @@ inline constexpr std::chrono::milliseconds kDefaultHeartbeat{10000};
 inline constexpr std::chrono::milliseconds kHeartbeatGrace{2000};
 // From the TCP connection to the broker's CONNECTED.
 inline constexpr std::chrono::milliseconds kConnectTimeout{10000};
+// stop(): how long what is queued may take to go out before the socket is closed anyway.
+inline constexpr std::chrono::milliseconds kStopLinger{1000};
 inline constexpr std::size_t kMaxPendingFrames = 4096;
 inline constexpr std::size_t kMaxPendingBytes = std::size_t{16} << 20;  // 16 MiB
 inline constexpr std::size_t kDefaultPrefetch = 16;
@@ -106,6 +108,7 @@ class StompClient : public std::enable_shared_from_this<StompClient> {
   void write();
   void queue_control(std::string wire);
   void drop(const std::string& why);
+  void close_now();
   void schedule_retry();
   void arm_heartbeats();
   void beat();
@@ -131,6 +134,8 @@ class StompClient : public std::enable_shared_from_this<StompClient> {
   bool running_ = false;
   bool ready_ = false;         // CONNECTED received on this connection
   bool socketOpen_ = false;
+  bool closing_ = false;       // stop() is sending what is queued, then DISCONNECT
+  bool byeSent_ = false;
   std::uint64_t session_ = 0;  // bumped per connection attempt
   std::chrono::milliseconds backoff_;
   std::chrono::milliseconds sendInterval_{0}, recvInterval_{0};
