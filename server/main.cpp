@@ -13,6 +13,7 @@
 
 #include "vagus/asio.h"
 #include "vagus/character_io.h"
+#include "vagus/character_pack.h"
 #include "vagus/http/http_server.h"
 #include "vagus/http/live_frame.h"
 #include "vagus/outputs/face_output_sink.h"
@@ -172,6 +173,19 @@ int main(int argc, char** argv) {
   std::shared_ptr<const vagus::Character> character;
   if (cl.avatar.empty()) {
     character = std::make_shared<const vagus::Character>(vagus::load_default_character(&loadLog));
+  } else if (vagus::character_source_kind(cl.avatar) == vagus::CharacterSourceKind::Pack) {
+    auto pack = vagus::load_character_pack(cl.avatar, &loadLog);
+    if (!pack) {
+      std::fprintf(stderr, "vagusd: --avatar %s cannot be loaded: %s\n", cl.avatar.c_str(),
+                   loadLog.c_str());
+      return 2;
+    }
+    if (pack->cameraTarget) {
+      cl.render.haveCameraTarget = true;
+      for (int i = 0; i < 3; ++i) cl.render.cameraTarget[i] = (*pack->cameraTarget)[i];
+    }
+    if (pack->cameraDistance) cl.render.cameraDistance = *pack->cameraDistance;
+    character = std::make_shared<const vagus::Character>(std::move(pack->character));
   } else if (auto loaded = vagus::load_character(cl.avatar, &loadLog)) {
     character = std::make_shared<const vagus::Character>(std::move(*loaded));
   } else {
@@ -184,6 +198,16 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "vagusd: character '%s' from %s\n", character->name.c_str(),
                character->source.c_str());
   if (!cl.characterGiven) cl.daemon.realizer.characterId = character->name;
+  const vagus::CharacterSourceKind characterKind = vagus::character_source_kind(cl.avatar);
+  // What the rig can show on this character: a block asking for more is told, once.
+  {
+    std::string rigLog;
+    if (auto mapping = vagus::default_au_mapping(*character, &rigLog)) {
+      cl.daemon.realizer.capabilities = vagus::character_capabilities(*character, *mapping);
+      cl.daemon.realizer.capabilities->character = cl.daemon.realizer.characterId;
+    }
+    log_lines(rigLog);
+  }
   cl.daemon.realizer.leftEyeCentre =
       vagus::Vec3f{character->leftEye.centre.x, character->leftEye.centre.y,
                    character->leftEye.centre.z};
@@ -241,11 +265,12 @@ int main(int argc, char** argv) {
           std::move(owner));
     };
     hooks.owner_gone = [&daemon](std::string owner) { daemon.owner_gone(std::move(owner)); };
-    hooks.status_json = [&daemon, &sink, &character, faceOutputs] {
+    hooks.status_json = [&daemon, &sink, &character, characterKind, faceOutputs] {
       auto d = daemon.stats();
       nlohmann::json j = {{"version", VAGUS_VERSION},
                           {"character", character->name},
                           {"characterSource", character->source},
+                          {"characterKind", vagus::character_source_kind_name(characterKind)},
                           {"time", d.time},
                           {"virtualTime", daemon.options().virtualTime},
                           {"clients", d.clients},

@@ -191,6 +191,9 @@ void Realizer::Impl::perform(bml::ParseResult parsed,
   }
   emit(client, std::move(pf));
   compile(rb);
+  if (options.capabilities)
+    if (auto missing = realizer_detail::missing_capabilities(rb, *options.capabilities))
+      emit(client, std::move(*missing));
   blocks.push_back(std::move(rb));
   advance_events(t);
 }

@@ -24,6 +24,7 @@
 #include "vagus/bml/ast.h"
 #include "vagus/bml/warning.h"
 #include "vagus/channel_targets.h"
+#include "vagus/character_capabilities.h"
 #include "vagus/clip.h"
 #include "vagus/expressions.h"
 #include "vagus/face_state.h"
@@ -107,6 +108,12 @@ struct RunBlock {
 
 // What a behaviour does to the channels, read from its attributes once (realizer_effects.cpp).
 Effect effect_of(const TimedBehaviour& behaviour);
+
+// One warning naming everything the block asks of the character that it cannot show (AUs its
+// rig does not drive, gaze without eyes, head motion without a head); nullopt when it can show
+// all of it (capabilities.cpp).
+std::optional<bml::Warning> missing_capabilities(const RunBlock& block,
+                                                 const CharacterCapabilities& capabilities);
 
 }  // namespace vagus::realizer_detail
 

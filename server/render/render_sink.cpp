@@ -123,6 +123,19 @@ Status RenderSink::open() {
   return stats_.error.empty() ? Status() : Status::failure(stats_.error);
 }
 
+// A character pack's framing over the preset camera (as vagus-render applies it).
+void RenderSink::apply_framing(Renderer& renderer) const {
+  if (!options_.haveCameraTarget && options_.cameraDistance <= 0.0f) return;
+  Camera camera = renderer.camera();
+  glm::vec3 sight = camera.eye - camera.target;
+  if (options_.haveCameraTarget)
+    camera.target = glm::vec3(options_.cameraTarget[0], options_.cameraTarget[1], options_.cameraTarget[2]);
+  if (options_.cameraDistance > 0.0f) sight = glm::normalize(sight) * options_.cameraDistance;
+  camera.eye = camera.target + sight;
+  camera.nearPlane = std::max(0.005f, glm::length(sight) * 0.3f);
+  renderer.set_camera(camera);
+}
+
 void RenderSink::render_main() {
   // Per-thread on Linux: only this thread (and the GL threads it creates) is lowered.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kRenderThreadNiceness);
@@ -151,6 +164,7 @@ void RenderSink::render_main() {
     stats_.ready = made.renderer != nullptr;
     stats_.error = made.error;
     if (made.renderer) {
+      apply_framing(*made.renderer);
       RendererInfo info = made.renderer->info();
       stats_.device = info.device;
       stats_.startupSeconds = info.startupSeconds;

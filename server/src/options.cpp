@@ -60,8 +60,9 @@ std::unique_ptr<CLI::App> make_app(CommandLine& out, Extra& extra) {
   a.add_option("--character", d.realizer.characterId, "characterId in feedback")
       ->check(cli::kNonEmpty)->group(listen)->type_name("ID");
   a.add_option("--avatar", out.avatar,
-               "the head to load and draw: ict, builtin or a .glb/.gltf file (default: the "
-               "default character, docs/CHARACTERS.md)")
+               "the head to load and draw: ict, builtin, a .glb/.gltf/.vrm file or a "
+               "character pack folder (vagus-character import; default: the default "
+               "character, docs/CHARACTERS.md)")
       ->check(cli::kNonEmpty)->group(listen)->type_name("HEAD");
   a.add_option("--seed", d.realizer.seed, "seed of blinks, saccades, particles")
       ->group(listen)->type_name("N");

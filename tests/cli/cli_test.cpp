@@ -1,6 +1,7 @@
 // The command line every Vagus program shares (vagus/cli.h) and the programs themselves.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
@@ -148,4 +149,42 @@ TEST(CliPrograms, CharacterInfoAndExport) {
   EXPECT_NE(missing.find("cannot load"), std::string::npos) << missing;
   auto [noSub, none] = run(std::string("'") + VAGUS_CHARACTER_PATH + "'");
   EXPECT_EQ(noSub, 2) << none;
+}
+
+// vagus-character import makes a pack; vagus-render --explain reads it and renders nothing.
+TEST(CliPrograms, CharacterImportAndExplain) {
+  const std::string dir = ::testing::TempDir() + "vagus-cli-pack-" + std::to_string(::getpid());
+  const std::string glb = dir + ".glb";
+  auto [exportStatus, exported] = run(std::string("'") + VAGUS_CHARACTER_PATH +
+                                      "' export builtin --identity-modes 0 -o '" + glb + "'");
+  ASSERT_EQ(exportStatus, 0) << exported;
+  auto [importStatus, imported] =
+      run(std::string("'") + VAGUS_CHARACTER_PATH + "' import '" + glb + "' --out '" + dir + "'");
+  ASSERT_EQ(importStatus, 0) << imported;
+  EXPECT_NE(imported.find("character.json"), std::string::npos) << imported;
+  EXPECT_NE(imported.find("licence: (none in the file: fill it in)"), std::string::npos) << imported;
+  // A preview, or a warning saying why there is none (no GL context): never a failure.
+  std::FILE* preview = std::fopen((dir + "/preview.png").c_str(), "rb");
+  if (preview) std::fclose(preview);
+  else EXPECT_NE(imported.find("warning: no preview"), std::string::npos) << imported;
+
+  const std::string out = dir + "/never.png";
+  auto [status, text] = run(std::string("'") + VAGUS_RENDER_PATH + "' --character '" + dir +
+                            "' --explain --software");
+  ASSERT_EQ(status, 0) << text;
+  EXPECT_NE(text.find("name: builtin-head"), std::string::npos) << text;
+  EXPECT_NE(text.find("eyes: fitted"), std::string::npos) << text;
+  EXPECT_NE(text.find("AU12"), std::string::npos) << text;
+  EXPECT_NE(text.find("mouthSmile_L"), std::string::npos) << text;
+  EXPECT_NE(text.find("action units not driven:"), std::string::npos) << text;
+  EXPECT_EQ(text.find("ready in"), std::string::npos) << "nothing rendered without -o: " << text;
+  // vagus-character info prints the same report.
+  auto [infoStatus, info] = run(std::string("'") + VAGUS_CHARACTER_PATH + "' info '" + dir + "'");
+  ASSERT_EQ(infoStatus, 0) << info;
+  EXPECT_NE(info.find("action units not driven:"), std::string::npos) << info;
+  // A folder that is no pack is refused with the reason.
+  auto [badStatus, bad] = run(std::string("'") + VAGUS_RENDER_PATH + "' --character '" +
+                              ::testing::TempDir() + "' --explain");
+  EXPECT_EQ(badStatus, 2) << bad;
+  EXPECT_NE(bad.find("character.json"), std::string::npos) << bad;
 }

@@ -1,6 +1,9 @@
 # tests/server: the integration tests start the real vagusd and vagus-send binaries.
 if(TARGET test_server)
   vagus_test_runs_daemon(test_server)
+  # The avatar-pack test makes its pack with vagus-character import.
+  add_dependencies(test_server vagus_character)
+  target_compile_definitions(test_server PRIVATE VAGUS_CHARACTER_PATH="$<TARGET_FILE:vagus_character>")
 endif()
 
 # Every recorded example that holds one document is valid against the BML schema.

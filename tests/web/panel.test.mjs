@@ -164,6 +164,10 @@ test('the panel loads with the live image and connects', { skip }, async () => {
   await waitFor('the WebSocket', async () => /connected/.test(await page.textContent('#connection')));
   await waitFor('the live image', () => page.$eval('#live', (img) => img.complete && img.naturalWidth === 320 && img.naturalHeight === 240));
   assert.equal(await page.textContent('#clock-mode'), 'virtual time');
+  // The header names the character /status reports, with the kind of its source.
+  const st = await (await fetch(`http://127.0.0.1:${daemon.ports['http-port']}/status`)).json();
+  await waitFor('the character line', async () => (await page.textContent('#character')).includes(`${st.daemon.character} (${st.daemon.characterKind}`));
+  assert.equal(st.daemon.characterKind, 'default');
   // The panel runs the virtual clock: the realizer's time moves.
   const t0 = await page.evaluate(() => window.vagusPanel.daemon.time);
   await waitFor('the clock to run', () => page.evaluate((t) => window.vagusPanel.daemon.time > t + 0.5, t0));

@@ -3,17 +3,20 @@
 // `vagus-character export ict --out data/characters/default.glb --quantise`.
 // `vagus-character tension` draws the TensionMap of a face held in Action Units as the paper
 // visualises it (Figure 4, right): stretch red, compression blue, on a grey face.
+// `vagus-character import FILE.glb --out DIR` makes a character pack (vagus/character_pack.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <map>
+#include <filesystem>
+#include <memory>
+#include <optional>
 #include <new>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "vagus/character_io.h"
+#include "vagus/character_pack.h"
 #include "vagus/cli.h"
 #include "vagus/image_io.h"
 #include "vagus/renderer.h"
@@ -24,97 +27,51 @@ namespace {
 
 using vagus::Character;
 
-const char* kind_text(vagus::MaterialKind k) {
-  using K = vagus::MaterialKind;
-  switch (k) {
-    case K::Skin: return "skin";
-    case K::MouthSocket: return "mouth socket";
-    case K::GumsTongue: return "gums and tongue";
-    case K::Teeth: return "teeth";
-    case K::Sclera: return "sclera";
-    case K::Iris: return "iris";
-    case K::LacrimalFluid: return "lacrimal fluid";
-    case K::EyeBlend: return "eye blend";
-    case K::EyeOcclusion: return "eye occlusion";
-    case K::Eyelashes: return "eyelashes";
-    case K::Generic: return "generic";
-    case K::Hair: return "hair";
-    case K::Eyeball: return "eyeball";
-  }
-  return "?";
-}
-
 std::size_t moved_vertices(const std::vector<vagus::MorphTarget>& targets) {
   std::size_t n = 0;
   for (const auto& t : targets) n += t.vertices.size();
   return n;
 }
 
-// Which Action Units the rig drives on this character, through which targets, and which of the
-// character's targets no AU reaches.
-void print_rig(const Character& c) {
-  std::string log;
-  auto mapping = vagus::default_au_mapping(c, &log);
-  if (!mapping) {
-    std::printf("rig: no AU mapping (%s)\n", log.c_str());
-    return;
-  }
-  const vagus::Rig rig(c, *mapping);
-  std::printf("rig: %s (%s), %d action units\n", mapping->name.c_str(), mapping->source.c_str(),
-              mapping->covered_action_units());
-  std::set<std::string> reached;
-  auto note = [&](const std::vector<vagus::RigTerm>& terms, std::string& line) {
-    for (const auto& t : terms) {
-      if (t.channel != vagus::RigChannel::Morph) {
-        line += " [rotation]";
-        continue;
-      }
-      const bool present = c.find_expression(t.target) >= 0;
-      if (present) reached.insert(t.target);
-      line += " " + t.target + (present ? "" : "(missing)");
-    }
-  };
-  for (const auto& au : mapping->actionUnits) {
-    std::string line;
-    note(au.left, line);
-    note(au.right, line);
-    note(au.both, line);
-    std::printf("  AU%-3d %-26s%s\n", au.actionUnit, au.name.c_str(), line.c_str());
-  }
-  std::string lids;
-  note(mapping->lidClosureLeft, lids);
-  note(mapping->lidClosureRight, lids);
-  std::printf("  lid closure%s\n", lids.c_str());
-  for (const auto* g : {&mapping->gazeLidsLeft, &mapping->gazeLidsRight})
-    for (const auto* name : {&g->up, &g->down, &g->in, &g->out})
-      if (!name->empty() && c.find_expression(*name) >= 0) reached.insert(*name);
-  std::string unreached;
-  for (const auto& e : c.expressions)
-    if (!reached.count(e.name)) unreached += " " + e.name;
-  std::printf("targets no AU drives:%s\n", unreached.empty() ? " none" : unreached.c_str());
-  for (const auto& w : rig.warnings()) std::printf("rig warning: %s\n", w.c_str());
-}
-
-void print_info(const Character& c, bool withRig) {
-  std::printf("name: %s\nsource: %s\n", c.name.c_str(), c.source.c_str());
+// The counts, then how the rig drives it (explain_character, as vagus-render --explain).
+int print_info(const Character& c, bool withRig) {
   std::printf("vertices: %zu (%u skin, %zu UV-seam copies), triangles: %zu\n", c.positions.size(),
               c.skinVertexCount, c.seamSources.size(), c.indices.size() / 3);
-  std::printf("submeshes: %zu\n", c.submeshes.size());
-  for (const auto& s : c.submeshes) {
-    const auto& m = c.materials.at(static_cast<std::size_t>(s.material));
-    std::printf("  %-24s %-16s %6u triangles, material %s%s\n", s.name.c_str(), kind_text(m.kind),
-                s.indexCount / 3, m.name.c_str(), m.baseColourMap.present() ? " (textured)" : "");
-  }
   std::printf("textures: %zu\n", c.textures.size());
   std::printf("expressions: %zu (%zu moved vertices)\n", c.expressions.size(),
               moved_vertices(c.expressions));
   std::printf("identity modes: %zu (%zu moved vertices)\n", c.identities.size(),
               moved_vertices(c.identities));
-  std::printf("joints: %zu\n", c.joints.size());
-  std::printf("eyes: left centre (%.4f, %.4f, %.4f) r %.4f, right centre (%.4f, %.4f, %.4f) r %.4f\n",
-              c.leftEye.centre.x, c.leftEye.centre.y, c.leftEye.centre.z, c.leftEye.radius,
-              c.rightEye.centre.x, c.rightEye.centre.y, c.rightEye.centre.z, c.rightEye.radius);
-  if (withRig) print_rig(c);
+  std::string log;
+  auto mapping = vagus::default_au_mapping(c, &log);
+  if (!mapping) {
+    std::printf("rig: no AU mapping (%s)\n", log.c_str());
+    return 1;
+  }
+  std::string text = vagus::explain_character(c, *mapping);
+  if (!withRig) text = text.substr(0, text.find("rig: "));
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+
+// The pack's front still, drawn with the GL renderer; no GL context: a warning and no preview.
+void write_preview(const Character& c, const std::filesystem::path& folder) {
+  vagus::RendererDesc desc;
+  desc.width = desc.height = 512;
+  desc.view = vagus::CameraView::Front;
+  auto made = vagus::create_renderer(desc, std::make_shared<const Character>(c));
+  if (!made.renderer) {
+    std::fprintf(stderr, "vagus-character: warning: no preview (no GL context: %s)\n",
+                 made.error.c_str());
+    return;
+  }
+  const vagus::Image image = made.renderer->draw(vagus::FaceState{});
+  std::string error;
+  const auto file = folder / vagus::kPackPreview;
+  if (!vagus::write_png(file.string(), image, &error))
+    std::fprintf(stderr, "vagus-character: warning: no preview: %s\n", error.c_str());
+  else
+    std::fprintf(stderr, "wrote %s (%s)\n", file.c_str(), made.renderer->info().device.c_str());
 }
 
 // "12=1", "12L=0.5", "12R=0.5" -> the AU, its side and its value; false when it is not one.
@@ -290,7 +247,7 @@ int character_main(int argc, char** argv) {
   std::string which;
   bool noRig = false;
   auto* info = app.add_subcommand("info", "print a character's parts, targets and AU rig");
-  info->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf (default: the "
+  info->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf | PACK-DIR (default: the "
                                        "default character)")
       ->type_name("CHARACTER");
   info->add_flag("--no-rig", noRig, "leave out the AU mapping");
@@ -299,7 +256,7 @@ int character_main(int argc, char** argv) {
   int identityModes = -1;
   bool quantise = false;
   auto* exp = app.add_subcommand("export", "write a character as glTF 2.0 (.glb or .gltf)");
-  exp->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf")
+  exp->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf | PACK-DIR")
       ->required()->type_name("CHARACTER");
   exp->add_option("-o,--out", out, "the file to write")->required()->type_name("FILE.glb");
   exp->add_option("--identity-modes", identityModes,
@@ -312,7 +269,7 @@ int character_main(int argc, char** argv) {
   auto* ten = app.add_subcommand(
       "tension", "draw the TensionMap of the face held in Action Units as a PNG: stretch red, "
                  "compression blue (the paper's Figure 4, right)");
-  ten->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf (default: the "
+  ten->add_option("character", which, "ict | builtin | FILE.glb | FILE.gltf | PACK-DIR (default: the "
                                       "default character)")
       ->type_name("CHARACTER");
   vagus::cli::repeatable(ten->add_option("--au", tv.aus,
@@ -327,6 +284,16 @@ int character_main(int argc, char** argv) {
   ten->add_option("--target", tv.target, "aim the camera at a point (as vagus-render)")
       ->type_name("X,Y,Z");
 
+  std::string gltfFile, packDir;
+  bool noPreview = false;
+  auto* imp = app.add_subcommand(
+      "import", "import a glTF avatar (.glb, .gltf, .vrm) into a character pack folder: "
+                "character.vgc, an editable character.json and a preview.png");
+  imp->add_option("file", gltfFile, "the avatar")->required()->type_name("FILE.glb");
+  imp->add_option("-o,--out", packDir, "the pack folder (created if absent)")
+      ->required()->type_name("DIR");
+  imp->add_flag("--no-preview", noPreview, "do not render preview.png");
+
   std::string message;
   switch (vagus::cli::parse(app, argc, argv, message)) {
     case vagus::cli::Parsed::Run: break;
@@ -336,9 +303,31 @@ int character_main(int argc, char** argv) {
       std::fprintf(stderr, "vagus-character: %s\n", message.c_str());
       return 2;
   }
-  if (!*info && !*exp && !*ten) {
-    std::fprintf(stderr, "vagus-character: say what to do: info, export or tension (see --help)\n");
+  if (!*info && !*exp && !*ten && !*imp) {
+    std::fprintf(stderr,
+                 "vagus-character: say what to do: info, export, tension or import (see --help)\n");
     return 2;
+  }
+  if (*imp) {
+    const auto r = vagus::import_character_pack(gltfFile, packDir);
+    std::fputs(r.log.c_str(), stderr);
+    if (!r.ok) {
+      std::fprintf(stderr, "vagus-character: import: %s\n", r.error.c_str());
+      return 1;
+    }
+    std::string log;
+    auto pack = vagus::load_character_pack(packDir, &log);  // what every user of the pack reads
+    if (!pack) {
+      std::fprintf(stderr, "vagus-character: import: %s", log.c_str());
+      return 1;
+    }
+    if (!noPreview) write_preview(pack->character, packDir);
+    std::printf("%s: %s, %zu parts, %zu morph targets; edit %s/%s, then vagus-render "
+                "--character %s --explain\n",
+                packDir.c_str(), pack->character.name.c_str(), pack->character.submeshes.size(),
+                pack->character.expressions.size(), packDir.c_str(), vagus::kPackManifest,
+                packDir.c_str());
+    return 0;
   }
 
   std::string log;
@@ -349,8 +338,7 @@ int character_main(int argc, char** argv) {
   }
   if (*info) {
     std::fputs(log.c_str(), stderr);
-    print_info(*c, !noRig);
-    return 0;
+    return print_info(*c, !noRig);
   }
   if (*ten) return draw_tension(*c, tv);
   if (identityModes >= 0 && static_cast<std::size_t>(identityModes) < c->identities.size())

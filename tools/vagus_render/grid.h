@@ -116,7 +116,7 @@ struct Grid {
   int samples = 0;                 // MSAA; 0: the renderer's default
   bool fxaa = true;
   int crf = kDefaultCrf;
-  std::string character;           // "", "ict", "builtin" or a .gltf/.glb file
+  std::string character;           // "", "ict", "builtin", a .gltf/.glb file or a pack folder
 
   // The performance.
   double attack = kDefaultAttack;  // start -> attackPeak of the emotion

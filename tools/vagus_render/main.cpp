@@ -100,9 +100,14 @@ static int render_main(int argc, char** argv) {
       ->type_name("V")
       ->default_str("front");
   jobOption(app.add_option("--character", job.character,
-                           "ict | builtin | file.gltf/.glb (default: ICT-FaceKit if found, else "
-                           "the built-in head)"))
+                           "ict | builtin | file.gltf/.glb/.vrm | a character pack folder "
+                           "(default: ICT-FaceKit if found, else the built-in head)"))
       ->type_name("C")->default_str("");
+  bool explainCharacter = false;
+  jobOption(app.add_flag("--explain", explainCharacter,
+                         "print how the AU rig drives the character (AUs to morph targets and "
+                         "joints, missing terms, eyes, parts and material kinds); without -o, "
+                         "render nothing"));
   jobOption(vagus::cli::repeatable(app.add_option("--au", aus,
                            "hold an Action Unit at V (0..1) on top of the BML; AU may carry a "
                            "side: 12L=0.5, 12R=0.5; repeatable")))
@@ -251,6 +256,9 @@ static int render_main(int argc, char** argv) {
     run.device = job.renderer.device;
     run.quiet = job.quiet;
     return vagus::grid::run_grid(*read.grid, run);
+  }
+  if (explainCharacter) {
+    if (const int status = explain(job); status != 0 || job.output.empty()) return status;
   }
   if (job.output.empty()) {
     std::fprintf(stderr, "vagus-render: --out is required (see --help)\n");

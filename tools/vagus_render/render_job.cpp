@@ -1,16 +1,19 @@
 #include "render_job.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <variant>
 
 #include "vagus/assets.h"
 #include "vagus/character_io.h"
+#include "vagus/character_pack.h"
 #include "vagus/face_channels.h"
 #include "vagus/image_io.h"
 #include "vagus/media/audio_track.h"
@@ -32,9 +35,25 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return true;
 }
 
-std::shared_ptr<const Character> load_character(const std::string& which, std::string& log) {
+// The character, and for a pack its camera framing.
+struct LoadedCharacter {
+  std::shared_ptr<const Character> character;
+  std::optional<glm::vec3> cameraTarget;
+  std::optional<float> cameraDistance;
+};
+LoadedCharacter load_character(const std::string& which, std::string& log) {
+  LoadedCharacter l;
+  if (character_source_kind(which) == CharacterSourceKind::Pack) {
+    if (auto pack = load_character_pack(which, &log)) {
+      l.character = std::make_shared<const Character>(std::move(pack->character));
+      l.cameraTarget = pack->cameraTarget;
+      l.cameraDistance = pack->cameraDistance;
+    }
+    return l;
+  }
   auto c = vagus::load_character(which, &log);
-  return c ? std::make_shared<const Character>(std::move(*c)) : nullptr;
+  if (c) l.character = std::make_shared<const Character>(std::move(*c));
+  return l;
 }
 
 // The face channels of each frame, one CSV row per frame: time, then face_channel_names().
@@ -160,9 +179,27 @@ std::string frame_path(const std::string& pattern, std::uint64_t frame) {
   return pattern.substr(0, pct) + number + pattern.substr(i + 1);
 }
 
+int explain(const Job& job) {
+  std::string log;
+  const LoadedCharacter loaded = load_character(job.character, log);
+  if (!loaded.character) {
+    std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
+    return 2;
+  }
+  auto mapping = default_au_mapping(*loaded.character, &log);
+  if (!mapping) {
+    std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
+    return 1;
+  }
+  std::fputs(explain_character(*loaded.character, *mapping).c_str(), stdout);
+  if (loaded.cameraTarget || loaded.cameraDistance) std::printf("camera: the pack's framing\n");
+  return 0;
+}
+
 int run(const Job& job) {
   std::string log;
-  auto character = load_character(job.character, log);
+  const LoadedCharacter loaded = load_character(job.character, log);
+  const std::shared_ptr<const Character>& character = loaded.character;
   if (!character) {  // a missing or malformed character file: bad input, as for the BML
     std::fprintf(stderr, "vagus-render: %s\n", log.c_str());
     return 2;
@@ -201,6 +238,17 @@ int run(const Job& job) {
                  character->name.c_str(), renderer.info().device.c_str(), renderer.width(),
                  renderer.height(), renderer.info().samples, renderer.info().startupSeconds);
 
+  // A pack's framing first (target, then distance along the preset's line of sight); the
+  // command line's --zoom and --target then move that camera.
+  if (loaded.cameraTarget || loaded.cameraDistance) {
+    Camera camera = renderer.camera();
+    glm::vec3 sight = camera.eye - camera.target;
+    if (loaded.cameraTarget) camera.target = *loaded.cameraTarget;
+    if (loaded.cameraDistance) sight = glm::normalize(sight) * *loaded.cameraDistance;
+    camera.eye = camera.target + sight;
+    camera.nearPlane = std::max(0.005f, glm::length(sight) * 0.3f);
+    renderer.set_camera(camera);
+  }
   if (job.zoom != 1.0f || job.haveTarget) {
     Camera camera = renderer.camera();
     const glm::vec3 offset = (camera.eye - camera.target) / job.zoom;
@@ -215,6 +263,9 @@ int run(const Job& job) {
   options.seed = job.seed;
   options.clipDirectories = job.clipDirectories;
   options.expressionDirectories = job.expressionDirectories;
+  // What the character cannot show is named once per block (warningFeedback).
+  if (auto mapping = default_au_mapping(*character, nullptr))
+    options.capabilities = character_capabilities(*character, *mapping);
   Realizer realizer(options);
   if (!bml.empty()) realizer.perform(bml, 1, 0.0);
   auto report_feedback = [&] {

@@ -46,6 +46,9 @@ struct Job {
 
 // Runs the job; returns 0 on success, prints why on failure and returns non-zero.
 int run(const Job& job);
+// Prints how the AU rig drives the job's character (explain_character): 0, or 2 when the
+// character cannot be loaded.
+int explain(const Job& job);
 
 // "12=1", "12L=0.5", "R12=0.5" -> AuOverride; false when malformed or out of range.
 bool parse_au_override(const std::string& text, AuOverride& out);

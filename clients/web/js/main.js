@@ -110,6 +110,11 @@ function receiveStatus(json) {
     $('#advance').disabled = !d.virtualTime;
   }
   if (typeof d.time === 'number') { daemon.time = d.time; showTime(); }
+  // Which character is loaded, and from what: default, ict, builtin, glb or pack.
+  if (typeof d.character === 'string') {
+    const kind = typeof d.characterKind === 'string' ? d.characterKind : '?';
+    $('#character').textContent = `character: ${d.character} (${kind}${d.characterSource ? `: ${d.characterSource}` : ''})`;
+  }
   const r = d.render;
   daemon.rendering = !!r;
   if (!r) $('#live').alt = 'No picture: the daemon runs without rendering';

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "vagus/channel_targets.h"
+#include "vagus/character_capabilities.h"
 #include "vagus/face_state.h"
 #include "vagus/feedback.h"
 
@@ -52,6 +53,10 @@ struct RealizerOptions {
   // The character's eye rotation centres (character space, metres), so that vergence and gaze
   // timing aim from where its eyes really are. Unset: OculomotorOptions' defaults.
   std::optional<Vec3f> leftEyeCentre, rightEyeCentre;
+  // What the character's rig can show (vagus/character_capabilities.h). Set: a block that asks
+  // for an AU the rig does not drive, gaze without eyes or head motion without a head gets one
+  // BEHAVIOR_TYPE_NOT_SUPPORTED warning naming all of it, and the rest plays. Unset: no check.
+  std::optional<CharacterCapabilities> capabilities;
 };
 
 // A synthesised speech on the timeline, for audio output: its first sample plays at `start`.

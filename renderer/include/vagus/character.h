@@ -125,6 +125,9 @@ struct Character {
   // Joints by role, head, face region and landmarks (anatomy.h): filled by the loaders with
   // find_anatomy, never cached.
   Anatomy anatomy;
+  // A character pack's AU mapping (the mapping file format, rig.h), which default_au_mapping
+  // then uses; empty: the built-in mapping. Set by load_character_pack, never cached.
+  std::string auMapping;
 
   // The first seam copy; every vertex below it is an original.
   std::uint32_t seam_first() const {

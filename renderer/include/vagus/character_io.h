@@ -75,7 +75,7 @@ Character load_default_character(std::string* log);
 
 // A character by the name tools use: "" (the default above), "ict" (ICT-FaceKit, full or
 // compact, never the built-in head),
-// "builtin", or a .gltf/.glb file. nullopt when it cannot be loaded; `log` says why (and, on
+// "builtin", a .gltf/.glb file, or a character pack folder (vagus/character_pack.h). nullopt when it cannot be loaded; `log` says why (and, on
 // success, where it came from).
 std::optional<Character> load_character(std::string_view which, std::string* log);
 

@@ -103,8 +103,9 @@ std::optional<AuMapping> load_au_mapping(const std::filesystem::path& file, std:
 // source tree (compile definition VAGUS_SOURCE_DIR).
 std::filesystem::path rig_data_dir();
 
-// The built-in mapping for a character: au_mapping_ict.json for "ict-facekit", else
-// au_mapping_arkit.json (ARKit names, the built-in head and most glTF faces).
+// The mapping for a character: a character pack's own (Character::auMapping), else the
+// built-in au_mapping_ict.json for "ict-facekit", else au_mapping_arkit.json (ARKit names, the
+// built-in head and most glTF faces).
 std::optional<AuMapping> default_au_mapping(const Character& character, std::string* log);
 
 // Everything the deformer needs from one FaceState.

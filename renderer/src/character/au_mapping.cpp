@@ -252,6 +252,16 @@ std::filesystem::path rig_data_dir() {
 }
 
 std::optional<AuMapping> default_au_mapping(const Character& character, std::string* log) {
+  if (!character.auMapping.empty()) {  // a character pack's own (vagus/character_pack.h)
+    std::string err;
+    auto m = parse_au_mapping(character.auMapping, &err);
+    if (m) m->source = character.source + " (character pack)";
+    if (log)
+      *log += m ? "rig: mapping '" + m->name + "' from the character pack (" +
+                      std::to_string(m->covered_action_units()) + " AUs)\n"
+                : "rig: the character pack's mapping: " + err + "\n";
+    return m;
+  }
   const char* file = character.name == "ict-facekit" ? "au_mapping_ict.json"
                                                       : "au_mapping_arkit.json";
   std::string err;

@@ -17,6 +17,7 @@
 
 #include "vagus/assets.h"
 #include "vagus/character_io.h"
+#include "vagus/character_pack.h"
 
 namespace vagus {
 namespace fs = std::filesystem;
@@ -490,14 +491,22 @@ std::optional<Character> load_character(std::string_view which, std::string* log
               std::string(kIctNeutralAsset) + " nor " + kIctCompactAsset;
     return std::nullopt;
   }
-  if (ends_with(".gltf") || ends_with(".glb")) {
+  if (ends_with(".gltf") || ends_with(".glb") || ends_with(".vrm")) {  // VRM is a .glb
     std::string error;
     auto c = load_gltf(std::filesystem::path(std::string(which)), &error);
     if (log) *log += error;
     return c;
   }
+  // A folder: a character pack (vagus/character_pack.h).
+  std::error_code ec;
+  if (std::filesystem::is_directory(std::filesystem::path(std::string(which)), ec)) {
+    auto pack = load_character_pack(std::filesystem::path(std::string(which)), log);
+    if (!pack) return std::nullopt;
+    return std::move(pack->character);
+  }
   if (log)
-    *log += "unknown character '" + std::string(which) + "' (ict, builtin or a .gltf/.glb file)";
+    *log += "unknown character '" + std::string(which) +
+            "' (ict, builtin, a .gltf/.glb file or a character pack folder)";
   return std::nullopt;
 }
 

@@ -43,7 +43,8 @@ struct CommandLine {
   std::string audioPlayer;      // --audio-player CMD: the player instead of aplay
   bool characterGiven = false;  // --character was given: it wins over the loaded character's name
   // --avatar: the head vagusd loads and draws, as vagus-render's --character names it ("ict",
-  // "builtin", a .glb/.gltf file); empty: the default character (docs/CHARACTERS.md).
+  // "builtin", a .glb/.gltf/.vrm file, a character pack folder); empty: the default character
+  // (docs/CHARACTERS.md).
   std::string avatar;
   std::string tokenFile;        // --token-file PATH: where daemon.token was read from
   bool tokenGenerated = false;  // --token auto: daemon.token is fresh from /dev/urandom

@@ -29,6 +29,11 @@ struct LiveRenderOptions {
   std::string outputDir = kDefaultOutputDir;  // where relative still paths go
   std::string stillOnExit;  // a still of the face as it was when shutdown began
   int maxPendingStills = kDefaultMaxPendingStills;
+  // A character pack's camera framing (character.json "camera"): the target (character space,
+  // metres) and the distance from it along the preset view's line of sight.
+  bool haveCameraTarget = false;
+  float cameraTarget[3] = {0.0f, 0.0f, 0.0f};
+  float cameraDistance = 0.0f;  // 0: the preset's
 };
 
 }  // namespace vagus::server

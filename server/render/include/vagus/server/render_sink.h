@@ -117,6 +117,7 @@ class RenderSink : public TickSink {
   };
 
   void render_main();
+  void apply_framing(Renderer& renderer) const;
   void render_loop(Renderer* renderer, const std::string& renderError);
   void write_still(Renderer& renderer, const Still& still);
   void answer(const Still& still, const std::string& line);
