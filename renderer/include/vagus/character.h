@@ -149,6 +149,9 @@ struct Character {
   // image file, a bind it could not honour): the character loads without it, and tools show
   // these lines to the user.
   std::vector<std::string> importNotes;
+  // A character pack's AU mapping (the mapping file format, rig.h), which default_au_mapping
+  // then uses; empty: the built-in mapping. Set by load_character_pack, never cached.
+  std::string auMapping;
 
   // The first seam copy; every vertex below it is an original.
   std::uint32_t seam_first() const {
