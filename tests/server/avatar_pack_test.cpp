@@ -74,7 +74,9 @@ TEST(VagusdAvatar, APackIsLoadedNamedInStatusAndItsMissingAusAreTold) {
     if (f.element == "warningFeedback") {
       ++warnings;
       EXPECT_EQ(f.type, "BEHAVIOR_TYPE_NOT_SUPPORTED") << f.raw;
-      EXPECT_NE(f.raw.find("character 'ada' lacks AU 9 (nose wrinkler)"), std::string::npos) << f.raw;
+      // The feedback's text as XML escapes it (the one escaping routine writes &apos;).
+      EXPECT_NE(f.raw.find("character &apos;ada&apos; lacks AU 9 (nose wrinkler)"), std::string::npos)
+          << f.raw;
       EXPECT_EQ(f.raw.find("AU 12"), std::string::npos) << f.raw;
     }
     if (f.id == "m:end") ended = true;

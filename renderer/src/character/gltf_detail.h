@@ -123,7 +123,8 @@ std::vector<std::string> target_names(const tinygltf::Mesh& mesh, std::size_t co
 // VRM 0.x / 1.0 extensions: the humanoid map into c.humanoidBones, the expression presets into
 // c.expressionPresets (after the morph targets are read); a VRM 0.x figure is turned to face
 // +Z. False and why when the extension exceeds its limits.
-bool read_vrm(const tinygltf::Model& model, const std::vector<int>& skinJointToCharacter,
-              Character& c, std::string& why);
+bool read_vrm(const tinygltf::Model& model,
+              const std::vector<std::vector<int>>& skinJointToCharacter, Character& c,
+              std::string& why);
 
 }  // namespace vagus::gltf_detail

@@ -35,15 +35,18 @@ std::optional<int> int_of(const tinygltf::Value* v) {
 
 struct VrmReader {
   const tinygltf::Model& model;
-  const std::vector<int>& skinJointToCharacter;
+  const std::vector<std::vector<int>>& skinJointToCharacter;  // [skin][k] -> Character::joints
   Character& c;
   std::map<int, int> nodeToJoint;
 
+  // Every skin's joints: a node bound by several skins is one Character joint.
   void map_nodes() {
-    if (model.skins.empty()) return;
-    const auto& joints = model.skins.front().joints;
-    for (std::size_t k = 0; k < joints.size() && k < skinJointToCharacter.size(); ++k)
-      if (skinJointToCharacter[k] >= 0) nodeToJoint[joints[k]] = skinJointToCharacter[k];
+    for (std::size_t s = 0; s < model.skins.size() && s < skinJointToCharacter.size(); ++s) {
+      const auto& joints = model.skins[s].joints;
+      const auto& toCharacter = skinJointToCharacter[s];
+      for (std::size_t k = 0; k < joints.size() && k < toCharacter.size(); ++k)
+        if (toCharacter[k] >= 0) nodeToJoint.emplace(joints[k], toCharacter[k]);
+    }
   }
 
   void add_bone(const std::string& bone, const tinygltf::Value* node) {
@@ -187,7 +190,7 @@ void turn_about_y(Character& c) {
 
 }  // namespace
 
-bool read_vrm(const tinygltf::Model& model, const std::vector<int>& skinJointToCharacter, Character& c,
+bool read_vrm(const tinygltf::Model& model, const std::vector<std::vector<int>>& skinJointToCharacter, Character& c,
               std::string& why) {
   VrmReader r{model, skinJointToCharacter, c, {}};
   const auto v0 = model.extensions.find("VRM");
