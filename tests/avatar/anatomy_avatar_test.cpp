@@ -8,6 +8,7 @@
 #include "avatar_fixture.h"
 #include "vagus/anatomy.h"
 #include "vagus/character_io.h"
+#include "vagus/character_pack.h"
 #include "vagus/renderer.h"
 #include "vagus/rig.h"
 
@@ -174,6 +175,29 @@ TEST(AvatarAnatomy, RigTurnsEyeAndHeadJointsAndLowersTheArms) {
   s.head.yaw = 0.5f;
   const auto turned = rig->update(s).positions;
   EXPECT_GT(turned[nose].x - rest[nose].x, 0.02f) << "head and neck joints turn the head";
+}
+
+TEST(AvatarAnatomy, ExplainCountsShapesOfTheOtherSideSpellingAsReached) {
+  // Ready Player Me spells one-sided shapes eyeBlinkLeft, the ARKit mapping eyeBlink_L: the
+  // report names neither as a target no AU drives, and AU 12 reaches mouthSmileLeft.
+  AvatarOptions o;
+  AvatarTruth t;
+  const vagus::Character c = load(o, t);
+  std::string log;
+  const auto mapping = vagus::default_au_mapping(c, &log);
+  ASSERT_TRUE(mapping) << log;
+  const std::string text = vagus::explain_character(c, *mapping);
+  const auto unreached = text.substr(text.find("targets no AU drives:"));
+  for (const char* name : {"eyeBlinkLeft", "eyeBlinkRight", "mouthSmileLeft", "jawOpen"})
+    EXPECT_EQ(unreached.find(name), std::string::npos) << name << " in: " << unreached;
+  const auto au12 = text.find("AU12");
+  ASSERT_NE(au12, std::string::npos) << text;
+  const std::string line = text.substr(au12, text.find('\n', au12) - au12);
+  EXPECT_NE(line.find("->"), std::string::npos) << line;
+  const auto caps = vagus::character_capabilities(c, *mapping);
+  EXPECT_TRUE(caps.drives_au(12));
+  EXPECT_TRUE(caps.drives_au(45));
+  EXPECT_TRUE(caps.hasEyes);
 }
 
 }  // namespace

@@ -40,6 +40,13 @@ bool reaches(const Character& c, const RigTerm& t) {
   return false;
 }
 
+// The character's own name for a shape the mapping names: find_expression also finds the
+// other spelling of a side (eyeBlink_L for eyeBlinkLeft), and the report lists the character's.
+std::string shape_name(const Character& c, const std::string& target) {
+  const int i = c.find_expression(target);
+  return i >= 0 ? c.expressions[static_cast<std::size_t>(i)].name : target;
+}
+
 const char* channel_text(RigChannel ch) {
   switch (ch) {
     case RigChannel::Morph: return "morph";
@@ -117,7 +124,7 @@ std::string explain_character(const Character& c, const AuMapping& mapping) {
                                 ? std::string(t.channel == RigChannel::Joint ? "joint " : "") + t.target
                                 : std::string(channel_text(t.channel));
         if (ok) {
-          if (t.channel == RigChannel::Morph) reached.insert(t.target);
+          if (t.channel == RigChannel::Morph) reached.insert(shape_name(c, t.target));
           if (seen.insert(label).second) hit += (hit.empty() ? " " : ", ") + label;
         } else if (!t.optional) {
           miss += (miss.empty() ? " " : ", ") + label;
@@ -134,13 +141,13 @@ std::string explain_character(const Character& c, const AuMapping& mapping) {
   for (const auto* terms : {&mapping.lidClosureLeft, &mapping.lidClosureRight})
     for (const auto& t : *terms) {
       const bool ok = reaches(c, t);
-      if (ok && t.channel == RigChannel::Morph) reached.insert(t.target);
+      if (ok && t.channel == RigChannel::Morph) reached.insert(shape_name(c, t.target));
       lids += " " + t.target + (ok ? "" : "(missing)");
     }
   out += "  lid closure (blinks):" + (lids.empty() ? std::string(" none") : lids) + "\n";
   for (const auto* g : {&mapping.gazeLidsLeft, &mapping.gazeLidsRight})
     for (const auto* name : {&g->up, &g->down, &g->in, &g->out})
-      if (!name->empty() && c.find_expression(*name) >= 0) reached.insert(*name);
+      if (!name->empty() && c.find_expression(*name) >= 0) reached.insert(shape_name(c, *name));
   out += "action units not driven:" + (missingAus.empty() ? std::string(" none") : missingAus) + "\n";
   std::string unreached;
   for (const auto& e : c.expressions)
