@@ -445,9 +445,12 @@ vec3 material_id_colour(int m) {
 
 #if defined(VAGUS_MATERIAL)
 // An imported avatar's materials. Every map has its own KHR_texture_transform
-// (uUvTransform[k], uv' = T R S uv) and reads TEXCOORD_0: a Character carries one UV set.
-// The colour maps are sRGB textures (decoded by the sampler), the others linear.
+// (uUvTransform[k], uv' = T R S uv) and reads TEXCOORD_0, or TEXCOORD_1 where its texCoord
+// says so (bit k of uTexCoordMask). The colour maps are sRGB textures (decoded by the
+// sampler), the others linear.
 in float vFaceWeight;
+in vec2 vUv1;               // TEXCOORD_1 (TEXCOORD_0 where the character has no second set)
+uniform int uTexCoordMask;  // bit k: map k reads TEXCOORD_1
 uniform sampler2D uBaseColourMap, uNormalMap, uOcclusionMap, uEmissiveMap, uMetalRoughMap;
 uniform int uMapMask;  // bit k: map k is present (kBaseMap ... kMetalRoughMap)
 uniform mat3 uUvTransform[5];
@@ -465,14 +468,16 @@ const int kBaseMap = 0, kNormalMap = 1, kOcclusionMap = 2, kEmissiveMap = 3, kMe
 const float kTexturePupilRatio = 0.42;
 
 bool has_map(int k) { return (uMapMask & (1 << k)) != 0; }
-vec2 map_uv(int k, vec2 uv) { return (uUvTransform[k] * vec3(uv, 1.0)).xy; }
+bool reads_uv1(int k) { return (uTexCoordMask & (1 << k)) != 0; }
+// `uv` is TEXCOORD_0 as the caller has it (the eyeball's pupil stretches it).
+vec2 map_uv(int k, vec2 uv) { return (uUvTransform[k] * vec3(reads_uv1(k) ? vUv1 : uv, 1.0)).xy; }
 
 // The surface's directions of increasing u (t) and v (b) from screen derivatives, unit and
 // tangent to n: no tangent attribute is needed (the glTF sample viewer's rule for meshes
 // without tangents).
-void uv_directions(vec3 n, out vec3 t, out vec3 b) {
+void uv_directions(vec3 n, vec2 uvSet, out vec3 t, out vec3 b) {
   vec3 dpdx = dFdx(vIn.worldPos), dpdy = dFdy(vIn.worldPos);
-  vec2 dx = dFdx(vIn.uv), dy = dFdy(vIn.uv);
+  vec2 dx = dFdx(uvSet), dy = dFdy(uvSet);
   float det = dx.x * dy.y - dy.x * dx.y;
   float inv = det < 0.0 ? -1.0 : 1.0;
   t = (dy.y * dpdx - dx.y * dpdy) * inv;
@@ -545,7 +550,8 @@ vec4 material_shade(vec3 n) {
   if (uDebugView == 1) return vec4(material_id_colour(uMaterial), 1.0);
 
   vec3 t, b;
-  uv_directions(gl_FrontFacing ? n : -n, t, b);
+  // The directions of the UV set the normal map is drawn in.
+  uv_directions(gl_FrontFacing ? n : -n, reads_uv1(kNormalMap) ? vUv1 : vIn.uv, t, b);
   if (!gl_FrontFacing) {
     t = -t;
     b = -b;

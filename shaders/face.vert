@@ -12,6 +12,7 @@ layout(location = 6) in float aLip;      // vermilion of the lips, 0..1
 // How much of the face region a vertex is in (Anatomy::faceWeight; 1 on a Skin part when
 // none was found): the physiology on a textured skin (face.frag, VAGUS_MATERIAL).
 layout(location = 9) in float aFaceWeight;
+layout(location = 10) in vec2 aUv1;  // TEXCOORD_1 (a copy of aUv where there is none)
 
 uniform mat4 uViewProj;
 uniform mat4 uLightViewProj;
@@ -28,6 +29,7 @@ out VertexData {
   vec4 shadowPos;
 } vOut;
 out float vFaceWeight;
+out vec2 vUv1;
 
 void main() {
   vOut.worldPos = aPosition;
@@ -38,6 +40,7 @@ void main() {
   vOut.tension = aTension;
   vOut.lip = aLip;
   vFaceWeight = aFaceWeight;
+  vUv1 = aUv1;
   // Normal offset: look the shadow up a little off the surface (no acne, no bias peter-panning).
   vOut.shadowPos = uLightViewProj * vec4(aPosition + normalize(aNormal) * uShadowNormalOffset, 1.0);
   gl_Position = uViewProj * vec4(aPosition, 1.0);

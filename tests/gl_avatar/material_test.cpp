@@ -164,6 +164,25 @@ TEST(ImportedMaterial, BaseColourTextureShowsItsColour) {
   EXPECT_LT(std::abs(plain.g - plain.r), 40) << plain.r << " " << plain.g << " " << plain.b;
 }
 
+TEST(ImportedMaterial, SecondUvSetIsReadWhereTheSlotSaysSo) {
+  // Left half red, right half green; TEXCOORD_0 lies in the red half, TEXCOORD_1 in the green.
+  Character c;
+  c.name = "quad";
+  Material m = generic();
+  m.baseColourMap.texture = add_texture(c, 8, 8, [](float u, float) {
+    return u < 0.5f ? Texel{220, 30, 30, 255} : Texel{30, 220, 30, 255};
+  });
+  add_quad(c, add_material(c, m), 0.0f);
+  for (auto& uv : c.uvs) uv.x = 0.1f + 0.3f * uv.x;
+  c.uvs1 = c.uvs;
+  for (auto& uv : c.uvs1) uv.x += 0.5f;
+  const Px first = mean_at(draw(c), kMid, kMid);
+  EXPECT_GT(first.r, first.g + 60) << first.r << " " << first.g;
+  c.materials[0].baseColourMap.texCoord = 1;
+  const Px second = mean_at(draw(c), kMid, kMid);
+  EXPECT_GT(second.g, second.r + 60) << second.r << " " << second.g;
+}
+
 TEST(ImportedMaterial, MalformedTextureCountsAsAbsent) {
   // Fewer bytes than its size says, an edge past the limit, an index past the list: the
   // factor's colour is drawn, nothing is read out of bounds.

@@ -160,13 +160,14 @@ void MaterialTextures::set_units(Program& p) {
 }
 
 void MaterialTextures::bind(Program& p, const Material& m, const Part& part) const {
-  int mask = 0;
+  int mask = 0, uv1 = 0;
   for (int k = 0; k < kMaterialMapCount; ++k) {
     const TextureSlot& slot = *slot_of(m, k);
     const GLuint id = texture(slot, is_colour_map(k));
     glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(kMaterialFirstUnit + k));
     glBindTexture(GL_TEXTURE_2D, id != 0 ? id : white_.id());
     if (id != 0) mask |= 1 << k;
+    if (slot.texCoord == 1) uv1 |= 1 << k;
     const glm::mat3 uv = uv_transform(slot);
     glUniformMatrix3fv(p.uniform(kUvTransformNames[k]), 1, GL_FALSE, glm::value_ptr(uv));
   }
@@ -174,6 +175,7 @@ void MaterialTextures::bind(Program& p, const Material& m, const Part& part) con
   auto or_value = [](float v, float d) { return std::isfinite(v) ? v : d; };
   glm::vec4 base = finite(m.baseColour) ? m.baseColour : glm::vec4(0.8f);
   glUniform1i(p.uniform("uMapMask"), mask);
+  glUniform1i(p.uniform("uTexCoordMask"), uv1);
   glUniform4fv(p.uniform("uBaseColour"), 1, glm::value_ptr(glm::clamp(base, 0.0f, 1.0f)));
   glUniform1f(p.uniform("uRoughness"), std::clamp(or_value(m.roughness, 0.5f), 0.0f, 1.0f));
   glUniform1f(p.uniform("uMetallic"), std::clamp(or_value(m.metallic, 0.0f), 0.0f, 1.0f));
@@ -196,6 +198,7 @@ void MaterialTextures::bind_alpha_test(Program& p, const Material& m) const {
   glUniform1i(p.uniform("uBaseColourMap"), kMaterialFirstUnit);
   const glm::mat3 uv = uv_transform(m.baseColourMap);
   glUniformMatrix3fv(p.uniform("uUvTransform"), 1, GL_FALSE, glm::value_ptr(uv));
+  glUniform1i(p.uniform("uBaseUv1"), m.baseColourMap.texCoord == 1 ? 1 : 0);
   glUniform4fv(p.uniform("uBaseColour"), 1, glm::value_ptr(m.baseColour));
   glUniform1f(p.uniform("uAlphaCutoff"), std::isfinite(m.alphaCutoff) ? m.alphaCutoff : 0.5f);
 }

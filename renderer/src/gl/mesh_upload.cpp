@@ -56,7 +56,7 @@ float default_roughness(MaterialKind kind, float fallback) {
   return fallback;
 }
 
-constexpr std::size_t kStatic = 11;  // floats per vertex of the static attributes
+constexpr std::size_t kStatic = 13;  // floats per vertex of the static attributes
 
 // The kinds an imported avatar brings that the built-in heads never do.
 bool is_imported_kind(MaterialKind kind) {
@@ -66,7 +66,8 @@ bool is_imported_kind(MaterialKind kind) {
 
 // Static attributes, kStatic floats per vertex: uv, rest position, skin parameters,
 // vermilion, face weight (Anatomy::faceWeight; 1 everywhere when it has none, so that a
-// textured skin's physiology covers the whole Skin part).
+// textured skin's physiology covers the whole Skin part), the second UV set (the first where
+// the character has none).
 std::vector<float> static_attributes(const Character& c) {
   const std::size_t n = c.positions.size();
   const std::vector<glm::vec4> skin = compute_skin_attributes(c);
@@ -88,6 +89,9 @@ std::vector<float> static_attributes(const Character& c) {
     d[8] = skin[i].w;
     d[9] = lips[i];
     d[10] = hasFace ? (std::isfinite(face[i]) ? std::clamp(face[i], 0.0f, 1.0f) : 0.0f) : 1.0f;
+    const glm::vec2 uv1 = c.uvs1.size() == n ? c.uvs1[i] : uv;
+    d[11] = uv1.x;
+    d[12] = uv1.y;
   }
   return data;
 }
@@ -308,6 +312,9 @@ void MeshUpload::upload_static(const Character& c) {
   glEnableVertexAttribArray(9);
   glVertexAttribPointer(9, 1, GL_FLOAT, GL_FALSE, kStride,
                         reinterpret_cast<void*>(10 * sizeof(float)));
+  glEnableVertexAttribArray(10);
+  glVertexAttribPointer(10, 2, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(11 * sizeof(float)));
   tension_.assign(n, glm::vec4(0.0f));
   tensionScalar_.assign(n, glm::vec2(0.0f));
   crease_.assign(n, glm::vec2(0.0f));
