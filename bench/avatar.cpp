@@ -117,27 +117,23 @@ void BM_ImportAvatarWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_ImportAvatarWarm)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
-// A camera on the head from the avatar's truth: on the middle of the head's skin, 0.75 m in
-// front, so that crown to chin fills most of a 25-degree frame whatever the renderer's own
-// framing does with a full body.
-vagus::Camera head_camera(const vagus::test::AvatarTruth& t) {
-  vagus::Camera cam;
-  const glm::vec3 mid = 0.5f * (t.leftEyeCentre + t.rightEyeCentre);
-  cam.target = glm::vec3(mid.x, 0.5f * (t.headMin.y + t.headMax.y), mid.z);
-  cam.eye = cam.target + glm::vec3(0.0f, 0.02f, 0.75f);
-  return cam;
-}
-
-// Jaw, pucker and a head turn that changes every frame, so the rig and upload run each time.
-// (The ARKit mapping's one-sided shapes are named _L/_R; the avatar's, as Ready Player Me
-// names them, Left/Right: AUs 26 and 18 drive shapes both spell the same.)
+// Jaw, pucker, a smile (the ARKit mapping's mouthSmile_L reaches the avatar's mouthSmileLeft
+// through the other spelling of a side) and a head turn that change every frame, so the rig
+// and upload run each time; every effect on, as BM_Frame has them: flushed skin with sweat,
+// red sclera, dilated pupils.
 vagus::FaceState moving_state(const std::string& name, double t) {
   vagus::FaceState s;
   s.character = name;
   s.time = t;
   s.actionUnits.set(26, vagus::Side::Both, 0.4f + 0.3f * static_cast<float>(std::sin(3.0 * t)));
   s.actionUnits.set(18, vagus::Side::Both, 0.3f);
+  s.actionUnits.set(12, vagus::Side::Both, 0.5f + 0.3f * static_cast<float>(std::sin(2.0 * t)));
   s.head.yaw = 0.15f * static_cast<float>(std::sin(t));
+  s.effectors.skinTone = 0.9f;
+  s.effectors.sweat = 0.8f;
+  s.effectors.scleraRedness = 0.9f;
+  s.effectors.pupil = 0.8f;
+  s.effectors.tearLine = 0.5f;
   return s;
 }
 
@@ -158,7 +154,9 @@ void BM_FrameAvatar(benchmark::State& state) {
     state.SkipWithError(made.error.c_str());
     return;
   }
-  made.renderer->set_camera(head_camera(a.truth));
+  // The front view as the anatomy frames it (the face at least 40 % of the height).
+  made.renderer->set_camera(vagus::camera_preset(vagus::CameraView::Front, *character,
+                                                 static_cast<float>(desc.width) / desc.height));
   double t = 0.0;
   vagus::Image first = made.renderer->draw(moving_state(character->name, t));  // outside the timing
   if (const char* out = std::getenv("VAGUS_BENCH_AVATAR_FRAME")) {
