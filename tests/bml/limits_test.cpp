@@ -7,6 +7,10 @@
 #include <chrono>
 #include <string>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "bml_test_util.h"
 #include "cpu_time.h"
 #include "hostile_bml.h"
@@ -23,6 +27,18 @@ using test::find_sync;
 using vagus::test::many_attributes;
 
 constexpr WarningType kParsing = WarningType::ParsingFailure;
+
+// Keeps what free() returns inside the process (glibc: no trimming, no mmap for large
+// blocks). Otherwise a parse whose memory rises past malloc's trim threshold (some 100 KB)
+// faults every page in afresh each time, and on a virtual machine a page fault can cost tens
+// of microseconds: the small document then runs on warm memory and the large on cold, and the
+// ratio measures the machine's memory, not the parser.
+void keep_freed_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+#endif
+}
 
 // Shortest of a few parses, in seconds: the least disturbed by other work on the machine.
 double parse_seconds(const std::string& xml) {
@@ -91,6 +107,7 @@ TEST(Limits, RootWithTooManyAttributesIsRefused) {
 TEST(Limits, ParseTimeGrowsLinearlyWithAttributes) {
   // Eight times the attributes may take at most 24 times as long: linear work gives about 8,
   // the quadratic checks this replaces gave 64 and more.
+  keep_freed_memory();
   for (const bool spread : {false, true}) {
     const std::string small = many_attributes(10000, spread);
     const std::string large = many_attributes(80000, spread);

@@ -298,12 +298,16 @@ TEST(DaemonSecurity, VagusSendFindsTheToken) {
 TEST(DaemonSecurity, PipelinedBigDocumentsAreHeldBackAndShutdownOvertakesThem) {
   constexpr int kDocuments = 300;
   constexpr double kShutdownTimeout = 1.0;
-  DaemonProcess d({"--no-http", "--shutdown-timeout", "1"});
+  // The smallest input queue (1 KiB): every document framed holds the socket until the clock
+  // thread has taken it, so the pause and the resume are exercised 300 times however fast this
+  // machine parses. (With the default 4 MiB, a machine whose large-document pool refuses these
+  // documents as fast as loopback delivers them never falls behind, and never pauses.)
+  DaemonProcess d({"--no-http", "--shutdown-timeout", "1", "--max-input-queue", "1024"});
   const long before = rss_kib(d.pid());
   ASSERT_GT(before, 0);
-  // Thousands of foreign attributes: each document costs the clock thread a good fraction of
-  // a second to check, the network next to nothing, so without backpressure the inbox grows
-  // by hundreds of megabytes.
+  // Thousands of foreign attributes: each document costs the parse some milliseconds, the
+  // network next to nothing, so without backpressure the inbox grows by hundreds of
+  // megabytes.
   std::string attrs;
   for (int i = 0; attrs.size() < 900 * 1000; ++i)
     attrs += " x:a" + std::to_string(i) + "=\"" + std::string(290, 'v') + "\"";
@@ -343,8 +347,8 @@ TEST(DaemonSecurity, PipelinedBigDocumentsAreHeldBackAndShutdownOvertakesThem) {
     peak = std::max(peak, rss_kib(d.pid()));
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  // Bounded: the default input queue (4 MiB) plus the framer's document and the documents in
-  // the clock thread's hands (about 11 MB measured), far from the 270 MB sent.
+  // Bounded: the input queue (one document) plus the framer's document and the documents in
+  // the prepare pool's and the clock thread's hands, far from the 270 MB sent.
   // Under AddressSanitizer freed memory is held in quarantine (256 MB), so RSS says nothing
   // there; ThreadSanitizer's shadow memory grows with every byte touched. pausedReads below
   // still shows the socket was held back.
