@@ -29,7 +29,6 @@ endforeach()
 # bench/load.cpp runs the real vagusd (bench/vagusd_process.h).
 if(TARGET bench_load AND TARGET vagusd)
   add_dependencies(bench_load vagusd)
-  target_compile_definitions(bench_load PRIVATE VAGUSD_PATH="$<TARGET_FILE:vagusd>")
 endif()
 
 # bench/server.cpp also measures feedback latency with the live renderer on.
@@ -39,5 +38,4 @@ endif()
 # bench/stream.cpp runs the real vagusd with rendering and HTTP.
 if(TARGET bench_stream AND TARGET vagusd)
   add_dependencies(bench_stream vagusd)
-  target_compile_definitions(bench_stream PRIVATE VAGUSD_PATH="$<TARGET_FILE:vagusd>")
 endif()

@@ -3,6 +3,7 @@
 // before/after comparison).
 #pragma once
 
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>

@@ -7,5 +7,4 @@ target_include_directories(vagus_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 # FaceState comes from vagus_core, which the realizer shares; the renderer sees nothing else of it.
 target_link_libraries(vagus_renderer PUBLIC vagus_core vagus_image glm::glm nlohmann_json::nlohmann_json
   PRIVATE OpenGL::OpenGL OpenGL::EGL glfw Threads::Threads)
-target_compile_definitions(vagus_renderer PRIVATE VAGUS_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
 vagus_target_defaults(vagus_renderer)

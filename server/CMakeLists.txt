@@ -31,10 +31,8 @@ add_subdirectory(stomp)
 add_executable(vagusd ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 target_link_libraries(vagusd PRIVATE vagus_server vagus_http vagus_outputs vagus_stomp
                                      nlohmann_json::nlohmann_json)
-# The control panel is served from the source tree unless --web-root or VAGUS_WEB_ROOT says
-# otherwise (there is no install layout yet).
-target_compile_definitions(vagusd PRIVATE
-                           VAGUS_DEFAULT_WEB_ROOT="${CMAKE_SOURCE_DIR}/clients/web")
+# The control panel is served from the source tree (VAGUS_DEFAULT_WEB_ROOT, vagus_paths.h)
+# unless --web-root or VAGUS_WEB_ROOT says otherwise (there is no install layout yet).
 vagus_target_defaults(vagusd)
 
 # vagus_server_render: the live renderer (RenderSink), kept apart so that vagus-send and the

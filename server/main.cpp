@@ -1,4 +1,5 @@
 // vagusd: the Vagus behaviour realizer daemon. See docs/DAEMON.md and docs/HTTP.md.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <chrono>
 #include <csignal>
 #include <cstdio>

@@ -1,3 +1,4 @@
+#include "vagus_paths.h"  // generated: where the tree lies
 #include "vagus/assets.h"
 
 #include <cstdlib>

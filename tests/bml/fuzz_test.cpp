@@ -1,5 +1,6 @@
 // Random truncations and mutations of valid documents: the parser never crashes or throws,
 // and whatever it returns is consistent.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <gtest/gtest.h>
 
 #include <algorithm>

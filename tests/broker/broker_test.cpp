@@ -5,6 +5,8 @@
 // starts before the broker (absent: retried), and the broker is stopped and started again
 // (dropped out: retried) while vagusd runs. Skips, saying why, without Java, ActiveMQ or
 // python3-stomp.
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <fcntl.h>

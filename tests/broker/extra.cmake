@@ -2,7 +2,4 @@
 if(TARGET test_broker)
   add_dependencies(test_broker vagusd)
   target_link_libraries(test_broker PRIVATE Boost::headers)
-  target_compile_definitions(test_broker PRIVATE
-    VAGUSD_PATH="$<TARGET_FILE:vagusd>"
-    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()

@@ -1,4 +1,5 @@
 // The command line every Vagus program shares (vagus/cli.h) and the programs themselves.
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>

@@ -4,6 +4,4 @@ if(TARGET test_cli)
   vagus_test_runs_daemon(test_cli)
   target_link_libraries(test_cli PRIVATE vagus_cli)
   add_dependencies(test_cli vagus_render vagus_character)
-  target_compile_definitions(test_cli PRIVATE VAGUS_RENDER_PATH="$<TARGET_FILE:vagus_render>"
-                             VAGUS_CHARACTER_PATH="$<TARGET_FILE:vagus_character>")
 endif()

@@ -1,4 +1,5 @@
 // The examples in docs/EXPRESSIONS.md are real files: each JSON block reads without issues.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <gtest/gtest.h>
 
 #include <fstream>

@@ -3,6 +3,7 @@
 // four conditions of the paper's Figure 6 (examples/figure6/) played through the Realizer.
 // Everything is measured with image statistics over regions found through the MaterialId
 // view and boxes placed in character space; no byte goldens.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <array>
 #include <fstream>
 #include <set>

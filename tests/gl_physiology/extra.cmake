@@ -1,7 +1,5 @@
-# The Figure 6 BML files (examples/figure6/) are what the frame tests play through the
-# Realizer; the tests find them here.
-target_compile_definitions(test_gl_physiology PRIVATE
-                           VAGUS_FIGURE6_DIR="${CMAKE_SOURCE_DIR}/examples/figure6")
+# The Figure 6 BML files (examples/figure6/, VAGUS_FIGURE6_DIR in vagus_paths.h) are what the
+# frame tests play through the Realizer.
 
 # Each Figure 6 file is a valid document of the schema (bml_schema/).
 find_program(VAGUS_FIGURE6_XMLLINT xmllint)

@@ -3,7 +3,4 @@
 if(TARGET test_gl_record)
   add_dependencies(test_gl_record vagus_render)
   target_link_libraries(test_gl_record PRIVATE vagus_media)
-  target_compile_definitions(test_gl_record PRIVATE
-    VAGUS_RENDER_PATH="$<TARGET_FILE:vagus_render>"
-    VAGUS_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()

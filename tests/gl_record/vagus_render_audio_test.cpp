@@ -1,5 +1,7 @@
 // vagus-render of BML with speech: the MP4 has an H.264 video stream and an AAC stream of the
 // speech, and both last as long as the rendering.
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <algorithm>

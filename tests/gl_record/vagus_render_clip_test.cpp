@@ -1,5 +1,6 @@
 // vagus-render --clips DIR: a clip from a user directory (e.g. a session recorded by vagusd)
 // plays through vg:animation, and its eye tracks reach the rendered state (the sidecar).
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <cstdlib>

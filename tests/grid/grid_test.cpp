@@ -1,4 +1,5 @@
 // Stimulus grids without GL: parsing, expansion, ids, generated BML, shards, manifests.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <gtest/gtest.h>
 
 #include <algorithm>

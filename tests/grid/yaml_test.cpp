@@ -1,5 +1,6 @@
 // YAML grids: the same tree as JSON, the same validator, YAML 1.2 core scalars, errors with
 // the line of the node, and the limits that keep a hostile file cheap to refuse.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -3,6 +3,4 @@
 if(TARGET test_outputs)
   vagus_test_runs_daemon(test_outputs)
   target_include_directories(test_outputs PRIVATE ${CMAKE_SOURCE_DIR}/tests/http)
-  target_compile_definitions(test_outputs PRIVATE
-    VAGUS_PYTHON_CLIENT_DIR="${CMAKE_SOURCE_DIR}/clients/python")
 endif()

@@ -2,6 +2,8 @@
 // decoded by clients/python's vagus.outputs (written from the layout, not from the sender):
 // a held AU26 shows jawOpen at the mapping's weight, a gaze to the character's left a
 // positive eye yaw, and every value equals the mapping of the daemon's own /ws state.
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <bit>

@@ -1,6 +1,7 @@
 // Attacks on the BML port and the daemon's limits (docs/DAEMON.md, "Token and protected
 // mode", "Limits"), each against the real vagusd: the refusal, or that another client's block
 // still runs.
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <ifaddrs.h>

@@ -5,5 +5,4 @@ if(TARGET test_security)
   target_link_libraries(test_security PRIVATE vagus_http nlohmann_json::nlohmann_json)
   # loaders_test.cpp runs the real vagus-render on hostile character files.
   add_dependencies(test_security vagus_render)
-  target_compile_definitions(test_security PRIVATE VAGUS_RENDER_PATH="$<TARGET_FILE:vagus_render>")
 endif()

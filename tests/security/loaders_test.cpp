@@ -1,6 +1,8 @@
 // Attack class: hostile files given to the loaders (docs/SECURITY.md). A 1 KB glTF file whose
 // accessor count is 2^40 made vagus-render abort with an uncaught bad_alloc; now the real
 // binary refuses it with a message naming the limit and exits with status 2.
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <sys/wait.h>
 
 #include <cstdlib>

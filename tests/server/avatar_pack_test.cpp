@@ -1,5 +1,6 @@
 // vagusd --avatar takes a character pack (vagus-character import): /status names it and its
 // kind, and a block asking for an AU the pack's rig does not drive is told so, once.
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <sys/wait.h>
 #include <unistd.h>
 

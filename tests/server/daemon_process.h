@@ -2,6 +2,8 @@
 // feedback line by line with timeouts.
 #pragma once
 
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>

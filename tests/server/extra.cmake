@@ -3,7 +3,6 @@ if(TARGET test_server)
   vagus_test_runs_daemon(test_server)
   # The avatar-pack test makes its pack with vagus-character import.
   add_dependencies(test_server vagus_character)
-  target_compile_definitions(test_server PRIVATE VAGUS_CHARACTER_PATH="$<TARGET_FILE:vagus_character>")
 endif()
 
 # Every recorded example that holds one document is valid against the BML schema.

@@ -1,4 +1,6 @@
 // Integration tests: the real vagusd binary on a free port, driven over TCP.
+#include "vagus_paths.h"  // generated: where the tree lies
+#include "vagus_tool_paths.h"  // generated: the programs built
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,5 @@
 // The AU mapping file: parsing, validation and the built-in data folder.
+#include "vagus_paths.h"  // generated: where the tree lies
 #include <cmath>
 #include <cstdlib>
 #include <fstream>

@@ -1,3 +1,4 @@
+#include "vagus_paths.h"  // generated: where the tree lies
 #include "gl/shader_program.h"
 
 #include <cstdlib>
