@@ -443,6 +443,68 @@ TEST(CharacterRig, CreateWithBuiltInMappingLogsIt) {
 }
 
 // limits.morphWeight lets a mapping extrapolate a shape; without it a summed weight stops at 1.
+TEST(Rig, AntagonistPullsAShapePastRestOnlyAsFarAsNothingLiftsIt) {
+  // AU1 lifts "inner", AU4 reverses it (the depressors lowering the inner brow), as the ICT
+  // mapping's AU4 does with browInnerUp_L/R.
+  const std::string json = R"({"format":"vagus-au-mapping","version":1,"limits":{"morphWeight":2.0},
+    "actionUnits":[{"au":1,"both":[{"morph":"inner","weight":1.0}]},
+                   {"au":4,"both":[{"morph":"inner","weight":-1.0}]}]})";
+  std::string error;
+  auto m = parse_au_mapping(json, &error);
+  ASSERT_TRUE(m) << error;
+  Character c = test::builtin();
+  MorphTarget t;
+  t.name = "inner";
+  t.vertices = {0};
+  t.deltas = {glm::vec3(0.0f, 0.001f, 0.0f)};
+  c.expressions = {t};
+  const Rig rig(c, *m);
+  auto weight = [&](float au1, float au4) {
+    FaceState s;
+    s.actionUnits.set(1, Side::Both, au1);
+    s.actionUnits.set(4, Side::Both, au4);
+    return rig.evaluate(s).expressionWeights[0];
+  };
+  EXPECT_FLOAT_EQ(weight(0.0f, 1.0f), -1.0f) << "alone, the antagonist reverses the shape";
+  EXPECT_FLOAT_EQ(weight(0.0f, 0.4f), -0.4f);
+  EXPECT_FLOAT_EQ(weight(1.0f, 0.0f), 1.0f);
+  EXPECT_FLOAT_EQ(weight(1.0f, 1.0f), 1.0f) << "AU1+4: the raise is kept";
+  EXPECT_FLOAT_EQ(weight(0.5f, 1.0f), 0.0f) << "P - N (1 - P)";
+  // The deformer moves the vertex the other way.
+  FaceState s;
+  s.actionUnits.set(4, Side::Both, 1.0f);
+  CharacterRig deformer(c, *m);
+  EXPECT_NEAR(deformer.update(s).positions[0].y - c.positions[0].y, -0.001f, 1e-6f);
+}
+
+TEST(Deform, Au4LowersTheInnerBrowsMoreThanTheOuterIct) {
+  VAGUS_REQUIRE_ICT(ictHead);
+  const Character& c = *ictHead;
+  // Skin vertices above the eyes, near the midline (the inner brow) and out past the eye (the
+  // outer brow).
+  const float browY = c.leftEye.centre.y + 2.2f * c.leftEye.radius;
+  const float half = 0.5f * (c.leftEye.centre.x - c.rightEye.centre.x);
+  const std::uint32_t in = front_vertex_near(c, 0.5f * half, browY);
+  const std::uint32_t out = front_vertex_near(c, 1.3f * half, browY);
+  const AuMapping full = mapping_for(c);
+  AuMapping flat = full;  // AU4 as browDown alone, without its antagonist
+  for (auto& au : flat.actionUnits)
+    if (au.actionUnit == 4)
+      for (auto* terms : {&au.left, &au.right, &au.both})
+        std::erase_if(*terms, [](const RigTerm& t) { return t.weight < 0.0f; });
+  FaceState s;
+  s.actionUnits.set(4, Side::Both, 1.0f);
+  const auto p = CharacterRig(c, full).update(s).positions;
+  const auto f = CharacterRig(c, flat).update(s).positions;
+  const float extraInner = f[in].y - p[in].y, extraOuter = f[out].y - p[out].y;
+  EXPECT_GT(extraInner, 0.001f) << "the antagonist brings the inner brow further down";
+  EXPECT_LT(extraOuter, 0.5f * extraInner) << "and the outer much less: the brows slant (anger)";
+  // With AU1 the inner brow is raised again (sadness, fear: AU1+4).
+  s.actionUnits.set(1, Side::Both, 1.0f);
+  const auto q = CharacterRig(c, full).update(s).positions;
+  EXPECT_GT(q[in].y, p[in].y + 0.001f);
+}
+
 TEST(AuMapping, MorphWeightLimitExtrapolatesWithinItsBound) {
   const std::string head = R"({"format":"vagus-au-mapping","version":1,)";
   const std::string aus = R"("actionUnits":[{"au":4,"both":[{"morph":"browDown_L","weight":2.0}]}]})";

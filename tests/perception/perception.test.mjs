@@ -25,9 +25,10 @@ const kClass = {
   fear: 'fearful', anger: 'angry', disgust: 'disgusted',
 };
 // Recognized top-1 today, on the ICT-FaceKit head: a regression fails the test.
-const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'disgust'];
-// Not yet recognized (anger is judged neutral): reported, not asserted.
-const kOpen = ['anger'];
+const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'anger', 'disgust'];
+// Not yet recognized: reported, not asserted (none since AU4's antagonist and anger's AU4 at
+// its apex, docs/EXPRESSIONS.md).
+const kOpen = [];
 // Close to changing with inconsistent autonomic signs: fear reads fearful 0.56 (surprised 0.21)
 // with the pupils constricted and the skin flushed by a parasympathetic tone, and read sad
 // (0.76) before the hair's strand edges were smoothed. Reported, not asserted.

@@ -2,7 +2,11 @@
 // and joints (Tisserand et al. 2020, section 3). A mapping file (JSON, see docs/CHARACTERS.md)
 // lists for each Action Unit and side the morph targets, joint rotations, head rotations or eye
 // rotations it drives, each with a weight. Intensities are 0..1 and blend linearly; every morph
-// weight is clamped to 0..limits.morphWeight (default 1) after summing.
+// weight is clamped to 0..limits.morphWeight (default 1) after summing. A negative morph weight
+// is an antagonist: it pulls the shape past its rest, the other way (AU4 lowering the inner
+// brows by browInnerUp's reverse), but only as far as no positive term lifts the shape: with P
+// the positive sum and N the antagonists', the weight is P - N * (1 - min(P, 1)), within
+// -limits.morphWeight..limits.morphWeight (AU1+4 keeps AU1's raised inner brows).
 //
 // Use, once per character:
 //     std::string log;
@@ -112,7 +116,7 @@ std::optional<AuMapping> default_au_mapping(const Character& character, std::str
 
 // Everything the deformer needs from one FaceState.
 struct RigPose {
-  std::vector<float> expressionWeights;  // per Character::expressions, 0..1
+  std::vector<float> expressionWeights;  // per Character::expressions, -limit..limit (rig.h top)
   std::vector<float> identityWeights;    // per Character::identities (unclamped PCA weights)
   HeadPose head;                         // radians, FaceState::head plus AU51-58, limited
   EyeState leftEye, rightEye;            // yaw/pitch plus AU61-64, limited; lid closure
@@ -165,6 +169,7 @@ class Rig {
   };
   AuMapping mapping_;
   std::vector<Resolved> terms_;
+  bool hasAntagonists_ = false;  // a morph term with a negative weight
   std::vector<int> lidLeft_, lidRight_;  // expression indices
   ResolvedGaze gazeLeft_, gazeRight_;
   std::vector<glm::quat> restRotations_;

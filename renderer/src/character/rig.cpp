@@ -164,6 +164,8 @@ Rig::Rig(const Character& character, AuMapping mapping, BodyPoseOptions body)
       for (const auto& t : *lists[side])
         if (auto r = resolve(&au, side, t)) terms_.push_back(*r);
   }
+  for (const auto& t : terms_)
+    if (t.channel == RigChannel::Morph && t.weight < 0.0f) hasAntagonists_ = true;
   auto resolve_lids = [&](const std::vector<RigTerm>& in, std::vector<int>& out) {
     for (const auto& t : in) {
       if (t.channel != RigChannel::Morph) continue;
@@ -206,6 +208,8 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
 
   HeadPose head = state.head;
   float eyeYaw = 0.0f, eyePitch = 0.0f;
+  // The antagonists' sum per shape, kept apart from the positive sum (rig.h).
+  std::vector<float> against(hasAntagonists_ ? expressionCount_ : 0, 0.0f);
   for (const auto& t : terms_) {
     float intensity = 0.0f;
     switch (t.side) {
@@ -217,7 +221,12 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
     if (intensity <= 0.0f) continue;
     const float v = intensity * t.weight;
     switch (t.channel) {
-      case RigChannel::Morph: out.expressionWeights[static_cast<std::size_t>(t.index)] += v; break;
+      case RigChannel::Morph:
+        if (v < 0.0f)
+          against[static_cast<std::size_t>(t.index)] -= v;
+        else
+          out.expressionWeights[static_cast<std::size_t>(t.index)] += v;
+        break;
       case RigChannel::Joint: {
         auto& q = out.jointRotations[static_cast<std::size_t>(t.index)];
         q = glm::normalize(q * glm::angleAxis(v, t.axis));
@@ -229,6 +238,11 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
       case RigChannel::EyeYaw: eyeYaw += v; break;
       case RigChannel::EyePitch: eyePitch += v; break;
     }
+  }
+  for (std::size_t e = 0; e < against.size(); ++e) {
+    if (against[e] <= 0.0f) continue;
+    float& w = out.expressionWeights[e];
+    w -= against[e] * (1.0f - std::min(w, 1.0f));
   }
   out.head.yaw = clamp_abs(head.yaw, mapping_.maxHeadYaw);
   out.head.pitch = clamp_abs(head.pitch, mapping_.maxHeadPitch);
@@ -259,7 +273,7 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
   if (!restWorld_.empty()) pose_body(state, out);
 
   for (auto& w : out.expressionWeights)
-    w = std::isfinite(w) ? std::clamp(w, 0.0f, mapping_.maxMorphWeight) : 0.0f;
+    w = std::isfinite(w) ? std::clamp(w, -mapping_.maxMorphWeight, mapping_.maxMorphWeight) : 0.0f;
   for (int idx : lidLeft_) {
     auto& w = out.expressionWeights[static_cast<std::size_t>(idx)];
     w = std::max(w, out.leftEye.lidClosure);
@@ -472,7 +486,7 @@ void Deformer::deform(const RigPose& pose, DeformedMesh& out) {
   // Expressions: sparse scatter-add, one target at a time (contiguous reads of each target).
   for (std::size_t e = 0; e < c.expressions.size() && e < pose.expressionWeights.size(); ++e) {
     const float w = pose.expressionWeights[e];
-    if (w < kMorphWeightEpsilon) continue;
+    if (std::fabs(w) < kMorphWeightEpsilon) continue;  // negative: an antagonist (rig.h)
     const MorphTarget& t = c.expressions[e];
     const std::uint32_t* vi = t.vertices.data();
     const glm::vec3* d = t.deltas.data();
