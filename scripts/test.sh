@@ -9,7 +9,7 @@ if [ "${VAGUS_SKIP_SANITIZE:-0}" != "1" ]; then
   # The sanitizer tree runs everything above the GL driver: Mesa's JIT is not instrumented and
   # crawls under ASan, so tests labelled gl* (and the GLSL lint, which needs no sanitizer)
   # stay in the optimised tree.
-  labels='^(bml|scheduler|expressions|oculomotor|physiology|speech|speech_wiring|tension|character|server|render_output|http|python|media|grid|security|outputs)$'
+  labels='^(bml|scheduler|expressions|oculomotor|physiology|speech|speech_wiring|tension|character|avatar|server|render_output|http|python|media|grid|security|outputs|stomp)$'
   bash "$root/scripts/build.sh" "$root/build-asan" -DVAGUS_SANITIZE=ON -DVAGUS_BUILD_BENCH=OFF -DVAGUS_BUILD_GL_TESTS=OFF
   (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure --timeout 900 -j 2 -L "$labels")
