@@ -15,6 +15,7 @@
 #include "avatar_fixture.h"
 #include "temp_dir.h"
 #include "vagus/character_io.h"
+#include "vagus/face_channels.h"
 #include "vagus/rig.h"
 
 namespace {
@@ -71,20 +72,8 @@ float nearest(const vagus::Character& c, const glm::vec3& p, std::uint32_t* whic
 }
 
 
-const std::array<const char*, 52> kArkit = {
-    "eyeBlinkLeft",      "eyeLookDownLeft",    "eyeLookInLeft",       "eyeLookOutLeft",
-    "eyeLookUpLeft",     "eyeSquintLeft",      "eyeWideLeft",         "eyeBlinkRight",
-    "eyeLookDownRight",  "eyeLookInRight",     "eyeLookOutRight",     "eyeLookUpRight",
-    "eyeSquintRight",    "eyeWideRight",       "jawForward",          "jawLeft",
-    "jawRight",          "jawOpen",            "mouthClose",          "mouthFunnel",
-    "mouthPucker",       "mouthLeft",          "mouthRight",          "mouthSmileLeft",
-    "mouthSmileRight",   "mouthFrownLeft",     "mouthFrownRight",     "mouthDimpleLeft",
-    "mouthDimpleRight",  "mouthStretchLeft",   "mouthStretchRight",   "mouthRollLower",
-    "mouthRollUpper",    "mouthShrugLower",    "mouthShrugUpper",     "mouthPressLeft",
-    "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
-    "mouthUpperUpRight", "browDownLeft",       "browDownRight",       "browInnerUp",
-    "browOuterUpLeft",   "browOuterUpRight",   "cheekPuff",           "cheekSquintLeft",
-    "cheekSquintRight",  "noseSneerLeft",      "noseSneerRight",      "tongueOut"};
+// The 52 ARKit shapes as Ready Player Me names them (the face outputs' table).
+const auto& kArkit = vagus::kArkitShapeNames;
 
 class EachNaming : public ::testing::TestWithParam<AvatarNaming> {};
 

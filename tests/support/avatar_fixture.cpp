@@ -18,6 +18,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <tiny_gltf.h>
 
+#include "vagus/face_channels.h"
 #include "vagus/image.h"
 #include "vagus/image_io.h"
 
@@ -130,21 +131,9 @@ const Names& names_of(AvatarNaming n) {
   return rpm;
 }
 
-// The 52 ARKit shapes as Ready Player Me (and VRM "perfect sync") files name them.
-constexpr std::array<const char*, 52> kArkitNames = {
-    "eyeBlinkLeft",      "eyeLookDownLeft",    "eyeLookInLeft",       "eyeLookOutLeft",
-    "eyeLookUpLeft",     "eyeSquintLeft",      "eyeWideLeft",         "eyeBlinkRight",
-    "eyeLookDownRight",  "eyeLookInRight",     "eyeLookOutRight",     "eyeLookUpRight",
-    "eyeSquintRight",    "eyeWideRight",       "jawForward",          "jawLeft",
-    "jawRight",          "jawOpen",            "mouthClose",          "mouthFunnel",
-    "mouthPucker",       "mouthLeft",          "mouthRight",          "mouthSmileLeft",
-    "mouthSmileRight",   "mouthFrownLeft",     "mouthFrownRight",     "mouthDimpleLeft",
-    "mouthDimpleRight",  "mouthStretchLeft",   "mouthStretchRight",   "mouthRollLower",
-    "mouthRollUpper",    "mouthShrugLower",    "mouthShrugUpper",     "mouthPressLeft",
-    "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
-    "mouthUpperUpRight", "browDownLeft",       "browDownRight",       "browInnerUp",
-    "browOuterUpLeft",   "browOuterUpRight",   "cheekPuff",           "cheekSquintLeft",
-    "cheekSquintRight",  "noseSneerLeft",      "noseSneerRight",      "tongueOut"};
+// The 52 ARKit shapes as Ready Player Me (and VRM "perfect sync") files name them: the face
+// outputs' own table (vagus/face_channels.h), the one ARKit list of the project.
+const auto& kArkitNames = vagus::kArkitShapeNames;
 
 // Ready Player Me's Oculus visemes, in its order; extraMorphTargets takes the first n.
 struct VisemeTerm {
