@@ -208,8 +208,10 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
 
   HeadPose head = state.head;
   float eyeYaw = 0.0f, eyePitch = 0.0f;
-  // The antagonists' sum per shape, kept apart from the positive sum (rig.h).
-  std::vector<float> against(hasAntagonists_ ? expressionCount_ : 0, 0.0f);
+  // The antagonists' sum per shape, kept apart from the positive sum (rig.h); a per-thread
+  // scratch, so that no frame allocates.
+  thread_local std::vector<float> against;
+  against.assign(hasAntagonists_ ? expressionCount_ : 0, 0.0f);
   for (const auto& t : terms_) {
     float intensity = 0.0f;
     switch (t.side) {
