@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -17,6 +16,7 @@
 #include <benchmark/benchmark.h>
 
 #include "avatar_fixture.h"
+#include "frame_timing.h"
 #include "temp_dir.h"
 #include "vagus/character_io.h"
 #include "vagus/image_io.h"
@@ -64,13 +64,8 @@ struct Cleanup {
   }
 } cleanup;
 
-// CPU time of the whole process (llvmpipe's rasteriser threads included), ms: on a shared
-// machine a steadier measure of a frame's work than wall-clock time.
-double process_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using vagus::bench::per_iteration;
+using vagus::bench::process_cpu_ms;
 
 void counters(benchmark::State& state, const vagus::Character& c) {
   state.counters["triangles"] = static_cast<double>(c.indices.size() / 3);
@@ -137,50 +132,95 @@ vagus::FaceState moving_state(const std::string& name, double t) {
   return s;
 }
 
-void BM_FrameAvatar(benchmark::State& state) {
+// The avatar and a renderer with its camera on the head, or nullopt (the benchmark skipped).
+struct AvatarRenderer {
+  std::shared_ptr<const vagus::Character> character;
+  std::unique_ptr<vagus::Renderer> renderer;
+};
+
+std::optional<AvatarRenderer> avatar_renderer(benchmark::State& state, vagus::RendererDesc desc) {
   const Avatar& a = avatar();
   std::string error;
   auto loaded = vagus::load_gltf(a.glb, &error);
   if (!loaded) {
     state.SkipWithError(error.c_str());
-    return;
+    return std::nullopt;
   }
-  auto character = std::make_shared<const vagus::Character>(std::move(*loaded));
-  vagus::RendererDesc desc;
+  AvatarRenderer made;
+  made.character = std::make_shared<const vagus::Character>(std::move(*loaded));
   desc.width = static_cast<int>(state.range(0));
   desc.height = static_cast<int>(state.range(1));
-  auto made = vagus::create_renderer(desc, character);
-  if (!made.renderer) {
-    state.SkipWithError(made.error.c_str());
-    return;
+  auto created = vagus::create_renderer(desc, made.character);
+  if (!created.renderer) {
+    state.SkipWithError(created.error.c_str());
+    return std::nullopt;
   }
+  made.renderer = std::move(created.renderer);
   // The front view as the anatomy frames it (the face at least 40 % of the height).
-  made.renderer->set_camera(vagus::camera_preset(vagus::CameraView::Front, *character,
+  made.renderer->set_camera(vagus::camera_preset(vagus::CameraView::Front, *made.character,
                                                  static_cast<float>(desc.width) / desc.height));
+  return made;
+}
+
+void BM_FrameAvatar(benchmark::State& state) {
+  auto made = avatar_renderer(state, {});
+  if (!made) return;
+  const vagus::Character& character = *made->character;
+  std::string error;
   double t = 0.0;
-  vagus::Image first = made.renderer->draw(moving_state(character->name, t));  // outside the timing
+  vagus::Image first = made->renderer->draw(moving_state(character.name, t));  // outside the timing
   if (const char* out = std::getenv("VAGUS_BENCH_AVATAR_FRAME")) {
     fs::path file(out);
-    file.replace_filename(file.stem().string() + "-" + std::to_string(desc.width) + "x" +
-                          std::to_string(desc.height) + file.extension().string());
+    file.replace_filename(file.stem().string() + "-" + std::to_string(first.width) + "x" +
+                          std::to_string(first.height) + file.extension().string());
     if (!vagus::write_png(file, first, &error)) state.SkipWithError(error.c_str());
   }
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
-    vagus::Image f = made.renderer->draw(moving_state(character->name, t));
+    vagus::Image f = made->renderer->draw(moving_state(character.name, t));
     benchmark::DoNotOptimize(f.rgba.data());
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
-  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) /
-                             static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
-  counters(state, *character);
-  state.SetLabel(made.renderer->info().device);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  counters(state, character);
+  state.SetLabel(made->renderer->info().device);
 }
 BENCHMARK(BM_FrameAvatar)
     ->Args({640, 480})
     ->Args({1280, 720})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// Where the avatar frame's time goes: RendererDesc::profile waits for the GPU after each
+// stage, and the mean stage times are counters (ms). Arg 2: 1 draws with the flat
+// material-id shader (what the geometry alone costs).
+void BM_FrameAvatarStages(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.profile = true;
+  if (state.range(2) == 1) desc.debugView = vagus::DebugView::MaterialId;
+  auto made = avatar_renderer(state, desc);
+  if (!made) return;
+  const std::string& name = made->character->name;
+  double t = 0.0;
+  made->renderer->draw(moving_state(name, t));
+  vagus::bench::StageSums stages;
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Image f = made->renderer->draw(moving_state(name, t));
+    benchmark::DoNotOptimize(f.rgba.data());
+    stages.add(made->renderer->last_timings());
+  }
+  stages.report(state);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  state.SetLabel(made->renderer->info().device);
+}
+BENCHMARK(BM_FrameAvatarStages)
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);

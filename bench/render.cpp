@@ -13,22 +13,14 @@
 
 #include <benchmark/benchmark.h>
 
+#include "frame_timing.h"
 #include "vagus/character_io.h"
 #include "vagus/renderer.h"
 
 namespace {
 
-// CPU time of the whole process (every llvmpipe rasteriser thread included), ms: on a shared
-// machine a steadier measure of the work per frame than wall-clock time.
-double per_iteration(const benchmark::State& state) {
-  return static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
-}
-
-double process_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using vagus::bench::per_iteration;
+using vagus::bench::process_cpu_ms;
 
 std::shared_ptr<const vagus::Character> character() {
   static auto c = [] {
@@ -183,30 +175,16 @@ void BM_FrameStages(benchmark::State& state) {
   }
   double t = 0.0;
   made.renderer->draw(busy_state(t));
-  vagus::FrameTimings sum;
-  int reused = 0;
+  vagus::bench::StageSums stages;
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     t += 1.0 / 30.0;
     vagus::Image f = made.renderer->draw(busy_state(t));
     benchmark::DoNotOptimize(f.rgba.data());
-    const vagus::FrameTimings ft = made.renderer->last_timings();
-    sum.rig += ft.rig;
-    sum.upload += ft.upload;
-    sum.shadow += ft.shadow;
-    sum.face += ft.face;
-    sum.post += ft.post;
-    sum.readback += ft.readback;
-    reused += ft.shadowReused ? 1 : 0;
+    stages.add(made.renderer->last_timings());
   }
+  stages.report(state);
   const double n = per_iteration(state);
-  state.counters["rig_ms"] = sum.rig / n;
-  state.counters["upload_ms"] = sum.upload / n;
-  state.counters["shadow_ms"] = sum.shadow / n;
-  state.counters["face_ms"] = sum.face / n;
-  state.counters["post_ms"] = sum.post / n;
-  state.counters["readback_ms"] = sum.readback / n;
-  state.counters["shadow_reused"] = reused / n;
   state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / n;
   state.SetLabel(label(*made.renderer));
 }

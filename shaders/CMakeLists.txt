@@ -17,8 +17,9 @@ else()
   message(WARNING "glslangValidator not found: shader lint tests are not defined")
 endif()
 
-# face.frag is compiled in six variants (four, the imported materials' two) (renderer/src/gl/face_pass.cpp), the hair
-# (hair_pass.cpp) and the deferred skin (renderer/src/gl/deferred_skin.cpp); lint each.
+# face.frag is compiled in nine variants (renderer/src/gl/face_pass.cpp: four built-in, five
+# for the imported materials), for the hair (hair_pass.cpp) and the deferred skin
+# (renderer/src/gl/deferred_skin.cpp); lint each.
 if(GLSLANG_VALIDATOR)
   foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_HAIR VAGUS_DEFERRED)
     add_test(NAME shader_lint.face.frag.${define}
@@ -35,13 +36,18 @@ if(GLSLANG_VALIDATOR)
                    -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/hair.vert -DDEFINE=VAGUS_HAIR
                    -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
-  add_test(NAME shader_lint.face.frag.VAGUS_MATERIAL
-           COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
-                   -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=VAGUS_MATERIAL
-                   -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
-  set_tests_properties(shader_lint.hair.vert shader_lint.face.frag.VAGUS_MATERIAL
-                       PROPERTIES LABELS shaders)
+  set_tests_properties(shader_lint.hair.vert PROPERTIES LABELS shaders)
+  # The imported materials' variants (FacePass::material_variant).
+  foreach(defines VAGUS_MATERIAL VAGUS_MATERIAL,VAGUS_OPAQUE VAGUS_MATERIAL,VAGUS_MATERIAL_HAIR
+                  VAGUS_MATERIAL,VAGUS_SKIN VAGUS_MATERIAL,VAGUS_SKIN,VAGUS_OPAQUE)
+    string(REPLACE "," "." tag "${defines}")
+    add_test(NAME shader_lint.face.frag.${tag}
+             COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                     -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${defines}
+                     -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+    set_tests_properties(shader_lint.face.frag.${tag} PROPERTIES LABELS shaders)
+  endforeach()
   # The shadow map's alpha test (shadow_pass.cpp).
   foreach(name shadow.vert shadow.frag)
     add_test(NAME shader_lint.${name}.VAGUS_ALPHA_TEST

@@ -520,9 +520,15 @@ float textured_skin(inout Surface s) {
 }
 #endif
 
+// Each kind has its own variant (llvmpipe runs both sides of a branch): VAGUS_MATERIAL_HAIR
+// the hair cards, VAGUS_SKIN the textured skin, neither the rest (Generic, Eyeball).
 vec4 material_shade(vec3 n) {
   vec2 uv = vIn.uv;
+#if defined(VAGUS_SKIN) || defined(VAGUS_MATERIAL_HAIR)
+  const bool eyeball = false;
+#else
   bool eyeball = uMaterial == kEyeball;
+#endif
   float irisR = max(uIrisUvRadius, 1e-4);
   vec2 fromIris = uv - uIrisUv;
   float ring = length(fromIris);
@@ -538,6 +544,11 @@ vec4 material_shade(vec3 n) {
   }
   vec4 base = uBaseColour;
   if (has_map(kBaseMap)) base *= texture(uBaseColourMap, map_uv(kBaseMap, uv));
+#if defined(VAGUS_OPAQUE)
+  // An opaque part: no discard anywhere, so the rasteriser tests and writes depth before
+  // shading and hidden fragments cost nothing.
+  float alpha = 1.0;
+#else
   float alpha = base.a;
   if (uAlphaMode == 1) {
     if (alpha < uAlphaCutoff) discard;
@@ -547,6 +558,7 @@ vec4 material_shade(vec3 n) {
   } else if (alpha < 0.004 || (uDebugView == 1 && alpha < 0.5)) {
     discard;  // nothing to blend; a blended part's id where it is mostly there
   }
+#endif
   if (uDebugView == 1) return vec4(material_id_colour(uMaterial), 1.0);
 
   vec3 t, b;
@@ -589,7 +601,8 @@ vec4 material_shade(vec3 n) {
   s.albedo = base.rgb * (1.0 - metallic);
   specularTint = mix(vec3(1.0), base.rgb, metallic);
   vec3 radiance;
-  if (uMaterial == kHair) {
+#if defined(VAGUS_MATERIAL_HAIR)
+  {
     // Hair cards: the strands run along the texture's v (as most exports lay them out).
     vec3 v = normalize(uCameraPos - vIn.worldPos);
     vec3 hue = base.rgb / max(base.r + base.g + base.b, 1e-3);
@@ -598,10 +611,12 @@ vec4 material_shade(vec3 n) {
     vec3 diffuse, specular;
     hair_light(b, n, v, hue, shadow_factor(), dirs, cols, diffuse, specular);
     radiance = (base.rgb * (diffuse + 0.7 * hemisphere(n)) + specular) * occlusion;
-  } else {
+  }
+#else
+  {
     float curvature = 0.0;
 #if defined(VAGUS_SKIN)
-    if (uMaterial == kSkin) curvature = textured_skin(s);
+    curvature = textured_skin(s);
 #endif
     if (eyeball) {
       // scleraRedness tints the sclera's texels (outside the iris) toward injected pink-red
@@ -617,6 +632,7 @@ vec4 material_shade(vec3 n) {
     }
     radiance = shade(s, curvature, false, false);
   }
+#endif
   radiance = (radiance + emissive) * uExposure;
   return vec4(encode_srgb(aces(radiance)) * alpha, alpha);
 }

@@ -1,7 +1,8 @@
-# Lints one compile-time variant of a shader: inserts `#define <DEFINE> 1` after the #version
-# line (as the renderer does) and runs glslangValidator on the result.
-# cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_SKIN [-DLIBRARY=hair_light.glsl]
-#   -DOUT=dir -P lint_variant.cmake
+# Lints one compile-time variant of a shader: inserts `#define <NAME> 1` for each name of
+# DEFINE (a comma-separated list) after the #version line (as the renderer does) and runs
+# glslangValidator on the result.
+# cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_MATERIAL,VAGUS_SKIN
+#   [-DLIBRARY=hair_light.glsl] -DOUT=dir -P lint_variant.cmake
 file(READ ${SOURCE} text)
 string(FIND "${text}" "\n" eol)
 math(EXPR after "${eol} + 1")
@@ -9,12 +10,18 @@ string(SUBSTRING "${text}" 0 ${after} head)
 string(SUBSTRING "${text}" ${after} -1 tail)
 get_filename_component(name ${SOURCE} NAME_WE)
 get_filename_component(ext ${SOURCE} EXT)
-set(variant ${OUT}/${name}_${DEFINE}${ext})
+string(REPLACE "," "_" tag "${DEFINE}")
+set(variant ${OUT}/${name}_${tag}${ext})
+string(REPLACE "," ";" names "${DEFINE}")
+set(defines "")
+foreach(define ${names})
+  string(APPEND defines "#define ${define} 1\n")
+endforeach()
 set(library "")
 if(LIBRARY)  # functions the renderer inserts after the defines (hair_light.glsl)
   file(READ ${LIBRARY} library)
 endif()
-file(WRITE ${variant} "${head}#define ${DEFINE} 1\n${library}${tail}")
+file(WRITE ${variant} "${head}${defines}${library}${tail}")
 execute_process(COMMAND ${VALIDATOR} ${variant} RESULT_VARIABLE rc OUTPUT_VARIABLE out
                 ERROR_VARIABLE out)
 if(NOT rc EQUAL 0)

@@ -39,7 +39,8 @@ Avatar load_avatar(test::AvatarNaming naming = test::AvatarNaming::ReadyPlayerMe
   return a;
 }
 
-std::unique_ptr<Renderer> renderer_for(const Avatar& a, DebugView view = DebugView::Shaded) {
+// Offscreen at kW x kH, single-sampled, no shell hair (the avatar brings its own).
+RendererDesc avatar_desc() {
   RendererDesc d;
   d.backend = Backend::Offscreen;
   d.width = kW;
@@ -47,6 +48,11 @@ std::unique_ptr<Renderer> renderer_for(const Avatar& a, DebugView view = DebugVi
   d.samples = 1;
   d.warmUp = false;
   d.hair.style = HairStyle::None;
+  return d;
+}
+
+std::unique_ptr<Renderer> renderer_for(const Avatar& a, DebugView view = DebugView::Shaded) {
+  RendererDesc d = avatar_desc();
   d.debugView = view;
   CreateResult made = create_renderer(d, a.character);
   EXPECT_TRUE(made.renderer) << made.error;
@@ -166,6 +172,25 @@ TEST(AvatarRender, SkinTakesItsTextureAndFlushes) {
   EXPECT_GT(p.r, p.g);
   EXPECT_GT(p.g, p.b);
   EXPECT_GT(f.r / f.g, p.r / p.g + 0.04) << "flushed " << f.r / f.g << " pale " << p.r / p.g;
+}
+
+// Its skin is all textured, so nothing goes through the G-buffer (whose clearing an avatar
+// would pay for nothing): the deferred and the forward skin shading draw the same frame.
+TEST(AvatarRender, TexturedSkinIsShadedForwardWithNothingDeferred) {
+  const Avatar a = load_avatar();
+  RendererDesc d = avatar_desc();
+  d.skinShading = SkinShading::Deferred;
+  CreateResult deferred = create_renderer(d, a.character);
+  d.skinShading = SkinShading::Forward;
+  CreateResult forward = create_renderer(d, a.character);
+  ASSERT_TRUE(deferred.renderer && forward.renderer) << deferred.error << forward.error;
+  EXPECT_FALSE(deferred.renderer->info().deferredSkin);
+  deferred.renderer->set_camera(a.camera);
+  forward.renderer->set_camera(a.camera);
+  FaceState s = neutral(a);
+  s.effectors.skinTone = 0.9f;
+  s.effectors.sweat = 0.6f;
+  EXPECT_EQ(deferred.renderer->draw(s).rgba, forward.renderer->draw(s).rgba);
 }
 
 TEST(AvatarRender, Au12MovesTheMouthCornersUpAndOut) {

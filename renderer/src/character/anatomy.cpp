@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <iterator>
 #include <limits>
+#include <array>
+#include <cstddef>
 #include <string_view>
 
 #include "vagus/character.h"
@@ -287,9 +289,10 @@ void face_weights(const Character& c, const std::vector<char>& moved, Anatomy& a
   const glm::dvec3 dims = cells(h);
   if (dims.x * dims.y * dims.z > static_cast<double>(kMaxFaceGridCells)) return;
   const int nx = static_cast<int>(dims.x), ny = static_cast<int>(dims.y), nz = static_cast<int>(dims.z);
+  // A border of one far cell on every side: the passes read their neighbours unchecked.
+  const std::ptrdiff_t px = nx + 2, py = ny + 2;
   auto at = [&](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(y)) *
-               static_cast<std::size_t>(nx) + static_cast<std::size_t>(x);
+    return static_cast<std::size_t>(((z + 1) * py + (y + 1)) * px + (x + 1));
   };
   auto cell_of = [&](const glm::vec3& p, int& x, int& y, int& z) {
     const glm::vec3 q = (p - lo) / h;
@@ -299,36 +302,42 @@ void face_weights(const Character& c, const std::vector<char>& moved, Anatomy& a
     z = static_cast<int>(q.z);
     return x < nx && y < ny && z < nz;
   };
+  // Far, and far plus a step rounds back to far: an unreached cell stays unreached.
   constexpr float kFar = std::numeric_limits<float>::max();
-  std::vector<float> dist(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) *
-                              static_cast<std::size_t>(nz), kFar);
+  std::vector<float> dist(static_cast<std::size_t>(px * py * (nz + 2)), kFar);
   for (std::size_t v = 0; v < n; ++v) {
     int x = 0, y = 0, z = 0;
     if (moved[v] && cell_of(c.positions[v], x, y, z)) dist[at(x, y, z)] = 0.0f;
   }
-  // Two chamfer passes over the 26-neighbourhood (half of it each way).
-  const float w1 = h, w2 = h * std::sqrt(2.0f), w3 = h * std::sqrt(3.0f);
-  auto pass = [&](int sign) {
-    const int x0 = sign > 0 ? 0 : nx - 1, y0 = sign > 0 ? 0 : ny - 1, z0 = sign > 0 ? 0 : nz - 1;
-    for (int z = z0; z >= 0 && z < nz; z += sign)
-      for (int y = y0; y >= 0 && y < ny; y += sign)
-        for (int x = x0; x >= 0 && x < nx; x += sign) {
-          float best = dist[at(x, y, z)];
-          if (best == 0.0f) continue;
-          for (int dz = -1; dz <= 0; ++dz)
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dx = -1; dx <= 1; ++dx) {
-                // The neighbours already visited in this pass's order.
-                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
-                const int qx = x + sign * dx, qy = y + sign * dy, qz = z + sign * dz;
-                if (qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz) continue;
-                const float d = dist[at(qx, qy, qz)];
-                if (d == kFar) continue;
-                const int steps = (dx != 0) + (dy != 0) + (dz != 0);
-                best = std::min(best, d + (steps == 1 ? w1 : steps == 2 ? w2 : w3));
-              }
-          dist[at(x, y, z)] = best;
+  // Two chamfer passes over the 26-neighbourhood: each takes the 13 neighbours already
+  // visited in its order (the forward pass's offsets, negated for the backward one).
+  std::array<std::ptrdiff_t, 13> offset{};
+  std::array<float, 13> step{};
+  {
+    const float w[4] = {0.0f, h, h * std::sqrt(2.0f), h * std::sqrt(3.0f)};
+    std::size_t k = 0;
+    for (int dz = -1; dz <= 0; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+          offset[k] = (dz * py + dy) * px + dx;
+          step[k++] = w[(dx != 0) + (dy != 0) + (dz != 0)];
         }
+  }
+  auto pass = [&](int sign) {
+    for (int zi = 0; zi < nz; ++zi)
+      for (int yi = 0; yi < ny; ++yi) {
+        const int z = sign > 0 ? zi : nz - 1 - zi, y = sign > 0 ? yi : ny - 1 - yi;
+        float* row = dist.data() + at(0, y, z);
+        for (int xi = 0; xi < nx; ++xi) {
+          float* cell = row + (sign > 0 ? xi : nx - 1 - xi);
+          float best = *cell;
+          if (best == 0.0f) continue;
+          for (std::size_t k = 0; k < offset.size(); ++k)
+            best = std::min(best, cell[sign * offset[k]] + step[k]);
+          *cell = best;
+        }
+      }
   };
   pass(1);
   pass(-1);

@@ -50,8 +50,7 @@ void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
   glClear(GL_DEPTH_BUFFER_BIT);
   glUseProgram(gbuffer_.id());
   for (const Part& part : parts) {
-    // A textured skin is shaded forward with its material (FacePass).
-    if (part.kind != MaterialKind::Skin || part.transparent || part.textured) continue;
+    if (!takes(part)) continue;
     cull.set(part.cull);
     draw_part(part);
   }

@@ -32,6 +32,11 @@ class DeferredSkin {
   Program& gbuffer_program() { return gbuffer_; }
   Program& shading_program() { return shading_; }
 
+  // Whether a part is shaded here: the opaque built-in skin (a textured skin is shaded
+  // forward with its material, FacePass).
+  static bool takes(const Part& part) {
+    return part.kind == MaterialKind::Skin && !part.transparent && !part.textured;
+  }
   // The opaque skin parts into the G-buffer, every target cleared first.
   void fill(const std::vector<Part>& parts, CullState& cull);
   // The skin's shading from the G-buffer into the bound framebuffer, whose depth is the

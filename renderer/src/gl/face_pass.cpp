@@ -119,14 +119,20 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
 
 bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error) {
   static constexpr const char* kVariantDefines[kVariantCount] = {
-      "#define VAGUS_SKIN 1\n",     "#define VAGUS_EYE 1\n",
-      "#define VAGUS_MOUTH 1\n",    "#define VAGUS_DEBUG 1\n",
-      "#define VAGUS_MATERIAL 1\n", "#define VAGUS_MATERIAL 1\n#define VAGUS_SKIN 1\n"};
+      "#define VAGUS_SKIN 1\n",
+      "#define VAGUS_EYE 1\n",
+      "#define VAGUS_MOUTH 1\n",
+      "#define VAGUS_DEBUG 1\n",
+      "#define VAGUS_MATERIAL 1\n",
+      "#define VAGUS_MATERIAL 1\n#define VAGUS_OPAQUE 1\n",
+      "#define VAGUS_MATERIAL 1\n#define VAGUS_MATERIAL_HAIR 1\n",
+      "#define VAGUS_MATERIAL 1\n#define VAGUS_SKIN 1\n",
+      "#define VAGUS_MATERIAL 1\n#define VAGUS_SKIN 1\n#define VAGUS_OPAQUE 1\n"};
   // The imported materials' hair cards are lit as the shell hair is (hair_light.glsl).
   std::string library;
   if (!read_shader_library(shaderDir, "hair_light.glsl", library, error)) return false;
   for (int v = 0; v < kVariantCount; ++v) {
-    const bool material = v == kMaterialVariant || v == kTexturedSkinVariant;
+    const bool material = v >= kMaterialVariant;
     if (!variants_[static_cast<std::size_t>(v)].load(
             shaderDir, "face.vert", "face.frag", error,
             std::string(kVariantDefines[v]) + (material ? library : std::string())))
@@ -172,6 +178,16 @@ void FacePass::clear(bool shaded, bool keepDepth) {
   current_ = nullptr;
 }
 
+Program& FacePass::material_variant(const Part& part) {
+  const bool opaque = !part.mask && !part.transparent;
+  switch (part.kind) {
+    case MaterialKind::Skin:
+      return variants_[opaque ? kTexturedSkinOpaqueVariant : kTexturedSkinVariant];
+    case MaterialKind::Hair: return variants_[kMaterialHairVariant];
+    default: return variants_[opaque ? kMaterialOpaqueVariant : kMaterialVariant];
+  }
+}
+
 void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool skipSkin,
                           bool idView, CullState& cull,
                           const std::function<void()>& beginMouth) {
@@ -194,8 +210,7 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
     }
     Program* program = &variants_[kDebugVariant];
     if (textured) {
-      program = &variants_[part.kind == MaterialKind::Skin ? kTexturedSkinVariant
-                                                           : kMaterialVariant];
+      program = &material_variant(part);
     } else if (!idView) {
       switch (part.kind) {
         case MaterialKind::Skin: program = &variants_[kSkinVariant]; break;

@@ -80,17 +80,22 @@ class FacePass {
   void forget_program() { current_ = nullptr; }
 
  private:
-  // The program variants (see face.frag): skin, eyes, mouth, debug views, the imported
-  // materials and the textured skin.
+  // The program variants (see face.frag): skin, eyes, mouth, debug views, and the imported
+  // materials: Generic and Eyeball, hair cards, textured skin, each with alpha (mask and
+  // blend) and the first and last also opaque (no discard, so depth is tested early).
   enum Variant {
     kSkinVariant,
     kEyeVariant,
     kMouthVariant,
     kDebugVariant,
     kMaterialVariant,
+    kMaterialOpaqueVariant,
+    kMaterialHairVariant,
     kTexturedSkinVariant,
+    kTexturedSkinOpaqueVariant,
     kVariantCount
   };
+  Program& material_variant(const Part& part);
   std::array<Program, kVariantCount> variants_;
   Program* current_ = nullptr;
   const Character* character_ = nullptr;

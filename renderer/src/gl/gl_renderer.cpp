@@ -255,11 +255,13 @@ bool GlRenderer::init(std::string& error) {
   samples_ = std::clamp(samples_, 1, std::max(1, static_cast<int>(maxSamples)));
   fxaa_.set_enabled(desc_.fxaa);
   info_.samples = samples_;
-  // The G-buffer is single-sampled: with MSAA the skin is shaded forward.
-  deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward;
-  info_.deferredSkin = deferred_;
-
   upload_static();
+  // The G-buffer is single-sampled: with MSAA the skin is shaded forward. A character whose
+  // skin is all textured (an imported avatar's) has nothing to defer, and skips clearing it.
+  deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward &&
+              std::any_of(mesh_.parts().begin(), mesh_.parts().end(),
+                          [](const Part& p) { return DeferredSkin::takes(p); });
+  info_.deferredSkin = deferred_;
   if (!create_targets(error)) return false;
   camera_ = camera_preset(desc_.view, *character_, static_cast<float>(width_) / height_);
 
