@@ -129,6 +129,22 @@ BENCHMARK(BM_FrameHair)
     ->UseRealTime()
     ->MinTime(2.0);
 
+// Times a changing face (busy_state, a frame apart each iteration) after one untimed draw;
+// counters fps and cpu_ms.
+void time_busy_frames(benchmark::State& state, vagus::Renderer& renderer) {
+  double t = 0.0;
+  renderer.draw(busy_state(t));
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    t += 1.0 / 30.0;
+    vagus::Image f = renderer.draw(busy_state(t));
+    benchmark::DoNotOptimize(f.rgba.data());
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                             benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+}
+
 void BM_FrameFxaa(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = 1280;
@@ -140,17 +156,7 @@ void BM_FrameFxaa(benchmark::State& state) {
     state.SkipWithError(made.error.c_str());
     return;
   }
-  double t = 0.0;
-  made.renderer->draw(busy_state(t));
-  const double cpu0 = process_cpu_ms();
-  for (auto _ : state) {
-    t += 1.0 / 30.0;
-    vagus::Image f = made.renderer->draw(busy_state(t));
-    benchmark::DoNotOptimize(f.rgba.data());
-  }
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
-  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  time_busy_frames(state, *made.renderer);
   state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_FrameFxaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -231,6 +237,33 @@ BENCHMARK(BM_FrameStill)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
+
+// The quality tiers side by side: a changing face (busy_state) drawn by the live tier
+// (arg 2 = 0) and by the still tier (1: supersampled, subsurface scattering, per-pixel
+// penumbrae), at the sizes of issue-grade stills. Counters: supersample, subsurface.
+void BM_FrameQuality(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  desc.quality = state.range(2) == 1 ? vagus::Quality::Still : vagus::Quality::Live;
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  time_busy_frames(state, *made.renderer);
+  state.counters["supersample"] = made.renderer->info().supersample;
+  state.counters["subsurface"] = made.renderer->info().subsurface ? 1 : 0;
+  state.SetLabel(std::string(vagus::quality_name(desc.quality)) + ", " + label(*made.renderer));
+}
+BENCHMARK(BM_FrameQuality)
+    ->ArgsProduct({{640}, {480}, {0, 1}})
+    ->ArgsProduct({{1280}, {720}, {0, 1}})
+    ->ArgsProduct({{1920}, {1080}, {0, 1}})
+    ->ArgsProduct({{3840}, {2160}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
 
 // create() + first frame. Cold: a fresh, empty Mesa shader cache; warm: the same cache again.
 void startup(benchmark::State& state, bool warm) {

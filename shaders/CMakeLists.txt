@@ -19,7 +19,7 @@ endif()
 
 # face.frag is compiled in nine variants (renderer/src/gl/face_pass.cpp: four built-in, five
 # for the imported materials), for the hair (hair_pass.cpp) and the deferred skin
-# (renderer/src/gl/deferred_skin.cpp); lint each.
+# (renderer/src/gl/deferred_skin.cpp), each also with the still tier's VAGUS_STILL; lint each.
 if(GLSLANG_VALIDATOR)
   foreach(define VAGUS_SKIN VAGUS_EYE VAGUS_MOUTH VAGUS_DEBUG VAGUS_HAIR VAGUS_DEFERRED)
     add_test(NAME shader_lint.face.frag.${define}
@@ -37,15 +37,28 @@ if(GLSLANG_VALIDATOR)
                    -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
   set_tests_properties(shader_lint.hair.vert PROPERTIES LABELS shaders)
-  # The imported materials' variants (FacePass::material_variant).
+  # The imported materials' variants (FacePass::material_variant), and the still tier's.
   foreach(defines VAGUS_MATERIAL VAGUS_MATERIAL,VAGUS_OPAQUE VAGUS_MATERIAL,VAGUS_MATERIAL_HAIR
-                  VAGUS_MATERIAL,VAGUS_SKIN VAGUS_MATERIAL,VAGUS_SKIN,VAGUS_OPAQUE)
+                  VAGUS_MATERIAL,VAGUS_SKIN VAGUS_MATERIAL,VAGUS_SKIN,VAGUS_OPAQUE
+                  VAGUS_STILL,VAGUS_MATERIAL,VAGUS_SKIN,VAGUS_OPAQUE)
     string(REPLACE "," "." tag "${defines}")
     add_test(NAME shader_lint.face.frag.${tag}
              COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
                      -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${defines}
                      -DLIBRARY=${library} -DOUT=${CMAKE_CURRENT_BINARY_DIR}
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
+    set_tests_properties(shader_lint.face.frag.${tag} PROPERTIES LABELS shaders)
+  endforeach()
+  # The still tier (VAGUS_STILL) and its scattering: the deferred skin's shading pass that
+  # writes diffuse and specular apart, and the composite (deferred_skin.cpp, subsurface.cpp).
+  foreach(defines VAGUS_STILL,VAGUS_SKIN VAGUS_STILL,VAGUS_EYE VAGUS_STILL,VAGUS_MOUTH
+                  VAGUS_STILL,VAGUS_SKIN,VAGUS_DEFERRED,VAGUS_SSS
+                  VAGUS_STILL,VAGUS_SKIN,VAGUS_DEFERRED,VAGUS_SSS_COMPOSITE)
+    string(REPLACE "," "." tag "${defines}")
+    add_test(NAME shader_lint.face.frag.${tag}
+             COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR}
+                     -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/face.frag -DDEFINE=${defines}
+                     -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/lint_variant.cmake)
     set_tests_properties(shader_lint.face.frag.${tag} PROPERTIES LABELS shaders)
   endforeach()
   # The shadow map's alpha test (shadow_pass.cpp).

@@ -135,7 +135,16 @@ uniform float uIrisPlane;  // rest z of the iris plane before the eye centre (0:
 uniform int uEyeCoat;           // 1: the Sclera mesh is a clear coat over an eyeball (ICT)
 uniform vec2 uMouthDepth;        // rest z of the mouth's back and front (teeth, tongue AO)
 
-out vec4 fragColour;
+layout(location = 0) out vec4 fragColour;
+#if defined(VAGUS_SSS)
+// The still tier's deferred skin (with VAGUS_DEFERRED): the diffuse light into fragColour and
+// the specular here, both linear and before tone mapping; SubsurfacePass scatters the first
+// and VAGUS_SSS_COMPOSITE adds them.
+layout(location = 1) out vec4 fragSpecular;
+#endif
+#if defined(VAGUS_SSS_COMPOSITE)
+uniform sampler2D uSssDiffuse, uSssSpecular;
+#endif
 
 const float kPi = 3.14159265;
 
@@ -206,8 +215,14 @@ float shadow_factor() {
   float extra = sqrt(max(sigma * sigma - uShadowSoftness * uShadowSoftness, 0.0));
   float t = clamp(extra / wide, 0.0, 1.0);
   float near = clamp((pmax - 0.35) / 0.65, 0.0, 1.0);
+#if defined(VAGUS_STILL)
+  // The still tier: the level whose texels add the wanted blur, per pixel (trilinear).
+  float lod = clamp(log2(max(extra / (0.5 * uShadowTexelWorld), 1.0)), 0.0, kWideShadowLod);
+  return d <= 0.0 ? 1.0 : chebyshev(textureLod(uShadowMap, p.xy, lod).rg, p.z);
+#else
   float far = chebyshev(textureLod(uShadowMap, p.xy, kWideShadowLod).rg, p.z);
   return d <= 0.0 ? 1.0 : mix(near, far, t);
+#endif
 }
 
 float ggx_specular(vec3 n, vec3 v, vec3 l, float roughness, float f0) {
@@ -298,6 +313,8 @@ struct Surface {
 // reflection a wet eye surface shows (see main).
 float keyVisibility = 1.0;
 float catchLight = 0.0;
+// shade()'s result in its two parts (VAGUS_SSS scatters the diffuse alone).
+vec3 shadedDiffuse = vec3(0.0), shadedSpecular = vec3(0.0);
 // The specular's colour: a metal's base colour (VAGUS_MATERIAL), white for everything else.
 vec3 specularTint = vec3(1.0);
 
@@ -320,7 +337,12 @@ vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
     vec3 l = dirs[i];
     float visibility = i == 0 ? sh : 1.0;
     vec3 d;
-#if defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
+#if defined(VAGUS_SSS)
+    // The light bleeding past the terminator and the shadow's edge comes from the scattering
+    // pass: plain Lambert here.
+    float nl = dot(s.nDiffuse, l);
+    d = vec3(clamp(nl, 0.0, 1.0) * visibility);
+#elif defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
     // Light bleeding past the terminator: the pre-integrated profile for the key light; the
     // fill and rim take a red-weighted wrap (the profile's shape at low curvature) instead
     // of two more LUT fetches.
@@ -358,7 +380,9 @@ vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
   float fres = s.f0 + (1.0 - s.f0) * c2 * c2 * c;
   vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * s.cavity;
   if (interior) spec *= s.cavity;  // the lips hide the lights' reflections too
-  return s.albedo * (diffuse + ambient) + (spec + envSpec) * s.specular * specularTint;
+  shadedDiffuse = s.albedo * (diffuse + ambient);
+  shadedSpecular = (spec + envSpec) * s.specular * specularTint;
+  return shadedDiffuse + shadedSpecular;
 }
 
 vec3 eye_local(out bool left) {
@@ -675,6 +699,14 @@ vec4 hair_shade() {
 #endif
 
 void main() {
+#if defined(VAGUS_SSS_COMPOSITE)
+  {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    vec3 radiance = texelFetch(uSssDiffuse, px, 0).rgb + texelFetch(uSssSpecular, px, 0).rgb;
+    fragColour = vec4(encode_srgb(aces(radiance)), 1.0);
+    return;
+  }
+#endif
 #if defined(VAGUS_DEFERRED)
   {
     ivec2 px = ivec2(gl_FragCoord.xy);
@@ -940,6 +972,17 @@ void main() {
   }
 #endif
   radiance *= uExposure;
+#if defined(VAGUS_SSS)
+  // A pixel on a silhouette can shade to NaN (its screen-space differences span two
+  // surfaces); tone mapping hides one pixel of it, the blur would spread it: it counts as
+  // off the skin (alpha 0) and as black.
+  vec3 diffuseOut = shadedDiffuse * uExposure, specularOut = shadedSpecular * uExposure;
+  bool usable = !any(isnan(diffuseOut)) && !any(isinf(diffuseOut));
+  fragColour = usable ? vec4(diffuseOut, 1.0) : vec4(0.0);
+  fragSpecular = any(isnan(specularOut)) || any(isinf(specularOut)) ? vec4(0.0)
+                                                                     : vec4(specularOut, 1.0);
+  return;
+#endif
   vec3 encoded = encode_srgb(aces(radiance));
   // Blending is premultiplied (ONE, ONE_MINUS_SRC_ALPHA); the tear film's reflection adds.
   fragColour = vec4(uMaterial == kLacrimalFluid ? encoded : encoded * alpha, alpha);

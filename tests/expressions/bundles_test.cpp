@@ -84,9 +84,12 @@ TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
 
   const auto fear = library.evaluate("fear", 1.0f);
   ASSERT_TRUE(fear);
+  // Figure 6's AUs and tones; AU4 and AU20 at their apex, the documented intensity variant
+  // that tells fear from surprise (docs/EXPRESSIONS.md), the rest at Figure 6's 0.75.
   EXPECT_EQ(fear->units, (std::vector<int>{1, 2, 4, 5, 7, 20, 26}));
-  for (int au : {1, 2, 4, 5, 7, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
-  EXPECT_FLOAT_EQ(fear->actionUnits.get(20), 0.75f);
+  for (int au : {1, 2, 5, 7, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
+  EXPECT_FLOAT_EQ(fear->actionUnits.get(4), 1.0f);
+  EXPECT_FLOAT_EQ(fear->actionUnits.get(20), 1.0f);
   EXPECT_FLOAT_EQ(fear->sympathetic, 100.0f);
   EXPECT_FLOAT_EQ(fear->parasympathetic, 0.0f);
 

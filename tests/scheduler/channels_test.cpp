@@ -122,14 +122,14 @@ TEST(Channels, EmotionPrototypesWithTones) {
   Timeline fear(R"(<vg:emotion id="e" name="fear" amount="1" ans="inconsistent"/>)");
   const auto& f = fear.at(1.0);
   EXPECT_NEAR(f.actionUnits.get(1), 0.75f, kEps);
-  EXPECT_NEAR(f.actionUnits.get(20), 0.75f, kEps);
+  EXPECT_NEAR(f.actionUnits.get(20), 1.0f, kEps);  // at its apex (docs/EXPRESSIONS.md)
   EXPECT_NEAR(f.actionUnits.get(26), 0.75f, kEps);
   EXPECT_NEAR(f.parasympathetic, 100.0f, 1e-3f);  // swapped: fear is S=100 P=0
   EXPECT_NEAR(f.sympathetic, 0.0f, 1e-3f);
 
   Timeline none(R"(<vg:emotion id="e" name="fear" amount="0.5" ans="none"/>)");
   const auto& n = none.at(1.0);
-  EXPECT_NEAR(n.actionUnits.get(4), 0.375f, kEps);
+  EXPECT_NEAR(n.actionUnits.get(4), 0.5f, kEps);  // AU4 at its apex, amount 0.5
   EXPECT_NEAR(n.sympathetic, 0.0f, 1e-3f);
 }
 
@@ -201,7 +201,7 @@ TEST(Channels, FaceLexemeCanPlayABundle) {
   EXPECT_NEAR(t.actionUnits.get(12), 0.4f, kEps);
   EXPECT_NEAR(t.parasympathetic, 0.0f, 1e-3f);  // a lexeme moves AUs only
   Timeline shift(R"(<faceShift id="f" lexeme="vg:fear" amount="1"/>)");
-  EXPECT_NEAR(shift.at(5.0).actionUnits.get(20), 0.75f, kEps);
+  EXPECT_NEAR(shift.at(5.0).actionUnits.get(20), 1.0f, kEps);
 }
 
 TEST(Channels, AnsTransientAndShift) {

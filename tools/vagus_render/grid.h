@@ -115,6 +115,7 @@ struct Grid {
   double frameRate = kDefaultFrameRate;
   int samples = 0;                 // MSAA; 0: the renderer's default
   bool fxaa = true;
+  Quality quality = Quality::Still;  // /output/quality: "still" (the default) or "live"
   int crf = kDefaultCrf;
   std::string character;           // "", "ict", "builtin", a .gltf/.glb file or a pack folder
 

@@ -474,7 +474,8 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
     if (!o.is_object()) {
       r.error("/output", "wants an object");
     } else {
-      r.only(o, "/output", {"still", "video", "size", "fps", "samples", "fxaa", "crf", "character"});
+      r.only(o, "/output",
+             {"still", "video", "size", "fps", "samples", "fxaa", "crf", "character", "quality"});
       if (o.contains("still")) {
         if (o["still"].is_boolean()) g.still = o["still"].get<bool>();
         else if (auto d = r.number(o["still"], "/output/still", 0, kMaxItemTime)) g.stillTime = *d;
@@ -513,6 +514,9 @@ GridReadResult parse_grid(std::string_view text, const std::string& file, GridSy
         if (auto d = r.number(o["samples"], "/output/samples", 0, 16)) g.samples = static_cast<int>(*d);
       if (o.contains("fxaa"))
         if (auto b = r.boolean(o["fxaa"], "/output/fxaa")) g.fxaa = *b;
+      if (o.contains("quality"))
+        if (auto s = r.string(o["quality"], "/output/quality"); s && !parse_quality(*s, g.quality))
+          r.error("/output/quality", "wants \"live\" or \"still\"");
       if (o.contains("crf"))
         if (auto d = r.number(o["crf"], "/output/crf", 0, 51)) g.crf = static_cast<int>(*d);
       if (o.contains("character"))

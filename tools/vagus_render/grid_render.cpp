@@ -167,6 +167,7 @@ std::unique_ptr<StimulusRenderer> StimulusRenderer::create(const Grid& grid, Dev
   impl->desc.height = grid.height;
   impl->desc.samples = grid.samples;
   impl->desc.fxaa = grid.fxaa;
+  impl->desc.quality = grid.quality;
   impl->desc.device = device;
   // The shadow map is redrawn whenever anything moved: reusing it within a tolerance would
   // make an item's pixels depend on the item drawn before it, and so on the shard.

@@ -31,7 +31,7 @@ static int render_main(int argc, char** argv) {
   using namespace vagus::render_tool;
   Job job;
   std::string gridFile, mergeDir, shardText, size, view, debugView, target, hair = "short",
-              light = "studio";
+              light = "studio", quality = "still";
   std::vector<std::string> aus, effectors;
   bool dryRun = false, noFxaa = false, software = false, noSidecar = false;
   float melanin = job.renderer.skin.melanin;
@@ -146,6 +146,10 @@ static int render_main(int argc, char** argv) {
   jobOption(app.add_flag("--no-fxaa", noFxaa, "leave out the FXAA pass (on by default here)"));
   jobOption(app.add_option("--hair", hair, "scalp hair: short | none (the bald head)"))
       ->check(CLI::IsMember({"none", "short"}))->type_name("STYLE")->default_str(hair);
+  jobOption(app.add_option("--quality", quality,
+                           "still: supersampled, subsurface scattering, soft shadows (the "
+                           "default here); live: what vagusd streams"))
+      ->check(CLI::IsMember({"live", "still"}))->type_name("TIER")->default_str(quality);
   jobOption(app.add_option("--light", light, "light preset: studio | even"))
       ->check(CLI::IsMember({"studio", "even"}))->type_name("PRESET")->default_str(light);
   jobOption(app.add_option("--debug-view", debugView, "shaded | material-id | normals"))
@@ -199,6 +203,7 @@ static int render_main(int argc, char** argv) {
   job.renderer.skin.melanin = melanin;
   vagus::parse_hair_style(hair, job.renderer.hair.style);
   vagus::parse_light_preset(light, job.renderer.light.preset);
+  vagus::parse_quality(quality, job.renderer.quality);
   job.renderer.skin.wrinkleStrength = wrinkles;
   if (samples > 0) job.renderer.samples = samples;
   if (noFxaa) job.renderer.fxaa = false;

@@ -160,6 +160,26 @@ enum class SkinShading : std::uint8_t {
   Deferred,
 };
 
+// How much a frame may cost (RendererDesc::quality).
+//  - Live: what vagusd streams at 30 fps on llvmpipe: the frame at its size, the pre-integrated
+//    skin LUT for the light that bleeds past the terminator.
+//  - Still: what vagus-render writes: drawn at kStillSupersample times the size and averaged
+//    down, single-sampled (so the skin is deferred on a GPU too) with screen-space separable
+//    subsurface scattering of the skin's diffuse light (Jimenez et al. 2015: two 1-D passes of
+//    kSssSamples over a sum-of-Gaussians skin profile), and each shadow's penumbra blurred at
+//    its own mip level per pixel (the live tier blends two fixed levels). An imported avatar's
+//    textured skin is shaded forward and gets no scattering.
+enum class Quality : std::uint8_t { Live, Still };
+inline constexpr std::array<const char*, 2> kQualityNames = {"live", "still"};
+// "live", "still"; parse_quality is false for anything else.
+const char* quality_name(Quality quality);
+bool parse_quality(const std::string& name, Quality& quality);
+// The still tier's supersampling per axis; the frame drawn is at most kMaxFrameWidth x
+// kMaxFrameHeight, so a larger still is drawn at a lower factor (1 at the largest sizes).
+inline constexpr int kStillSupersample = 2;
+// Samples of each 1-D scattering pass (odd: the centre and pairs either side).
+inline constexpr int kSssSamples = 17;
+
 // The flat sRGB colour of a MaterialKind in DebugView::MaterialId (0, 128 or 255 per channel;
 // Hair: kHairIdColour); distinct for every kind.
 std::array<std::uint8_t, 3> material_id_colour(MaterialKind kind);
@@ -171,7 +191,9 @@ struct RendererDesc {
   Backend backend = Backend::Default;
   DevicePreference device = DevicePreference::Default;
   int width = 0, height = 0;    // 0: kDefaultFrameWidth x kDefaultFrameHeight
+  Quality quality = Quality::Live;
   int samples = 0;              // MSAA samples; 0: 1 on llvmpipe (MSAA is 5-7x slower), 4 on a GPU
+                                // (Quality::Still: always 1, it supersamples instead)
   bool fxaa = false;            // a post FXAA pass (about +70 % frame time on llvmpipe)
   int shadowMapSize = 0;        // 0: 256; key-light shadow map edge in texels (64..8192)
   // The shadow map is kept while the light is still and no vertex moved more than this
@@ -201,6 +223,9 @@ struct RendererInfo {
   int samples = 1;       // the MSAA sample count in effect
   bool software = false; // a CPU rasteriser
   bool deferredSkin = false;  // the skin is shaded in a deferred pass (SkinShading)
+  Quality quality = Quality::Live;
+  int supersample = 1;        // drawn at this many times the frame's size per axis
+  bool subsurface = false;    // the skin's diffuse light is scattered (Quality::Still, deferred)
   double startupSeconds = 0.0;  // create(), including warm-up
 };
 

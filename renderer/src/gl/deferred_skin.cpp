@@ -4,10 +4,18 @@
 
 namespace vagus::gl {
 
-bool DeferredSkin::load(const std::filesystem::path& shaderDir, std::string& error) {
-  return gbuffer_.load(shaderDir, "face.vert", "skin_gbuffer.frag", error) &&
-         shading_.load(shaderDir, "fullscreen.vert", "face.frag", error,
-                       "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n");
+bool DeferredSkin::load(const std::filesystem::path& shaderDir, std::string& error,
+                        const std::string& tierDefines, bool subsurface) {
+  subsurface_ = subsurface;
+  const std::string deferred = tierDefines + "#define VAGUS_SKIN 1\n#define VAGUS_DEFERRED 1\n";
+  if (!gbuffer_.load(shaderDir, "face.vert", "skin_gbuffer.frag", error, tierDefines) ||
+      !shading_.load(shaderDir, "fullscreen.vert", "face.frag", error,
+                     deferred + (subsurface ? "#define VAGUS_SSS 1\n" : "")))
+    return false;
+  return !subsurface ||
+         (sss_.load(shaderDir, error) &&
+          composite_.load(shaderDir, "fullscreen.vert", "face.frag", error,
+                          deferred + "#define VAGUS_SSS_COMPOSITE 1\n"));
 }
 
 bool DeferredSkin::create_targets(int width, int height, GLuint depth, std::string& error) {
@@ -32,10 +40,13 @@ bool DeferredSkin::create_targets(int width, int height, GLuint depth, std::stri
     error = "G-buffer incomplete at " + std::to_string(width) + "x" + std::to_string(height);
     return false;
   }
-  return true;
+  return !subsurface_ || sss_.create_targets(width, height, depth, error);
 }
 
-void DeferredSkin::release_targets() { targets_ = {}; }
+void DeferredSkin::release_targets() {
+  targets_ = {};
+  sss_.release_targets();
+}
 
 void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
   glBindFramebuffer(GL_FRAMEBUFFER, targets_.framebuffer.id());
@@ -60,17 +71,31 @@ void DeferredSkin::fill(const std::vector<Part>& parts, CullState& cull) {
 // no writes) only where the skin lies, so the rasteriser's early depth test skips the
 // background in whole blocks.
 void DeferredSkin::shade(CullState& cull, const GlVertexArray& fullScreen,
-                         const MeshUpload& mesh) {
+                         const MeshUpload& mesh, GLuint colour, const glm::vec3& cameraPos,
+                         float pixelFootprint) {
   for (int i = 0; i < kGBufferTargets; ++i) {
     glActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(kGBufferFirstUnit + i));
     glBindTexture(GL_TEXTURE_2D, targets_.textures[static_cast<std::size_t>(i)].id());
   }
+  if (subsurface_) sss_.begin_shading();
   glUseProgram(shading_.id());
   cull.disable();
   glDepthFunc(GL_GREATER);
   glDepthMask(GL_FALSE);
   glBindVertexArray(fullScreen.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);
+  if (subsurface_) {
+    sss_.blur(cameraPos, pixelFootprint, kGBufferFirstUnit);  // uGPosition's unit
+    glBindFramebuffer(GL_FRAMEBUFFER, colour);
+    glUseProgram(composite_.id());
+    glUniform1i(composite_.uniform("uSssDiffuse"), kSssFirstUnit);
+    glUniform1i(composite_.uniform("uSssSpecular"), kSssFirstUnit + 1);
+    glActiveTexture(GL_TEXTURE0 + kSssFirstUnit);
+    glBindTexture(GL_TEXTURE_2D, sss_.diffuse());
+    glActiveTexture(GL_TEXTURE0 + kSssFirstUnit + 1);
+    glBindTexture(GL_TEXTURE_2D, sss_.specular());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+  }
   mesh.bind();
   glDepthMask(GL_TRUE);
   glDepthFunc(GL_LEQUAL);

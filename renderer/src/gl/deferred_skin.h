@@ -1,6 +1,8 @@
 // Deferred skin (SkinShading::Deferred): the skin's attributes and depth into a G-buffer
 // (skin_gbuffer.frag), then its shading by one full-screen pass (face.frag with
 // VAGUS_DEFERRED). The G-buffer is single-sampled: with MSAA the skin is shaded forward.
+// With subsurface scattering (the still tier), the shading pass writes the diffuse and the
+// specular apart and SubsurfacePass scatters the diffuse before they are added.
 #pragma once
 
 #include <array>
@@ -11,6 +13,7 @@
 #include "gl/gl_handles.h"
 #include "gl/mesh_upload.h"
 #include "gl/shader_program.h"
+#include "gl/subsurface.h"
 
 namespace vagus::gl {
 
@@ -22,7 +25,9 @@ inline constexpr const char* kGBufferSamplers[kGBufferTargets] = {"uGPosition", 
 
 class DeferredSkin {
  public:
-  bool load(const std::filesystem::path& shaderDir, std::string& error);
+  // `tierDefines` go to every program (the quality tier's); `subsurface` adds the scattering.
+  bool load(const std::filesystem::path& shaderDir, std::string& error,
+            const std::string& tierDefines, bool subsurface);
   // The G-buffer, sharing `depth` (the colour pass's depth buffer): the skin's depth stays
   // for the eyes, the mouth and its occlusion query.
   bool create_targets(int width, int height, GLuint depth, std::string& error);
@@ -39,17 +44,22 @@ class DeferredSkin {
   }
   // The opaque skin parts into the G-buffer, every target cleared first.
   void fill(const std::vector<Part>& parts, CullState& cull);
-  // The skin's shading from the G-buffer into the bound framebuffer, whose depth is the
-  // G-buffer's. `fullScreen`: an empty vertex array; the mesh's is bound again after.
-  void shade(CullState& cull, const GlVertexArray& fullScreen, const MeshUpload& mesh);
+  // The skin's shading from the G-buffer into `colour`, whose depth is the G-buffer's (left
+  // bound). `fullScreen`: an empty vertex array; the mesh's is bound again after. The
+  // scattering's taps are spaced by `cameraPos` and `pixelFootprint` (a pixel's world size at
+  // unit distance).
+  void shade(CullState& cull, const GlVertexArray& fullScreen, const MeshUpload& mesh,
+             GLuint colour, const glm::vec3& cameraPos, float pixelFootprint);
 
  private:
   struct Targets {
     GlFramebuffer framebuffer;
     std::array<GlTexture, kGBufferTargets> textures;
   };
-  Program gbuffer_, shading_;
+  Program gbuffer_, shading_, composite_;
   Targets targets_;
+  bool subsurface_ = false;
+  SubsurfacePass sss_;
 };
 
 }  // namespace vagus::gl

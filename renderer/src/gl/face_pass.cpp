@@ -117,7 +117,8 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform1i(p.uniform("uMaterial"), static_cast<int>(MaterialKind::Skin));
 }
 
-bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error) {
+bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error,
+                    const std::string& tierDefines) {
   static constexpr const char* kVariantDefines[kVariantCount] = {
       "#define VAGUS_SKIN 1\n",
       "#define VAGUS_EYE 1\n",
@@ -135,7 +136,7 @@ bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error) 
     const bool material = v >= kMaterialVariant;
     if (!variants_[static_cast<std::size_t>(v)].load(
             shaderDir, "face.vert", "face.frag", error,
-            std::string(kVariantDefines[v]) + (material ? library : std::string())))
+            tierDefines + kVariantDefines[v] + (material ? library : std::string())))
       return false;
   }
   return true;

@@ -53,7 +53,9 @@ void set_face_uniforms(Program& p, const FaceUniforms& u);
 
 class FacePass {
  public:
-  bool load(const std::filesystem::path& shaderDir, std::string& error);
+  // `tierDefines`: the quality tier's, before each variant's own.
+  bool load(const std::filesystem::path& shaderDir, std::string& error,
+            const std::string& tierDefines);
   // The character's materials and their textures, for the textured parts (Part::textured);
   // both outlive the pass.
   void set_materials(const Character& character, const MaterialTextures& textures) {

@@ -5,17 +5,21 @@
 // framebuffer (single-sampled: DeferredSkin first, the skin into the G-buffer and shaded by
 // one full-screen pass; opaque parts front to back, the mouth interior behind
 // MouthOcclusion's query, HairPass's shells, then the premultiplied-alpha parts) -> FxaaPass
-// (resolve, optional FXAA) -> glReadPixels (and a blit to the window). GlRenderer owns the
+// (resolve, optional FXAA) -> the still tier's downsampling -> glReadPixels (and a blit to the
+// window). The still tier draws everything at kStillSupersample times the frame's size, and the
+// deferred skin through SubsurfacePass. GlRenderer owns the
 // passes and sequences them. The projection is flipped vertically so the framebuffer's first row is the image's
 // top row: no CPU row flip.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <utility>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "enum_names.h"
 #include "gl/deferred_skin.h"
 #include "gl/face_pass.h"
 #include "gl/fxaa_pass.h"
@@ -112,6 +116,7 @@ class GlRenderer final : public Renderer {
       create_targets(error);
       return false;
     }
+    info_.supersample = scale_;
     if (context_->has_window()) context_->set_window_size(width, height);
     return true;
   }
@@ -164,7 +169,15 @@ class GlRenderer final : public Renderer {
     poseValid_ = true;
   }
   void present();
-  GLuint readFbo() const { return fxaa_.output(); }
+  GLuint readFbo() const { return scale_ > 1 ? downFramebuffer_.id() : fxaa_.output(); }
+  // The still tier's factor for the current size: kStillSupersample, lower where the drawn
+  // frame would pass kMaxFrameWidth x kMaxFrameHeight.
+  int supersample_for_size() const {
+    if (desc_.quality != Quality::Still) return 1;
+    int s = kStillSupersample;
+    while (s > 1 && (width_ * s > kMaxFrameWidth || height_ * s > kMaxFrameHeight)) --s;
+    return s;
+  }
 
   RendererDesc desc_;
   std::shared_ptr<const Character> character_;
@@ -174,6 +187,10 @@ class GlRenderer final : public Renderer {
   RendererInfo info_;
   Camera camera_;
   int width_ = 0, height_ = 0, samples_ = 1;
+  // The frame is drawn at scale_ times its size (the still tier), then averaged down.
+  int scale_ = 1, drawWidth_ = 0, drawHeight_ = 0;
+  GlTexture downColour_;
+  GlFramebuffer downFramebuffer_;
   bool deferred_ = false;  // SkinShading::Deferred in effect
   std::uint64_t sequence_ = 0;
   FrameTimings timings_;
@@ -245,11 +262,11 @@ bool GlRenderer::init(std::string& error) {
   }
 
   const auto dir = shader_dir(desc_.shaderDir);
-  if (!face_.load(dir, error) || !hair_.load(dir, error) || !deferredSkin_.load(dir, error) ||
-      !shadow_.load(dir, error) || !fxaa_.load(dir, error))
-    return false;
-
-  samples_ = desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
+  const bool still = desc_.quality == Quality::Still;
+  const std::string tier = still ? "#define VAGUS_STILL 1\n" : "";
+  // The still tier supersamples instead of multisampling, so the skin is deferred and
+  // scattered on every device.
+  samples_ = still ? 1 : desc_.samples > 0 ? desc_.samples : default_samples(info_.software);
   GLint maxSamples = 1;
   glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
   samples_ = std::clamp(samples_, 1, std::max(1, static_cast<int>(maxSamples)));
@@ -262,7 +279,14 @@ bool GlRenderer::init(std::string& error) {
               std::any_of(mesh_.parts().begin(), mesh_.parts().end(),
                           [](const Part& p) { return DeferredSkin::takes(p); });
   info_.deferredSkin = deferred_;
+  info_.quality = desc_.quality;
+  info_.subsurface = still && deferred_;
+  if (!face_.load(dir, error, tier) || !hair_.load(dir, error, tier) ||
+      !deferredSkin_.load(dir, error, tier, info_.subsurface) || !shadow_.load(dir, error) ||
+      !fxaa_.load(dir, error))
+    return false;
   if (!create_targets(error)) return false;
+  info_.supersample = scale_;
   camera_ = camera_preset(desc_.view, *character_, static_cast<float>(width_) / height_);
 
   if (desc_.warmUp) {
@@ -308,15 +332,25 @@ void GlRenderer::upload_static() {
 }
 
 bool GlRenderer::create_targets(std::string& error) {
-  if (!face_.create_targets(width_, height_, samples_, error)) return false;
-  if (deferred_ && !deferredSkin_.create_targets(width_, height_, face_.depth(), error))
+  scale_ = supersample_for_size();
+  drawWidth_ = width_ * scale_;
+  drawHeight_ = height_ * scale_;
+  if (!face_.create_targets(drawWidth_, drawHeight_, samples_, error)) return false;
+  if (deferred_ && !deferredSkin_.create_targets(drawWidth_, drawHeight_, face_.depth(), error))
     return false;
-  if (!fxaa_.create_targets(width_, height_, error)) return false;
+  if (!fxaa_.create_targets(drawWidth_, drawHeight_, error)) return false;
+  if (scale_ > 1 && !texture_target(GL_RGBA8, width_, height_, downColour_, downFramebuffer_)) {
+    error = "downsampling framebuffer incomplete at " + std::to_string(width_) + "x" +
+            std::to_string(height_);
+    return false;
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return true;
 }
 
 void GlRenderer::destroy_targets() {
+  downFramebuffer_ = {};
+  downColour_ = {};
   face_.release_targets();
   fxaa_.release_targets();
   deferredSkin_.release_targets();
@@ -360,10 +394,10 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
   const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
                              view_projection(camera_, aspect);
-  glViewport(0, 0, width_, height_);
+  glViewport(0, 0, drawWidth_, drawHeight_);
   glFrontFace(GL_CW);  // the flip mirrors the winding
   const FaceUniforms uniforms{desc_, camera_, *character_, mesh_, shadow_,
-                              light, state,   viewProj,    height_};
+                              light, state,   viewProj,    drawHeight_};
   face_.set_uniforms(uniforms);
   const bool deferred = deferred_ && shaded;
   if (deferred) {
@@ -377,7 +411,11 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   glActiveTexture(GL_TEXTURE3);
   glBindTexture(GL_TEXTURE_2D, shadow_.moments());
 
-  if (deferred) deferredSkin_.shade(cull_, emptyVao_, mesh_);
+  if (deferred) {
+    const float fovY = camera_.fovY > 0.0f ? camera_.fovY : glm::radians(25.0f);
+    deferredSkin_.shade(cull_, emptyVao_, mesh_, face_.framebuffer(), camera_.eye,
+                        2.0f * std::tan(0.5f * fovY) / static_cast<float>(drawHeight_));
+  }
   std::function<void()> beginMouth;
   if (mouth_.active())
     beginMouth = [&] {
@@ -404,8 +442,15 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   glFrontFace(GL_CCW);
   lap(timings_.face);
 
-  // Resolve (and FXAA).
-  fxaa_.run(face_.framebuffer(), width_, height_, shaded, emptyVao_);
+  // Resolve (and FXAA), then the still tier's average of each scale_ x scale_ block (a linear
+  // blit halves exactly: each frame pixel's centre falls between four drawn ones).
+  fxaa_.run(face_.framebuffer(), drawWidth_, drawHeight_, shaded, emptyVao_);
+  if (scale_ > 1) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fxaa_.output());
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, downFramebuffer_.id());
+    glBlitFramebuffer(0, 0, drawWidth_, drawHeight_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
+                      GL_LINEAR);
+  }
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   lap(timings_.post);
@@ -427,6 +472,12 @@ void GlRenderer::present() {
 
 }  // namespace
 }  // namespace gl
+
+const char* quality_name(Quality quality) { return detail::enum_name(kQualityNames, quality); }
+
+bool parse_quality(const std::string& name, Quality& quality) {
+  return detail::parse_enum_name(kQualityNames, name, quality);
+}
 
 CreateResult create_renderer(const RendererDesc& desc, std::shared_ptr<const Character> character) {
   if (!character) return {nullptr, "no character"};

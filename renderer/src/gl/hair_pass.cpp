@@ -38,10 +38,12 @@ constexpr std::size_t kStrandFloats = 11;  // rest position, comb direction, cov
 
 }  // namespace
 
-bool HairPass::load(const std::filesystem::path& dir, std::string& error) {
+bool HairPass::load(const std::filesystem::path& dir, std::string& error,
+                    const std::string& tierDefines) {
   std::string library;
   return read_shader_library(dir, "hair_light.glsl", library, error) &&
-         program_.load(dir, "hair.vert", "face.frag", error, "#define VAGUS_HAIR 1\n" + library);
+         program_.load(dir, "hair.vert", "face.frag", error,
+                       tierDefines + "#define VAGUS_HAIR 1\n" + library);
 }
 
 void HairPass::create(const Character& c, const MeshUpload& mesh) {

@@ -21,7 +21,9 @@ namespace vagus::gl {
 
 class HairPass {
  public:
-  bool load(const std::filesystem::path& shaderDir, std::string& error);
+  // `tierDefines`: the quality tier's (renderer_tier_defines), before the pass's own.
+  bool load(const std::filesystem::path& shaderDir, std::string& error,
+            const std::string& tierDefines);
   // The hair's layout (hair_maps.h) over the mesh's position and normal buffers.
   void create(const Character& character, const MeshUpload& mesh);
   // Whether there is anything to draw for `hair`.

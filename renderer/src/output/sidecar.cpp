@@ -27,7 +27,11 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                    {"device", info.renderer.device},
                    {"glVersion", info.renderer.version},
                    {"samples", info.renderer.samples},
-                   {"software", info.renderer.software}};
+                   {"software", info.renderer.software},
+                   {"quality", quality_name(info.renderer.quality)},
+                   {"supersample", info.renderer.supersample},
+                   {"deferredSkin", info.renderer.deferredSkin},
+                   {"subsurface", info.renderer.subsurface}};
   j["image"] = {{"width", info.width},
                 {"height", info.height},
                 {"file", info.imageFile},
