@@ -337,12 +337,7 @@ vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
     vec3 l = dirs[i];
     float visibility = i == 0 ? sh : 1.0;
     vec3 d;
-#if defined(VAGUS_SSS)
-    // The light bleeding past the terminator and the shadow's edge comes from the scattering
-    // pass: plain Lambert here.
-    float nl = dot(s.nDiffuse, l);
-    d = vec3(clamp(nl, 0.0, 1.0) * visibility);
-#elif defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
+#if defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
     // Light bleeding past the terminator: the pre-integrated profile for the key light; the
     // fill and rim take a red-weighted wrap (the profile's shape at low curvature) instead
     // of two more LUT fetches.
