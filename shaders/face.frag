@@ -371,9 +371,19 @@ vec3 shade(Surface s, float curvature, bool teeth, bool interior) {
                   s.cavity);
   ambient *= s.cavity;
   vec3 r = reflect(-v, s.n);
-  float c = 1.0 - max(dot(s.n, v), 0.0), c2 = c * c;
+  float nv = max(dot(s.n, v), 0.0);
+  float c = 1.0 - nv, c2 = c * c;
   float fres = s.f0 + (1.0 - s.f0) * c2 * c2 * c;
-  vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * s.cavity;
+  float specOcclusion = s.cavity;
+#if defined(VAGUS_SKIN) && !defined(VAGUS_EYE)
+  // Specular occlusion (Lagarde and de Rousiers 2014), the cavity standing for the ambient
+  // occlusion: in a crease, a fold or a pore the surroundings hide the lights' and the sky's
+  // reflections, more the more grazing the view and the rougher the skin.
+  specOcclusion = clamp(pow(nv + s.cavity, exp2(-16.0 * s.roughness - 1.0)) - 1.0 + s.cavity,
+                        0.0, 1.0);
+  spec *= specOcclusion;
+#endif
+  vec3 envSpec = hemisphere(r) * fres * (1.0 - s.roughness) * specOcclusion;
   if (interior) spec *= s.cavity;  // the lips hide the lights' reflections too
   shadedDiffuse = s.albedo * (diffuse + ambient);
   shadedSpecular = (spec + envSpec) * s.specular * specularTint;

@@ -1,6 +1,8 @@
 // Deferred skin shading against forward shading, and the look of the teeth.
 #include <algorithm>
 #include <cstdio>
+#include <utility>
+#include <vector>
 
 #include "gl_test_support.h"
 
@@ -104,6 +106,63 @@ TEST(Teeth, IvoryNotGrey) {
   EXPECT_GE(t.r, t.g);
   EXPECT_GE(t.g, t.b);
   EXPECT_GT(luma, 0.2126 * g.r + 0.7152 * g.g + 0.0722 * g.b);
+}
+
+// Every mouth-opening action (lips part, jaw drop, mouth stretch, with the smile, the lip
+// stretcher and the upper-lip raiser) shows the mouth's interior shaded, not as a black gap:
+// the teeth and the gums or tongue are in view once the jaw drops, and almost none of the
+// interior's pixels are near black (the throat's far back may be dark, not a hole).
+TEST(Mouth, EveryOpeningShowsTheInteriorShadedWithNoBlackGap) {
+  VAGUS_SKIP_WITHOUT_ICT(*test::shared_character());
+  auto r = make(SkinShading::Default);
+  ASSERT_TRUE(r);
+  const Character& c = *test::shared_character();
+  Camera cam = camera_preset(CameraView::Front, c, float(kW) / kH);
+  const glm::vec3 mouth(0.0f, -0.045f, 0.1f);
+  cam.eye = mouth + (cam.eye - cam.target) / 4.0f;
+  cam.target = mouth;
+  cam.nearPlane = 0.01f;
+  r->set_camera(cam);
+  struct Opening {
+    const char* name;
+    std::vector<std::pair<int, float>> aus;
+    bool jawDropped;
+  };
+  const std::vector<Opening> openings = {
+      {"25", {{25, 1.0f}}, false},
+      {"26", {{26, 1.0f}}, true},
+      {"27", {{27, 1.0f}}, true},
+      {"25+26", {{25, 1.0f}, {26, 0.5f}}, true},
+      {"12+25", {{12, 1.0f}, {25, 1.0f}}, false},
+      {"20+25+26", {{20, 1.0f}, {25, 1.0f}, {26, 0.6f}}, true},
+      {"10+25", {{10, 1.0f}, {25, 1.0f}}, false},
+  };
+  for (const Opening& o : openings) {
+    FaceState s = test::neutral_state(c);
+    for (const auto& [au, v] : o.aus) s.actionUnits.set(au, Side::Both, v);
+    r->set_debug_view(DebugView::MaterialId);
+    const Image ids = r->draw(s);
+    r->set_debug_view(DebugView::Shaded);
+    const Image shaded = r->draw(s);
+    const auto teeth = test::mask_of(ids, MaterialKind::Teeth);
+    const auto tongue = test::mask_of(ids, MaterialKind::GumsTongue);
+    const auto socket = test::mask_of(ids, MaterialKind::MouthSocket);
+    std::size_t interior = 0, black = 0;
+    for (std::size_t i = 0; i < teeth.size(); ++i) {
+      if (!teeth[i] && !tongue[i] && !socket[i]) continue;
+      ++interior;
+      const std::uint8_t* p = shaded.rgba.data() + i * 4;
+      black += std::max({p[0], p[1], p[2]}) < 16;
+    }
+    std::printf("%s: interior %zu px (teeth %zu, gums and tongue %zu, socket %zu), near black %zu\n",
+                o.name, interior, test::count(teeth), test::count(tongue), test::count(socket),
+                black);
+    EXPECT_GT(test::count(teeth), 100u) << o.name;
+    if (o.jawDropped) {
+      EXPECT_GT(test::count(tongue), 200u) << o.name;
+    }
+    EXPECT_LT(double(black), 0.03 * double(interior)) << o.name;
+  }
 }
 
 // The key light's spread (LightRig::keySpread) widens a penumbra with the distance from its
