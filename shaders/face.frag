@@ -437,6 +437,16 @@ bool eyeball_is_sclera() {
 
 // The sclera: white, reddened and veined toward the periphery by scleraRedness, a darker
 // limbus at the cornea's edge. Sets the surface's gloss too.
+// Where the caruncle begins, in iris radii from the iris centre toward the nose: the sclera's
+// medial end on ICT-FaceKit; the tear film's mesh covers the inner canthus beyond it.
+const float kCaruncleStart = 1.85;
+// The caruncle's moist pink, redder with an injected sclera (linear).
+vec3 caruncle_colour(float redness) {
+  return mix(vec3(0.34, 0.11, 0.10), vec3(0.38, 0.06, 0.05), redness);
+}
+float medial_iris_radii(vec3 local, bool left) {
+  return (left ? -local.x : local.x) / max(uIrisRadius, 1e-5);
+}
 vec3 sclera_colour(inout Surface s) {
   bool left;
   vec3 local = iris_local(left);
@@ -455,6 +465,10 @@ vec3 sclera_colour(inout Surface s) {
   vec3 col = mix(white, vec3(0.62, 0.16, 0.13), red * 0.7 * spread);
   col = mix(col, vec3(0.36, 0.02, 0.02), veins * spread * (0.1 + 0.85 * red));
   col *= mix(0.55, 1.0, smoothstep(corneaEdge, corneaEdge * 1.3, ring) + (1.0 - front));
+  // The plica semilunaris: the sclera's medial end turns pinker toward the caruncle (drawn on
+  // the tear film's mesh, below).
+  float plica = smoothstep(kCaruncleStart - 0.4, kCaruncleStart, medial_iris_radii(local, left));
+  col = mix(col, caruncle_colour(red) * 1.2, plica * 0.45);
   s.roughness = 0.1;
   s.f0 = 0.025;
   s.specular = uEyeCoat != 0 ? 0.2 : 1.2;
@@ -886,12 +900,17 @@ void main() {
       s.albedo = sclera_colour(s);
     }
   } else if (uMaterial == kLacrimalFluid) {
-    // The tear line: nearly invisible when dry, a reflective film as tearLine rises.
-    s.albedo = vec3(0.0);
-    s.roughness = 0.05;
+    // The tear meniscus along the lids: a thin wet film that catches the lights even on a dry
+    // eye, a reflective band as tearLine rises. At the inner canthus it lies over the
+    // caruncle, moist pink tissue.
+    bool left;
+    float medial = medial_iris_radii(iris_local(left), left);
+    float caruncle = smoothstep(kCaruncleStart, kCaruncleStart + 0.3, medial);
+    s.albedo = caruncle_colour(smoothstep(0.3, 1.0, clamp(uScleraRedness, 0.0, 1.0))) * caruncle;
+    s.roughness = mix(0.05, 0.15, caruncle);
     s.f0 = 0.02 + 0.2 * uTearLine;
-    s.specular = 0.3 + 2.5 * uTearLine;
-    alpha = 0.05 + 0.6 * clamp(uTearLine, 0.0, 1.0);
+    s.specular = 1.0 + 1.8 * uTearLine;
+    alpha = mix(0.12 + 0.53 * clamp(uTearLine, 0.0, 1.0), 0.85, caruncle);
   } else if (uMaterial == kEyeOcclusion) {
     // A soft shadow where the lids meet the eyeball: darker toward the corners and lids.
     bool left;
@@ -899,7 +918,9 @@ void main() {
     float radial = length(local.xy) / max(uIrisRadius * 2.1, 1e-5);
     s.albedo = vec3(0.0);
     s.specular = 0.0;
-    alpha = 0.55 * smoothstep(0.55, 1.0, radial);
+    // The inner corner stays light: the caruncle's moist pink, not a shadow, fills it.
+    alpha = 0.55 * smoothstep(0.55, 1.0, radial) *
+            (1.0 - 0.75 * smoothstep(kCaruncleStart - 0.6, kCaruncleStart, medial_iris_radii(local, left)));
   } else if (uMaterial == kEyeBlend) {
     s.albedo = skin_albedo(0.2, 0.5) * 0.8;
     s.specular = 0.0;
