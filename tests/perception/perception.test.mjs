@@ -35,7 +35,7 @@ const kOpen = [];
 const kAutonomicOpen = ['fear'];
 // Share of the recognized bundles' grid images judged right, at least (measured: see
 // docs/EXPRESSIONS.md).
-const kGridFloor = 0.55;
+const kGridFloor = 0.6;
 
 function renderGrid(grid, out) {
   execFileSync(render, ['--grid', path.join(here, grid), '--out', out, '-q'], { stdio: 'inherit' });
