@@ -22,6 +22,16 @@ std::unique_ptr<Renderer> make(SkinShading shading, int samples = 0) {
   return std::move(made.renderer);
 }
 
+// A front close-up of the mouth, the camera `closer` times nearer than the front view's.
+Camera mouth_closeup(const Character& c, float closer) {
+  Camera cam = camera_preset(CameraView::Front, c, float(kW) / kH);
+  const glm::vec3 mouth(0.0f, -0.045f, 0.1f);
+  cam.eye = mouth + (cam.eye - cam.target) / closer;
+  cam.target = mouth;
+  cam.nearPlane = 0.01f;
+  return cam;
+}
+
 FaceState smile(const Character& c) {
   FaceState s = test::neutral_state(c);
   s.actionUnits.set(6, Side::Both, 1.0f);
@@ -84,12 +94,7 @@ TEST(Teeth, IvoryNotGrey) {
   FaceState fear = test::neutral_state(c);
   for (int au : {1, 2, 4, 5, 7, 26}) fear.actionUnits.set(au, Side::Both, 0.75f);
   fear.actionUnits.set(20, Side::Both, 0.38f);
-  Camera cam = camera_preset(CameraView::Front, c, float(kW) / kH);
-  const glm::vec3 mouth(0.0f, -0.045f, 0.1f);
-  cam.eye = mouth + (cam.eye - cam.target) / 5.0f;
-  cam.target = mouth;
-  cam.nearPlane = 0.01f;
-  r->set_camera(cam);
+  r->set_camera(mouth_closeup(c, 5.0f));
   r->set_debug_view(DebugView::MaterialId);
   const Image ids = r->draw(fear);
   r->set_debug_view(DebugView::Shaded);
@@ -117,12 +122,7 @@ TEST(Mouth, EveryOpeningShowsTheInteriorShadedWithNoBlackGap) {
   auto r = make(SkinShading::Default);
   ASSERT_TRUE(r);
   const Character& c = *test::shared_character();
-  Camera cam = camera_preset(CameraView::Front, c, float(kW) / kH);
-  const glm::vec3 mouth(0.0f, -0.045f, 0.1f);
-  cam.eye = mouth + (cam.eye - cam.target) / 4.0f;
-  cam.target = mouth;
-  cam.nearPlane = 0.01f;
-  r->set_camera(cam);
+  r->set_camera(mouth_closeup(c, 4.0f));
   struct Opening {
     const char* name;
     std::vector<std::pair<int, float>> aus;

@@ -42,6 +42,11 @@ FrameLight frame_light(const LightRig& L, float luminance, glm::vec3 sceneCentre
   return f;
 }
 
+float pixel_footprint(const Camera& camera, int height) {
+  const float fovY = camera.fovY > 0.0f ? camera.fovY : glm::radians(25.0f);
+  return 2.0f * std::tan(0.5f * fovY) / static_cast<float>(std::max(height, 1));
+}
+
 void set_face_uniforms(Program& p, const FaceUniforms& u) {
   const LightRig& L = u.desc.light;
   const FrameLight& f = u.light;
@@ -111,9 +116,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   // Deferred skin: the G-buffer's units, and a pixel's size for its discontinuity test.
   for (int i = 0; i < kGBufferTargets; ++i)
     glUniform1i(p.uniform(kGBufferSamplers[i]), kGBufferFirstUnit + i);
-  const float fovY = camera.fovY > 0.0f ? camera.fovY : glm::radians(25.0f);
-  glUniform1f(p.uniform("uPixelFootprint"),
-              2.0f * std::tan(0.5f * fovY) / static_cast<float>(u.height));
+  glUniform1f(p.uniform("uPixelFootprint"), pixel_footprint(camera, u.height));
   glUniform1i(p.uniform("uMaterial"), static_cast<int>(MaterialKind::Skin));
 }
 

@@ -50,6 +50,9 @@ struct FaceUniforms {
 // skin LUT, the detail, the sweat/tear texture and the shadow map, kMaterialFirstUnit.. an
 // imported part's maps (MaterialTextures::bind, per draw).
 void set_face_uniforms(Program& p, const FaceUniforms& u);
+// A pixel's world size at unit distance for `camera` on a frame `height` pixels high
+// (face.frag's uPixelFootprint, SubsurfacePass's tap spacing).
+float pixel_footprint(const Camera& camera, int height);
 
 class FacePass {
  public:

@@ -412,9 +412,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   glBindTexture(GL_TEXTURE_2D, shadow_.moments());
 
   if (deferred) {
-    const float fovY = camera_.fovY > 0.0f ? camera_.fovY : glm::radians(25.0f);
     deferredSkin_.shade(cull_, emptyVao_, mesh_, face_.framebuffer(), camera_.eye,
-                        2.0f * std::tan(0.5f * fovY) / static_cast<float>(drawHeight_));
+                        pixel_footprint(camera_, drawHeight_));
   }
   std::function<void()> beginMouth;
   if (mouth_.active())

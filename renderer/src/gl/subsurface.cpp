@@ -62,9 +62,18 @@ bool SubsurfacePass::load(const std::filesystem::path& shaderDir, std::string& e
   kernel_ = sss_kernel();
   // VAGUS_DEFERRED puts the full-screen triangle at the far plane (fullscreen.vert): tested
   // GREATER against the skin's depth, only the skin's pixels run.
-  return blur_.load(shaderDir, "fullscreen.vert", "sss.frag", error,
-                    "#define VAGUS_DEFERRED 1\n#define VAGUS_SSS_SAMPLES " +
-                        std::to_string(kSssSamples) + "\n");
+  if (!blur_.load(shaderDir, "fullscreen.vert", "sss.frag", error,
+                  "#define VAGUS_DEFERRED 1\n#define VAGUS_SSS_SAMPLES " +
+                      std::to_string(kSssSamples) + "\n"))
+    return false;
+  // The kernel and the sampler units never change: set once (a program keeps its uniforms).
+  std::array<glm::vec4, kSssSamples> taps{};
+  for (std::size_t i = 0; i < taps.size(); ++i)
+    taps[i] = glm::vec4(kernel_[i].weight, kernel_[i].offsetMm);
+  glUseProgram(blur_.id());
+  glUniform4fv(blur_.uniform("uKernel"), kSssSamples, &taps[0].x);
+  glUniform1i(blur_.uniform("uDiffuse"), kSssFirstUnit);
+  return true;
 }
 
 bool SubsurfacePass::create_targets(int width, int height, GLuint depth, std::string& error) {
@@ -119,13 +128,8 @@ void SubsurfacePass::begin_shading() {
 
 void SubsurfacePass::blur(const glm::vec3& cameraPos, float pixelFootprint, int positionsUnit) {
   glUseProgram(blur_.id());
-  std::array<glm::vec4, kSssSamples> taps{};
-  for (std::size_t i = 0; i < taps.size(); ++i)
-    taps[i] = glm::vec4(kernel_[i].weight, kernel_[i].offsetMm);
-  glUniform4fv(blur_.uniform("uKernel"), kSssSamples, &taps[0].x);
   glUniform3f(blur_.uniform("uCameraPos"), cameraPos.x, cameraPos.y, cameraPos.z);
   glUniform1f(blur_.uniform("uPixelFootprint"), pixelFootprint);
-  glUniform1i(blur_.uniform("uDiffuse"), kSssFirstUnit);
   glUniform1i(blur_.uniform("uGPosition"), positionsUnit);
   glActiveTexture(GL_TEXTURE0 + kSssFirstUnit);
   struct Axis {
