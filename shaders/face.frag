@@ -1,9 +1,10 @@
 #version 450 core
-// Shading of every head material. The renderer compiles this file four times with one of
-// VAGUS_SKIN, VAGUS_EYE, VAGUS_MOUTH (teeth, tongue, mouth socket, generic) or VAGUS_DEBUG
-// defined: llvmpipe executes both sides of every branch, so each variant carries only its
-// materials' code. Inside a variant the material is a uniform. Without a define (the lint)
-// everything compiles. VAGUS_SKIN with VAGUS_DEFERRED is the deferred skin: the same skin
+// Shading of every head material. The renderer compiles this file with one of VAGUS_SKIN,
+// VAGUS_EYE, VAGUS_MOUTH (teeth, tongue, mouth socket, generic) or VAGUS_DEBUG defined, the
+// eye's and the mouth's once per material (VAGUS_PART, its number): llvmpipe executes both
+// sides of every branch, so each variant carries only its own material's code. Without
+// VAGUS_PART the material is the uniform uMaterial. Without a define (the lint) everything
+// compiles. VAGUS_SKIN with VAGUS_DEFERRED is the deferred skin: the same skin
 // code in a full-screen pass, its inputs read from the G-buffer (skin_gbuffer.frag).
 // Linear workflow: all colours are linear; ACES tone mapping and sRGB encoding happen at the
 // end of this shader.
@@ -94,6 +95,13 @@ const int kHair = 11;
 const int kEyeball = 12;
 
 uniform int uMaterial;
+// Whether this fragment is of material k: a constant in a one-material variant, so the other
+// materials' branches fold away at compile time.
+#if defined(VAGUS_PART)
+#define IS_PART(k) (VAGUS_PART == (k))
+#else
+#define IS_PART(k) (uMaterial == (k))
+#endif
 uniform vec4 uBaseColour;        // material's own colour (Generic), linear
 uniform float uRoughness;
 uniform int uDebugView;          // 0 shaded, 1 material id, 2 normals
@@ -790,7 +798,7 @@ void main() {
 
   if (false) {
 #if defined(VAGUS_SKIN)
-  } else if (uMaterial == kSkin) {
+  } else if (IS_PART(kSkin)) {
     vec4 coarse = texture(uDetail, vIn.uv * 3.0);
     vec4 fine = texture(uDetail, vIn.uv * uDetailScale);
     float stretch = clamp(vIn.tension.x, 0.0, 1.0);
@@ -836,9 +844,9 @@ void main() {
     s.specular = mix(mix(0.8, 1.1, lip), 1.6, wet);
 #endif
 #if defined(VAGUS_EYE)
-  } else if (uMaterial == kIris && eyeball_is_sclera()) {
+  } else if (IS_PART(kIris) && eyeball_is_sclera()) {
     s.albedo = sclera_colour(s);
-  } else if (uMaterial == kIris) {
+  } else if (IS_PART(kIris)) {
     // Iris: radial fibres, a dark limbal ring, the pupil a disc of radius uPupilRadius, all
     // seen through the cornea: the view ray refracts at its surface and meets the iris a
     // chamber's depth further in, so the pattern shifts toward the viewer as the eye turns
@@ -882,7 +890,7 @@ void main() {
     s.f0 = 0.025;
     s.specular = 0.4;
     catchLight = 1.0;
-  } else if (uMaterial == kSclera && uEyeCoat != 0) {
+  } else if (IS_PART(kSclera) && uEyeCoat != 0) {
     // The clear, wet outer shell of the eyeball (cornea and the tear film over the sclera):
     // reflection only, added over what lies beneath.
     s.albedo = vec3(0.0);
@@ -890,7 +898,7 @@ void main() {
     s.f0 = 0.03;
     s.specular = 1.0;
     alpha = 0.0;
-  } else if (uMaterial == kSclera) {
+  } else if (IS_PART(kSclera)) {
     bool left;
     vec3 local = iris_local(left);
     if (local.z > 0.0 && length(local.xy) < uIrisRadius * 1.02) {
@@ -899,7 +907,7 @@ void main() {
     } else {
       s.albedo = sclera_colour(s);
     }
-  } else if (uMaterial == kLacrimalFluid) {
+  } else if (IS_PART(kLacrimalFluid)) {
     // The tear meniscus along the lids: a thin wet film that catches the lights even on a dry
     // eye, a reflective band as tearLine rises. At the inner canthus it lies over the
     // caruncle, moist pink tissue.
@@ -911,7 +919,7 @@ void main() {
     s.f0 = 0.02 + 0.2 * uTearLine;
     s.specular = 1.0 + 1.8 * uTearLine;
     alpha = mix(0.12 + 0.53 * clamp(uTearLine, 0.0, 1.0), 0.85, caruncle);
-  } else if (uMaterial == kEyeOcclusion) {
+  } else if (IS_PART(kEyeOcclusion)) {
     // A soft shadow where the lids meet the eyeball: darker toward the corners and lids.
     bool left;
     vec3 local = eye_local(left);
@@ -921,11 +929,11 @@ void main() {
     // The inner corner stays light: the caruncle's moist pink, not a shadow, fills it.
     alpha = 0.55 * smoothstep(0.55, 1.0, radial) *
             (1.0 - 0.75 * smoothstep(kCaruncleStart - 0.6, kCaruncleStart, medial_iris_radii(local, left)));
-  } else if (uMaterial == kEyeBlend) {
+  } else if (IS_PART(kEyeBlend)) {
     s.albedo = skin_albedo(0.2, 0.5) * 0.8;
     s.specular = 0.0;
     alpha = 0.25;
-  } else if (uMaterial == kEyelashes) {
+  } else if (IS_PART(kEyelashes)) {
     // Lash cards carry no texture, and their UVs are an atlas of many small cards, so strands
     // come from the geometry: lashes fan out from the lid margin, so a strand is a sector of
     // the angle about the eye centre, and its length runs with the distance from that centre
@@ -953,13 +961,13 @@ void main() {
     alpha = (lower ? 0.55 : 0.9) * strand * body;
 #endif
 #if defined(VAGUS_MOUTH)
-  } else if (uMaterial == kTeeth || uMaterial == kGumsTongue || uMaterial == kMouthSocket) {
+  } else if (IS_PART(kTeeth) || IS_PART(kGumsTongue) || IS_PART(kMouthSocket)) {
     // Inside the mouth, light falls off with depth.
     float depth = clamp((vIn.rest.z - uMouthDepth.x) / max(uMouthDepth.y - uMouthDepth.x, 1e-4),
                         0.0, 1.0);
     s.cavity = mix(0.15, 1.0, depth * depth);
     interior = true;
-    if (uMaterial == kTeeth) {
+    if (IS_PART(kTeeth)) {
       // Enamel: translucent, so its diffuse is wrapped (half-Lambert) rather than cut at the
       // terminator, and its specular broad and faint: the small, dense tooth mesh under a
       // sharp highlight and a hard shadow read as grey noise. Ivory: white enamel over
@@ -971,7 +979,7 @@ void main() {
       s.roughness = 0.5;
       s.specular = 0.15;
       teeth = true;
-    } else if (uMaterial == kGumsTongue) {
+    } else if (IS_PART(kGumsTongue)) {
       s.albedo = vec3(0.55, 0.17, 0.16);
       s.roughness = 0.3;
     } else {
@@ -1011,6 +1019,6 @@ void main() {
 #endif
   vec3 encoded = encode_srgb(aces(radiance));
   // Blending is premultiplied (ONE, ONE_MINUS_SRC_ALPHA); the tear film's reflection adds.
-  fragColour = vec4(uMaterial == kLacrimalFluid ? encoded : encoded * alpha, alpha);
+  fragColour = vec4(IS_PART(kLacrimalFluid) ? encoded : encoded * alpha, alpha);
 #endif
 }

@@ -1,6 +1,6 @@
 # Lints one compile-time variant of a shader: inserts `#define <NAME> 1` for each name of
-# DEFINE (a comma-separated list) after the #version line (as the renderer does) and runs
-# glslangValidator on the result.
+# DEFINE (a comma-separated list; NAME=VALUE defines NAME as VALUE) after the #version line
+# (as the renderer does) and runs glslangValidator on the result.
 # cmake -DVALIDATOR=... -DSOURCE=face.frag -DDEFINE=VAGUS_MATERIAL,VAGUS_SKIN
 #   [-DLIBRARY=hair_light.glsl] -DOUT=dir -P lint_variant.cmake
 file(READ ${SOURCE} text)
@@ -11,11 +11,16 @@ string(SUBSTRING "${text}" ${after} -1 tail)
 get_filename_component(name ${SOURCE} NAME_WE)
 get_filename_component(ext ${SOURCE} EXT)
 string(REPLACE "," "_" tag "${DEFINE}")
+string(REPLACE "=" "" tag "${tag}")
 set(variant ${OUT}/${name}_${tag}${ext})
 string(REPLACE "," ";" names "${DEFINE}")
 set(defines "")
 foreach(define ${names})
-  string(APPEND defines "#define ${define} 1\n")
+  if(define MATCHES "^([A-Z_]+)=(.+)$")  # NAME=VALUE: #define NAME VALUE
+    string(APPEND defines "#define ${CMAKE_MATCH_1} ${CMAKE_MATCH_2}\n")
+  else()
+    string(APPEND defines "#define ${define} 1\n")
+  endif()
 endforeach()
 set(library "")
 if(LIBRARY)  # functions the renderer inserts after the defines (hair_light.glsl)

@@ -306,12 +306,17 @@ void RenderSink::render_loop(Renderer* renderer, const std::string& renderError)
   }
 }
 
-void RenderSink::tick(double time, const FaceState& state) {
+void RenderSink::between_ticks(double time, const FaceState& state) { offer(time, state, false); }
+
+void RenderSink::tick(double time, const FaceState& state) { offer(time, state, true); }
+
+void RenderSink::offer(double time, const FaceState& state, bool replace) {
   if (options_.fps <= 0) return;
   bool changed = false;
   {
     std::lock_guard lock(m_);
     if (!stats_.ready || quit_) return;
+    if (!replace && mailbox_) return;
     latestTime_ = time;
     if (shown_ && same_look(state, *shown_)) {
       // Back to (or still at) the face drawn last: nothing new to show.

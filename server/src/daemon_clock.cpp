@@ -100,9 +100,10 @@ void Daemon::Impl::advance_to(double target, std::vector<Output>& batch) {
       ++tickIndex;
       ++ticks;
       for (auto& sink : sinks) sink->tick(next, realizer.state());
-    } else if (!(realizer.next_event_time() > next)) {
+    } else {
+      for (auto& sink : sinks) sink->between_ticks(next, realizer.state());
       // An event the step did not consume: do not spin on it; the final step below runs.
-      break;
+      if (!(realizer.next_event_time() > next)) break;
     }
   }
   if (target > lastStep || realizer.now() < target) {

@@ -37,6 +37,12 @@ class RecordingSink : public vagus::server::TickSink {
     times.push_back(t);
     if (std::this_thread::get_id() != thread) wrongThread = true;
   }
+  void between_ticks(double t, const vagus::FaceState& state) override {
+    std::lock_guard lock(m);
+    eventTimes.push_back(t);
+    eventJaw.push_back(state.actionUnits.get(26));
+    if (std::this_thread::get_id() != thread) wrongThread = true;
+  }
   void stop() override {
     std::lock_guard lock(m);
     events.push_back("stop");
@@ -44,6 +50,8 @@ class RecordingSink : public vagus::server::TickSink {
   std::mutex m;
   std::vector<std::string> events;
   std::vector<double> times;
+  std::vector<double> eventTimes;  // between_ticks()
+  std::vector<float> eventJaw;     // AU26 there
   std::thread::id thread;
   bool wrongThread = false;
 };
@@ -186,13 +194,20 @@ TEST(DaemonLibrary, BadBindAddressIsAnErrorValue) {
   EXPECT_FALSE(daemon.listen().ok());
 }
 
-TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
+namespace {
+// A daemon in virtual time ticking at 10 Hz on a free port.
+vagus::server::DaemonOptions virtual_ten_hertz() {
   vagus::server::DaemonOptions o;
   o.bmlPort = 0;
   o.virtualTime = true;
   o.tickRate = 10.0;
   o.handleSignals = false;
-  vagus::server::Daemon daemon(o);
+  return o;
+}
+}  // namespace
+
+TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
+  vagus::server::Daemon daemon(virtual_ten_hertz());
   ASSERT_TRUE(daemon.listen().ok());
   auto sink = std::make_shared<RecordingSink>();
   daemon.add_tick_sink(sink);
@@ -219,6 +234,42 @@ TEST(DaemonLibrary, TickSinkRunsOnTheClockThreadAtExactVirtualTicks) {
   EXPECT_NE(sink->thread, std::this_thread::get_id());
   EXPECT_EQ(sink->events, (std::vector<std::string>{"start", "stop"}));
   EXPECT_EQ(daemon.stats().ticks, 11u);
+}
+
+// A change at an event between two ticks reaches the sinks there, not at the next tick: the
+// live renderer draws a jaw drop at its attack's peak.
+TEST(DaemonLibrary, TickSinkSeesTheStateAtEventsBetweenTicks) {
+  vagus::server::Daemon daemon(virtual_ten_hertz());
+  ASSERT_TRUE(daemon.listen().ok());
+  auto sink = std::make_shared<RecordingSink>();
+  daemon.add_tick_sink(sink);
+  std::thread io([&] { daemon.run(); });
+  {
+    vagus::testing::Connection c(daemon.bml_port());
+    c.send("<bml xmlns=\"http://www.bml-initiative.org/bml/bml-1.0\" "
+           "xmlns:bmlext=\"http://www.bml-initiative.org/bml/coreextensions-1.0\" id=\"j\">"
+           "<bmlext:faceFacs id=\"jaw\" au=\"26\" amount=\"0.8\" start=\"0.125\" "
+           "attackPeak=\"0.135\" relax=\"0.5\" end=\"0.55\"/></bml>");
+    c.advance(1.0);
+    daemon.request_shutdown();
+    EXPECT_TRUE(c.at_eof(5.0));
+  }
+  io.join();
+  std::lock_guard lock(sink->m);
+  ASSERT_EQ(sink->times.size(), 11u);  // the ticks are unchanged
+  auto at = [&](double t) {
+    for (std::size_t i = 0; i < sink->eventTimes.size(); ++i)
+      if (std::abs(sink->eventTimes[i] - t) < 1e-9) return static_cast<int>(i);
+    return -1;
+  };
+  const int peak = at(0.135);
+  ASSERT_GE(peak, 0) << "no step at the attack's peak reached the sink";
+  EXPECT_NEAR(sink->eventJaw[static_cast<std::size_t>(peak)], 0.8f, 1e-4f);
+  EXPECT_GE(at(0.125), 0);
+  EXPECT_GE(at(0.55), 0);
+  for (double t : sink->eventTimes)  // never at a tick: that is tick()'s
+    EXPECT_GT(std::abs(t * 10.0 - std::round(t * 10.0)), 1e-6) << t;
+  EXPECT_FALSE(sink->wrongThread);
 }
 
 TEST(DaemonLibrary, RealTimeClockStartsAtOrigin) {

@@ -20,6 +20,10 @@ constexpr float kPupilMinMm = 1.85f, kPupilMaxMm = 7.89f;
 glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? v : d; }
 float or_default(float v, float d) { return v > 0.0f ? v : d; }
 
+bool is_eye_part(MaterialKind kind) {
+  return kind >= MaterialKind::Sclera && kind <= MaterialKind::Eyelashes;
+}
+
 }  // namespace
 
 FrameLight frame_light(const LightRig& L, float luminance, glm::vec3 sceneCentre,
@@ -122,11 +126,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
 
 bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error,
                     const std::string& tierDefines) {
-  static constexpr const char* kVariantDefines[kVariantCount] = {
-      "#define VAGUS_SKIN 1\n",
-      "#define VAGUS_EYE 1\n",
-      "#define VAGUS_MOUTH 1\n",
-      "#define VAGUS_DEBUG 1\n",
+  static constexpr const char* kMaterialDefines[kVariantCount - kMaterialVariant] = {
       "#define VAGUS_MATERIAL 1\n",
       "#define VAGUS_MATERIAL 1\n#define VAGUS_OPAQUE 1\n",
       "#define VAGUS_MATERIAL 1\n#define VAGUS_MATERIAL_HAIR 1\n",
@@ -136,10 +136,22 @@ bool FacePass::load(const std::filesystem::path& shaderDir, std::string& error,
   std::string library;
   if (!read_shader_library(shaderDir, "hair_light.glsl", library, error)) return false;
   for (int v = 0; v < kVariantCount; ++v) {
-    const bool material = v >= kMaterialVariant;
-    if (!variants_[static_cast<std::size_t>(v)].load(
-            shaderDir, "face.vert", "face.frag", error,
-            tierDefines + kVariantDefines[v] + (material ? library : std::string())))
+    std::string defines;
+    if (v == kSkinVariant) {
+      defines = "#define VAGUS_SKIN 1\n";
+    } else if (v == kDebugVariant) {
+      defines = "#define VAGUS_DEBUG 1\n";
+    } else if (v < kPartVariantEnd) {
+      // One material each: llvmpipe would run every other material's branch too.
+      const auto kind = static_cast<MaterialKind>(v - kPartVariant +
+                                                  static_cast<int>(MaterialKind::MouthSocket));
+      defines = std::string(is_eye_part(kind) ? "#define VAGUS_EYE 1\n" : "#define VAGUS_MOUTH 1\n") +
+                "#define VAGUS_PART " + std::to_string(static_cast<int>(kind)) + "\n";
+    } else {
+      defines = std::string(kMaterialDefines[v - kMaterialVariant]) + library;
+    }
+    if (!variants_[static_cast<std::size_t>(v)].load(shaderDir, "face.vert", "face.frag", error,
+                                                      tierDefines + defines))
       return false;
   }
   return true;
@@ -182,6 +194,15 @@ void FacePass::clear(bool shaded, bool keepDepth) {
   current_ = nullptr;
 }
 
+Program& FacePass::part_variant(MaterialKind kind) {
+  if (kind == MaterialKind::Skin) return variants_[kSkinVariant];
+  const int k = static_cast<int>(kind);
+  const int first = static_cast<int>(MaterialKind::MouthSocket);
+  const int last = static_cast<int>(MaterialKind::Generic);
+  // An untextured Hair or Eyeball part (no texture to read) is shaded as a generic one.
+  return variants_[static_cast<std::size_t>(kPartVariant + ((k >= first && k <= last) ? k : last) - first)];
+}
+
 Program& FacePass::material_variant(const Part& part) {
   const bool opaque = !part.mask && !part.transparent;
   switch (part.kind) {
@@ -216,16 +237,7 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
     if (textured) {
       program = &material_variant(part);
     } else if (!idView) {
-      switch (part.kind) {
-        case MaterialKind::Skin: program = &variants_[kSkinVariant]; break;
-        case MaterialKind::Sclera:
-        case MaterialKind::Iris:
-        case MaterialKind::LacrimalFluid:
-        case MaterialKind::EyeBlend:
-        case MaterialKind::EyeOcclusion:
-        case MaterialKind::Eyelashes: program = &variants_[kEyeVariant]; break;
-        default: program = &variants_[kMouthVariant]; break;
-      }
+      program = &part_variant(part.kind);
     }
     if (program != current_) {
       glUseProgram(program->id());

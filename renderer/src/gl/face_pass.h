@@ -85,21 +85,25 @@ class FacePass {
   void forget_program() { current_ = nullptr; }
 
  private:
-  // The program variants (see face.frag): skin, eyes, mouth, debug views, and the imported
-  // materials: Generic and Eyeball, hair cards, textured skin, each with alpha (mask and
-  // blend) and the first and last also opaque (no discard, so depth is tested early).
+  // The program variants (see face.frag): skin, debug views, one for each built-in part
+  // (VAGUS_PART: the eye's and the mouth's materials, and the untextured generic), and the
+  // imported materials: Generic and Eyeball, hair cards, textured skin, each with alpha (mask
+  // and blend) and the first and last also opaque (no discard, so depth is tested early).
   enum Variant {
     kSkinVariant,
-    kEyeVariant,
-    kMouthVariant,
     kDebugVariant,
-    kMaterialVariant,
+    // MaterialKind::MouthSocket .. MaterialKind::Generic, in that order.
+    kPartVariant,
+    kPartVariantEnd = kPartVariant + static_cast<int>(MaterialKind::Generic) -
+                      static_cast<int>(MaterialKind::MouthSocket) + 1,
+    kMaterialVariant = kPartVariantEnd,
     kMaterialOpaqueVariant,
     kMaterialHairVariant,
     kTexturedSkinVariant,
     kTexturedSkinOpaqueVariant,
     kVariantCount
   };
+  Program& part_variant(MaterialKind kind);  // an untextured part's
   Program& material_variant(const Part& part);
   std::array<Program, kVariantCount> variants_;
   Program* current_ = nullptr;

@@ -141,6 +141,10 @@ class TickSink {
   virtual void attach(LineSender /*send*/) {}
   virtual void start() {}
   virtual void tick(double time, const FaceState& state) = 0;
+  // After a realizer step at an event between two ticks (a block's start, a sync point such as
+  // an attack's peak), with the state there: a sink that shows the face can show the change
+  // without waiting for the next tick. Clock thread; must not block.
+  virtual void between_ticks(double /*time*/, const FaceState& /*state*/) {}
   // Shutdown has begun: the face as it was then, before every block is ended.
   virtual void shutting_down(double /*time*/, const FaceState& /*state*/) {}
   virtual void stop() {}

@@ -7,11 +7,11 @@
 //   sink->stats().framesDrawn;
 //
 // Rendering never delays feedback. The renderer lives on its own thread (a GL context is
-// bound to the thread that made it), started at a lower scheduling priority and on short
-// scheduler slices so that the clock and I/O threads win a busy core at once; its llvmpipe
-// worker threads inherit both. The clock thread's tick() only compares the FaceState with the
-// look of the frame drawn last and, when it differs, copies it into a one-slot mailbox,
-// replacing an undrawn one. The render thread draws it at once, unless the last frame began
+// bound to the thread that made it), started at a lower scheduling priority so that the
+// clock and I/O threads win a busy core; its llvmpipe worker threads inherit it. The clock
+// thread's tick() (and between_ticks(), at an event between two ticks: a block's start, an
+// attack's peak) only compares the FaceState with the look of the frame drawn last and, when
+// it differs, copies it into a one-slot mailbox, replacing an undrawn one (a tick does). The render thread draws it at once, unless the last frame began
 // less than 1/fps ago (then at that moment): a change after a still spell is drawn without
 // waiting for a frame slot, and a face that looks the same (fixational drift too small to
 // show aside) is not redrawn but its last frame is sent again twice a second. A change that
@@ -91,6 +91,9 @@ class RenderSink : public TickSink {
   void attach(LineSender send) override;
   void start() override;  // open()
   void tick(double time, const FaceState& state) override;
+  // An event's state is offered like a tick's, unless a change is already waiting to be drawn
+  // (the next tick replaces that one): at most one copy per frame, however many events.
+  void between_ticks(double time, const FaceState& state) override;
   void shutting_down(double time, const FaceState& state) override;
   // Writes the still-on-exit, finishes every queued still (answering each), joins the thread.
   void stop() override;
@@ -116,6 +119,9 @@ class RenderSink : public TickSink {
     FaceState state;
   };
 
+  // tick() and between_ticks(): a state that looks unlike the frame drawn last into the
+  // mailbox; `replace`: also over one waiting there.
+  void offer(double time, const FaceState& state, bool replace);
   void render_main();
   void apply_framing(Renderer& renderer) const;
   void render_loop(Renderer* renderer, const std::string& renderError);
