@@ -48,6 +48,14 @@ uniform usampler2D uGSurface;
 uniform float uShadowNormalOffset;  // metres along the normal for the shadow lookup
 uniform mat4 uLightViewProj;
 uniform float uPixelFootprint;      // world size of one pixel at unit distance (tan(fov/2)*2/h)
+vec3 foldsIn = vec3(0.0);
+// skin_gbuffer.frag's oct_encode, reversed.
+vec3 oct_decode(vec2 e) {
+  vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+  float t = max(-n.z, 0.0);
+  n.xy += vec2(n.x >= 0.0 ? -t : t, n.y >= 0.0 ? -t : t);
+  return normalize(n);
+}
 #else
 in VertexData {
   vec3 worldPos;
@@ -59,6 +67,9 @@ in VertexData {
   float lip;
   vec4 shadowPos;
 } vIn;
+// The habitual folds (habitual_folds.h): the fine lines' direction q and depth.
+in vec3 vFolds;
+#define foldsIn vFolds
 #endif
 
 #if defined(VAGUS_HAIR)
@@ -127,6 +138,7 @@ uniform float uSkinTone;         // effector: 0 pale, 0.5 neutral, 1 flushed
 uniform float uPerfusionGain;
 uniform float uPoreStrength;
 uniform float uWrinkleStrength;
+uniform float uFineLines;  // SkinDesc::fineLines
 uniform float uDetailScale;      // UV repeats of the pore tile
 
 uniform float uPupil;            // effector 0..1
@@ -285,7 +297,8 @@ vec3 skin_albedo(float perfusion, float noise) {
 // stripe sets (0, 45, 90, 135 degrees) are blended by how close each is to a, which keeps the
 // lines straight where a varies (a stripe phase along a varying direction would bend).
 // Falls back to the detail texture's fixed creases where the compression is isotropic.
-float crease_height(vec2 uv, vec2 q, float fallback, float wobble) {
+// `cycles`: valleys per UV unit.
+float crease_height(vec2 uv, vec2 q, float fallback, float wobble, float cycles) {
   float aniso = length(q);
   if (aniso < 1e-3) return fallback;
   vec2 qn = q / aniso;
@@ -299,7 +312,7 @@ float crease_height(vec2 uv, vec2 q, float fallback, float wobble) {
     w *= w;
     // Height varies along the compression: valleys 1/20 UV apart, each a smooth bump of
     // half the period (a polynomial of the phase: llvmpipe's cos is several times dearer).
-    float t = fract(dot(uv, dirs[k]) * 20.0 + wobble * 0.8) - 0.5;
+    float t = fract(dot(uv, dirs[k]) * cycles + wobble * 0.8) - 0.5;
     float valley = max(1.0 - 16.0 * t * t, 0.0);
     sum += w * valley * valley;
     weights += w;
@@ -552,7 +565,7 @@ float textured_skin(inout Surface s) {
   vec4 coarse = texture(uDetail, vIn.uv * 3.0);
   float stretch = clamp(vIn.tension.x, 0.0, 1.0);
   float compression = clamp(vIn.tension.y * uWrinkleStrength, 0.0, 1.0) * w;
-  float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r) *
+  float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r, 20.0) *
                  (0.7 + 0.3 * coarse.r);
   float perfusion = clamp(vIn.skin.x * uPerfusionGain, 0.0, 1.0) * (1.0 - 0.4 * stretch);
   vec3 rest = skin_albedo_toned(perfusion, 0.5, 0.5);
@@ -739,12 +752,12 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 g0 = texelFetch(uGPosition, px, 0), g2 = texelFetch(uGSkin, px, 0);
     uvec4 g1 = texelFetch(uGSurface, px, 0);
-    vec2 nxy = unpackHalf2x16(g1.y), nzq = unpackHalf2x16(g1.z);
-    vec4 bytes = unpackUnorm4x8(g1.w);
+    vec4 folds = unpackUnorm4x8(g1.z), bytes = unpackUnorm4x8(g1.w);
     vIn.worldPos = g0.xyz;
     vIn.uv = vec2(g0.w, uintBitsToFloat(g1.x));
-    vIn.normal = vec3(nxy, nzq.x);
-    vIn.tension = vec4(bytes.xy, bytes.z * 2.0 - 1.0, nzq.y);
+    vIn.normal = oct_decode(unpackSnorm2x16(g1.y));
+    vIn.tension = vec4(bytes.xy, bytes.z * 2.0 - 1.0, folds.w * 2.0 - 1.0);
+    foldsIn = vec3(folds.xy * 2.0 - 1.0, folds.z);
     vIn.skin = vec4(bytes.w, g2.yzw);
     vIn.lip = g2.x;
     vIn.rest = vec3(0.0);
@@ -806,8 +819,16 @@ void main() {
     float lip = clamp(vIn.lip, 0.0, 1.0);
     // The crease lines wobble and fade with the low-frequency albedo noise (not the pores:
     // pore-scale wobble breaks the lines into dots).
-    float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r) *
+    float crease = crease_height(vIn.uv, vIn.tension.zw, coarse.b, coarse.r, 20.0) *
                    (0.7 + 0.3 * coarse.r);
+    // Fine lines at rest, where the face habitually folds (habitual_folds.h): finer and
+    // shallower than an expression's creases, broken up by the albedo noise so that they
+    // come and go along their length rather than rule a grating.
+    float patches = texture(uDetail, vIn.uv * 7.0 + vec2(0.37, 0.61)).r;
+    float foldDepth = foldsIn.z * uFineLines * smoothstep(0.3, 0.7, patches);
+    float fineLine = foldDepth > 0.0
+                         ? crease_height(vIn.uv, foldsIn.xy, 0.0, coarse.r + patches, 55.0)
+                         : 0.0;
     // Stretched skin blanches (blood pushed out of the capillaries); perfusion follows.
     float perfusion = clamp(vIn.skin.x * uPerfusionGain, 0.0, 1.0) * (1.0 - 0.4 * stretch);
     curvature = vIn.skin.y;
@@ -817,10 +838,11 @@ void main() {
     float pores = (fine.g - 0.5) * 0.00012 * uPoreStrength * (1.0 - 0.5 * stretch);
     float wrinkles = -crease * 0.0006 * compression;
     float droplets = (sweatTear.g + sweatTear.r) * 0.0004;
-    float h = pores * (1.0 + 2.0 * wet) + wrinkles + droplets;
+    float lines = -fineLine * 0.00013 * foldDepth;
+    float h = pores * (1.0 + 2.0 * wet) + wrinkles + lines + droplets;
     s.n = bump(n, h);
     s.nDiffuse = normalize(mix(n, s.n, 0.35));
-    s.albedo *= 1.0 - 0.22 * compression * crease;
+    s.albedo *= (1.0 - 0.22 * compression * crease) * (1.0 - 0.05 * foldDepth * fineLine);
     // The vermilion: thin epithelium over dense capillaries, so the lips are as red as the
     // blood under them (darker with melanin, bluish-grey when pale, deeper when flushed).
     if (lip > 0.0) {

@@ -13,6 +13,8 @@ layout(location = 6) in float aLip;      // vermilion of the lips, 0..1
 // none was found): the physiology on a textured skin (face.frag, VAGUS_MATERIAL).
 layout(location = 9) in float aFaceWeight;
 layout(location = 10) in vec2 aUv1;  // TEXCOORD_1 (a copy of aUv where there is none)
+// The habitual folds (habitual_folds.h): the fine lines' direction q and depth, static.
+layout(location = 11) in vec3 aFolds;
 
 uniform mat4 uViewProj;
 uniform mat4 uLightViewProj;
@@ -30,6 +32,7 @@ out VertexData {
 } vOut;
 out float vFaceWeight;
 out vec2 vUv1;
+out vec3 vFolds;
 
 void main() {
   vOut.worldPos = aPosition;
@@ -41,6 +44,7 @@ void main() {
   vOut.lip = aLip;
   vFaceWeight = aFaceWeight;
   vUv1 = aUv1;
+  vFolds = aFolds;
   // Normal offset: look the shadow up a little off the surface (no acne, no bias peter-panning).
   vOut.shadowPos = uLightViewProj * vec4(aPosition + normalize(aNormal) * uShadowNormalOffset, 1.0);
   gl_Position = uViewProj * vec4(aPosition, 1.0);

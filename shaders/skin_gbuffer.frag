@@ -17,18 +17,31 @@ in VertexData {
 
 // RGBA32F: world position, u (full precision: the pore tile repeats 14 times across the UV).
 layout(location = 0) out vec4 gPosition;
-// RGBA32UI: v; the normal as halves; TensionMap stretch and compression, the CreaseField
-// direction q (halves and 8-bit) and the blood perfusion.
+in vec3 vFolds;  // the habitual folds: q, depth
+
+// RGBA32UI: v; the normal (octahedral, 16-bit each); the habitual folds' q and depth and the
+// CreaseField's q.y; TensionMap stretch and compression, the CreaseField's q.x and the blood
+// perfusion (8-bit each).
 layout(location = 1) out uvec4 gSurface;
 // RGBA8: vermilion, curvature, cavity, eyebrow density (all 0..1).
 layout(location = 2) out vec4 gSkin;
+
+// A unit vector on the octahedron, folded into the unit square (face.frag: oct_decode).
+vec2 oct_encode(vec3 n) {
+  n /= abs(n.x) + abs(n.y) + abs(n.z);
+  vec2 e = n.xy;
+  if (n.z < 0.0) e = (1.0 - abs(n.yx)) * vec2(e.x >= 0.0 ? 1.0 : -1.0, e.y >= 0.0 ? 1.0 : -1.0);
+  return e;
+}
 
 void main() {
   vec3 n = normalize(vIn.normal);
   if (!gl_FrontFacing) n = -n;
   gPosition = vec4(vIn.worldPos, vIn.uv.x);
   vec4 t = clamp(vIn.tension, vec4(0.0, 0.0, -1.0, -1.0), vec4(1.0));
-  gSurface = uvec4(floatBitsToUint(vIn.uv.y), packHalf2x16(n.xy), packHalf2x16(vec2(n.z, t.w)),
+  vec3 folds = clamp(vFolds, vec3(-1.0, -1.0, 0.0), vec3(1.0));
+  gSurface = uvec4(floatBitsToUint(vIn.uv.y), packSnorm2x16(oct_encode(n)),
+                   packUnorm4x8(vec4(folds.xy * 0.5 + 0.5, folds.z, t.w * 0.5 + 0.5)),
                    packUnorm4x8(vec4(t.x, t.y, t.z * 0.5 + 0.5, vIn.skin.x)));
   gSkin = vec4(vIn.lip, vIn.skin.y, vIn.skin.z, vIn.skin.w);
 }

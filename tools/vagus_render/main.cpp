@@ -36,6 +36,7 @@ static int render_main(int argc, char** argv) {
   bool dryRun = false, noFxaa = false, software = false, noSidecar = false;
   float melanin = job.renderer.skin.melanin;
   float wrinkles = job.renderer.skin.wrinkleStrength;
+  float fineLines = job.renderer.skin.fineLines;
   int samples = 0;
   job.renderer.width = 1280;
   job.renderer.height = 720;
@@ -129,6 +130,10 @@ static int render_main(int argc, char** argv) {
   jobOption(app.add_option("--wrinkles", wrinkles,
                            "strength of the wrinkles shaded from the TensionMap, 0 (none) .. 1"))
       ->check(vagus::cli::finite_range(0.0, 1.0))->type_name("V")->default_str("1");
+  jobOption(app.add_option("--fine-lines", fineLines,
+                           "depth of the fine lines where the face habitually folds, 0 (none), "
+                           "1 (an adult's) .. 4"))
+      ->check(vagus::cli::finite_range(0.0, 4.0))->type_name("V")->default_str("1");
   jobOption(app.add_option("--samples", samples, "MSAA samples (default: by size)"))
       ->check(CLI::Range(1, 16))->type_name("N")->default_str("");
   jobOption(app.add_option("--zoom", job.zoom, "move the camera F times closer"))
@@ -205,6 +210,7 @@ static int render_main(int argc, char** argv) {
   vagus::parse_light_preset(light, job.renderer.light.preset);
   vagus::parse_quality(quality, job.renderer.quality);
   job.renderer.skin.wrinkleStrength = wrinkles;
+  job.renderer.skin.fineLines = fineLines;
   if (samples > 0) job.renderer.samples = samples;
   if (noFxaa) job.renderer.fxaa = false;
   if (noSidecar) job.sidecar = false;

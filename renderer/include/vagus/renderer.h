@@ -120,6 +120,10 @@ struct SkinDesc {
   float perfusionGain = 1.0f;   // scales the blood perfusion map (cheeks, nose, lips, ears)
   float poreStrength = 1.0f;    // fine normal detail (pores) strength, 0 off
   float wrinkleStrength = 1.0f; // shading of compression from the tension attribute, 0 off
+  // Fine lines at rest where the character's own expressions fold its skin (forehead,
+  // glabella, crow's feet, under the eyes, nasolabial, lips, chin, neck: habitual_folds.h),
+  // 0 off; 1 an adult's, larger deeper.
+  float fineLines = 1.0f;
   std::uint32_t mapSeed = 0;    // seed of the generated skin maps (albedo, pores); 0: 1
 };
 

@@ -89,6 +89,7 @@ void set_face_uniforms(Program& p, const FaceUniforms& u) {
   glUniform1f(p.uniform("uPerfusionGain"), std::max(S.perfusionGain, 0.0f));
   glUniform1f(p.uniform("uPoreStrength"), std::max(S.poreStrength, 0.0f));
   glUniform1f(p.uniform("uWrinkleStrength"), std::max(S.wrinkleStrength, 0.0f));
+  glUniform1f(p.uniform("uFineLines"), std::isfinite(S.fineLines) ? std::clamp(S.fineLines, 0.0f, 4.0f) : 1.0f);
   glUniform1f(p.uniform("uDetailScale"), kDetailRepeat);
   const float irisRadius = u.mesh.iris_radius();
   const float pupil = clamp01(e.pupil);

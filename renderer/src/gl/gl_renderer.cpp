@@ -26,6 +26,7 @@
 #include "gl/gl_api.h"
 #include "gl/gl_context.h"
 #include "gl/gl_handles.h"
+#include "gl/habitual_folds.h"
 #include "gl/hair_pass.h"
 #include "gl/material_textures.h"
 #include "gl/mesh_upload.h"
@@ -273,6 +274,7 @@ bool GlRenderer::init(std::string& error) {
   fxaa_.set_enabled(desc_.fxaa);
   info_.samples = samples_;
   upload_static();
+  mesh_.upload_folds(habitual_folds(*character_, *rig_));
   // The G-buffer is single-sampled: with MSAA the skin is shaded forward. A character whose
   // skin is all textured (an imported avatar's) has nothing to defer, and skips clearing it.
   deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward &&

@@ -334,6 +334,18 @@ void MeshUpload::upload_static(const Character& c) {
   glBindVertexArray(0);
 }
 
+void MeshUpload::upload_folds(const std::vector<glm::vec3>& folds) {
+  if (folds.size() != vertexCount_) return;
+  glBindVertexArray(vao_.id());
+  foldsVbo_ = GlBuffer::create();
+  glBindBuffer(GL_ARRAY_BUFFER, foldsVbo_.id());
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(folds.size() * sizeof(glm::vec3)),
+               folds.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(11);
+  glVertexAttribPointer(11, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  glBindVertexArray(0);
+}
+
 void MeshUpload::upload_dynamic(const DeformedMesh& mesh, bool poseChanged) {
   const std::size_t n = vertexCount_;
   changed_ = poseChanged && mesh.positions.size() == n &&

@@ -85,6 +85,9 @@ class MeshUpload {
   // The deformed mesh. Its positions are compared with the last upload: an unchanged mesh
   // keeps its buffers and its TensionMap (and, see ShadowPass, its shadow map).
   void upload_dynamic(const DeformedMesh& mesh, bool poseChanged);
+  // The habitual folds (habitual_folds.h), one per vertex, into attribute 11; without them
+  // the attribute reads 0 (no fine lines).
+  void upload_folds(const std::vector<glm::vec3>& folds);
 
   void bind() const { glBindVertexArray(vao_.id()); }
   const std::vector<Part>& parts() const { return parts_; }
@@ -121,7 +124,7 @@ class MeshUpload {
   std::size_t vertexCount_ = 0;
   std::vector<Part> parts_;
   GlVertexArray vao_;
-  GlBuffer positionVbo_, normalVbo_, staticVbo_, tensionVbo_, ibo_;
+  GlBuffer positionVbo_, normalVbo_, staticVbo_, tensionVbo_, foldsVbo_, ibo_;
   std::vector<glm::vec4> tension_;  // stretch, compression, crease orientation (CreaseField)
   std::vector<glm::vec2> tensionScalar_;
   std::vector<glm::vec2> crease_;

@@ -93,6 +93,7 @@ nlohmann::json make_sidecar(const FaceState& state, const SidecarInfo& info) {
                {"perfusionGain", num(info.skin.perfusionGain)},
                {"poreStrength", num(info.skin.poreStrength)},
                {"wrinkleStrength", num(info.skin.wrinkleStrength)},
+               {"fineLines", num(info.skin.fineLines)},
                {"mapSeed", info.skin.mapSeed}};
   j["hair"] = {{"style", hair_style_name(info.hair.style)},
                {"colour", vec(info.hair.colour)},
