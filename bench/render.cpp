@@ -205,6 +205,44 @@ BENCHMARK(BM_FrameStages)
     ->UseRealTime()
     ->MinTime(2.0);
 
+// Partial redraw in the live tier (FrameTimings::partial): the face still but for the eyes, a
+// blink under way (arg 0), drawn within the eyes' rectangle; against the jaw moving instead
+// (arg 1), drawn whole. vagusd's live frame: 640x480, its 8 hair shells.
+void BM_FramePartial(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = 640;
+  desc.height = 480;
+  desc.hair.shells = 8;
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  const bool eyes = state.range(0) == 0;
+  vagus::FaceState s;
+  s.character = character()->name;
+  int frame = 0, partial = 0;
+  auto next = [&] {
+    const float phase = static_cast<float>(frame++ % 10) / 9.0f;  // a blink or a jaw in 10 frames
+    if (eyes) s.leftEye.lidClosure = s.rightEye.lidClosure = phase;
+    else s.actionUnits.set(26, vagus::Side::Both, 0.5f * phase);
+    s.time += 1.0 / 30.0;
+  };
+  next();
+  made.renderer->draw(s);
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    next();
+    vagus::Image f = made.renderer->draw(s);
+    benchmark::DoNotOptimize(f.rgba.data());
+    partial += made.renderer->last_timings().partial ? 1 : 0;
+  }
+  state.counters["cpu_ms"] = (process_cpu_ms() - cpu0) / per_iteration(state);
+  state.counters["partial"] = static_cast<double>(partial) / per_iteration(state);
+  state.SetLabel(eyes ? "the eyes only" : "the jaw");
+}
+BENCHMARK(BM_FramePartial)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
 // A still pose (a held expression, the camera and light at rest): the rig, the uploads and
 // the shadow map are all skipped, only the face pass and the readback remain.
 void BM_FrameStill(benchmark::State& state) {

@@ -245,6 +245,9 @@ struct FrameTimings {
   double total = 0.0;
   bool rigSkipped = false, shadowReused = false;
   bool mouthHidden = false;  // the mouth interior was skipped (its box hidden behind the lips)
+  // Drawn only within the eyes' rectangle, over the frame before (Quality::Live: nothing but
+  // the eyes, their lids and their effectors had changed; a blink, a saccade, drift).
+  bool partial = false;
 };
 
 class Renderer {

@@ -81,7 +81,10 @@ class GlRenderer final : public Renderer {
     upload_dynamic(rig_->mesh(), state, !samePose);
     if (desc_.profile) glFinish();
     lap(timings_.upload);
-    render(state, mark);
+    const std::optional<glm::ivec4> scissor = eyes_only_rect(state);
+    timings_.partial = scissor.has_value();
+    render(state, mark, scissor);
+    remember_drawn(state);
     Image frame;
     frame.width = width_;
     frame.height = height_;
@@ -106,6 +109,7 @@ class GlRenderer final : public Renderer {
       return false;
     if (width == width_ && height == height_) return true;
     context_->make_current();
+    ++settings_;
     destroy_targets();
     std::string error;
     const int oldW = width_, oldH = height_;
@@ -122,22 +126,36 @@ class GlRenderer final : public Renderer {
     return true;
   }
 
-  void set_camera(const Camera& camera) override { camera_ = camera; }
+  void set_camera(const Camera& camera) override {
+    camera_ = camera;
+    ++settings_;
+  }
   void set_view(CameraView view) override {
     camera_ = camera_preset(view, *character_, static_cast<float>(width_) / height_);
+    ++settings_;
   }
   Camera camera() const override { return camera_; }
-  void set_light(const LightRig& light) override { desc_.light = apply_light_preset(light); }
+  void set_light(const LightRig& light) override {
+    desc_.light = apply_light_preset(light);
+    ++settings_;
+  }
   void set_skin(const SkinDesc& skin) override {
     const bool reseed = skin.mapSeed != desc_.skin.mapSeed;
     desc_.skin = skin;
+    ++settings_;
     if (reseed) {
       context_->make_current();
       textures_.upload_detail(desc_.skin.mapSeed);
     }
   }
-  void set_hair(const HairDesc& hair) override { desc_.hair = hair; }
-  void set_debug_view(DebugView view) override { desc_.debugView = view; }
+  void set_hair(const HairDesc& hair) override {
+    desc_.hair = hair;
+    ++settings_;
+  }
+  void set_debug_view(DebugView view) override {
+    desc_.debugView = view;
+    ++settings_;
+  }
   RendererInfo info() const override { return info_; }
   const Character& character() const override { return *character_; }
   int width() const override { return width_; }
@@ -150,8 +168,15 @@ class GlRenderer final : public Renderer {
   void upload_static();
   using Clock = std::chrono::steady_clock;
   void upload_dynamic(const DeformedMesh& mesh, const FaceState& state, bool poseChanged);
-  // Draws the frame; with RendererDesc::profile, stage times are taken from `mark` on.
-  void render(const FaceState& state, Clock::time_point& mark);
+  // Draws the frame; with RendererDesc::profile, stage times are taken from `mark` on. With
+  // `scissor` (x, y, width, height in drawn pixels) the face pass touches only that rectangle.
+  void render(const FaceState& state, Clock::time_point& mark,
+              const std::optional<glm::ivec4>& scissor = std::nullopt);
+  // Partial redraw. Where nothing but the eyes changed since the last frame (eye_region()),
+  // the rectangle on screen that holds every pixel the change can reach; else nullopt.
+  std::optional<glm::ivec4> eyes_only_rect(const FaceState& state) const;
+  void find_eye_region();
+  void remember_drawn(const FaceState& state);
   bool same_pose(const FaceState& s) const {
     auto eq = [](const EyeState& a, const EyeState& b) {
       return a.yaw == b.yaw && a.pitch == b.pitch && a.lidClosure == b.lidClosure;
@@ -201,6 +226,16 @@ class GlRenderer final : public Renderer {
   EyeState poseLeftEye_, poseRightEye_;
   HeadPose poseHead_;
   std::vector<float> poseIdentity_;
+
+  // Partial redraw (eyes_only_rect): the vertices near the eyes, those among them whose
+  // moving keeps the change near the eyes, and what the last frame showed.
+  std::vector<std::uint32_t> eyeRegion_;
+  std::vector<bool> eyeCore_;
+  std::vector<glm::vec3> drawnPositions_;
+  FaceState drawn_;
+  Camera drawnCamera_;
+  std::uint64_t settings_ = 0, drawnSettings_ = 0;  // settings_ counts every setter's change
+  bool drawnValid_ = false;
 
   MeshUpload mesh_;
   SkinTextures textures_;
@@ -275,6 +310,7 @@ bool GlRenderer::init(std::string& error) {
   info_.samples = samples_;
   upload_static();
   mesh_.upload_folds(habitual_folds(*character_, *rig_));
+  find_eye_region();
   // The G-buffer is single-sampled: with MSAA the skin is shaded forward. A character whose
   // skin is all textured (an imported avatar's) has nothing to defer, and skips clearing it.
   deferred_ = samples_ == 1 && desc_.skinShading != SkinShading::Forward &&
@@ -316,6 +352,97 @@ bool GlRenderer::init(std::string& error) {
   info_.startupSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return true;
+}
+
+// Partial redraw. A frame may be drawn over the last one where every vertex that moved by more
+// than kTailMetres lies within kEyeCoreRadii eyeball radii of an eye centre (rest pose): the
+// lids and the eyeballs. Blend shapes fade out in long tails of tiny moves, which may reach
+// further (in the rectangle too; too small to move a shadow). The rectangle drawn holds the box around the vertices within kEyeCoreRadii and every
+// vertex that moved, where they were and where they are, grown by kRingMarginMetres (a moved
+// vertex changes its neighbours' normals and wrinkles a ring or two out, and the lids' shadows
+// fall close by). Past kPartialMaxShare of the frame the whole frame is drawn.
+constexpr float kEyeCoreRadii = 2.4f;
+constexpr float kTailMetres = 5e-4f;  // under half a texel of the 256 shadow map
+constexpr float kRingMarginMetres = 0.006f;
+constexpr float kPartialMaxShare = 0.5f;
+
+void GlRenderer::find_eye_region() {
+  const Character& c = *character_;
+  const float radius = c.leftEye.radius;
+  eyeRegion_.clear();
+  eyeCore_.assign(c.positions.size(), false);
+  if (!(radius > 0.0f)) return;
+  for (std::size_t i = 0; i < c.positions.size(); ++i) {
+    const float d = std::min(glm::length(c.positions[i] - c.leftEye.centre),
+                             glm::length(c.positions[i] - c.rightEye.centre)) / radius;
+    eyeCore_[i] = d < kEyeCoreRadii;
+    if (eyeCore_[i]) eyeRegion_.push_back(static_cast<std::uint32_t>(i));
+  }
+}
+
+std::optional<glm::ivec4> GlRenderer::eyes_only_rect(const FaceState& s) const {
+  if (desc_.quality != Quality::Live || desc_.debugView != DebugView::Shaded || !drawnValid_ ||
+      settings_ != drawnSettings_ || eyeRegion_.empty())
+    return std::nullopt;
+  // What reaches the shaders other than through the vertices (the eyes' own effectors, the
+  // pupil, the sclera's redness and the tear line, shade only the eyes).
+  const FaceState& d = drawn_;
+  if (s.effectors.skinTone != d.effectors.skinTone || s.effectors.sweat != d.effectors.sweat ||
+      s.luminance != d.luminance || s.sweatTear.width != d.sweatTear.width ||
+      s.sweatTear.height != d.sweatTear.height || s.sweatTear.revision != d.sweatTear.revision ||
+      s.character != d.character)
+    return std::nullopt;
+  // The action units, head and identity reach the picture only through the vertices.
+  const std::vector<glm::vec3>& now = rig_->mesh().positions;
+  if (now.size() != drawnPositions_.size() || now.size() != eyeCore_.size()) return std::nullopt;
+  glm::vec3 lo(1e9f), hi(-1e9f);
+  auto hold = [&](glm::vec3 p) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  };
+  for (std::uint32_t i : eyeRegion_) {
+    hold(now[i]);
+    hold(drawnPositions_[i]);
+  }
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    if (now[i] == drawnPositions_[i]) continue;
+    if (!eyeCore_[i] && glm::length(now[i] - drawnPositions_[i]) > kTailMetres)
+      return std::nullopt;
+    hold(now[i]);
+    hold(drawnPositions_[i]);
+  }
+  lo -= glm::vec3(kRingMarginMetres);
+  hi += glm::vec3(kRingMarginMetres);
+  const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
+  const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
+                             view_projection(camera_, aspect);
+  glm::vec2 pixelLo(1e9f), pixelHi(-1e9f);
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::vec3 p((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y,
+                      (corner & 4) ? hi.z : lo.z);
+    const glm::vec4 clip = viewProj * glm::vec4(p, 1.0f);
+    if (!(clip.w > 1e-6f)) return std::nullopt;  // reaches behind the camera: draw it all
+    const glm::vec2 px = (glm::vec2(clip) / clip.w * 0.5f + 0.5f) *
+                         glm::vec2(static_cast<float>(drawWidth_), static_cast<float>(drawHeight_));
+    pixelLo = glm::min(pixelLo, px);
+    pixelHi = glm::max(pixelHi, px);
+  }
+  const int x0 = std::max(0, static_cast<int>(std::floor(pixelLo.x)) - 1);
+  const int y0 = std::max(0, static_cast<int>(std::floor(pixelLo.y)) - 1);
+  const int x1 = std::min(drawWidth_, static_cast<int>(std::ceil(pixelHi.x)) + 1);
+  const int y1 = std::min(drawHeight_, static_cast<int>(std::ceil(pixelHi.y)) + 1);
+  if (x1 <= x0 || y1 <= y0) return glm::ivec4(0, 0, 0, 0);  // the eyes are off the frame
+  if (static_cast<float>(x1 - x0) * static_cast<float>(y1 - y0) >
+      kPartialMaxShare * static_cast<float>(drawWidth_) * static_cast<float>(drawHeight_))
+    return std::nullopt;
+  return glm::ivec4(x0, y0, x1 - x0, y1 - y0);
+}
+
+void GlRenderer::remember_drawn(const FaceState& state) {
+  drawnPositions_ = rig_->mesh().positions;
+  drawn_ = without_map_pixels(state);
+  drawnSettings_ = settings_;
+  drawnValid_ = desc_.debugView == DebugView::Shaded;
 }
 
 void GlRenderer::upload_static() {
@@ -365,7 +492,8 @@ void GlRenderer::upload_dynamic(const DeformedMesh& mesh, const FaceState& state
   textures_.update_sweat_tear(state.sweatTear);
 }
 
-void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
+void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
+                        const std::optional<glm::ivec4>& scissor) {
   auto lap = [&](double& into) {
     if (!desc_.profile) return;
     glFinish();
@@ -397,6 +525,12 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
   const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
                              view_projection(camera_, aspect);
   glViewport(0, 0, drawWidth_, drawHeight_);
+  if (scissor) {
+    // Only the eyes changed: the rest of the last frame (its colour, depth and G-buffer)
+    // stays as it was drawn.
+    glEnable(GL_SCISSOR_TEST);
+    glScissor((*scissor)[0], (*scissor)[1], (*scissor)[2], (*scissor)[3]);
+  }
   glFrontFace(GL_CW);  // the flip mirrors the winding
   const FaceUniforms uniforms{desc_, camera_, *character_, mesh_, shadow_,
                               light, state,   viewProj,    drawHeight_};
@@ -441,6 +575,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark) {
     glDisable(GL_BLEND);
   }
   glFrontFace(GL_CCW);
+  glDisable(GL_SCISSOR_TEST);
   lap(timings_.face);
 
   // Resolve (and FXAA), then the still tier's average of each scale_ x scale_ block (a linear
