@@ -355,12 +355,13 @@ bool GlRenderer::init(std::string& error) {
 }
 
 // Partial redraw. A frame may be drawn over the last one where every vertex that moved by more
-// than kTailMetres lies within kEyeCoreRadii eyeball radii of an eye centre (rest pose): the
-// lids and the eyeballs. Blend shapes fade out in long tails of tiny moves, which may reach
-// further (in the rectangle too; too small to move a shadow). The rectangle drawn holds the box around the vertices within kEyeCoreRadii and every
-// vertex that moved, where they were and where they are, grown by kRingMarginMetres (a moved
-// vertex changes its neighbours' normals and wrinkles a ring or two out, and the lids' shadows
-// fall close by). Past kPartialMaxShare of the frame the whole frame is drawn.
+// than kTailMetres lies within kEyeCoreRadii eyeball radii of an eye centre (rest pose) or on
+// one of the eyes' parts: the lids and the eyeballs. Blend shapes fade out in long tails of
+// tiny moves, which may reach further (they are in the rectangle too, and too small to move a
+// shadow). The rectangle drawn holds the box around those vertices and every vertex that
+// moved, where they were and where they are, grown by kRingMarginMetres (a moved vertex
+// changes its neighbours' normals and wrinkles a ring or two out, and the lids' shadows fall
+// close by). Past kPartialMaxShare of the frame the whole frame is drawn.
 constexpr float kEyeCoreRadii = 2.4f;
 constexpr float kTailMetres = 5e-4f;  // under half a texel of the 256 shadow map
 constexpr float kRingMarginMetres = 0.006f;
@@ -376,8 +377,19 @@ void GlRenderer::find_eye_region() {
     const float d = std::min(glm::length(c.positions[i] - c.leftEye.centre),
                              glm::length(c.positions[i] - c.rightEye.centre)) / radius;
     eyeCore_[i] = d < kEyeCoreRadii;
-    if (eyeCore_[i]) eyeRegion_.push_back(static_cast<std::uint32_t>(i));
   }
+  // The eyes' effectors shade every vertex of the eyes' parts, wherever the fitted eyes are.
+  for (const Submesh& sm : c.submeshes) {
+    if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
+    const MaterialKind kind = c.materials[static_cast<std::size_t>(sm.material)].kind;
+    if (!(kind >= MaterialKind::Sclera && kind <= MaterialKind::Eyelashes) &&
+        kind != MaterialKind::Eyeball)
+      continue;
+    for (std::uint32_t k = sm.firstIndex; k < sm.firstIndex + sm.indexCount && k < c.indices.size(); ++k)
+      if (c.indices[k] < eyeCore_.size()) eyeCore_[c.indices[k]] = true;
+  }
+  for (std::size_t i = 0; i < eyeCore_.size(); ++i)
+    if (eyeCore_[i]) eyeRegion_.push_back(static_cast<std::uint32_t>(i));
 }
 
 std::optional<glm::ivec4> GlRenderer::eyes_only_rect(const FaceState& s) const {
