@@ -20,10 +20,6 @@ constexpr float kPupilMinMm = 1.85f, kPupilMaxMm = 7.89f;
 glm::vec3 or_default(glm::vec3 v, glm::vec3 d) { return glm::length(v) > 0.0f ? v : d; }
 float or_default(float v, float d) { return v > 0.0f ? v : d; }
 
-bool is_eye_part(MaterialKind kind) {
-  return kind >= MaterialKind::Sclera && kind <= MaterialKind::Eyelashes;
-}
-
 }  // namespace
 
 FrameLight frame_light(const LightRig& L, float luminance, glm::vec3 sceneCentre,

@@ -172,11 +172,17 @@ class GlRenderer final : public Renderer {
   // `scissor` (x, y, width, height in drawn pixels) the face pass touches only that rectangle.
   void render(const FaceState& state, Clock::time_point& mark,
               const std::optional<glm::ivec4>& scissor = std::nullopt);
-  // Partial redraw. Where nothing but the eyes changed since the last frame (eye_region()),
+  // Partial redraw. Where nothing but the eyes changed since the last frame (find_eye_region()),
   // the rectangle on screen that holds every pixel the change can reach; else nullopt.
   std::optional<glm::ivec4> eyes_only_rect(const FaceState& state) const;
   void find_eye_region();
   void remember_drawn(const FaceState& state);
+  // The face pass's camera, Y flipped so that row 0 of the framebuffer is the image's top row.
+  glm::mat4 face_view_projection() const {
+    const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
+    return glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
+           view_projection(camera_, aspect);
+  }
   bool same_pose(const FaceState& s) const {
     auto eq = [](const EyeState& a, const EyeState& b) {
       return a.yaw == b.yaw && a.pitch == b.pitch && a.lidClosure == b.lidClosure;
@@ -233,7 +239,6 @@ class GlRenderer final : public Renderer {
   std::vector<bool> eyeCore_;
   std::vector<glm::vec3> drawnPositions_;
   FaceState drawn_;
-  Camera drawnCamera_;
   std::uint64_t settings_ = 0, drawnSettings_ = 0;  // settings_ counts every setter's change
   bool drawnValid_ = false;
 
@@ -382,9 +387,7 @@ void GlRenderer::find_eye_region() {
   for (const Submesh& sm : c.submeshes) {
     if (sm.material < 0 || static_cast<std::size_t>(sm.material) >= c.materials.size()) continue;
     const MaterialKind kind = c.materials[static_cast<std::size_t>(sm.material)].kind;
-    if (!(kind >= MaterialKind::Sclera && kind <= MaterialKind::Eyelashes) &&
-        kind != MaterialKind::Eyeball)
-      continue;
+    if (!is_eye_part(kind) && kind != MaterialKind::Eyeball) continue;
     for (std::uint32_t k = sm.firstIndex; k < sm.firstIndex + sm.indexCount && k < c.indices.size(); ++k)
       if (c.indices[k] < eyeCore_.size()) eyeCore_[c.indices[k]] = true;
   }
@@ -425,9 +428,7 @@ std::optional<glm::ivec4> GlRenderer::eyes_only_rect(const FaceState& s) const {
   }
   lo -= glm::vec3(kRingMarginMetres);
   hi += glm::vec3(kRingMarginMetres);
-  const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
-  const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
-                             view_projection(camera_, aspect);
+  const glm::mat4 viewProj = face_view_projection();
   glm::vec2 pixelLo(1e9f), pixelHi(-1e9f);
   for (int corner = 0; corner < 8; ++corner) {
     const glm::vec3 p((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y,
@@ -451,10 +452,11 @@ std::optional<glm::ivec4> GlRenderer::eyes_only_rect(const FaceState& s) const {
 }
 
 void GlRenderer::remember_drawn(const FaceState& state) {
+  drawnValid_ = desc_.quality == Quality::Live && desc_.debugView == DebugView::Shaded;
+  if (!drawnValid_) return;  // no partial redraw: nothing to keep
   drawnPositions_ = rig_->mesh().positions;
   drawn_ = without_map_pixels(state);
   drawnSettings_ = settings_;
-  drawnValid_ = desc_.debugView == DebugView::Shaded;
 }
 
 void GlRenderer::upload_static() {
@@ -532,10 +534,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
     shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_);
   lap(timings_.shadow);
 
-  // Face pass. Flip Y so row 0 of the framebuffer is the image's top row.
-  const float aspect = static_cast<float>(width_) / static_cast<float>(height_);
-  const glm::mat4 viewProj = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f)) *
-                             view_projection(camera_, aspect);
+  // Face pass.
+  const glm::mat4 viewProj = face_view_projection();
   glViewport(0, 0, drawWidth_, drawHeight_);
   if (scissor) {
     // Only the eyes changed: the rest of the last frame (its colour, depth and G-buffer)

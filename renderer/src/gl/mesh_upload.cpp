@@ -180,6 +180,10 @@ bool is_mouth_interior(MaterialKind kind) {
          kind == MaterialKind::MouthSocket;
 }
 
+bool is_eye_part(MaterialKind kind) {
+  return kind >= MaterialKind::Sclera && kind <= MaterialKind::Eyelashes;
+}
+
 // Iris radius (in the rest mesh, about each eye's optical axis) and the mouth's depth range.
 void MeshUpload::measure_eyes_and_mouth(const Character& c) {
   const std::size_t n = c.positions.size();

@@ -57,6 +57,8 @@ inline void draw_part(const Part& part) {
 
 // Teeth, gums and tongue, mouth socket: hidden behind the lips unless the mouth is open.
 bool is_mouth_interior(MaterialKind kind);
+// Sclera, iris, tear film, eye blend, eye occlusion and lashes: the built-in eye's parts.
+bool is_eye_part(MaterialKind kind);
 
 // GL_CULL_FACE as last set, so that the passes switch it only where a part needs the other.
 class CullState {
