@@ -14,7 +14,8 @@
 // it differs, copies it into a one-slot mailbox, replacing an undrawn one (a tick does). The
 // render thread draws it at once, unless the last frame began less than 1/fps ago (then at
 // that moment): a change after a still spell is drawn without waiting for a frame slot, and
-// a face that looks the same (fixational drift too small to show aside) is not redrawn but its last frame is sent again twice a second. A change that
+// a face that looks the same (fixational drift too small to show aside) is not redrawn but its
+// last frame is sent again twice a second. A change that
 // waits while the last frame is still being drawn replaces the undrawn state, never queues
 // (the frame slots it missed are counted as dropped), and the latest frame always shows the
 // latest state, also in virtual time. Stills are queued (bounded) ahead of live frames and
