@@ -169,10 +169,14 @@ TEST(AuAppearance, LidAndCheekActionUnits) {
 
 TEST(AuAppearance, MouthActionUnits) {
   VAGUS_REQUIRE_ICT_FACE(face);
-  {  // AU10: the upper lip rises.
+  {  // AU10: the upper lip rises, the nasolabial furrow deepens and the nostril wings widen
+     // and rise (an everted lip alone, ICT's mouthShrugUpper, does not move them).
     const auto d = at_e(*face, 10);
-    std::printf("AU10 upper lip up %.2f brows %.2f\n", d.up(kUpperLipRight, kUpperLipLeft), d.brows());
+    std::printf("AU10 upper lip up %.2f nose wings up %.2f out %.2f brows %.2f\n",
+                d.up(kUpperLipRight, kUpperLipLeft), d.up(kNoseWingRight, kNoseWingLeft),
+                d.outward(kNoseWingRight, kNoseWingLeft), d.brows());
     EXPECT_GT(d.up(kUpperLipRight, kUpperLipLeft), 1.5f);
+    EXPECT_GT(d.up(kNoseWingRight, kNoseWingLeft) + d.outward(kNoseWingRight, kNoseWingLeft), 3.0f);
     EXPECT_LT(d.brows(), kStill);
   }
   {  // AU12: the lip corners are pulled up and back, out toward the cheekbones.

@@ -69,9 +69,9 @@ TEST(ExpressionLibrary, EveryShippedBundleLoadsWithoutIssues) {
                                                         "happiness", "sadness", "surprise"}));
 }
 
-// Figure 6 of the paper fixes happiness and fear, but for fear's AU20: at Figure 6's 0.38 an
-// expression classifier reads surprise, at the other AUs' 0.75 fear (docs/EXPRESSIONS.md);
-// examples/grids/figure6 keeps the paper's own.
+// Figure 6 of the paper fixes happiness and fear. Fear keeps Figure 6's AUs and tones at the
+// intensities an expression classifier reads as fear, with AU25 scored beside the jaw drop
+// (docs/EXPRESSIONS.md); examples/grids/figure6 keeps the paper's own.
 TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
   const ExpressionLibrary library = ExpressionLibrary::with_builtin();
   const auto happy = library.evaluate("happiness", 1.0f);
@@ -84,12 +84,13 @@ TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
 
   const auto fear = library.evaluate("fear", 1.0f);
   ASSERT_TRUE(fear);
-  // Figure 6's AUs and tones; AU4 and AU20 at their apex, the documented intensity variant
-  // that tells fear from surprise (docs/EXPRESSIONS.md), the rest at Figure 6's 0.75.
-  EXPECT_EQ(fear->units, (std::vector<int>{1, 2, 4, 5, 7, 20, 26}));
-  for (int au : {1, 2, 5, 7, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
-  EXPECT_FLOAT_EQ(fear->actionUnits.get(4), 1.0f);
-  EXPECT_FLOAT_EQ(fear->actionUnits.get(20), 1.0f);
+  // Figure 6's AUs and tones, plus AU25 (the lips part as the jaw drops). AU4, AU5 and AU20
+  // at their apex and AU7 at 0.3, the documented intensity variant that tells fear from
+  // surprise and sadness (docs/EXPRESSIONS.md); AU1, AU2 and AU26 at Figure 6's 0.75.
+  EXPECT_EQ(fear->units, (std::vector<int>{1, 2, 4, 5, 7, 20, 25, 26}));
+  for (int au : {1, 2, 25, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
+  for (int au : {4, 5, 20}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 1.0f) << au;
+  EXPECT_FLOAT_EQ(fear->actionUnits.get(7), 0.3f);
   EXPECT_FLOAT_EQ(fear->sympathetic, 100.0f);
   EXPECT_FLOAT_EQ(fear->parasympathetic, 0.0f);
 
@@ -111,12 +112,15 @@ TEST(ExpressionLibrary, AliasesAndCaseInsensitiveNames) {
   EXPECT_FALSE(library.evaluate("ennui", 1.0f).has_value());
 }
 
-// The EMFACS prototypes (facts: OpenDBM / FACS table): the AU sets and the sides.
+// The EMFACS prototypes (facts: OpenDBM / FACS table) in the documented variants the bundles
+// chose (docs/EXPRESSIONS.md: sadness 1+4+15+17, anger 4+5+7+10+23+25, disgust 9 and 10
+// with 15 and 17; AU25 with AU26 where the lips part): the AU sets and the sides.
 TEST(ExpressionLibrary, EmfacsPrototypes) {
   const ExpressionLibrary library = ExpressionLibrary::with_builtin();
   const std::map<std::string, std::vector<int>> prototypes = {
-      {"sadness", {1, 4, 15}},     {"surprise", {1, 2, 5, 26}}, {"anger", {4, 5, 7, 23}},
-      {"disgust", {9, 15, 16}},    {"contempt", {12, 14}}};
+      {"sadness", {1, 4, 15, 17}},         {"surprise", {1, 2, 5, 25, 26}},
+      {"anger", {4, 5, 7, 10, 23, 25}},    {"disgust", {9, 10, 15, 17}},
+      {"contempt", {12, 14}}};
   for (const auto& [name, aus] : prototypes) {
     const auto v = library.evaluate(name, 1.0f);
     ASSERT_TRUE(v) << name;

@@ -29,13 +29,13 @@ const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'ang
 // Not yet recognized: reported, not asserted (none since AU4's antagonist and anger's AU4 at
 // its apex, docs/EXPRESSIONS.md).
 const kOpen = [];
-// Close to changing with inconsistent autonomic signs: fear reads fearful 0.56 (surprised 0.21)
-// with the pupils constricted and the skin flushed by a parasympathetic tone, and read sad
-// (0.76) before the hair's strand edges were smoothed. Reported, not asserted.
-const kAutonomicOpen = ['fear'];
+// Close to changing with inconsistent autonomic signs: reported, not asserted. None since
+// fear's variant with the eyes wide and the lips parted (fearful 0.86 against sad 0.14 with
+// the pupils constricted and the skin flushed; it read sad before, docs/EXPRESSIONS.md).
+const kAutonomicOpen = [];
 // Share of the recognized bundles' grid images judged right, at least (measured: see
 // docs/EXPRESSIONS.md).
-const kGridFloor = 0.6;
+const kGridFloor = 0.84;
 
 function renderGrid(grid, out) {
   execFileSync(render, ['--grid', path.join(here, grid), '--out', out, '-q'], { stdio: 'inherit' });
