@@ -23,7 +23,10 @@ void hair_light(vec3 tangent, vec3 n, vec3 v, vec3 hue, float visibility, vec3 d
     float tl = dot(tangent, l), th1 = dot(t1, hv), th2 = dot(t2, hv);
     vec3 light = cols[i] * (i == 0 ? visibility : 1.0);
     diffuse += light * sqrt(max(1.0 - tl * tl, 0.0)) * clamp(dot(n, l) * 0.5 + 0.5, 0.0, 1.0);
-    float facing = step(0.0, dot(n, l));
+    // The highlights fade over the terminator: cut there (a step), a light's edge drew a
+    // dark, sharp-edged patch on the hair where it turned away (above the ear in three-quarter
+    // view). The key is a soft light, and the lobes wrap around each fibre.
+    float facing = smoothstep(-0.1, 0.4, dot(n, l));
     float r = 0.05 * pow8(pow8(max(1.0 - th1 * th1, 0.0)));  // (sin)^128: narrow, white
     specular += light * facing * (vec3(r) + 0.18 * hue * pow8(max(1.0 - th2 * th2, 0.0)));
   }
