@@ -132,8 +132,14 @@ TEST(NullBackend, FramesOfTheRightSizeWithDocumentedContent) {
   EXPECT_EQ(f.rgba[2], 0);    // B = row 0
   EXPECT_EQ(f.rgba[(4 * 8) * 4 + 2], 255);  // last row
   EXPECT_EQ(made.renderer->info().backend, "null");
+  EXPECT_EQ(made.renderer->info().quality, Quality::Live);
   EXPECT_TRUE(made.renderer->resize(16, 16));
   EXPECT_EQ(made.renderer->draw(s).rgba.size(), 16u * 16u * 4u);
+  // It reports the tier asked for, as the GL backends do (sidecars and /status name it).
+  desc.quality = Quality::Still;
+  auto still = create_renderer(desc, test::shared_character());
+  ASSERT_NE(still.renderer, nullptr) << still.error;
+  EXPECT_EQ(still.renderer->info().quality, Quality::Still);
 }
 
 }  // namespace

@@ -13,7 +13,7 @@ class NullRenderer final : public Renderer {
   NullRenderer(const RendererDesc& desc, std::shared_ptr<const Character> character,
                std::optional<CharacterRig> rig, int width, int height)
       : character_(std::move(character)), rig_(std::move(rig)), width_(width), height_(height),
-        light_(desc.light), skin_(desc.skin) {
+        light_(desc.light), skin_(desc.skin), quality_(desc.quality) {
     camera_ = camera_preset(desc.view, *character_, static_cast<float>(width) / height);
   }
 
@@ -49,6 +49,9 @@ class NullRenderer final : public Renderer {
     info.version = "none";
     info.samples = 1;
     info.software = true;
+    // The tier asked for, so that sidecars and /status name it as the GL backends do; the
+    // null backend draws the same test pattern in both.
+    info.quality = quality_;
     info.startupSeconds = startupSeconds;
     return info;
   }
@@ -65,6 +68,7 @@ class NullRenderer final : public Renderer {
   Camera camera_;
   LightRig light_;
   SkinDesc skin_;
+  Quality quality_;
   std::uint64_t sequence_ = 0;
 };
 
