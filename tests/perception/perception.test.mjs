@@ -30,7 +30,7 @@ const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'ang
 // its apex, docs/EXPRESSIONS.md).
 const kOpen = [];
 // Close to changing with inconsistent autonomic signs: reported, not asserted. None since
-// fear's variant with the eyes wide and the lips parted (fearful 0.86 against sad 0.14 with
+// fear's variant with the eyes wide and the lips parted (fearful 0.97 against sad 0.03 with
 // the pupils constricted and the skin flushed; it read sad before, docs/EXPRESSIONS.md).
 const kAutonomicOpen = [];
 // Share of the recognized bundles' grid images judged right, at least (measured: see
