@@ -135,7 +135,7 @@ TEST(NullBackend, FramesOfTheRightSizeWithDocumentedContent) {
   EXPECT_EQ(made.renderer->info().quality, Quality::Live);
   EXPECT_TRUE(made.renderer->resize(16, 16));
   EXPECT_EQ(made.renderer->draw(s).rgba.size(), 16u * 16u * 4u);
-  // It reports the tier asked for, as the GL backends do (sidecars and /status name it).
+  // It reports the tier asked for, as the GL backends do (sidecars name it).
   desc.quality = Quality::Still;
   auto still = create_renderer(desc, test::shared_character());
   ASSERT_NE(still.renderer, nullptr) << still.error;

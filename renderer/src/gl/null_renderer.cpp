@@ -49,8 +49,8 @@ class NullRenderer final : public Renderer {
     info.version = "none";
     info.samples = 1;
     info.software = true;
-    // The tier asked for, so that sidecars and /status name it as the GL backends do; the
-    // null backend draws the same test pattern in both.
+    // The tier asked for, so that sidecars name it as the GL backends' do; the null
+    // backend draws the same test pattern in both.
     info.quality = quality_;
     info.startupSeconds = startupSeconds;
     return info;
