@@ -33,6 +33,10 @@ struct StageSums {
     sum.upload += ft.upload;
     sum.shadow += ft.shadow;
     sum.face += ft.face;
+    sum.faceSkin += ft.faceSkin;
+    sum.faceParts += ft.faceParts;
+    sum.faceHair += ft.faceHair;
+    sum.faceBlended += ft.faceBlended;
     sum.post += ft.post;
     sum.readback += ft.readback;
     shadowReused += ft.shadowReused ? 1 : 0;
@@ -44,6 +48,10 @@ struct StageSums {
     state.counters["upload_ms"] = sum.upload / n;
     state.counters["shadow_ms"] = sum.shadow / n;
     state.counters["face_ms"] = sum.face / n;
+    state.counters["skin_ms"] = sum.faceSkin / n;
+    state.counters["parts_ms"] = sum.faceParts / n;
+    state.counters["hair_ms"] = sum.faceHair / n;
+    state.counters["blended_ms"] = sum.faceBlended / n;
     state.counters["post_ms"] = sum.post / n;
     state.counters["readback_ms"] = sum.readback / n;
     state.counters["shadow_reused"] = shadowReused / n;

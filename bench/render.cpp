@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 #include <ctime>
 #include <unistd.h>
 
@@ -161,16 +162,90 @@ void BM_FrameFxaa(benchmark::State& state) {
 }
 BENCHMARK(BM_FrameFxaa)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
+// The live tier's coarse triangles (RendererDesc::coarseGeometry: the mouth interior, the
+// shadow casters and the hair shells) against the whole meshes, vagusd's live frame (8 hair
+// shells), a changing face with every effect on. Arg 2: 0 whole, 1 coarse (the default).
+void BM_FrameCoarse(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = static_cast<int>(state.range(0));
+  desc.height = static_cast<int>(state.range(1));
+  desc.hair.shells = 8;
+  desc.coarseGeometry = state.range(2) != 0;
+  time_frames(state, desc, desc.coarseGeometry ? ", coarse" : ", whole");
+}
+BENCHMARK(BM_FrameCoarse)
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1280, 720, 0})
+    ->Args({1280, 720, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// The draw a BML change waits for in vagusd (bench_stream's BmlToStreamedFrame): its live
+// frame (640x480, 8 hair shells) of a jaw drop after the face held still, the rasteriser
+// threads idle and the shadow map to redraw. Only that draw is timed. Arg 0: 0 the whole
+// meshes, 1 the coarse triangles (the default); arg 1: how long the face held still (ms),
+// which is what separates this draw from a back-to-back frame's.
+void BM_FrameAfterStill(benchmark::State& state) {
+  vagus::RendererDesc desc;
+  desc.width = 640;
+  desc.height = 480;
+  desc.hair.shells = 8;
+  desc.coarseGeometry = state.range(0) != 0;
+  const auto still_for = std::chrono::milliseconds(state.range(1));
+  auto made = vagus::create_renderer(desc, character());
+  if (!made.renderer) {
+    state.SkipWithError(made.error.c_str());
+    return;
+  }
+  vagus::FaceState still;
+  still.character = character()->name;
+  double t = 0.0;
+  for (auto _ : state) {
+    still.time = t;
+    made.renderer->draw(still);
+    std::this_thread::sleep_for(still_for);
+    vagus::FaceState jaw = still;
+    jaw.time = t += 0.3;
+    jaw.actionUnits.set(26, vagus::Side::Both, 1.0f);
+    jaw.actionUnits.set(27, vagus::Side::Both, 1.0f);
+    const auto t0 = std::chrono::steady_clock::now();
+    vagus::Image f = made.renderer->draw(jaw);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(f.rgba.data());
+    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+    t += 0.3;
+  }
+  state.SetLabel(std::string(desc.coarseGeometry ? "coarse" : "whole") + ", still for " +
+                 std::to_string(state.range(1)) + " ms");
+}
+BENCHMARK(BM_FrameAfterStill)
+    ->Args({0, 300})
+    ->Args({1, 300})
+    ->Args({0, 300})
+    ->Args({1, 300})
+    ->Args({1, 0})
+    ->Args({1, 30})
+    ->Args({1, 100})
+    ->Iterations(20)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime();
+
 // Where a frame's time goes: RendererDesc::profile waits for the GPU after each stage, and
 // the mean stage times are reported as counters (ms). Arg 0: the shadow map is redrawn every
 // frame (shadowReuseTexels < 0); 1: the default reuse; 2: redrawn every frame, and the face
 // pass with the flat material-id shader (what the geometry alone costs). Args 1, 2: frame
-// size; arg 3: skin shading (see skin_shading).
+// size; arg 3: skin shading (see skin_shading); arg 4: hair shells (0: vagus-render's 16, 8:
+// vagusd's live default).
 void BM_FrameStages(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = static_cast<int>(state.range(1));
   desc.height = static_cast<int>(state.range(2));
   desc.skinShading = skin_shading(state, 3);
+  desc.hair.shells = static_cast<int>(state.range(4));
   desc.profile = true;
   if (state.range(0) != 1) desc.shadowReuseTexels = -1.0f;
   if (state.range(0) == 2) desc.debugView = vagus::DebugView::MaterialId;
@@ -195,12 +270,14 @@ void BM_FrameStages(benchmark::State& state) {
   state.SetLabel(label(*made.renderer));
 }
 BENCHMARK(BM_FrameStages)
-    ->Args({0, 1280, 720, 0})
-    ->Args({1, 1280, 720, 0})
-    ->Args({1, 1280, 720, 1})
-    ->Args({2, 1280, 720, 0})
-    ->Args({1, 640, 480, 0})
-    ->Args({1, 640, 480, 1})
+    ->Args({0, 1280, 720, 0, 0})
+    ->Args({1, 1280, 720, 0, 0})
+    ->Args({1, 1280, 720, 1, 0})
+    ->Args({2, 1280, 720, 0, 0})
+    ->Args({1, 640, 480, 0, 0})
+    ->Args({1, 640, 480, 1, 0})
+    ->Args({0, 640, 480, 0, 8})
+    ->Args({1, 640, 480, 0, 8})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);

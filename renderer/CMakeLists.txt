@@ -6,5 +6,5 @@ target_include_directories(vagus_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # FaceState comes from vagus_core, which the realizer shares; the renderer sees nothing else of it.
 target_link_libraries(vagus_renderer PUBLIC vagus_core vagus_image glm::glm nlohmann_json::nlohmann_json
-  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw Threads::Threads)
+  PRIVATE OpenGL::OpenGL OpenGL::EGL glfw meshoptimizer::meshoptimizer Threads::Threads)
 vagus_target_defaults(vagus_renderer)

@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libgtest-dev libgmock-dev libbenchmark-dev
   libpugixml-dev libboost1.74-dev libssl-dev nlohmann-json3-dev libglm-dev libyaml-cpp-dev
-  libglfw3-dev libtinygltf-dev libstb-dev libcli11-dev
+  libglfw3-dev libtinygltf-dev libstb-dev libcli11-dev libmeshoptimizer-dev
   libegl-dev libgl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libgbm1 mesa-utils-bin
   glslang-tools
   libturbojpeg0-dev libpng-dev zlib1g-dev

@@ -13,6 +13,10 @@ layout(location = 7) in vec4 aStrand;    // comb direction in the rest pose, cov
 // Length (a fraction of uHairLength; 0: a brow, uBrowLength), lean, strand spacing
 // (metres), the roots' shade.
 layout(location = 8) in vec4 aShape;
+// Metres: how deep the coarse facets this vertex is a corner of sink under the skin
+// (HairPass, the live tier's coarse scalp; 0 elsewhere). Layer 0 rises by as much there, or
+// the skin would show through the roots; the layers above stand millimetres clear of it.
+layout(location = 12) in float aSag;
 
 uniform mat4 uViewProj;
 uniform mat4 uLightViewProj;
@@ -70,7 +74,7 @@ void main() {
   // Shorter toward the hairline, where the hair thins out.
   float len = (aShape.x > 0.0 ? aShape.x * uHairLength : uBrowLength) *
               sqrt(clamp(aStrand.w, 0.0, 1.0));
-  vec3 p = aPosition + n * (uRootLift + h * len);
+  vec3 p = aPosition + n * (uRootLift + (gl_InstanceID == 0 ? aSag : 0.0) + h * len);
   vOut.worldPos = p;
   vOut.normal = n;
   vOut.uv = vec2(0.0);

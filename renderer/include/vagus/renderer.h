@@ -206,6 +206,11 @@ struct RendererDesc {
   // Waits for the GPU (glFinish) after each stage so FrameTimings splits the frame by stage;
   // costs some speed, for benchmarks and diagnosis only.
   bool profile = false;
+  // Quality::Live draws the mouth interior, the shadow casters and the hair shells with
+  // coarse triangles over the same vertices (about a quarter of them, within 0.2-0.5 mm of
+  // the surface): on llvmpipe their vertex work runs on one thread. The still tier always
+  // draws them whole; false: whole in both.
+  bool coarseGeometry = true;
   SkinShading skinShading = SkinShading::Default;
   CameraView view = CameraView::Front;
   LightRig light;
@@ -239,7 +244,11 @@ struct FrameTimings {
   double rig = 0.0;       // CPU rig (skipped when the pose did not change)
   double upload = 0.0;    // vertex buffers, TensionMap, crease field, sweat/tear texture
   double shadow = 0.0;    // key-light shadow map (0 when reused)
-  double face = 0.0;      // opaque and blended parts
+  double face = 0.0;      // opaque and blended parts: the sum of the four below
+  double faceSkin = 0.0;     // the deferred skin's G-buffer and its shading (0 when forward)
+  double faceParts = 0.0;    // the opaque parts: eyes, mouth, forward skin
+  double faceHair = 0.0;     // the hair shells
+  double faceBlended = 0.0;  // the blended parts, back to front
   double post = 0.0;      // resolve and FXAA
   double readback = 0.0;  // glReadPixels into the Image
   double total = 0.0;

@@ -201,6 +201,7 @@ class GlRenderer final : public Renderer {
     poseValid_ = true;
   }
   void present();
+  bool coarse_geometry() const { return desc_.coarseGeometry && desc_.quality == Quality::Live; }
   GLuint readFbo() const { return scale_ > 1 ? downFramebuffer_.id() : fxaa_.output(); }
   // The still tier's factor for the current size: kStillSupersample, lower where the drawn
   // frame would pass kMaxFrameWidth x kMaxFrameHeight.
@@ -461,12 +462,13 @@ void GlRenderer::remember_drawn(const FaceState& state) {
 
 void GlRenderer::upload_static() {
   const Character& c = *character_;
-  mesh_.upload_static(c);
+  mesh_.upload_static(c, coarse_geometry());
   materials_.create(c);
   face_.set_materials(c, materials_);
+  face_.set_coarse_mouth(coarse_geometry());
   ownHair_ = has_own_hair(c);
   mouth_.create(c);
-  hair_.create(c, mesh_);
+  hair_.create(c, mesh_, coarse_geometry());
   emptyVao_ = GlVertexArray::create();
   textures_.create(desc_.skin.mapSeed);
   shadow_.create(desc_.shadowMapSize > 0 ? std::clamp(desc_.shadowMapSize, 64, 8192)
@@ -515,6 +517,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
     into = std::chrono::duration<double, std::milli>(now - mark).count();
     mark = now;
   };
+  timings_.faceSkin = timings_.faceParts = timings_.faceHair = timings_.faceBlended = 0.0;
   const FrameLight light =
       frame_light(desc_.light, state.luminance, mesh_.scene_centre(), mesh_.scene_radius());
 
@@ -531,7 +534,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
   const bool shadowCurrent = shadow_.current(light.viewProj, mesh_, desc_.shadowReuseTexels);
   timings_.shadowReused = shaded && shadowCurrent;
   if (shaded && !shadowCurrent)
-    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_);
+    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_,
+                 coarse_geometry());
   lap(timings_.shadow);
 
   // Face pass.
@@ -563,6 +567,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
     deferredSkin_.shade(cull_, emptyVao_, mesh_, face_.framebuffer(), camera_.eye,
                         pixel_footprint(camera_, drawHeight_));
   }
+  lap(timings_.faceSkin);
   std::function<void()> beginMouth;
   if (mouth_.active())
     beginMouth = [&] {
@@ -570,12 +575,14 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
     };
   const bool idView = !shaded;
   face_.draw_parts(mesh_.parts(), false, deferred, idView, cull_, beginMouth);
+  lap(timings_.faceParts);
   const bool shells = hair_.active(desc_.hair) && (!ownHair_ || desc_.hair.overOwnHair);
   if ((shaded || desc_.debugView == DebugView::MaterialId) && shells) {
     hair_.draw(uniforms, desc_.hair, cull_);
     face_.forget_program();
     mesh_.bind();
   }
+  lap(timings_.faceHair);
   {
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
@@ -588,7 +595,8 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
   }
   glFrontFace(GL_CCW);
   glDisable(GL_SCISSOR_TEST);
-  lap(timings_.face);
+  lap(timings_.faceBlended);
+  timings_.face = timings_.faceSkin + timings_.faceParts + timings_.faceHair + timings_.faceBlended;
 
   // Resolve (and FXAA), then the still tier's average of each scale_ x scale_ block (a linear
   // blit halves exactly: each frame pixel's centre falls between four drawn ones).

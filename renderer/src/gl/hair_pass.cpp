@@ -8,6 +8,7 @@
 
 #include "enum_names.h"
 #include "gl/hair_maps.h"
+#include "gl/mesh_lod.h"
 
 namespace vagus {
 
@@ -34,7 +35,56 @@ constexpr int kStrandFieldCells = 16;
 constexpr int kStrandFieldTexelsPerCell = 4;
 constexpr GLenum kStrandFieldUnit = GL_TEXTURE4;
 
-constexpr std::size_t kStrandFloats = 11;  // rest position, comb direction, coverage, shape
+// Rest position, comb direction, coverage, shape, and the root layer's sag (hair.vert).
+constexpr std::size_t kStrandFloats = 12;
+
+// The scalp's full density, where coarse triangles may stand in for fine ones (a vertex's
+// coverage, HairLayout::strands' w), and how coarse they are: at most 0.4 mm off the fine
+// surface, against hairs of 14 mm.
+constexpr float kFullCoverage = 0.999f;
+constexpr LodTarget kScalpLod{0.25f, 4e-4f, true};
+
+// What the shells are drawn over: the brows' triangles, then the scalp's. With `coarse` the
+// scalp's band at the hairline stays whole (its coverage and length change from vertex to
+// vertex, which coarse triangles would smear) and its full-density inside is simplified up to
+// the band (its border locked, so the two meet without a crack).
+struct HairIndices {
+  std::vector<std::uint32_t> indices;
+  std::size_t brows = 0, scalp = 0;
+  float errorMetres = 0.0f;  // how far the scalp's coarse facets leave the skin
+  std::vector<bool> coarse;  // per vertex: a corner of a coarse facet
+};
+HairIndices hair_indices(const Character& c, const HairLayout& layout, bool coarse) {
+  const auto& in = layout.indices;
+  HairIndices out;
+  out.brows = std::min(layout.browIndexCount, in.size()) / 3 * 3;
+  out.indices = in;
+  out.indices.resize(out.brows + (in.size() - out.brows) / 3 * 3);
+  out.scalp = out.indices.size() - out.brows;
+  if (!coarse) return out;
+  std::vector<std::uint32_t> band, inside;
+  auto full = [&](std::uint32_t v) {
+    return v < layout.strands.size() && layout.strands[v].w >= kFullCoverage;
+  };
+  for (std::size_t k = out.brows; k < out.indices.size(); k += 3) {
+    const bool whole = full(in[k]) && full(in[k + 1]) && full(in[k + 2]);
+    std::vector<std::uint32_t>& to = whole ? inside : band;
+    to.insert(to.end(), in.begin() + static_cast<std::ptrdiff_t>(k),
+              in.begin() + static_cast<std::ptrdiff_t>(k + 3));
+  }
+  float error = 0.0f;
+  const std::vector<std::uint32_t> simplified =
+      coarse_triangles(c.positions, inside, kScalpLod, &error);
+  if (simplified.empty()) return out;
+  out.indices.resize(out.brows);
+  out.indices.insert(out.indices.end(), band.begin(), band.end());
+  out.indices.insert(out.indices.end(), simplified.begin(), simplified.end());
+  out.scalp = band.size() + simplified.size();
+  out.errorMetres = error;
+  out.coarse.assign(c.positions.size(), false);
+  for (std::uint32_t v : simplified) out.coarse[v] = true;
+  return out;
+}
 
 }  // namespace
 
@@ -46,11 +96,12 @@ bool HairPass::load(const std::filesystem::path& dir, std::string& error,
                        tierDefines + "#define VAGUS_HAIR 1\n" + library);
 }
 
-void HairPass::create(const Character& c, const MeshUpload& mesh) {
+void HairPass::create(const Character& c, const MeshUpload& mesh, bool coarse) {
   const HairLayout layout = compute_hair_layout(c);
-  count_ = static_cast<GLsizei>(layout.indices.size());
-  browCount_ = static_cast<GLsizei>(layout.browIndexCount);
-  if (count_ == 0) return;
+  const HairIndices hair = hair_indices(c, layout, coarse);
+  browCount_ = static_cast<GLsizei>(hair.brows);
+  scalpCount_ = static_cast<GLsizei>(hair.scalp);
+  if (browCount_ + scalpCount_ == 0) return;
   std::vector<float> data(c.positions.size() * kStrandFloats);
   for (std::size_t i = 0; i < c.positions.size(); ++i) {
     float* d = data.data() + i * kStrandFloats;
@@ -63,6 +114,9 @@ void HairPass::create(const Character& c, const MeshUpload& mesh) {
     d[5] = s.z;
     d[6] = s.w;
     for (int k = 0; k < 4; ++k) d[7 + k] = layout.shape[i][k];
+    // A coarse facet of the convex scalp sinks up to its error under the skin: the root
+    // layer rises by as much at its corners (hair.vert).
+    d[11] = i < hair.coarse.size() && hair.coarse[i] ? hair.errorMetres : 0.0f;
   }
   vao_ = GlVertexArray::create();
   glBindVertexArray(vao_.id());
@@ -85,6 +139,9 @@ void HairPass::create(const Character& c, const MeshUpload& mesh) {
   glEnableVertexAttribArray(8);
   glVertexAttribPointer(8, 4, GL_FLOAT, GL_FALSE, kStride,
                         reinterpret_cast<void*>(7 * sizeof(float)));
+  glEnableVertexAttribArray(12);
+  glVertexAttribPointer(12, 1, GL_FLOAT, GL_FALSE, kStride,
+                        reinterpret_cast<void*>(11 * sizeof(float)));
   glBindVertexArray(0);
 
   const std::vector<std::uint8_t> field =
@@ -105,8 +162,8 @@ void HairPass::create(const Character& c, const MeshUpload& mesh) {
   ibo_ = GlBuffer::create();
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
   glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-               static_cast<GLsizeiptr>(layout.indices.size() * sizeof(std::uint32_t)),
-               layout.indices.data(), GL_STATIC_DRAW);
+               static_cast<GLsizeiptr>(hair.indices.size() * sizeof(std::uint32_t)),
+               hair.indices.data(), GL_STATIC_DRAW);
   glBindVertexArray(0);
 }
 
@@ -120,7 +177,6 @@ void HairPass::draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull
   glUniform3fv(program_.uniform("uHairColour"), 1, glm::value_ptr(glm::max(colour, 0.0f)));
   glUniform1f(program_.uniform("uHairLength"),
               hair.length > 0.0f ? std::min(hair.length, 0.1f) : kDefaultHairLength);
-  glUniform1f(program_.uniform("uRootLift"), kRootLift);
   glUniform1f(program_.uniform("uBrowLength"), kBrowLength);
   glUniform1i(program_.uniform("uShellCount"), shells);
   glUniform1i(program_.uniform("uStrandField"), 4);
@@ -133,9 +189,10 @@ void HairPass::draw(const FaceUniforms& u, const HairDesc& hair, CullState& cull
   cull.set(true);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glUniform1f(program_.uniform("uRootLift"), kRootLift);
   glBindVertexArray(vao_.id());
-  // The bald head keeps its brows.
-  const GLsizei count = hair.style == HairStyle::None ? browCount_ : count_;
+  // The bald head keeps its brows (the first of the indices).
+  const GLsizei count = browCount_ + (hair.style == HairStyle::None ? 0 : scalpCount_);
   glDrawElementsInstanced(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr, shells);
   glBindVertexArray(0);
   glDisable(GL_BLEND);

@@ -24,11 +24,12 @@ class HairPass {
   // `tierDefines`: the quality tier's (renderer_tier_defines), before the pass's own.
   bool load(const std::filesystem::path& shaderDir, std::string& error,
             const std::string& tierDefines);
-  // The hair's layout (hair_maps.h) over the mesh's position and normal buffers.
-  void create(const Character& character, const MeshUpload& mesh);
+  // The hair's layout (hair_maps.h) over the mesh's position and normal buffers; `coarse`:
+  // the scalp's full-density inside drawn with coarse triangles (RendererDesc::coarseGeometry).
+  void create(const Character& character, const MeshUpload& mesh, bool coarse);
   // Whether there is anything to draw for `hair`.
   bool active(const HairDesc& hair) const {
-    return (hair.style == HairStyle::None ? browCount_ : count_) > 0;
+    return browCount_ > 0 || (hair.style != HairStyle::None && scalpCount_ > 0);
   }
   // Into the bound framebuffer, after the opaque parts; leaves blending off and the
   // mesh's vertex array unbound.
@@ -39,7 +40,8 @@ class HairPass {
   GlVertexArray vao_;
   GlBuffer strandVbo_, ibo_;
   GlTexture strandField_;
-  GLsizei count_ = 0, browCount_ = 0;  // indices: the brows' come first
+  // The index buffer: the brows' triangles, then the scalp's (coarse ones with `coarse`).
+  GLsizei browCount_ = 0, scalpCount_ = 0;
 };
 
 }  // namespace vagus::gl

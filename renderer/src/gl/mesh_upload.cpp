@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <optional>
+#include <span>
 
 #include "gl/material_textures.h"
+#include "gl/mesh_lod.h"
 #include "gl/skin_maps.h"
 
 namespace vagus::gl {
@@ -94,6 +97,22 @@ std::vector<float> static_attributes(const Character& c) {
     d[12] = uv1.y;
   }
   return data;
+}
+
+// Which parts get coarse triangles, and how coarse (against a pixel of about 0.8 mm on the
+// face at 640x480). The mouth interior lies behind the lips: the teeth keep their outlines
+// within 0.15 mm (at more, the gap between the front teeth opens), the mouth socket's back
+// wall keeps half of its triangles (its highlight shows the facets), and the tongue keeps all
+// of them (its highlight moves with its shading normals). The skin's coarse triangles are
+// drawn into the 256-texel shadow map alone, whose texels are over 1 mm wide and blurred.
+std::optional<LodTarget> coarse_target(const Part& part) {
+  if (part.transparent || part.mask) return std::nullopt;
+  switch (part.kind) {
+    case MaterialKind::Teeth: return LodTarget{0.25f, 1.5e-4f};
+    case MaterialKind::MouthSocket: return LodTarget{0.5f, 2.5e-4f};
+    case MaterialKind::Skin: return LodTarget{0.25f, 5e-4f};
+    default: return std::nullopt;
+  }
 }
 
 // The submeshes as parts, sorted by draw rank.
@@ -262,7 +281,7 @@ void MeshUpload::measure_iris_plate(const Character& c, float eyeRadius) {
   irisPlane_ = 0.5f * (front[0] + front[1]) - 0.5f * depth;
 }
 
-void MeshUpload::upload_static(const Character& c) {
+void MeshUpload::upload_static(const Character& c, bool coarse) {
   const std::size_t n = c.positions.size();
   vertexCount_ = n;
 
@@ -330,11 +349,25 @@ void MeshUpload::upload_static(const Character& c) {
                GL_DYNAMIC_DRAW);
   glEnableVertexAttribArray(5);
   glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
+  // The coarse triangles follow the character's own in one index buffer.
+  std::vector<std::uint32_t> indices = c.indices;
+  for (Part& part : parts_) {
+    const auto target = coarse ? coarse_target(part) : std::nullopt;
+    if (!target) continue;
+    const std::size_t first = part.offsetBytes / sizeof(std::uint32_t);
+    const std::span<const std::uint32_t> own(c.indices.data() + first,
+                                             static_cast<std::size_t>(part.count));
+    const std::vector<std::uint32_t> fewer = coarse_triangles(c.positions, own, *target);
+    if (fewer.empty()) continue;
+    part.coarseCount = static_cast<GLsizei>(fewer.size());
+    part.coarseOffsetBytes = indices.size() * sizeof(std::uint32_t);
+    indices.insert(indices.end(), fewer.begin(), fewer.end());
+  }
   ibo_ = GlBuffer::create();
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_.id());
   glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-               static_cast<GLsizeiptr>(c.indices.size() * sizeof(std::uint32_t)),
-               c.indices.data(), GL_STATIC_DRAW);
+               static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
+               GL_STATIC_DRAW);
   glBindVertexArray(0);
 }
 

@@ -24,6 +24,10 @@ inline constexpr float kIrisDiameterMm = 11.7f;  // adult human mean (horizontal
 struct Part {
   GLsizei count = 0;
   std::size_t offsetBytes = 0;
+  // The live tier's coarse triangles over the same vertices (mesh_lod.h): the mouth interior
+  // and the shadow casters; count 0 where the part has none (draw_coarse draws the fine ones).
+  GLsizei coarseCount = 0;
+  std::size_t coarseOffsetBytes = 0;
   MaterialKind kind = MaterialKind::Generic;
   glm::vec4 baseColour{0.8f};
   float roughness = 0.5f;
@@ -55,6 +59,13 @@ inline void draw_part(const Part& part) {
                  reinterpret_cast<void*>(part.offsetBytes));
 }
 
+// The part's coarse triangles where it has them, else its own.
+inline void draw_coarse(const Part& part) {
+  if (part.coarseCount == 0) return draw_part(part);
+  glDrawElements(GL_TRIANGLES, part.coarseCount, GL_UNSIGNED_INT,
+                 reinterpret_cast<void*>(part.coarseOffsetBytes));
+}
+
 // Teeth, gums and tongue, mouth socket: hidden behind the lips unless the mouth is open.
 bool is_mouth_interior(MaterialKind kind);
 // Sclera, iris, tear film, eye blend, eye occlusion and lashes: the built-in eye's parts.
@@ -82,8 +93,9 @@ class CullState {
 
 class MeshUpload {
  public:
-  // The rest mesh into new buffers and the vertex array that reads them.
-  void upload_static(const Character& character);
+  // The rest mesh into new buffers and the vertex array that reads them; `coarse`: with the
+  // parts' coarse triangles too (Part::coarseCount).
+  void upload_static(const Character& character, bool coarse);
   // The deformed mesh. Its positions are compared with the last upload: an unchanged mesh
   // keeps its buffers and its TensionMap (and, see ShadowPass, its shadow map).
   void upload_dynamic(const DeformedMesh& mesh, bool poseChanged);

@@ -13,6 +13,7 @@ namespace {
 constexpr float kDefaultShadowSoftness = 0.0035f;  // metres, Gaussian sigma of the edge
 constexpr int kShadowBlurTaps = 4;                 // per side, see shadow_blur.frag
 constexpr float kDefaultShadowReuseTexels = 0.5f;
+constexpr int kShadowMaxLevel = 4;
 
 }  // namespace
 
@@ -33,6 +34,8 @@ void ShadowPass::create(int size, float sceneRadius) {
   texelWorld_ = 2.0f * sceneRadius / static_cast<float>(size_);
   // RG32F moments (16-bit floats lack the precision for z^2), linear filtering.
   texture_target(GL_RG32F, size_, size_, moments_, framebuffer_, true);
+  // The shaders read levels 0 to 4 (face.frag's kWideShadowLod): the rest is not generated.
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, kShadowMaxLevel);
   depth_ = GlRenderbuffer::create();
   glBindRenderbuffer(GL_RENDERBUFFER, depth_.id());
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, size_, size_);
@@ -64,7 +67,8 @@ bool ShadowPass::current(const glm::mat4& lightViewProj, const MeshUpload& mesh,
 
 void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
                       const LightRig& light, const GlVertexArray& fullScreen,
-                      const Character& character, const MaterialTextures& textures) {
+                      const Character& character, const MaterialTextures& textures,
+                      bool coarse) {
   valid_ = true;
   matrix_ = lightViewProj;
   positions_ = mesh.positions();
@@ -83,7 +87,8 @@ void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, Cu
   for (const Part& part : mesh.parts()) {
     if (!casts(part) || part.mask) continue;
     cull.set(part.cull);
-    draw_part(part);
+    if (coarse) draw_coarse(part);
+    else draw_part(part);
   }
   bool alphaTest = false;
   for (const Part& part : mesh.parts()) {

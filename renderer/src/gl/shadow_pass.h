@@ -36,9 +36,10 @@ class ShadowPass {
   // Draws the moments of the skin and of an imported avatar's hair (the eyes, teeth and
   // tongue lie inside the skin; blended parts cast nothing), alpha-masked parts through their
   // base colour's alpha; blurs and mipmaps them. `fullScreen`: an empty vertex array.
+  // `coarse`: the opaque casters' coarse triangles (Part::coarseCount, the live tier).
   void draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
             const LightRig& light, const GlVertexArray& fullScreen, const Character& character,
-            const MaterialTextures& textures);
+            const MaterialTextures& textures, bool coarse);
 
   GLuint moments() const { return moments_.id(); }
   int size() const { return size_; }
