@@ -188,13 +188,15 @@ BENCHMARK(BM_FrameCoarse)
 // frame (640x480, 8 hair shells) of a jaw drop after the face held still, the rasteriser
 // threads idle and the shadow map to redraw. Only that draw is timed. Arg 0: 0 the whole
 // meshes, 1 the coarse triangles (the default); arg 1: how long the face held still (ms),
-// which is what separates this draw from a back-to-back frame's.
+// which is what separates this draw from a back-to-back frame's; arg 2: the rasteriser
+// threads pinned (1, the default) or left to the scheduler (0).
 void BM_FrameAfterStill(benchmark::State& state) {
   vagus::RendererDesc desc;
   desc.width = 640;
   desc.height = 480;
   desc.hair.shells = 8;
   desc.coarseGeometry = state.range(0) != 0;
+  desc.pinRasteriserThreads = state.range(2) != 0;
   const auto still_for = std::chrono::milliseconds(state.range(1));
   auto made = vagus::create_renderer(desc, character());
   if (!made.renderer) {
@@ -220,16 +222,19 @@ void BM_FrameAfterStill(benchmark::State& state) {
     t += 0.3;
   }
   state.SetLabel(std::string(desc.coarseGeometry ? "coarse" : "whole") + ", still for " +
-                 std::to_string(state.range(1)) + " ms");
+                 std::to_string(state.range(1)) + " ms, " +
+                 std::to_string(made.renderer->info().pinnedThreads) + " threads pinned");
 }
 BENCHMARK(BM_FrameAfterStill)
-    ->Args({0, 300})
-    ->Args({1, 300})
-    ->Args({0, 300})
-    ->Args({1, 300})
-    ->Args({1, 0})
-    ->Args({1, 30})
-    ->Args({1, 100})
+    ->Args({0, 300, 1})
+    ->Args({1, 300, 1})
+    ->Args({1, 300, 0})
+    ->Args({1, 300, 1})
+    ->Args({1, 300, 0})
+    ->Args({1, 0, 0})
+    ->Args({1, 30, 0})
+    ->Args({1, 100, 0})
+    ->Args({1, 0, 1})
     ->Iterations(20)
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime();

@@ -211,6 +211,9 @@ struct RendererDesc {
   // the surface): on llvmpipe their vertex work runs on one thread. The still tier always
   // draws them whole; false: whole in both.
   bool coarseGeometry = true;
+  // On llvmpipe, keeps each rasteriser thread on a CPU of its own (gl/raster_threads.h): left
+  // to the scheduler, the first frame after a still spell ran a third slower.
+  bool pinRasteriserThreads = true;
   SkinShading skinShading = SkinShading::Default;
   CameraView view = CameraView::Front;
   LightRig light;
@@ -236,6 +239,7 @@ struct RendererInfo {
   int supersample = 1;        // drawn at this many times the frame's size per axis
   bool subsurface = false;    // the skin's diffuse light is scattered (Quality::Still, deferred)
   double startupSeconds = 0.0;  // create(), including warm-up
+  int pinnedThreads = 0;        // llvmpipe rasteriser threads pinned (pinRasteriserThreads)
 };
 
 // Where the last draw() spent its time, milliseconds of wall-clock time. Without

@@ -32,6 +32,7 @@
 #include "gl/mesh_upload.h"
 #include "gl/mouth_occlusion.h"
 #include "gl/null_renderer.h"
+#include "gl/raster_threads.h"
 #include "gl/shader_program.h"
 #include "gl/shadow_pass.h"
 #include "gl/skin_textures.h"
@@ -355,6 +356,9 @@ bool GlRenderer::init(std::string& error) {
     error = "OpenGL error " + std::to_string(err) + " during set-up";
     return false;
   }
+  // After the warm-up: the rasteriser threads have started and named themselves.
+  if (info_.software && desc_.pinRasteriserThreads)
+    info_.pinnedThreads = pin_rasteriser_threads().threads;
   info_.startupSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return true;
