@@ -9,6 +9,7 @@
 #if defined(__linux__)
 #include <sched.h>
 #include <sys/types.h>
+#include <unistd.h>
 #endif
 
 namespace vagus::gl {
@@ -42,6 +43,9 @@ PinnedThreads pin_rasteriser_threads() {
     out.error = "/proc/self/task: " + ec.message();
     return out;
   }
+  // Renderers of other processes (grid shards, parallel tests) start elsewhere: on a machine
+  // with more cores than workers they spread instead of crowding the first cores.
+  const std::size_t first = static_cast<std::size_t>(::getpid()) % cpus.size();
   int scanned = 0;
   for (const auto& task : tasks) {
     if (++scanned > kMaxThreadsScanned) break;
@@ -58,7 +62,7 @@ PinnedThreads pin_rasteriser_threads() {
     ++out.threads;
     cpu_set_t one;
     CPU_ZERO(&one);
-    CPU_SET(cpus[static_cast<std::size_t>(index) % cpus.size()], &one);
+    CPU_SET(cpus[(first + static_cast<std::size_t>(index)) % cpus.size()], &one);
     if (sched_setaffinity(static_cast<pid_t>(tid), sizeof one, &one) != 0 && out.error.empty())
       out.error = "sched_setaffinity failed for " + name;
   }

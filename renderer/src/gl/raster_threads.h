@@ -15,9 +15,10 @@ struct PinnedThreads {
   std::string error;  // why a thread could not be pinned (empty: all were)
 };
 
-// Pins llvmpipe-N to the (N mod cpus)-th CPU of the process's affinity mask, for every such
-// thread of this process (every renderer's: the same N lands on the same CPU). Linux only;
-// elsewhere, with one allowed CPU, or where no such thread exists, nothing changes.
+// Pins llvmpipe-N to the ((pid + N) mod cpus)-th CPU of the process's affinity mask, for every
+// such thread of this process (every renderer's: the same N lands on the same CPU; another
+// process starts at another CPU). Linux only; elsewhere, with one allowed CPU, or where no
+// such thread exists, nothing changes.
 PinnedThreads pin_rasteriser_threads();
 
 }  // namespace vagus::gl
