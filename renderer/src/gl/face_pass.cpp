@@ -248,7 +248,9 @@ void FacePass::draw_parts(const std::vector<Part>& parts, bool transparent, bool
       glUniform4fv(program->uniform("uBaseColour"), 1, glm::value_ptr(part.baseColour));
       glUniform1f(program->uniform("uRoughness"), part.roughness);
     }
-    if (coarseMouth_ && is_mouth_interior(part.kind)) draw_coarse(part);
+    // The mouth interior's coarse triangles, where it has them (the live tier's); the skin's
+    // are for the shadow map alone.
+    if (is_mouth_interior(part.kind)) draw_coarse(part);
     else draw_part(part);
   }
   if (inMouth) glEndConditionalRender();

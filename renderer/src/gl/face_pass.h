@@ -83,8 +83,6 @@ class FacePass {
                   CullState& cull, const std::function<void()>& beginMouth);
   // Another pass used its own program: the next draw binds one of these again.
   void forget_program() { current_ = nullptr; }
-  // The mouth interior with its coarse triangles (RendererDesc::coarseGeometry, live tier).
-  void set_coarse_mouth(bool coarse) { coarseMouth_ = coarse; }
 
  private:
   // The program variants (see face.frag): skin, debug views, one for each built-in part
@@ -109,7 +107,6 @@ class FacePass {
   Program& material_variant(const Part& part);
   std::array<Program, kVariantCount> variants_;
   Program* current_ = nullptr;
-  bool coarseMouth_ = false;
   const Character* character_ = nullptr;
   const MaterialTextures* textures_ = nullptr;
   struct Targets {

@@ -469,7 +469,6 @@ void GlRenderer::upload_static() {
   mesh_.upload_static(c, coarse_geometry());
   materials_.create(c);
   face_.set_materials(c, materials_);
-  face_.set_coarse_mouth(coarse_geometry());
   ownHair_ = has_own_hair(c);
   mouth_.create(c);
   hair_.create(c, mesh_, coarse_geometry());
@@ -538,8 +537,7 @@ void GlRenderer::render(const FaceState& state, Clock::time_point& mark,
   const bool shadowCurrent = shadow_.current(light.viewProj, mesh_, desc_.shadowReuseTexels);
   timings_.shadowReused = shaded && shadowCurrent;
   if (shaded && !shadowCurrent)
-    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_,
-                 coarse_geometry());
+    shadow_.draw(light.viewProj, mesh_, cull_, desc_.light, emptyVao_, *character_, materials_);
   lap(timings_.shadow);
 
   // Face pass.

@@ -67,8 +67,7 @@ bool ShadowPass::current(const glm::mat4& lightViewProj, const MeshUpload& mesh,
 
 void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
                       const LightRig& light, const GlVertexArray& fullScreen,
-                      const Character& character, const MaterialTextures& textures,
-                      bool coarse) {
+                      const Character& character, const MaterialTextures& textures) {
   valid_ = true;
   matrix_ = lightViewProj;
   positions_ = mesh.positions();
@@ -87,8 +86,7 @@ void ShadowPass::draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, Cu
   for (const Part& part : mesh.parts()) {
     if (!casts(part) || part.mask) continue;
     cull.set(part.cull);
-    if (coarse) draw_coarse(part);
-    else draw_part(part);
+    draw_coarse(part);
   }
   bool alphaTest = false;
   for (const Part& part : mesh.parts()) {

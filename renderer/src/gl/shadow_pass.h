@@ -36,10 +36,11 @@ class ShadowPass {
   // Draws the moments of the skin and of an imported avatar's hair (the eyes, teeth and
   // tongue lie inside the skin; blended parts cast nothing), alpha-masked parts through their
   // base colour's alpha; blurs and mipmaps them. `fullScreen`: an empty vertex array.
-  // `coarse`: the opaque casters' coarse triangles (Part::coarseCount, the live tier).
+  // The opaque casters are drawn with their coarse triangles where they have them
+  // (Part::coarseCount: the live tier's).
   void draw(const glm::mat4& lightViewProj, const MeshUpload& mesh, CullState& cull,
             const LightRig& light, const GlVertexArray& fullScreen, const Character& character,
-            const MaterialTextures& textures, bool coarse);
+            const MaterialTextures& textures);
 
   GLuint moments() const { return moments_.id(); }
   int size() const { return size_; }
