@@ -179,6 +179,23 @@ TEST(AuAppearance, MouthActionUnits) {
     EXPECT_GT(d.up(kNoseWingRight, kNoseWingLeft) + d.outward(kNoseWingRight, kNoseWingLeft), 3.0f);
     EXPECT_LT(d.brows(), kStill);
   }
+  {  // AU11: zygomaticus minor deepens the nasolabial furrow and raises the upper lip slightly,
+     // its lateral part most, up and out toward the cheekbone; much less than AU10, with the
+     // nostril wings nearly still (so AU11 does not read as AU10).
+    const auto d11 = at_e(*face, 11);
+    const auto d10 = at_e(*face, 10);
+    const float lip11 = d11.up(kUpperLipRight, kUpperLipLeft), lip10 = d10.up(kUpperLipRight, kUpperLipLeft);
+    const float wings11 = d11.up(kNoseWingRight, kNoseWingLeft), wings10 = d10.up(kNoseWingRight, kNoseWingLeft);
+    std::printf("AU11 upper lip up %.2f (AU10 %.2f) centre %.2f out %.2f nose wings up %.2f (AU10 %.2f) brows %.2f\n",
+                lip11, lip10, d11.at(kUpperLipTop).y, d11.outward(kUpperLipRight, kUpperLipLeft),
+                wings11, wings10, d11.brows());
+    EXPECT_GT(lip11, 0.5f);
+    EXPECT_LT(lip11, 0.5f * lip10);
+    EXPECT_GT(lip11, d11.at(kUpperLipTop).y) << "the lateral upper lip rises more than its centre";
+    EXPECT_GT(d11.outward(kUpperLipRight, kUpperLipLeft), 0.0f);
+    EXPECT_LT(wings11, 0.35f * wings10);
+    EXPECT_LT(d11.brows(), kStill);
+  }
   {  // AU12: the lip corners are pulled up and back, out toward the cheekbones.
     const auto d = at_e(*face, 12);
     std::printf("AU12 corners up %.2f out %.2f brows %.2f\n", d.up(kMouthCornerRight, kMouthCornerLeft),

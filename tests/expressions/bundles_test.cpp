@@ -86,9 +86,11 @@ TEST(ExpressionLibrary, HappinessAndFearMatchFigure6) {
   ASSERT_TRUE(fear);
   // Figure 6's AUs and tones, plus AU25 (the lips part as the jaw drops). AU4, AU5 and AU20
   // at their apex and AU7 at 0.3, the documented intensity variant that tells fear from
-  // surprise and sadness (docs/EXPRESSIONS.md); AU1, AU2 and AU26 at Figure 6's 0.75.
+  // surprise and sadness (docs/EXPRESSIONS.md); AU1 and AU2 at Figure 6's 0.75, AU26 at 0.6
+  // (the jaw dropped less than in surprise, which read surprised at amount 0.6).
   EXPECT_EQ(fear->units, (std::vector<int>{1, 2, 4, 5, 7, 20, 25, 26}));
-  for (int au : {1, 2, 25, 26}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
+  for (int au : {1, 2, 25}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 0.75f) << au;
+  EXPECT_FLOAT_EQ(fear->actionUnits.get(26), 0.6f);
   for (int au : {4, 5, 20}) EXPECT_FLOAT_EQ(fear->actionUnits.get(au), 1.0f) << au;
   EXPECT_FLOAT_EQ(fear->actionUnits.get(7), 0.3f);
   EXPECT_FLOAT_EQ(fear->sympathetic, 100.0f);

@@ -30,12 +30,13 @@ const kRecognized = ['neutral', 'happiness', 'sadness', 'surprise', 'fear', 'ang
 // its apex, docs/EXPRESSIONS.md).
 const kOpen = [];
 // Close to changing with inconsistent autonomic signs: reported, not asserted. None since
-// fear's variant with the eyes wide and the lips parted (fearful 0.97 against sad 0.03 with
+// fear's variant with the eyes wide and the lips parted (fearful 0.98 against sad 0.02 with
 // the pupils constricted and the skin flushed; it read sad before, docs/EXPRESSIONS.md).
 const kAutonomicOpen = [];
-// Share of the recognized bundles' grid images judged right, at least (measured: see
+// Share of the recognized bundles' grid images judged right, at least: the issue's 90 %
+// (measured: 192 of 208 on the full ICT-FaceKit head, 189 on the compact default head;
 // docs/EXPRESSIONS.md).
-const kGridFloor = 0.84;
+const kGridFloor = 0.9;
 
 function renderGrid(grid, out) {
   execFileSync(render, ['--grid', path.join(here, grid), '--out', out, '-q'], { stdio: 'inherit' });

@@ -123,7 +123,7 @@ TEST(Channels, EmotionPrototypesWithTones) {
   const auto& f = fear.at(1.0);
   EXPECT_NEAR(f.actionUnits.get(1), 0.75f, kEps);
   EXPECT_NEAR(f.actionUnits.get(20), 1.0f, kEps);  // at its apex (docs/EXPRESSIONS.md)
-  EXPECT_NEAR(f.actionUnits.get(26), 0.75f, kEps);
+  EXPECT_NEAR(f.actionUnits.get(26), 0.6f, kEps);
   EXPECT_NEAR(f.parasympathetic, 100.0f, 1e-3f);  // swapped: fear is S=100 P=0
   EXPECT_NEAR(f.sympathetic, 0.0f, 1e-3f);
 

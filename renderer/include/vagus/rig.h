@@ -5,8 +5,10 @@
 // weight is clamped to 0..limits.morphWeight (default 1) after summing. A negative morph weight
 // is an antagonist: it pulls the shape past its rest, the other way (AU4 lowering the inner
 // brows by browInnerUp's reverse), but only as far as no positive term lifts the shape: with P
-// the positive sum and N the antagonists', the weight is P - N * (1 - min(P, 1)), within
-// -limits.morphWeight..limits.morphWeight (AU1+4 keeps AU1's raised inner brows).
+// the positive sum and N the antagonists', the weight is P - max(0, N - 2 P), within
+// -limits.morphWeight..limits.morphWeight. AU1+4 keeps AU1's raised inner brows at every
+// intensity, since the rule scales with it: the combination at FACS grade B is the one at E,
+// smaller.
 //
 // Use, once per character:
 //     std::string log;

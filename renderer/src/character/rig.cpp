@@ -16,6 +16,11 @@ namespace {
 constexpr float kMorphWeightEpsilon = 1e-4f;
 // Identity weights are compared with this tolerance before the blended base is rebuilt.
 constexpr float kIdentityEpsilon = 1e-6f;
+// An antagonist yields in full once the shape's positive sum P is this share of the antagonists'
+// sum N (rig.h): the weight is P - max(0, N - P / ratio). The rule scales with intensity (both
+// sums times t give the weight times t), so AU1+4 at FACS grade B has the shape of AU1+4 at E,
+// smaller; a rule in P alone (P - N (1 - min(P, 1))) cancelled AU1's raise at low intensities.
+constexpr float kAntagonistYieldRatio = 0.5f;
 
 float clamp01(float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f; }
 float clamp_abs(float v, float limit) {
@@ -244,7 +249,7 @@ void Rig::evaluate(const FaceState& state, RigPose& out) const {
   for (std::size_t e = 0; e < against.size(); ++e) {
     if (against[e] <= 0.0f) continue;
     float& w = out.expressionWeights[e];
-    w -= against[e] * (1.0f - std::min(w, 1.0f));
+    w -= std::max(0.0f, against[e] - w / kAntagonistYieldRatio);
   }
   out.head.yaw = clamp_abs(head.yaw, mapping_.maxHeadYaw);
   out.head.pitch = clamp_abs(head.pitch, mapping_.maxHeadPitch);
