@@ -3,7 +3,8 @@
 //  BM_FeedbackLatency: from a sync point's scheduled time (the daemon's clock origin plus the
 //    syncPointProgress globalTime) to the moment its bytes are read on the client socket.
 //    Reports p50, p99 and max in milliseconds over every sync point of a burst of blocks.
-//    Target: p99 <= 2 ms. VAGUS_BENCH_TRACE=1 prints every sample (sync point id, ms) on stderr.
+//    Target: p99 <= 2 ms. VAGUS_BENCH_TRACE=1 prints every sample on stderr
+//    (sync point id, ms late, arrival in seconds on the monotonic clock, as perf -k mono).
 //  BM_FeedbackLatencyWhileRendering: the same with vagusd's live renderer on (RenderSink,
 //    640x480 at 30 fps, the default character, its jaw opening slowly all along so that every
 //    tick changes the face): rendering must not make feedback later. LP_NUM_THREADS=N sizes
@@ -16,6 +17,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <pthread.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -59,7 +61,7 @@ struct LiveDaemon {
       : daemon(on_free_port(std::move(o))) {
     if (!daemon.listen().ok()) std::abort();
     if (sink) daemon.add_tick_sink(std::move(sink));
-    io = std::thread([this] { daemon.run(); });
+    io = std::thread([this] { pthread_setname_np(pthread_self(), "vagus-io"); daemon.run(); });
   }
   ~LiveDaemon() {
     daemon.request_shutdown();
@@ -121,7 +123,7 @@ std::vector<double> measure_latency(std::shared_ptr<vagus::server::TickSink> sin
           double at = std::chrono::duration<double>(arrival - origin).count();
           latencies.push_back((at - scheduled) * 1e3);
           if (std::getenv("VAGUS_BENCH_TRACE"))
-            std::fprintf(stderr, "%s %.3f\n", attr(line, "id").c_str(), (at - scheduled) * 1e3);
+            std::fprintf(stderr, "%s %.3f %.6f\n", attr(line, "id").c_str(), (at - scheduled) * 1e3, std::chrono::duration<double>(arrival.time_since_epoch()).count());
         } else if (line.starts_with("<blockProgress") && attr(line, "id").ends_with(":end")) {
           ++ended;
         }

@@ -2,6 +2,7 @@
 
 #include "instruction_text.h"
 
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -137,6 +138,7 @@ void RenderSink::apply_framing(Renderer& renderer) const {
 }
 
 void RenderSink::render_main() {
+  ::pthread_setname_np(::pthread_self(), "vagus-renderer");
   // Per-thread on Linux: only this thread (and the GL threads it creates) is lowered.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kRenderThreadNiceness);
 

@@ -3,6 +3,7 @@
 // files daemon_impl.h lists.
 #include "vagus/server/daemon.h"
 
+#include <pthread.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -105,7 +106,11 @@ int Daemon::Impl::run() {
   sweep_idle();
   for (auto& sink : sinks)
     sink->attach([this](ClientId client, std::string line) { sink_reply(client, std::move(line)); });
-  clockThread = std::thread([this] { clock_main(); });
+  clockThread = std::thread([this] {
+    // Named for top -H, perf sched and /proc/PID/task/*/comm (docs/DAEMON.md).
+    pthread_setname_np(pthread_self(), "vagus-clock");
+    clock_main();
+  });
   io.run();
   if (clockThread.joinable()) clockThread.join();
   remove_token_file();
