@@ -31,6 +31,10 @@ double AudioOut::now_locked() const {
 
 Status AudioOut::start(double time) {
   std::lock_guard lock(m_);
+  return start_locked(time);
+}
+
+Status AudioOut::start_locked(double time) {
   if (started_) return Status::from_error(stats_.error);
   started_ = true;
   if (!options_.enabled) {
@@ -66,13 +70,11 @@ Status AudioOut::start(double time) {
 }
 
 void AudioOut::observe(double time, const std::vector<SpeechAudio>& utterances) {
-  bool needStart = false;
-  {
-    std::lock_guard lock(m_);
-    needStart = !started_;
-  }
-  if (needStart) static_cast<void>(start(time));  // a failure stays in stats()
   std::lock_guard lock(m_);
+  // Started under the same lock as the first observation: the writer cannot write a block
+  // before the speech already listed is in the track (on a loaded machine it could, and the
+  // start of an utterance due in the first lead was written as silence).
+  if (!started_) static_cast<void>(start_locked(time));  // a failure stays in stats()
   if (!stats_.running) return;
   track_.observe(time, utterances);
   // The clock thread steps at the time it is: this observation is "now".

@@ -74,6 +74,7 @@ class AudioOut {
   const AudioOutOptions& options() const { return options_; }
 
  private:
+  Status start_locked(double time);  // start(), with m_ held
   void writer_main();
   void writer_loop();
   double now_locked() const;  // realizer time now, from the last observation
