@@ -123,7 +123,8 @@ std::vector<double> measure_latency(std::shared_ptr<vagus::server::TickSink> sin
           double at = std::chrono::duration<double>(arrival - origin).count();
           latencies.push_back((at - scheduled) * 1e3);
           if (std::getenv("VAGUS_BENCH_TRACE"))
-            std::fprintf(stderr, "%s %.3f %.6f\n", attr(line, "id").c_str(), (at - scheduled) * 1e3, std::chrono::duration<double>(arrival.time_since_epoch()).count());
+            std::fprintf(stderr, "%s %.3f %.6f\n", attr(line, "id").c_str(), (at - scheduled) * 1e3,
+                         std::chrono::duration<double>(arrival.time_since_epoch()).count());
         } else if (line.starts_with("<blockProgress") && attr(line, "id").ends_with(":end")) {
           ++ended;
         }

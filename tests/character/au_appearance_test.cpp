@@ -184,9 +184,12 @@ TEST(AuAppearance, MouthActionUnits) {
      // nostril wings nearly still (so AU11 does not read as AU10).
     const auto d11 = at_e(*face, 11);
     const auto d10 = at_e(*face, 10);
-    const float lip11 = d11.up(kUpperLipRight, kUpperLipLeft), lip10 = d10.up(kUpperLipRight, kUpperLipLeft);
-    const float wings11 = d11.up(kNoseWingRight, kNoseWingLeft), wings10 = d10.up(kNoseWingRight, kNoseWingLeft);
-    std::printf("AU11 upper lip up %.2f (AU10 %.2f) centre %.2f out %.2f nose wings up %.2f (AU10 %.2f) brows %.2f\n",
+    const float lip11 = d11.up(kUpperLipRight, kUpperLipLeft);
+    const float lip10 = d10.up(kUpperLipRight, kUpperLipLeft);
+    const float wings11 = d11.up(kNoseWingRight, kNoseWingLeft);
+    const float wings10 = d10.up(kNoseWingRight, kNoseWingLeft);
+    std::printf("AU11 upper lip up %.2f (AU10 %.2f) centre %.2f out %.2f nose wings up %.2f "
+                "(AU10 %.2f) brows %.2f\n",
                 lip11, lip10, d11.at(kUpperLipTop).y, d11.outward(kUpperLipRight, kUpperLipLeft),
                 wings11, wings10, d11.brows());
     EXPECT_GT(lip11, 0.5f);

@@ -469,13 +469,14 @@ TEST(Rig, AntagonistPullsAShapePastRestOnlyAsFarAsNothingLiftsIt) {
   EXPECT_FLOAT_EQ(weight(0.0f, 0.4f), -0.4f);
   EXPECT_FLOAT_EQ(weight(1.0f, 0.0f), 1.0f);
   EXPECT_FLOAT_EQ(weight(1.0f, 1.0f), 1.0f) << "AU1+4: the raise is kept";
-  EXPECT_FLOAT_EQ(weight(0.5f, 1.0f), 0.5f) << "P - max(0, N - 2 P): P at half N, the raise is kept";
+  EXPECT_FLOAT_EQ(weight(0.5f, 1.0f), 0.5f) << "P - max(0, N - 2 P): P at half N keeps the raise";
   EXPECT_FLOAT_EQ(weight(0.25f, 1.0f), -0.25f) << "a weak raise under a strong antagonist";
   // The rule scales with intensity: the same combination at FACS grade B is the one at E,
   // smaller (AU1+4 in fear or sadness keeps its raised inner brows at every amount).
   for (float k : {0.2f, 0.45f, 0.6f})
     for (auto [au1, au4] : {std::pair{1.0f, 1.0f}, {0.5f, 1.0f}, {0.25f, 1.0f}, {0.75f, 0.5f}})
-      EXPECT_NEAR(weight(k * au1, k * au4), k * weight(au1, au4), 1e-6f) << k << " " << au1 << " " << au4;
+      EXPECT_NEAR(weight(k * au1, k * au4), k * weight(au1, au4), 1e-6f)
+          << k << " " << au1 << " " << au4;
   // The deformer moves the vertex the other way.
   FaceState s;
   s.actionUnits.set(4, Side::Both, 1.0f);
